@@ -1,0 +1,1 @@
+"""Image-regression helpers (filled in by the testing work)."""

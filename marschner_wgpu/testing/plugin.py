@@ -1,0 +1,1 @@
+"""pytest plugin: golden fixture and --regenerate-goldens (placeholder)."""
