@@ -1,0 +1,291 @@
+"""The LUT file contract (``docs/lut-format.md``): axes, the NumPy reference bake, npz I/O.
+
+Axes hold texel centres. Sines and cos φ: s_i = −1 + (2i + 1)/W; cos θ_d: c_j = (j + ½)/H.
+The maps come in pairs (value ↔ texture coordinate u ∈ [0, 1]) and are the same in WGSL
+(``mw_lut.wgsl``): ``signed_to_u(s) = (s + 1)/2``, ``u_to_signed(u) = 2u − 1``,
+``unsigned_to_u(c) = c``, ``u_to_unsigned(u) = u``. A sampler at u = (i + ½)/W reads texel
+i exactly, so a shader that computes u from the value with these maps hits the same centres
+that the bake evaluated.
+
+Arrays (float32): ``sin_theta_i`` (W_m,), ``sin_theta_r`` (H_m,), ``M`` (H_m, W_m, 4) with
+channels [M_R, M_TT, M_TRT, cos_theta_d]; ``cos_phi`` (W_n,), ``cos_theta_d`` (H_n,),
+``N_R`` (H_n, W_n), ``N_TT`` and ``N_TRT`` (H_n, W_n, C); ``params_json``, ``format_version``.
+Rows index the second axis, columns the first.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import reference as ref
+from .errors import LutFormatError
+from .params import MarschnerParams
+
+__all__ = [
+    "FORMAT_VERSION",
+    "LUT_SIZE_MIN",
+    "LUT_SIZE_MAX",
+    "texel_centers_signed",
+    "texel_centers_unsigned",
+    "signed_to_u",
+    "u_to_signed",
+    "unsigned_to_u",
+    "u_to_unsigned",
+    "bake_numpy",
+    "save_luts",
+    "load_luts",
+    "write_previews",
+    "check_size",
+]
+
+FORMAT_VERSION = 1
+LUT_SIZE_MIN = 16
+LUT_SIZE_MAX = 2048
+M_CHANNELS = ("M_R", "M_TT", "M_TRT", "cos_theta_d")
+
+_EXPECTED_KEYS = ("sin_theta_i", "sin_theta_r", "M", "cos_phi", "cos_theta_d", "N_R", "N_TT",
+                  "N_TRT", "params_json", "format_version")
+
+
+def check_size(name: str, n: Any) -> int:
+    """Validate one LUT axis size (16 … 2048)."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not (
+            LUT_SIZE_MIN <= int(n) <= LUT_SIZE_MAX):
+        raise ValueError(f"{name} = {n!r} is invalid: expected an integer from {LUT_SIZE_MIN} "
+                         f"to {LUT_SIZE_MAX}")
+    return int(n)
+
+
+# ---- axis maps (WGSL twins: mw_signed_to_u, mw_u_to_signed, ... in mw_lut.wgsl) ----------
+
+def texel_centers_signed(n: int) -> np.ndarray:
+    """Centres −1 + (2i + 1)/n of an axis over [−1, 1] (sines, cos φ)."""
+    return -1.0 + (2.0 * np.arange(n) + 1.0) / n
+
+
+def texel_centers_unsigned(n: int) -> np.ndarray:
+    """Centres (j + ½)/n of an axis over [0, 1] (cos θ_d)."""
+    return (np.arange(n) + 0.5) / n
+
+
+def signed_to_u(s):
+    return (np.asarray(s) + 1.0) * 0.5
+
+
+def u_to_signed(u):
+    return np.asarray(u) * 2.0 - 1.0
+
+
+def unsigned_to_u(c):
+    return np.asarray(c)
+
+
+def u_to_unsigned(u):
+    return np.asarray(u)
+
+
+# ---- NumPy reference bake ----------------------------------------------------------------
+
+def bake_m_numpy(params: MarschnerParams, size: int) -> dict[str, np.ndarray]:
+    """M LUT (size, size, 4) at texel centres, float64 before storage."""
+    s = texel_centers_signed(size)
+    sin_i = s[None, :]  # columns
+    sin_r = s[:, None]  # rows
+    th_i = ref.safe_asin(sin_i)
+    th_r = ref.safe_asin(sin_r)
+    m = ref.longitudinal(*np.broadcast_arrays(th_i, th_r), params)
+    cos_d = ref.cos_theta_d_from_sines(*np.broadcast_arrays(sin_i, sin_r))
+    out = np.concatenate([m, cos_d[..., None]], axis=-1)
+    return {"sin_theta_i": s, "sin_theta_r": s, "M": out}
+
+
+def bake_n_numpy(params: MarschnerParams, size: int, supersample: int = 1
+                 ) -> dict[str, np.ndarray]:
+    """N LUTs at texel centres; N_TT and N_TRT averaged over k×k sub-texel samples when
+    ``supersample`` = k > 1 (the lobes with a support edge or a caustic). N_R is smooth and
+    always point-sampled at the centre."""
+    cphi = texel_centers_signed(size)
+    cd = texel_centers_unsigned(size)
+    phi = ref.safe_acos(cphi)[None, :]
+    cdg = cd[:, None]
+    phi_b, cd_b = np.broadcast_arrays(phi, cdg)
+    n = ref._azimuthal_cos(phi_b, cd_b, params)  # (H, W, 3 lobes, 3 colours)
+    C = params.channels
+    n_r = n[..., 0, 0]
+    n_tt = n[..., 1, :C]
+    n_trt = n[..., 2, :C]
+    k = int(supersample)
+    if k > 1:
+        acc_tt = np.zeros_like(n_tt)
+        acc_trt = np.zeros_like(n_trt)
+        offs = (np.arange(k) + 0.5) / k - 0.5  # in texels
+        for ox in offs:
+            for oy in offs:
+                cp = np.clip(cphi + ox * 2.0 / size, -1.0, 1.0)
+                cdd = np.clip(cd + oy * 1.0 / size, 0.0, 1.0)
+                pb, cb = np.broadcast_arrays(ref.safe_acos(cp)[None, :], cdd[:, None])
+                ns = ref._azimuthal_cos(pb, cb, params)
+                acc_tt += ns[..., 1, :C]
+                acc_trt += ns[..., 2, :C]
+        n_tt = acc_tt / (k * k)
+        n_trt = acc_trt / (k * k)
+    return {"cos_phi": cphi, "cos_theta_d": cd, "N_R": n_r, "N_TT": n_tt, "N_TRT": n_trt}
+
+
+def bake_numpy(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
+               supersample: int = 1) -> dict[str, np.ndarray]:
+    """The whole LUT set of the npz contract, computed by the float64 reference and stored as
+    float32 (values clamped to ``LUT_VALUE_MAX``)."""
+    m_size = check_size("m_size", m_size)
+    n_size = check_size("n_size", n_size)
+    if isinstance(supersample, bool) or not isinstance(supersample, (int, np.integer)) or not (
+            1 <= supersample <= 8):
+        raise ValueError(f"supersample = {supersample!r} is invalid: expected an integer 1 … 8")
+    out: dict[str, Any] = {}
+    out.update(bake_m_numpy(params, m_size))
+    out.update(bake_n_numpy(params, n_size, supersample))
+    for k in ("M", "N_R", "N_TT", "N_TRT"):
+        out[k] = np.minimum(out[k], ref.LUT_VALUE_MAX)
+    with np.errstate(under="ignore"):  # tails below f32's range are stored as 0
+        arrays = {k: np.asarray(v, dtype=np.float32) for k, v in out.items()}
+    arrays["params_json"] = np.array(params.to_json())
+    arrays["format_version"] = np.array(FORMAT_VERSION, dtype=np.int32)
+    return arrays
+
+
+# ---- npz I/O -----------------------------------------------------------------------------
+
+def _atomic_savez(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez_compressed(f, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def save_luts(path: str | os.PathLike, arrays: dict[str, np.ndarray],
+              params: MarschnerParams | None = None) -> Path:
+    """Validate ``arrays`` against the contract and write them to ``path`` (.npz), atomically."""
+    arrays = dict(arrays)
+    if params is not None:
+        arrays["params_json"] = np.array(params.to_json())
+    arrays.setdefault("format_version", np.array(FORMAT_VERSION, dtype=np.int32))
+    validate_luts(arrays, source="<arrays to save>")
+    path = Path(path)
+    _atomic_savez(path, arrays)
+    return path
+
+
+def validate_luts(arrays: dict[str, np.ndarray], source: str = "<arrays>") -> MarschnerParams:
+    """Check keys, version, dtypes, shapes, finiteness; return the parameters it holds."""
+    def fail(msg: str) -> LutFormatError:
+        return LutFormatError(f"{source}: {msg}")
+
+    missing = [k for k in _EXPECTED_KEYS if k not in arrays]
+    if missing:
+        raise fail(f"missing key {missing[0]!r} (expected keys: {', '.join(_EXPECTED_KEYS)})")
+    fv = np.asarray(arrays["format_version"])
+    if fv.shape != () or not np.issubdtype(fv.dtype, np.integer) or int(fv) != FORMAT_VERSION:
+        raise fail(f"unknown format_version {fv.tolist()!r} (expected {FORMAT_VERSION})")
+    try:
+        params = MarschnerParams.from_json(str(np.asarray(arrays["params_json"])[()]))
+    except ValueError as e:
+        raise fail(f"params_json is not valid MarschnerParams JSON: {e}") from None
+    for k in _EXPECTED_KEYS[:8]:
+        a = np.asarray(arrays[k])
+        if a.dtype != np.float32:
+            raise fail(f"{k} has dtype {a.dtype}, expected float32")
+    wm = arrays["sin_theta_i"].shape
+    hm = arrays["sin_theta_r"].shape
+    wn = arrays["cos_phi"].shape
+    hn = arrays["cos_theta_d"].shape
+    for k, shp in (("sin_theta_i", wm), ("sin_theta_r", hm), ("cos_phi", wn),
+                   ("cos_theta_d", hn)):
+        if len(shp) != 1 or not LUT_SIZE_MIN <= shp[0] <= LUT_SIZE_MAX:
+            raise fail(f"{k} has shape {shp}, expected (n,) with {LUT_SIZE_MIN} <= n <= "
+                       f"{LUT_SIZE_MAX}")
+    C = params.channels
+    expected = {
+        "M": (hm[0], wm[0], 4),
+        "N_R": (hn[0], wn[0]),
+        "N_TT": (hn[0], wn[0], C),
+        "N_TRT": (hn[0], wn[0], C),
+    }
+    for k, shp in expected.items():
+        if arrays[k].shape != shp:
+            raise fail(f"{k} has shape {arrays[k].shape}, expected {shp} "
+                       f"(rows, columns{', channels' if len(shp) == 3 else ''})")
+    for k in _EXPECTED_KEYS[:8]:
+        a = np.asarray(arrays[k])
+        bad = ~np.isfinite(a)
+        if bad.any():
+            idx = tuple(int(i) for i in np.argwhere(bad)[0])
+            raise fail(f"{k} has a non-finite texel {a[idx]!r} at index {idx}")
+    for k, centres in (("sin_theta_i", texel_centers_signed(wm[0])),
+                       ("sin_theta_r", texel_centers_signed(hm[0])),
+                       ("cos_phi", texel_centers_signed(wn[0])),
+                       ("cos_theta_d", texel_centers_unsigned(hn[0]))):
+        if not np.allclose(arrays[k], centres, rtol=0, atol=1e-6):
+            raise fail(f"{k} does not hold the texel centres of docs/lut-format.md")
+    return params
+
+
+def load_luts(path: str | os.PathLike) -> dict[str, Any]:
+    """Read and validate a LUT npz; returns its arrays plus ``"params"`` (MarschnerParams).
+
+    Raises ``LutFormatError`` naming the file and the problem (missing key, wrong shape or
+    dtype, non-finite texel, unknown version, not an npz).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise LutFormatError(f"{path}: no such file")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError) as e:
+        raise LutFormatError(f"{path}: not a readable .npz file ({e})") from None
+    params = validate_luts(arrays, source=str(path))
+    arrays["params"] = params
+    return arrays
+
+
+def write_previews(path_prefix: str | os.PathLike, arrays: dict[str, np.ndarray]
+                   ) -> list[Path]:
+    """Write preview PNGs of each channel, scaled for the eye: value·scale clipped to [0, 1],
+    scale = 1/(99.5th percentile). The scale is written in the file name
+    (``<prefix>_M_R_x0.0219.png``) so the image can be read back as numbers."""
+    import imageio.v3 as iio
+
+    prefix = Path(path_prefix)
+    written: list[Path] = []
+    chans: list[tuple[str, np.ndarray]] = [
+        (name, arrays["M"][..., i]) for i, name in enumerate(M_CHANNELS)]
+    chans.append(("N_R", arrays["N_R"]))
+    for k in ("N_TT", "N_TRT"):
+        a = arrays[k]
+        chans.append((k, a[..., 0] if a.shape[-1] == 1 else a))
+    for name, a in chans:
+        a = np.asarray(a, dtype=np.float64)
+        top = float(np.percentile(a, 99.5)) if a.size else 0.0
+        scale = 1.0 / top if top > 0 else 1.0
+        img = np.clip(a * scale, 0.0, 1.0)
+        img8 = np.round(img[::-1] * 255.0).astype(np.uint8)  # row 0 at the bottom
+        p = prefix.with_name(f"{prefix.name}_{name}_x{scale:.4g}.png")
+        p.parent.mkdir(parents=True, exist_ok=True)
+        iio.imwrite(p, img8)
+        written.append(p)
+    meta = {name: p.name for (name, _), p in zip(chans, written, strict=True)}
+    mp = prefix.with_name(f"{prefix.name}_previews.json")
+    mp.write_text(json.dumps(meta, indent=1))
+    written.append(mp)
+    return written
