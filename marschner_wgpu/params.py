@@ -161,6 +161,8 @@ class MarschnerParams:
                              for v in value)  # type: ignore[return-value]
             except ParamsError:
                 raise _fail("sigma_a", value, expected) from None
+        if isinstance(value, bool):
+            raise _fail("sigma_a", value, expected)
         try:  # numpy arrays and scalars
             import numpy as np
 

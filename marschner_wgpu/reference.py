@@ -98,10 +98,11 @@ S_MAX = 1.0e3
 #: |L⊥|²|V⊥|² < 1e-8 (both within 0.6° of the tangent).
 EPS_COS_PHI = 1.0e-10
 #: Floor on |dφ̂/dγ| in N_p = Σ A cos γ / (2|dφ̂/dγ|). The plain TRT has a true singularity at
-#: its caustic (dφ̂/dγ = 0); the floor bounds each root's contribution by 1/(2·DPHI_MIN) = 50
-#: and only acts within ≈ 3e-5 rad of the caustic. R (|φ̂'| = 2) and TT (|φ̂'| ≥ 0.66) never
-#: reach it.
-DPHI_MIN = 1.0e-2
+#: its caustic (dφ̂/dγ = 0); the floor bounds each root's contribution by 1/(2·DPHI_MIN) = 5000
+#: (below f16's 65504) and acts only within ≈ 3e-9 rad of the caustic, where it removes
+#: < 1e-4 of the lobe's energy. R (|φ̂'| = 2) and TT (|φ̂'| ≥ 0.66) never reach it. Also the
+#: threshold below which the Newton polish step is skipped (ill-conditioned at a double root).
+DPHI_MIN = 1.0e-4
 #: Smallest |P| used in the closed-form depressed-cubic solution: P → 0 (η' → 2 for TRT)
 #: would give 0·∞; Newton's step removes the resulting error (≈ 1e-6 · |x|).
 CUBIC_P_MIN = 1.0e-6

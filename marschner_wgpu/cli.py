@@ -1,0 +1,240 @@
+"""The ``marschner-wgpu`` command line.
+
+Subcommands are listed in :data:`SUBCOMMANDS` as ``(name, help, "module:function")``. The
+function is called with the subcommand's ``argparse.ArgumentParser``, adds its arguments, and
+returns the callable that runs the command: ``run(args) -> int | None``. Adding a subcommand
+is one line here plus a module of its own; that module must be cheap to import (import wgpu,
+NumPy-heavy code and the like inside ``run``), because every registration is configured on
+every invocation.
+
+Every :class:`~marschner_wgpu.errors.MarschnerError` and ``ValueError`` (bad parameters) is
+printed as one line ``marschner-wgpu: error: <message>`` on stderr with exit status 2 and no
+traceback. Set ``MARSCHNER_WGPU_TRACEBACK=1`` to get the traceback instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import sys
+import tomllib
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from .errors import MarschnerError, ParamsError
+
+__all__ = ["SUBCOMMANDS", "UsageError", "build_parser", "main", "params_from_args",
+           "parse_set"]
+
+PROG = "marschner-wgpu"
+
+#: (name, one-line help, "module:configure"). ``configure(parser)`` returns ``run(args)``.
+SUBCOMMANDS: list[tuple[str, str, str]] = [
+    ("info", "print the wgpu adapter, features and limits in use", "marschner_wgpu.cli:_info"),
+    ("bake", "bake the M and N lookup textures to a .npz (+ preview PNGs)",
+     "marschner_wgpu.cli:_bake"),
+]
+
+Runner = Callable[[argparse.Namespace], "int | None"]
+
+
+class UsageError(MarschnerError):
+    """The command line is inconsistent in a way argparse cannot check."""
+
+
+def _resolve(target: str) -> Callable[[argparse.ArgumentParser], Runner]:
+    module_name, _, func = target.partition(":")
+    return getattr(importlib.import_module(module_name), func)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full parser, every registered subcommand configured."""
+    from . import __version__
+
+    parser = argparse.ArgumentParser(
+        prog=PROG, description="Marschner (2003) hair shading on WebGPU (wgpu-py).")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, help_text, target in SUBCOMMANDS:
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(_run=_resolve(target)(p))
+    return parser
+
+
+def _one_line(err: BaseException) -> str:
+    return " ".join(str(err).split()) or type(err).__name__
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; return the exit status (0 ok, 2 user error)."""
+    args = build_parser().parse_args(argv)
+    try:
+        status = args._run(args)
+    except (MarschnerError, ValueError) as e:
+        if os.environ.get("MARSCHNER_WGPU_TRACEBACK") == "1":
+            raise
+        print(f"{PROG}: error: {_one_line(e)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+    return int(status or 0)
+
+
+# --- shared argument handling ---------------------------------------------------------------
+
+
+def parse_set(item: str) -> tuple[str, Any]:
+    """Parse one ``--set key=value``: the value is a TOML value, else a plain string.
+
+    Examples
+    --------
+    >>> parse_set("eta=1.6")
+    ('eta', 1.6)
+    >>> parse_set("sigma_a=[0.1, 0.2, 0.3]")
+    ('sigma_a', [0.1, 0.2, 0.3])
+    >>> parse_set("trt=plain")
+    ('trt', 'plain')
+    """
+    key, sep, raw = item.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise UsageError(f"--set expects key=value, got {item!r}")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def add_params_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--params FILE.json`` and repeated ``--set key=value`` (for every subcommand that
+    takes Marschner parameters)."""
+    parser.add_argument("--params", metavar="FILE.json", type=Path,
+                        help="MarschnerParams as JSON (default: the [M03] defaults)")
+    parser.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
+                        dest="set_items",
+                        help="override one parameter; VALUE is a TOML value "
+                             "(1.6, [0.2, 0.3, 0.5], \"plain\") or a bare string")
+
+
+def params_from_args(args: argparse.Namespace) -> Any:
+    """The MarschnerParams from ``--params`` then ``--set`` (later ``--set`` wins)."""
+    from .params import MarschnerParams
+
+    base = MarschnerParams()
+    if args.params is not None:
+        try:
+            text = Path(args.params).read_text(encoding="utf-8")
+        except OSError as e:
+            raise ParamsError(f"cannot read --params {args.params}: {e.strerror}") from None
+        base = MarschnerParams.from_json(text)
+    if not args.set_items:
+        return base
+    fields = base.to_dict()
+    for item in args.set_items:
+        key, value = parse_set(item)
+        fields[key] = value
+    return MarschnerParams.from_dict(fields)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+# --- info -----------------------------------------------------------------------------------
+
+
+def _info(parser: argparse.ArgumentParser) -> Runner:
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    return _run_info
+
+
+def _run_info(args: argparse.Namespace) -> int:
+    from . import gpu
+
+    info = gpu.adapter_info()
+    if args.json:
+        print(json.dumps(info, indent=2, sort_keys=True))
+        return 0
+    print(f"adapter:    {info['name']}")
+    print(f"type:       {info['adapter_type']}")
+    print(f"backend:    {info['backend_type']}")
+    print(f"driver:     {info['description']}")
+    print(f"lavapipe:   {'yes' if info['lavapipe'] else 'no'}")
+    print(f"wgpu:       {info['wgpu_version']} (wgpu-native {info['wgpu_native_version']})")
+    print(f"features:   {', '.join(info['features']) or '(none)'}")
+    print("limits used:")
+    for key, value in info["limits"].items():
+        print(f"  {key:40s} {value}")
+    return 0
+
+
+# --- bake -----------------------------------------------------------------------------------
+
+
+def _bake(parser: argparse.ArgumentParser) -> Runner:
+    parser.add_argument("--backend", choices=("gpu", "numpy"), default="gpu",
+                        help="gpu: WGSL compute bake (default); numpy: float64 reference bake")
+    parser.add_argument("--m-size", type=_positive_int, default=256,
+                        help="texels per axis of the M LUT (default 256)")
+    parser.add_argument("--n-size", type=_positive_int, default=256,
+                        help="texels per axis of the N LUT (default 256)")
+    parser.add_argument("--format", choices=("rgba16float", "rgba32float"), default=None,
+                        help="GPU texture format (gpu backend only; default rgba16float)")
+    parser.add_argument("--supersample", type=_positive_int, default=1,
+                        help="samples per texel axis (default 1: the texel centre)")
+    add_params_arguments(parser)
+    parser.add_argument("-o", "--output", type=Path, default=Path("luts.npz"),
+                        help="output .npz (default luts.npz); previews are written beside it")
+    return _run_bake
+
+
+def _run_bake(args: argparse.Namespace) -> int:
+    params = params_from_args(args)
+    out: Path = args.output
+    if out.suffix != ".npz":
+        raise UsageError(f"-o must name a .npz file, got {str(out)!r}")
+    if not out.parent.is_dir():
+        raise UsageError(f"output folder {str(out.parent)!r} does not exist")
+
+    if args.backend == "numpy":
+        if args.format is not None:
+            raise UsageError("--format applies to --backend gpu only (the numpy backend "
+                             "bakes in float64 and stores what docs/lut-format.md specifies)")
+        from . import lut
+
+        arrays = lut.bake_numpy(params, m_size=args.m_size, n_size=args.n_size,
+                                supersample=args.supersample)
+        lut.save_luts(out, arrays, params)  # validates, then writes atomically
+    else:
+        try:
+            from .bake import bake_luts
+        except ModuleNotFoundError as e:
+            if e.name != "marschner_wgpu.bake":
+                raise
+            raise MarschnerError("the GPU baker (marschner_wgpu.bake) is not available in "
+                                 "this installation; use --backend numpy") from None
+        from . import gpu, lut
+        from ._io import atomic_write
+
+        luts = bake_luts(params, m_size=args.m_size, n_size=args.n_size,
+                         format=args.format or "rgba16float", supersample=args.supersample,
+                         device=gpu.get_device())
+        with atomic_write(out) as tmp:  # whatever Luts.save does, `out` is never half-written
+            luts.save(tmp)
+        arrays = lut.load_luts(out)
+    previews = lut.write_previews(out.with_suffix(""), arrays)
+    print(f"wrote {out}")
+    for p in previews:
+        print(f"wrote {p}")
+    return 0

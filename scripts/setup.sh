@@ -1,0 +1,96 @@
+#!/usr/bin/env bash
+# Set up a development/CI environment from the repository root; safe to run again.
+#
+# 1. .venv with python3 >= 3.11 (created only if missing), package installed editable with the
+#    [test,plot] extras (re-installed only when pyproject.toml changed since the last run).
+# 2. A wgpu adapter: probed; only if none is found, Mesa's lavapipe CPU driver is installed
+#    (apt-get install mesa-vulkan-drivers) and the probe repeated.
+# 3. npm install, only if a package.json exists.
+set -euo pipefail
+
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+say() { printf 'setup: %s\n' "$*"; }
+die() { printf 'setup: error: %s\n' "$*" >&2; exit 1; }
+
+as_root() {
+    if [ "$(id -u)" -eq 0 ]; then "$@"
+    elif command -v sudo >/dev/null 2>&1; then sudo -n "$@"
+    else return 1
+    fi
+}
+
+apt_install() {  # apt_install REASON PACKAGE...
+    local reason=$1; shift
+    command -v apt-get >/dev/null 2>&1 ||
+        die "$reason, and apt-get is not available: install $* with your package manager"
+    say "installing $* ($reason)"
+    as_root env DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null &&
+        as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$@" >/dev/null ||
+        die "apt-get install $* failed (needs root or passwordless sudo)"
+}
+
+# --- Python ------------------------------------------------------------------------------------
+PY=${PYTHON:-python3}
+command -v "$PY" >/dev/null 2>&1 || die "$PY not found: install Python >= 3.11 (Debian 12: apt-get install python3 python3-venv)"
+"$PY" -c 'import sys; sys.exit(sys.version_info < (3, 11))' ||
+    die "$("$PY" -V 2>&1) is too old: Python >= 3.11 is required (set PYTHON=/path/to/python3.11)"
+
+if [ ! -x .venv/bin/python ]; then
+    if ! "$PY" -c 'import ensurepip, venv' >/dev/null 2>&1; then
+        apt_install "python3 cannot create virtual environments (no ensurepip)" python3-venv
+    fi
+    say "creating .venv ($("$PY" -V 2>&1))"
+    "$PY" -m venv .venv || die "python3 -m venv .venv failed"
+fi
+
+stamp=.venv/.marschner-setup-stamp
+want=$(sha256sum pyproject.toml | cut -d' ' -f1)
+if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ] ||
+        ! .venv/bin/python -c 'import marschner_wgpu' >/dev/null 2>&1; then
+    say "installing marschner-wgpu (editable) with [test,plot] into .venv"
+    .venv/bin/python -m pip install -q --disable-pip-version-check -e '.[test,plot]' ||
+        die "pip install -e '.[test,plot]' failed (see the output above)"
+    printf '%s\n' "$want" >"$stamp"
+fi
+
+# --- wgpu adapter ------------------------------------------------------------------------------
+# Mesa wants an existing XDG_RUNTIME_DIR (else it prints an error line); same folder as gpu.py.
+if [ -z "${XDG_RUNTIME_DIR:-}" ]; then
+    export XDG_RUNTIME_DIR="${TMPDIR:-/tmp}/marschner-wgpu-xdg-$(id -u)"
+    mkdir -p -m 700 "$XDG_RUNTIME_DIR"
+fi
+
+probe() {  # prints "device (type, backend)" of the default adapter; fails if there is none
+    .venv/bin/python - <<'EOF' 2>/dev/null
+import sys
+import wgpu
+try:
+    a = wgpu.gpu.request_adapter_sync(power_preference="high-performance")
+except Exception:
+    a = None
+if a is None:
+    sys.exit(1)
+i = a.info
+print(f"{i['device']} ({i['adapter_type']}, {i['backend_type']})")
+EOF
+}
+
+if adapter=$(probe); then
+    say "wgpu adapter: $adapter"
+else
+    apt_install "no wgpu adapter was found; lavapipe (Mesa's Vulkan CPU driver) provides one" \
+        mesa-vulkan-drivers
+    adapter=$(probe) ||
+        die "still no wgpu adapter after installing mesa-vulkan-drivers: check 'vulkaninfo --summary' (package vulkan-tools)"
+    say "wgpu adapter: $adapter"
+fi
+
+# --- Node (later: WGSL validation with Dawn/Tint) ----------------------------------------------
+if [ -f package.json ]; then
+    command -v npm >/dev/null 2>&1 || die "package.json exists but npm is not installed (Debian 12: apt-get install nodejs npm)"
+    say "npm install"
+    npm install --no-audit --no-fund --loglevel=error >/dev/null || die "npm install failed"
+fi
+
+say "ready"

@@ -1,0 +1,202 @@
+"""The marschner-wgpu command line, atomic writes, and the README/CI command contract."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from marschner_wgpu import cli
+from marschner_wgpu._io import atomic_write, write_text_atomic
+from marschner_wgpu.params import MarschnerParams
+
+ROOT = Path(__file__).resolve().parents[1]
+HAVE_LUT = importlib.util.find_spec("marschner_wgpu.lut") is not None
+
+
+def _run_cli(*args: str, **env: str) -> subprocess.CompletedProcess[str]:
+    full_env = dict(os.environ)
+    full_env.pop("XDG_RUNTIME_DIR", None)  # gpu.py must provide one before importing wgpu
+    full_env.pop("MARSCHNER_WGPU_TRACEBACK", None)
+    full_env.update(env)
+    return subprocess.run([sys.executable, "-m", "marschner_wgpu", *args], capture_output=True,
+                          text=True, env=full_env, timeout=120)
+
+
+def _assert_one_line_error(proc: subprocess.CompletedProcess[str], *needles: str) -> None:
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("marschner-wgpu: error: ")
+    assert "Traceback" not in proc.stderr
+    for needle in needles:
+        assert needle in lines[0]
+
+
+# --- info ----------------------------------------------------------------------------------------
+
+
+def test_info_prints_adapter_and_limits(device, capsys):
+    assert cli.main(["info"]) == 0
+    out = capsys.readouterr().out
+    from marschner_wgpu import gpu
+
+    assert gpu.adapter_info()["name"] in out
+    assert "max-storage-buffer-binding-size" in out
+    assert "max-texture-dimension-2d" in out
+
+
+def test_info_json(device, capsys):
+    assert cli.main(["info", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["limits"]["max-buffer-size"] > 0
+    assert isinstance(info["features"], list)
+
+
+def test_info_subprocess_has_clean_stderr(device):
+    """No Mesa complaint about XDG_RUNTIME_DIR (unset in the child) or anything else."""
+    proc = _run_cli("info")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    assert "adapter:" in proc.stdout
+
+
+def test_info_without_adapter_is_one_line_error():
+    _assert_one_line_error(_run_cli("info", MARSCHNER_WGPU_NO_ADAPTER="1"), "no wgpu adapter")
+
+
+# --- --set and --params -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("item", "expected"), [
+    ("eta=1.6", ("eta", 1.6)),
+    ("eta = 2", ("eta", 2)),
+    ("sigma_a=[0.1, 0.2, 0.3]", ("sigma_a", [0.1, 0.2, 0.3])),
+    ('trt="plain"', ("trt", "plain")),
+    ("trt=plain", ("trt", "plain")),  # not TOML: kept as a string
+    ("note=a=b", ("note", "a=b")),  # only the first '=' splits
+    ("flag=true", ("flag", True)),
+])
+def test_parse_set(item, expected):
+    assert cli.parse_set(item) == expected
+
+
+@pytest.mark.parametrize("item", ["eta", "=1.5", ""])
+def test_parse_set_rejects_missing_key_or_equals(item):
+    with pytest.raises(cli.UsageError, match="key=value"):
+        cli.parse_set(item)
+
+
+def _ns(params=None, sets=()):
+    return argparse.Namespace(params=params, set_items=list(sets))
+
+
+def test_params_from_file_then_set(tmp_path):
+    f = tmp_path / "p.json"
+    f.write_text(MarschnerParams(eta=1.7, trt="plain").to_json())
+    p = cli.params_from_args(_ns(f, ["beta_r_deg=6", "sigma_a=[0.2, 0.3, 0.4]"]))
+    assert p == MarschnerParams(eta=1.7, trt="plain", beta_r_deg=6.0,
+                                sigma_a=(0.2, 0.3, 0.4))
+    assert cli.params_from_args(_ns()) == MarschnerParams()
+
+
+def test_params_errors_name_the_problem(tmp_path):
+    with pytest.raises(ValueError, match="no field 'foo'"):
+        cli.params_from_args(_ns(sets=["foo=1"]))
+    with pytest.raises(ValueError, match="cannot read --params"):
+        cli.params_from_args(_ns(tmp_path / "missing.json"))
+
+
+def test_bad_param_is_one_line_exit_2_no_traceback(tmp_path):
+    out = tmp_path / "luts.npz"
+    proc = _run_cli("bake", "--backend", "numpy", "--set", "eta=99", "-o", str(out))
+    _assert_one_line_error(proc, "eta")
+    assert not out.exists()
+
+
+def test_errors_in_process_return_2(tmp_path, capsys):
+    assert cli.main(["bake", "--set", "nonsense", "-o", str(tmp_path / "a.npz")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("marschner-wgpu: error: --set")
+
+
+def test_format_with_numpy_backend_is_refused(tmp_path, capsys):
+    assert cli.main(["bake", "--backend", "numpy", "--format", "rgba32float",
+                     "-o", str(tmp_path / "a.npz")]) == 2
+    assert "--format applies to --backend gpu only" in capsys.readouterr().err
+
+
+def test_gpu_backend_without_baker_is_a_clean_error(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "marschner_wgpu.bake", None)  # import now fails
+    assert cli.main(["bake", "--backend", "gpu", "-o", str(tmp_path / "a.npz")]) == 2
+    assert "use --backend numpy" in capsys.readouterr().err
+
+
+def test_bake_numpy_writes_npz_and_previews(tmp_path, capsys):
+    """Needs the lead's marschner_wgpu.lut: fails (not skips) until it exists."""
+    if not HAVE_LUT:
+        pytest.fail("marschner_wgpu.lut is not written yet (the lead's module)")
+    from marschner_wgpu import lut
+
+    out = tmp_path / "luts.npz"
+    assert cli.main(["bake", "--backend", "numpy", "--m-size", "16", "--n-size", "16",
+                     "--set", "eta=1.6", "-o", str(out)]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[0] == f"wrote {out}"
+    assert len(printed) >= 2  # at least one preview
+    for line in printed:
+        assert Path(line.removeprefix("wrote ")).is_file()
+    assert lut.load_luts(out)
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+# --- atomic writes -----------------------------------------------------------------------------
+
+
+def test_atomic_write_replaces_on_success(tmp_path):
+    target = tmp_path / "data.npz"
+    target.write_text("old")
+    with atomic_write(target) as tmp:
+        assert tmp.parent == target.parent and tmp.suffix == ".npz" and tmp != target
+        tmp.write_text("new")
+        assert target.read_text() == "old"  # nothing visible before the body finishes
+    assert target.read_text() == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["data.npz"]
+
+
+def test_atomic_write_keeps_existing_file_on_failure(tmp_path):
+    target = tmp_path / "data.txt"
+    write_text_atomic(target, "precious")
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        with atomic_write(target) as tmp:
+            tmp.write_text("half writ")
+            raise RuntimeError("disk on fire")
+    assert target.read_text() == "precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["data.txt"]  # temp file removed
+
+
+def test_atomic_write_body_that_writes_nothing_fails(tmp_path):
+    target = tmp_path / "x.txt"
+    with pytest.raises(FileNotFoundError, match="did not write"):
+        with atomic_write(target):
+            pass
+    assert not target.exists()
+
+
+# --- the README and CI run the same command ---------------------------------------------------
+
+
+def test_readme_first_lines_and_ci_command():
+    lines = (ROOT / "README.md").read_text().splitlines()
+    assert lines[0] == "bash scripts/setup.sh && .venv/bin/marschner-wgpu render -o out.png"
+    assert lines[1] == 'bash scripts/setup.sh && .venv/bin/python -m pytest -m "not slow"'
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert lines[1] in ci
+    assert "set -euo pipefail" in ci
+    assert os.access(ROOT / ".ci" / "run", os.X_OK)

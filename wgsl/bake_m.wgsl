@@ -1,0 +1,24 @@
+// requires: mw_constants.wgsl, mw_math.wgsl, mw_angles.wgsl, mw_marschner.wgsl, mw_lut.wgsl, bake_common.wgsl
+//
+// bake_m.wgsl — compute entry point that bakes the longitudinal LUT lut_m.
+//
+// References: [M03] §4.1 (M_p), [GG2] (the M texture), docs/lut-format.md.
+//
+// Axes (texel centres): x = i ↔ sin θ_i = −1 + (2i + 1)/W_m, y = j ↔ sin θ_r = −1 + (2j + 1)/H_m.
+// Texel: (M_R, M_TT, M_TRT, cos θ_d), M_p = g(β_p; (θ_i + θ_r)/2 − α_p) per radian,
+// θ = asin(sin θ) via atan2, cos θ_d = mw_cos_theta_d_from_sines. Disabled lobes hold 0.
+// Bindings and pipeline constants: bake_common.wgsl. Entry point: mw_bake_m, one invocation
+// per texel; dispatch ⌈W_m/MW_WG_X⌉ × ⌈H_m/MW_WG_Y⌉.
+
+@compute @workgroup_size(MW_WG_X, MW_WG_Y)
+fn mw_bake_m(@builtin(global_invocation_id) gid: vec3u) {
+    if (gid.x >= MW_LUT_WIDTH || gid.y >= MW_LUT_HEIGHT) {
+        return;
+    }
+    let sin_i = mw_texel_center_signed(gid.x, MW_LUT_WIDTH);
+    let sin_r = mw_texel_center_signed(gid.y, MW_LUT_HEIGHT);
+    let m = mw_longitudinal(mw_safe_asin(sin_i), mw_safe_asin(sin_r), mw_bake_hair_params());
+    let on = vec3<bool>(MW_LOBE_R, MW_LOBE_TT, MW_LOBE_TRT);
+    let cos_d = mw_cos_theta_d_from_sines(sin_i, sin_r);
+    mw_bake_store(gid.x, gid.y, 0u, vec4f(select(vec3f(0.0), m, on), cos_d));
+}
