@@ -24,6 +24,7 @@ readers); :meth:`Luts.to_numpy` turns it back into the arrays of the npz contrac
 from __future__ import annotations
 
 import collections
+import functools
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -208,8 +209,13 @@ def _check_args(params: Any, m_size: Any, n_size: Any, format: Any, supersample:
     return m, n, str(format), int(supersample), _check_lobes(lobes)
 
 
+@functools.cache
+def _source(name: str) -> str:
+    return wgsl.source(name)
+
+
 def _pipeline(name: str, entry: str, constants: dict[str, Any]) -> Any:
-    return gpu.compute_pipeline(wgsl.source(name), entry, constants, label=name)
+    return gpu.compute_pipeline(_source(name), entry, constants, label=name)
 
 
 def _common_constants(size: int, fmt: str, lobes: tuple[str, ...],
@@ -350,10 +356,10 @@ def warm_up(params: MarschnerParams | None = None, m_size: int = 256, n_size: in
 
 
 def _wait(luts: Luts) -> None:
-    """Block until the GPU has finished ``luts`` (a one-texel readback of each texture)."""
-    for tex in (luts.m_texture, luts.n_texture):
-        luts_fmt = luts.format
-        bpt = _BYTES_PER_TEXEL[luts_fmt]
-        gpu.get_device().queue.read_texture(
-            {"texture": tex, "mip_level": 0, "origin": (0, 0, 0)},
-            {"offset": 0, "bytes_per_row": bpt, "rows_per_image": 1}, (1, 1, 1))
+    """Block until the GPU has finished ``luts``: a one-texel readback of ``n_texture``.
+    Both copies were recorded in one command buffer, and a readback completes only after
+    every earlier submission, so one texel of either texture is enough."""
+    gpu.get_device().queue.read_texture(
+        {"texture": luts.n_texture, "mip_level": 0, "origin": (0, 0, 0)},
+        {"offset": 0, "bytes_per_row": _BYTES_PER_TEXEL[luts.format], "rows_per_image": 1},
+        (1, 1, 1))

@@ -33,8 +33,9 @@ const MW_COS2_THETA_D_MIN: f32 = 1.0e-2;
 const MW_S_MAX: f32 = 1.0e3;
 // ε in cos φ = (L⊥·V⊥) / √(|L⊥|²|V⊥|² + ε).
 const MW_EPS_COS_PHI: f32 = 1.0e-10;
-// Floor on |dφ̂/dγ| in N_p = Σ A cos γ / (2|dφ̂/dγ|); also the Newton-step threshold.
-const MW_DPHI_MIN: f32 = 1.0e-2;
+// Floor on |dφ̂/dγ| in N_p = Σ A cos γ / (2|dφ̂/dγ|) (bounds a root at 1/(2·1e-4) = 5000);
+// also the threshold below which the Newton polish step is skipped.
+const MW_DPHI_MIN: f32 = 1.0e-4;
 // Smallest |P| in the closed-form depressed-cubic solution.
 const MW_CUBIC_P_MIN: f32 = 1.0e-6;
 // Below this |a₃| the cubic φ̂ is solved as the linear φ̂.

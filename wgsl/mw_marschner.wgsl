@@ -203,7 +203,7 @@ fn mw_solve_depressed_cubic(P: f32, Q: f32) -> MwCubicRoots {
     if (P >= 0.0) {
         let pp = max(P, MW_CUBIC_P_MIN);
         let sp = sqrt(pp / 3.0);
-        out.roots.x = -2.0 * sp * mw_sinh(mw_asinh(1.5 * Q / pp / sp) / 3.0);
+        out.roots.x = -2.0 * sp * mw_sinh_third_asinh(1.5 * Q / pp / sp);
         return out;
     }
     let pn = min(P, -MW_CUBIC_P_MIN);
@@ -215,7 +215,7 @@ fn mw_solve_depressed_cubic(P: f32, Q: f32) -> MwCubicRoots {
         out.count = 3u;
         return out;
     }
-    out.roots.x = -sign(Q) * 2.0 * sn * mw_cosh(mw_acosh(abs(r)) / 3.0);
+    out.roots.x = -sign(Q) * 2.0 * sn * mw_cosh_third_acosh(abs(r));
     return out;
 }
 

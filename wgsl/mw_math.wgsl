@@ -11,11 +11,11 @@
 //             atan2-based forms are within 3.4e-6.
 //
 // Twins in marschner_wgpu/reference.py: safe_sqrt, safe_asin, safe_acos, wrap_angle,
-// smoothstep. The hyperbolic helpers (mw_sinh, mw_asinh, mw_cosh, mw_acosh) stand for NumPy's
-// np.sinh / np.arcsinh / np.cosh / np.arccosh inside reference.solve_depressed_cubic: the
-// WGSL builtins are lowered to exp/log forms that lose all relative precision near 0 (sinh)
-// or cancel for negative arguments (asinh), so each has a short series near 0 and a
-// log(2|x|) form where x² would overflow.
+// smoothstep. mw_sinh_third_asinh and mw_cosh_third_acosh are the two compositions
+// np.sinh(np.arcsinh(x)/3) and np.cosh(np.arccosh(x)/3) of reference.solve_depressed_cubic,
+// fused: one log2 and one exp2 each instead of four transcendentals, no cancellation
+// (WGSL's sinh/asinh builtins are lowered to exp/log forms that lose all relative precision
+// near 0 or for negative arguments), and no x² overflow.
 
 // √max(x, 0)
 fn mw_safe_sqrt(x: f32) -> f32 {
@@ -45,46 +45,26 @@ fn mw_smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
     return t * t * (3.0 - 2.0 * t);
 }
 
-// sinh x: x(1 + x²/6 + x⁴/120 + x⁶/5040) for |x| < 0.1 (truncation < 1e-12 relative),
-// else (eˣ − e⁻ˣ)/2; |x| clamped to 80 (eˣ finite in f32).
-fn mw_sinh(x: f32) -> f32 {
-    let y = clamp(x, -80.0, 80.0);
-    if (abs(y) < 0.1) {
-        let y2 = y * y;
-        return y * (1.0 + y2 / 6.0 * (1.0 + y2 / 20.0 * (1.0 + y2 / 42.0)));
-    }
-    return 0.5 * (exp(y) - exp(-y));
-}
-
-// cosh x = (eˣ + e⁻ˣ)/2, |x| clamped to 80.
-fn mw_cosh(x: f32) -> f32 {
-    let y = clamp(x, -80.0, 80.0);
-    return 0.5 * (exp(y) + exp(-y));
-}
-
-// asinh x = sgn(x)·ln(|x| + √(x² + 1)); series x(1 − x²/6 + 3x⁴/40 − 5x⁶/112) for |x| < 0.1;
-// sgn(x)·(ln|x| + ln 2) for |x| > 1e18 (x² would overflow).
-fn mw_asinh(x: f32) -> f32 {
+// sinh(⅓ asinh x), the root of 4f³ + 3f = x (sinh 3y = 3 sinh y + 4 sinh³y):
+// for a = |x|, w = (a + √(a² + 1))^(1/3) (= e^(asinh(a)/3); a + √(a² + 1) → 2a above 1e18,
+// where a² would overflow), f = (w − 1/w)/2, then one Newton step on 4f³ + 3f − a, which
+// removes the cancellation of w − 1/w for small a (f'(f) = 12f² + 3 ≥ 3: well conditioned).
+// Branch-free: on a SIMD CPU adapter a per-lane series/log split would run both sides anyway.
+fn mw_sinh_third_asinh(x: f32) -> f32 {
     let a = abs(x);
-    if (a < 0.1) {
-        let x2 = x * x;
-        return x * (1.0 - x2 / 6.0 * (1.0 - x2 * 0.45 * (1.0 - x2 * (25.0 / 42.0))));
-    }
-    var r: f32;
-    if (a > 1.0e18) {
-        r = log(a) + 0.693147180559945;
-    } else {
-        r = log(a + sqrt(a * a + 1.0));
-    }
-    return select(r, -r, x < 0.0);
+    let s = select(a + sqrt(a * a + 1.0), 2.0 * a, a > 1.0e18);
+    let w = exp2(log2(s) / 3.0);
+    var f = 0.5 * (w - 1.0 / w);
+    f = f - ((4.0 * f * f + 3.0) * f - a) / (12.0 * f * f + 3.0);
+    return select(f, -f, x < 0.0);
 }
 
-// acosh x = ln(x + √((x − 1)(x + 1))) for x ≥ 1 (argument floored at 1);
-// ln x + ln 2 for x > 1e18.
-fn mw_acosh(x: f32) -> f32 {
+// cosh(⅓ acosh x) for x ≥ 1 (argument floored at 1), the root ≥ 1 of 4f³ − 3f = x:
+// w = (x + √((x − 1)(x + 1)))^(1/3) (→ (2x)^(1/3) above 1e18), f = (w + 1/w)/2 (no
+// cancellation: both terms positive).
+fn mw_cosh_third_acosh(x: f32) -> f32 {
     let a = max(x, 1.0);
-    if (a > 1.0e18) {
-        return log(a) + 0.693147180559945;
-    }
-    return log(a + sqrt((a - 1.0) * (a + 1.0)));
+    let s = select(a + sqrt((a - 1.0) * (a + 1.0)), 2.0 * a, a > 1.0e18);
+    let w = exp2(log2(s) / 3.0);
+    return 0.5 * (w + 1.0 / w);
 }

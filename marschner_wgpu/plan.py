@@ -1,0 +1,354 @@
+"""The effect plan: what a scene needs, decided once, before any GPU work.
+
+``build_plan(scene)`` turns a ``Scene`` into an ``EffectPlan`` that alone decides which lobes,
+LUT channels, passes and pipeline-overridable constants exist. The bake and the renderer read
+the plan and decide nothing again: a lobe the plan drops is neither baked (its LUT channels
+are not written, an RGB N_TRT layer is not allocated), nor compiled (its code is removed with
+WGSL ``override`` constants), nor run.
+
+Automatic culling
+-----------------
+With ``effects.auto_cull`` (default true), a lobe whose largest possible contribution to any
+output pixel is below half an 8-bit step is dropped, and the plan records that bound. The
+bound is an upper bound, derived from the parameters alone, valid for every direction
+(``lobe_radiance_bound``):
+
+- M_p ≤ 1/(β_p√(2π)) (Gaussian peak).
+- N_R = ¼|cos(φ/2)|·F ≤ ¼.
+- N_TT = A cos γ/(2|φ̂'|) with one root, A ≤ T, |φ̂'| ≥ 2 − 6c₀/π, c₀ = asin(1/η); T ≤
+  exp(−2σ_a√(1 − 1/η²)) ("chord", since σ_a′ ≥ σ_a and cos γ_t ≥ √(1 − 1/η′²) ≥ √(1 − 1/η²))
+  or exp(−4σ_a(1 − 1/η²)) ("paper").
+- N_TRT ≤ 3 roots × T²/(2·DPHI_MIN) (+ the glint, k_G·T²·Δh_M·2/(w_c√(2π)), in caustic mode),
+  with η replaced by the smallest eccentric index when eccentricity < 1.
+- S_p ≤ min(S_MAX, M_p,max·N_p,max / COS2_THETA_D_MIN); radiance ≤ S_p·Σ E_l·colour_l
+  (cos θ_i ≤ 1; a point light's E = I/d² with d the distance from the light to the hair's
+  bounding box, unbounded — never culled — without bounds or when the light is inside them).
+- The output is 255·sRGB(2^exposure · x): sRGB's slope is at most 12.92, so a radiance change
+  ΔL moves the 8-bit value by at most 255·12.92·2^exposure·ΔL before rounding. The lobe is
+  culled when that is below ``CULL_THRESHOLD_8BIT`` = 0.5; after rounding, a culled render
+  then differs from the full render by at most 1 step (``CULLED_MAX_8BIT_DIFF``).
+
+These bounds are loose for TRT (the DPHI_MIN cap), so TRT is culled only for very dark hair;
+they are honest, which is what culling needs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+from . import reference as ref
+from .params import MarschnerParams
+
+__all__ = [
+    "CULL_THRESHOLD_8BIT",
+    "CULLED_MAX_8BIT_DIFF",
+    "SRGB_MAX_SLOPE",
+    "Culled",
+    "Decision",
+    "EffectPlan",
+    "build_plan",
+    "lobe_radiance_bound",
+    "SHADING_CODES",
+]
+
+#: Half an 8-bit step: a lobe whose bound on the output is below this is culled.
+CULL_THRESHOLD_8BIT = 0.5
+#: What a culled render may differ from the full one by, in 8-bit steps (rounding).
+CULLED_MAX_8BIT_DIFF = 1
+#: Largest slope of the sRGB encoding (the linear segment below 0.0031308).
+SRGB_MAX_SLOPE = 12.92
+LOBES = ("R", "TT", "TRT")
+#: MW_SHADING override values of the hair pass.
+SHADING_CODES = {"flat": 0, "kajiya-kay": 1, "lut": 2, "analytic": 3}
+
+
+@dataclasses.dataclass(frozen=True)
+class Decision:
+    """One decision of the plan: an effect, whether it runs, and why."""
+
+    effect: str
+    enabled: bool
+    reason: str
+
+
+@dataclasses.dataclass(frozen=True)
+class Culled:
+    """An effect dropped by automatic culling, with the bound that justified it (8-bit steps)."""
+
+    effect: str
+    reason: str
+    bound: float
+
+
+@dataclasses.dataclass(frozen=True)
+class EffectPlan:
+    """Everything downstream needs to know about what runs. Built by ``build_plan``."""
+
+    lobes: tuple[str, ...]
+    requested_lobes: tuple[str, ...]
+    rgb: bool
+    trt_mode: str
+    absorption: str
+    diffuse: bool
+    ambient: bool
+    head_pass: bool
+    msaa: int
+    shading: str
+    shading_rate: str
+    lut_size: int
+    lut_format: str
+    lut_filter: str
+    n_axis: str
+    supersample: int
+    shadows: str
+    light_count: int
+    passes: tuple[str, ...]
+    luts: tuple[str, ...]
+    constants: dict[str, dict[str, bool | int | float]]
+    culled: tuple[Culled, ...]
+    decisions: tuple[Decision, ...]
+    params: MarschnerParams
+
+    @property
+    def bake_lobes(self) -> tuple[str, ...]:
+        """Lobes whose LUT channels are baked (none unless the shading path uses LUTs)."""
+        return self.lobes if self.shading == "lut" else ()
+
+    @property
+    def needs_luts(self) -> bool:
+        return bool(self.luts)
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """The ``--plan-json`` document: lobes, culled, passes, luts, constants, plus the rest."""
+        return {
+            "lobes": list(self.lobes),
+            "culled": [dataclasses.asdict(c) for c in self.culled],
+            "passes": list(self.passes),
+            "luts": list(self.luts),
+            "constants": {k: dict(v) for k, v in self.constants.items()},
+            "decisions": [dataclasses.asdict(d) for d in self.decisions],
+            "rgb": self.rgb,
+            "trt_mode": self.trt_mode,
+            "msaa": self.msaa,
+            "shading": self.shading,
+            "shading_rate": self.shading_rate,
+            "lut": {"size": self.lut_size, "format": self.lut_format,
+                    "filter": self.lut_filter, "n_axis": self.n_axis,
+                    "supersample": self.supersample},
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_json_dict(), indent=2, sort_keys=False)
+
+    def explain(self) -> str:
+        """The plan in words, one decision per line."""
+        lines = [f"Effect plan: shading {self.shading!r} at {self.shading_rate} rate, "
+                 f"{self.msaa}x MSAA, {'RGB' if self.rgb else 'single-channel'} absorption."]
+        for d in self.decisions:
+            lines.append(f"  {'+' if d.enabled else '-'} {d.effect}: {d.reason}")
+        for c in self.culled:
+            lines.append(f"  culled {c.effect}: {c.reason} (bound {c.bound:.3g} of an 8-bit "
+                         "step)")
+        lines.append(f"  passes: {', '.join(self.passes)}")
+        lines.append(f"  LUT channels baked: {', '.join(self.luts) if self.luts else 'none'}")
+        for name, consts in self.constants.items():
+            items = ", ".join(f"{k}={_fmt(v)}" for k, v in consts.items())
+            lines.append(f"  {name} constants: {items}")
+        return "\n".join(lines)
+
+
+def _fmt(v: Any) -> str:
+    return str(v).lower() if isinstance(v, bool) else str(v)
+
+
+# --------------------------------------------------------------------------------------------
+# Bounds
+
+
+def _transmittance_bound(sigma: np.ndarray, eta: float, absorption: str) -> np.ndarray:
+    k = 1.0 - 1.0 / (eta * eta)
+    with np.errstate(under="ignore"):
+        if absorption == "chord":
+            return np.exp(-2.0 * sigma * math.sqrt(k))
+        return np.exp(-4.0 * sigma * k)
+
+
+def lobe_radiance_bound(params: MarschnerParams, lobe: str) -> np.ndarray:
+    """Upper bound of S_p over every direction, per colour channel (r, g, b): see the module
+    docstring for the derivation. Multiply by Σ E_l·colour_l for radiance."""
+    p = LOBES.index(lobe)
+    sigma = np.asarray(params.sigma_a_rgb, dtype=np.float64)
+    m_max = 1.0 / (params.betas_rad[p] * math.sqrt(2.0 * math.pi))
+    eta = params.eta
+    if p == 0:
+        n_max = np.full(3, 0.25)
+    elif p == 1:
+        c0 = math.asin(1.0 / eta)
+        n_max = _transmittance_bound(sigma, eta, params.absorption) / (
+            2.0 * (2.0 - 6.0 * c0 / math.pi))
+    else:
+        eta_t = eta
+        if params.eccentricity < 1.0:
+            eta_t = float(np.min(ref.eccentric_eta(eta, params.eccentricity,
+                                                   np.array([0.0, math.pi / 2]))))
+        t2 = _transmittance_bound(sigma, eta_t, params.absorption) ** 2
+        n_max = 3.0 * t2 / (2.0 * ref.DPHI_MIN)
+        if params.trt == "caustic":
+            n_max = n_max + params.glint_scale * t2 * params.caustic_limit * 2.0 / (
+                params.caustic_width_rad * math.sqrt(2.0 * math.pi))
+    return np.minimum(ref.S_MAX, m_max * n_max / ref.COS2_THETA_D_MIN)
+
+
+def _irradiance_bound(scene: Any, hair_bounds: tuple[np.ndarray, np.ndarray] | None
+                      ) -> np.ndarray:
+    """Σ_l E_l·colour_l per channel, an upper bound over all hair points."""
+    total = np.zeros(3)
+    for light in scene.lights:
+        col = np.asarray(light.color, dtype=np.float64) * light.intensity
+        if light.type == "directional":
+            total += col
+            continue
+        if hair_bounds is None:
+            return np.full(3, math.inf)
+        lo, hi = (np.asarray(b, dtype=np.float64) for b in hair_bounds)
+        pos = np.asarray(light.position, dtype=np.float64)
+        d = float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - pos, pos - hi))))
+        if d <= 0.0:
+            return np.full(3, math.inf)
+        total += col / (d * d)
+    return total
+
+
+def output_bound_8bit(radiance: np.ndarray, exposure_scale: float) -> float:
+    """Largest change of an 8-bit sRGB output value, before rounding, caused by a linear
+    radiance change ``radiance`` (per channel)."""
+    r = float(np.max(radiance))
+    if not math.isfinite(r):
+        return math.inf
+    return 255.0 * SRGB_MAX_SLOPE * exposure_scale * r
+
+
+# --------------------------------------------------------------------------------------------
+
+
+def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
+               shading: str | None = None) -> EffectPlan:
+    """Decide every effect of ``scene`` (a ``scene.Scene``).
+
+    ``hair_bounds`` (min, max corners) lets point lights be bounded for culling.
+    ``shading`` overrides ``scene.render.shading``; it also accepts ``"flat"`` (a flat-colour
+    baseline, used by the benchmarks).
+    """
+    params: MarschnerParams = scene.material.params
+    r = scene.render
+    fx = scene.effects
+    shading = shading or r.shading
+    if shading not in SHADING_CODES:
+        raise ValueError(f"shading = {shading!r}: expected one of {sorted(SHADING_CODES)}")
+    decisions: list[Decision] = []
+    culled: list[Culled] = []
+    n_lights = len(scene.lights)
+    marschner = shading in ("lut", "analytic")
+
+    irr = _irradiance_bound(scene, hair_bounds) if n_lights else np.zeros(3)
+    lobes: list[str] = []
+    for lobe in LOBES:
+        name = f"lobe {lobe}"
+        if not marschner:
+            decisions.append(Decision(name, False, f"shading {shading!r} has no Marschner "
+                                                   "lobes"))
+            continue
+        if lobe not in fx.lobes:
+            decisions.append(Decision(name, False, "not in effects.lobes"))
+            continue
+        if n_lights == 0:
+            decisions.append(Decision(name, False, "the scene has no lights"))
+            continue
+        if fx.auto_cull:
+            bound = output_bound_8bit(lobe_radiance_bound(params, lobe) * irr,
+                                      r.exposure_scale)
+            if bound < CULL_THRESHOLD_8BIT:
+                reason = (f"largest possible contribution {bound:.3g} of an 8-bit step is "
+                          f"below {CULL_THRESHOLD_8BIT}")
+                culled.append(Culled(name, reason, bound))
+                decisions.append(Decision(name, False, "auto-culled: " + reason))
+                continue
+            decisions.append(Decision(name, True, f"requested; bound {bound:.3g} 8-bit steps "
+                                                  "is above the cull threshold"))
+        else:
+            decisions.append(Decision(name, True, "requested (auto_cull off)"))
+        lobes.append(lobe)
+
+    m = scene.material
+    diffuse = (fx.diffuse and n_lights > 0 and m.diffuse_strength > 0
+               and max(m.diffuse_color) > 0 and shading != "flat")
+    decisions.append(Decision("diffuse", diffuse, "effects.diffuse with a light, non-zero "
+                              "diffuse_strength and colour" if diffuse else
+                              _why_not_diffuse(fx, n_lights, m, shading)))
+    ambient = fx.ambient and max(m.ambient_color) > 0 and shading != "flat"
+    decisions.append(Decision("ambient", ambient, "effects.ambient with non-zero "
+                              "ambient_color" if ambient else
+                              ("off in effects" if not fx.ambient else
+                               "ambient_color is black" if shading != "flat" else
+                               "flat shading")))
+    head = bool(scene.head.enabled)
+    decisions.append(Decision("head pass", head, "head.enabled" if head else
+                              "head.enabled = false"))
+    rgb = params.rgb
+    decisions.append(Decision("RGB absorption", rgb, "sigma_a is an RGB triple" if rgb else
+                              "sigma_a is a scalar: single-channel N_TT/N_TRT"))
+    decisions.append(Decision("MSAA", r.msaa > 1, f"render.msaa = {r.msaa}"))
+    if fx.shadows != "none":
+        raise NotImplementedError(f"effects.shadows = {fx.shadows!r} is not implemented yet "
+                                  "(issue 9); use 'none'")
+
+    uses_lut = shading == "lut" and bool(lobes)
+    luts: list[str] = []
+    if uses_lut:
+        luts = [f"M_{lobe}" for lobe in lobes] + ["cos_theta_d"] + [f"N_{lobe}" for lobe in
+                                                                       lobes]
+    passes = (["bake_m", "bake_n"] if uses_lut else []) + (["head"] if head else []) + [
+        "hair", "tonemap"]
+    lobe_consts = {f"MW_LOBE_{lobe}": lobe in lobes for lobe in LOBES}
+    constants: dict[str, dict[str, bool | int | float]] = {}
+    if uses_lut:
+        constants["bake_m"] = dict(lobe_consts)
+        constants["bake_n"] = {
+            **lobe_consts,
+            "MW_RGB": rgb,
+            "MW_TRT_CAUSTIC": params.trt == "caustic",
+            "MW_ABSORPTION_PAPER": params.absorption == "paper",
+            "MW_SUPERSAMPLE": int(r.supersample),
+        }
+    constants["hair"] = {
+        "MW_SHADING": SHADING_CODES[shading],
+        **lobe_consts,
+        "MW_RGB": rgb,
+        "MW_DIFFUSE": diffuse,
+        "MW_AMBIENT": ambient,
+        "MW_LIGHT_COUNT": n_lights,
+    }
+    return EffectPlan(
+        lobes=tuple(lobes), requested_lobes=tuple(fx.lobes), rgb=rgb, trt_mode=params.trt,
+        absorption=params.absorption, diffuse=diffuse, ambient=ambient, head_pass=head,
+        msaa=r.msaa, shading=shading, shading_rate=r.shading_rate, lut_size=r.lut_size,
+        lut_format=r.lut_format, lut_filter=r.lut_filter, n_axis=r.n_axis,
+        supersample=r.supersample, shadows=fx.shadows, light_count=n_lights,
+        passes=tuple(passes), luts=tuple(luts), constants=constants, culled=tuple(culled),
+        decisions=tuple(decisions), params=params,
+    )
+
+
+def _why_not_diffuse(fx: Any, n_lights: int, m: Any, shading: str) -> str:
+    if shading == "flat":
+        return "flat shading"
+    if not fx.diffuse:
+        return "off in effects"
+    if n_lights == 0:
+        return "the scene has no lights"
+    return "diffuse_strength or diffuse_color is zero"
