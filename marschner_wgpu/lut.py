@@ -230,7 +230,7 @@ def validate_luts(arrays: dict[str, np.ndarray], source: str = "<arrays>") -> Ma
         bad = ~np.isfinite(a)
         if bad.any():
             idx = tuple(int(i) for i in np.argwhere(bad)[0])
-            raise fail(f"{k} has a non-finite texel {a[idx]!r} at index {idx}")
+            raise fail(f"{k} has a non-finite texel {float(a[idx])!r} at index {idx}")
     for k, centres in (("sin_theta_i", texel_centers_signed(wm[0])),
                        ("sin_theta_r", texel_centers_signed(hm[0])),
                        ("cos_phi", texel_centers_signed(wn[0])),

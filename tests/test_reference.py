@@ -123,7 +123,7 @@ def _half_integral_of_a(p, eta_p, eta_pp, sap, absorption):
 @pytest.mark.parametrize("sigma", [0.0, 0.4])
 @pytest.mark.parametrize("lobe", [0, 1, 2])
 def test_energy_invariant_integral_n_equals_half_integral_a(td, sigma, lobe):
-    """∫N_p dφ = ½∫A dh without the caustic treatment (midpoint rule, 2M points).
+    """∫N_p dφ = ½∫A dh without the caustic treatment (midpoint rule).
 
     R and TT are smooth: 1e-5. Plain TRT has an integrable 1/√ singularity at its caustic;
     the midpoint rule converges on it only as √Δφ (measured: −1.9e-3 with 2M points, −3e-4
@@ -133,7 +133,7 @@ def test_energy_invariant_integral_n_equals_half_integral_a(td, sigma, lobe):
     cos_d = math.cos(D(td))
     ep, epp = ref.bravais_indices(p.eta, cos_d)
     sap = float(ref.sigma_a_prime(sigma, p.eta, cos_d))
-    n = 2_000_000
+    n = 200_000 if lobe < 2 else 2_000_000  # TRT's singularity needs the finer grid
     phi = -math.pi + (np.arange(n) + 0.5) * (2 * math.pi / n)
     vals = ref.azimuthal_lobe(lobe, phi, ep, epp, np.array([sap]), p.absorption)[..., 0]
     integral = vals.sum() * (2 * math.pi / n)

@@ -22,8 +22,10 @@ from marschner_wgpu import reference as ref
 pytestmark = pytest.mark.gpu
 
 F32_EPS = float(np.finfo(np.float32).eps)  # 1.19e-7
-#: atan2-based asin/acos in f32 on lavapipe: within 3.4e-6 (WGPU-NOTES "Precision").
-ASIN_ATOL = 4e-6
+#: mw_safe_asin/acos use their own atan (lavapipe's is 2e-5 relative near 0): ≈ 2 ulp of
+#: the result, and at most 1 ulp(π) = 2.4e-7 absolute.
+ASIN_ATOL = 3e-7
+ASIN_RTOL = 3e-7
 
 PROBE = """
 @group(0) @binding(0) var<storage, read> probe_in: array<vec4f>;
@@ -89,7 +91,8 @@ def f64(x) -> np.ndarray:
 
 def assert_close(name, got, want, atol, rtol=0.0):
     got, want = np.asarray(got, np.float64), np.asarray(want, np.float64)
-    tol = atol + rtol * np.abs(want)
+    with np.errstate(under="ignore"):  # rtol·|want| of an underflowed tail is 0, as intended
+        tol = atol + rtol * np.abs(want)
     err = np.abs(got - want)
     bad = err > tol
     if bad.any():
@@ -132,8 +135,8 @@ def test_safe_sqrt_asin_acos():
     out = probe("o[0] = vec4f(mw_safe_sqrt(a.x), mw_safe_asin(a.x), mw_safe_acos(a.x), 0.0);",
                 cols(x), requires="mw_math.wgsl")[:, 0]
     assert_close("safe_sqrt", out[:, 0], ref.safe_sqrt(x), 0.0, 2 * F32_EPS)  # one rounding
-    assert_close("safe_asin", out[:, 1], ref.safe_asin(x), ASIN_ATOL)  # atan2-based asin
-    assert_close("safe_acos", out[:, 2], ref.safe_acos(x), ASIN_ATOL)  # atan2-based acos
+    assert_close("safe_asin", out[:, 1], ref.safe_asin(x), ASIN_ATOL, ASIN_RTOL)
+    assert_close("safe_acos", out[:, 2], ref.safe_acos(x), ASIN_ATOL, ASIN_RTOL)
 
 
 def test_wrap_angle_and_smoothstep():
@@ -203,3 +206,269 @@ def test_hair_angles_generic_and_degenerate():
         out = probe("o[0] = mw_hair_angles(a.xyz, b.xyz, c.xyz);", np.hstack([l_, pad]),
                     np.hstack([v_, pad]), np.hstack([t_, pad]), requires="mw_angles.wgsl")
         assert_close(f"hair_angles {name}", out[:, 0], ref.hair_angles(l_, v_, t_), atol)
+
+
+# --- mw_marschner.wgsl: longitudinal ---------------------------------------------------------
+
+def _hair_params_wgsl(p: MarschnerParams) -> str:
+    s = p.sigma_a_rgb
+    a, b = p.alphas_rad, p.betas_rad
+    return (f"MwHairParams({p.eta!r}, vec3f({s[0]!r}, {s[1]!r}, {s[2]!r}), "
+            f"vec3f({a[0]!r}, {a[1]!r}, {a[2]!r}), vec3f({b[0]!r}, {b[1]!r}, {b[2]!r}), "
+            f"{p.glint_scale!r}, {p.caustic_width_rad!r}, {p.caustic_fade!r}, "
+            f"{p.caustic_limit!r})")
+
+
+def _exp_rtol(u):
+    """Relative error of exp(−u) in f32: the argument u carries ≈ 4 roundings (each ≤ ε·u)
+    plus the input's, and exp(−u) turns an absolute error δu into a relative one."""
+    return 1e-6 * (4.0 + 4.0 * np.abs(u))
+
+
+def test_gaussian():
+    beta = f64(np.radians([0.25, 0.5, 2.5, 5.0, 10.0, 45.0]))
+    x = f64(np.linspace(-math.pi, math.pi, 121))
+    bb, xx = (v.ravel() for v in np.meshgrid(beta, x))
+    out = probe("o[0] = vec4f(mw_gaussian(a.x, a.y));", cols(bb, xx))[:, 0, 0]
+    want = ref.gaussian(bb, xx)
+    assert_close("gaussian", out, want, 1e-37, _exp_rtol(xx * xx / (2 * bb * bb)))
+
+
+@pytest.mark.parametrize("beta_r", [0.5, 5.0, 10.0])
+def test_longitudinal(beta_r):
+    p = MarschnerParams(beta_r_deg=beta_r, alpha_r_deg=-10.0 if beta_r < 10 else -5.0)
+    th = f64(np.concatenate([np.linspace(-math.pi / 2, math.pi / 2, 61), [0.0]]))
+    ti, tr = (v.ravel() for v in np.meshgrid(th, th))
+    out = probe(f"let hp = {_hair_params_wgsl(p)};\n"
+                "o[0] = vec4f(mw_longitudinal(a.x, a.y, hp), 0.0);", cols(ti, tr))[:, 0, :3]
+    want = ref.longitudinal(ti, tr, p)
+    th_h = 0.5 * (ti + tr)[:, None]
+    u = (th_h - np.array(p.alphas_rad)) ** 2 / (2 * np.array(p.betas_rad) ** 2)
+    assert_close("longitudinal", out, want, 1e-37, _exp_rtol(u))
+
+
+# --- Bravais, Fresnel, absorption ------------------------------------------------------------
+
+COS_D = f64([0.0, 1e-4, 1e-3, 0.01, 0.05, 0.3, 0.5, 0.5432, 0.6838, 0.7, 0.9, 0.999, 1.0])
+
+
+def test_bravais_indices_and_sigma_a_prime():
+    eta = f64([1.05, 1.55, 3.0])
+    ee, cc = (v.ravel() for v in np.meshgrid(eta, COS_D))
+    out = probe("o[0] = vec4f(mw_bravais_indices(a.x, a.y), "
+                "mw_sigma_a_prime(vec3f(0.2, 1.37, 1e4), a.x, a.y).xy);", cols(ee, cc))[:, 0]
+    bi = ref.bravais_indices(ee, cc)
+    sap = ref.sigma_a_prime(np.array([0.2, 1.37]), ee[:, None], cc[:, None])
+    # a handful of roundings in √(η² − sin²θ_d)/cos θ_d and in cos θ_t
+    assert_close("bravais eta_perp", out[:, 0], bi[..., 0], 0.0, 4e-6)
+    assert_close("bravais eta_par", out[:, 1], bi[..., 1], 0.0, 4e-6)
+    assert_close("sigma_a_prime", out[:, 2:4], sap, 0.0, 4e-6)
+
+
+def test_fresnel_including_total_internal_reflection():
+    cos_d = f64([1.0, 0.6838, 0.5432, 0.2, 1e-3])
+    bi = ref.bravais_indices(1.55, cos_d)
+    pairs = np.concatenate([bi, 1.0 / bi, [[1.0, 1.0]]])  # η'' < 1 above 57.2°, and n = 1
+    gam = f64(np.concatenate([np.linspace(-math.pi / 2, math.pi / 2, 181), [0.0]]))
+    pp, gg = np.meshgrid(np.arange(len(pairs)), gam)
+    ep, epp = f64(pairs[pp.ravel(), 0]), f64(pairs[pp.ravel(), 1])
+    gg = gg.ravel()
+    out = probe("o[0] = vec4f(mw_fresnel(a.x, a.y, a.z));", cols(ep, epp, gg))[:, 0, 0]
+    want = ref.fresnel(ep, epp, gg)
+    # Away from the critical angle a few roundings (3e-6). At the critical angle F has a
+    # √-shaped edge (cos γ' = √(1 − sin²γ/n²) → 0), so f32's ε in sin γ/n becomes ≈ √ε there.
+    sin_t = np.maximum(np.abs(np.sin(gg) / ep), np.abs(np.sin(gg) / epp))
+    near_critical = np.abs(sin_t - 1.0) < 1e-3
+    assert near_critical.sum() < 0.02 * near_critical.size
+    assert_close("fresnel", out, want, np.where(near_critical, 1e-3, 3e-6))
+
+
+@pytest.mark.parametrize("absorption", ["chord", "paper"])
+def test_transmittance(absorption):
+    sig = f64([0.0, 0.2, 1.37, 50.0])
+    cg = f64(np.linspace(0.0, 1.0, 51))
+    ss, cc = (v.ravel() for v in np.meshgrid(sig, cg))
+    mode = 0 if absorption == "chord" else 1
+    out = probe(f"o[0] = vec4f(mw_transmittance(vec3f(a.x), a.y, {mode}u), 0.0);",
+                cols(ss, cc))[:, 0, 0]
+    want = ref.transmittance(ss, cc, absorption)
+    path = 2 * cc if absorption == "chord" else 4 * cc * cc
+    assert_close("transmittance", out, want, 1e-37, _exp_rtol(ss * path))
+
+
+@pytest.mark.parametrize("absorption", ["chord", "paper"])
+@pytest.mark.parametrize("p", [0, 1, 2])
+def test_attenuation(p, absorption):
+    cos_d = f64([1.0, 0.6838, 0.3, 1e-3])
+    bi = ref.bravais_indices(1.55, cos_d)
+    h = f64(np.concatenate([np.linspace(-1, 1, 101), [-0.9999999, 0.9999999]]))
+    sig = np.array([0.0, 0.2, 1.37])
+    ii, hh = np.meshgrid(np.arange(len(cos_d)), h)
+    ii, hh = ii.ravel(), hh.ravel()
+    ep, epp = f64(bi[ii, 0]), f64(bi[ii, 1])
+    sap = f64(ref.sigma_a_prime(sig, 1.55, cos_d[ii][:, None]))
+    mode = 0 if absorption == "chord" else 1
+    out = probe(f"o[0] = vec4f(mw_attenuation({p}u, a.x, a.y, a.z, b.xyz, {mode}u), 0.0);",
+                cols(hh, ep, epp), np.hstack([sap, np.zeros((sap.shape[0], 1))]))[:, 0, :3]
+    want = ref.attenuation(p, hh[:, None], ep[:, None], epp[:, None], sap, absorption)
+    # Fresnel ratios and (1 − F)² in f32 (≈ 1e-6 absolute) plus the exp's relative error;
+    # WGSL reaches cos γ as √(1 − h²) where the reference uses cos(asin h): same value.
+    assert_close(f"attenuation p={p}", out, want, 2e-6, 1e-5)
+
+
+# --- roots ---------------------------------------------------------------------------------
+
+def test_phi_hat_and_dphi_hat():
+    c = f64([8e-4, 0.2, 0.5236, 0.7])
+    g = f64(np.linspace(-math.pi / 2, math.pi / 2, 41))
+    cc, gg = (v.ravel() for v in np.meshgrid(c, g))
+    out = probe("o[0] = vec4f(mw_phi_hat(1u, a.x, a.y), mw_phi_hat(2u, a.x, a.y), "
+                "mw_dphi_hat(1u, a.x, a.y), mw_dphi_hat(2u, a.x, a.y));", cols(cc, gg))[:, 0]
+    want = np.stack([ref.phi_hat(1, cc, gg), ref.phi_hat(2, cc, gg), ref.dphi_hat(1, cc, gg),
+                     ref.dphi_hat(2, cc, gg)], -1)
+    assert_close("phi_hat / dphi_hat", out, want, 4e-6)  # ≈ 8 roundings of terms ≤ 2π
+
+
+def test_solve_depressed_cubic():
+    mags = [0.0, 1e-8, 1e-6, 1e-3, 0.1, 1.0, 3.0, 100.0, 1e4]
+    P = f64([s * m for m in mags for s in (1, -1)])
+    Q = f64([s * m for m in [0.0, 1e-6, 0.01, 1.0, 2.0, 1e3, 1e5] for s in (1, -1)])
+    pp, qq = (v.ravel() for v in np.meshgrid(P, Q))
+    out = probe("let r = mw_solve_depressed_cubic(a.x, a.y);\n"
+                "o[0] = vec4f(r.roots, f32(r.count));", cols(pp, qq))[:, 0]
+    roots, count = ref.solve_depressed_cubic(pp, qq)
+    # The count flips where f32 and f64 see the discriminant's sign differently: only on the
+    # double-root boundary |r| = |3Q/(2P)·√(−3/P)| ≈ 1, excluded here and counted.
+    pn = np.minimum(pp, -ref.CUBIC_P_MIN)
+    r = np.abs(1.5 * qq / pn / np.sqrt(-pn / 3.0))
+    boundary = (pp < 0) & (np.abs(r - 1.0) < 1e-4)
+    assert boundary.sum() <= 2
+    keep = ~boundary
+    assert np.array_equal(out[keep, 3], count[keep])
+    # Roots scale with s = max(√|P|, |Q|^(1/3), |x|); f32 closed forms are good to ≈ 1e-5·s
+    # (cos/acos in the three-root form, log2/exp2 in the hyperbolic ones).
+    scale = np.maximum(np.maximum(np.sqrt(np.abs(pp)), np.cbrt(np.abs(qq))), np.abs(roots).max(-1))
+    scale = np.maximum(scale, 1e-3)
+    assert_close("depressed cubic roots", out[keep, :3], roots[keep], 1e-5 * scale[keep, None])
+
+
+def _root_grid():
+    cos_d = COS_D
+    bi = ref.bravais_indices(1.55, cos_d)
+    phi = np.concatenate([np.linspace(0, math.pi, 91), [-math.pi, -1.0, 1e-4]])
+    ii, ff = np.meshgrid(np.arange(len(cos_d)), phi)
+    ep = f64(bi[ii.ravel(), 0])
+    epp = f64(bi[ii.ravel(), 1])
+    return ep, epp, f64(ff.ravel())
+
+
+@pytest.mark.parametrize("p", [0, 1, 2])
+def test_gamma_roots(p):
+    ep, _, phi = _root_grid()
+    c = f64(ref.safe_asin(1.0 / ep))
+    out = probe(f"let r = mw_gamma_roots({p}u, a.x, a.y);\n"
+                "o[0] = vec4f(r.gammas, 0.0);\n"
+                "o[1] = vec4f(select(vec3f(0.0), vec3f(1.0), r.valid), 0.0);",
+                cols(c, phi), k=2)
+    gam, valid = ref.gamma_roots(p, c, phi)
+    got_g, got_v = out[:, 0, :3], out[:, 1, :3] > 0.5
+    # Validity may flip only where a root sits on |γ| = π/2 (the TT support edge; for R the
+    # grid's φ = ±π rows, 2 of 94) within f32 rounding: excluded and counted.
+    edge = (np.abs(np.abs(gam) - math.pi / 2) < 1e-4) & (valid | got_v)
+    assert edge.any(-1).sum() <= 0.03 * edge.shape[0]
+    assert np.array_equal(got_v[~edge], valid[~edge])
+    both = valid & got_v
+    # One Newton step leaves ≈ 2 ulp; near a double root (|φ̂'| small: the TRT caustic) the
+    # root moves as √(δφ / |φ̂''|), so there the tolerance is √(4e-7) ≈ 6e-4.
+    dphi = np.abs(ref.dphi_hat(p, c[:, None], gam))
+    tol = np.where(dphi < 0.05, 1e-3, 5e-6)
+    assert_close(f"gamma_roots p={p}", np.where(both, got_g, 0), np.where(both, gam, 0), tol)
+
+
+def _lobe_tolerance(p, phi, ep, want):
+    """N_p in f32: ≈ 40 roundings through c = asin(1/η'), the cubic, one Newton step, Fresnel
+    and exp — 3e-5 relative away from singular points, plus 1e-7 absolute for lobes that
+    vanish. At the plain-TRT caustic (|φ − φ_c| < 2e-3) the lobe is singular and f32 cannot
+    follow f64: the caller excludes those points and counts them."""
+    return 1e-7 + 3e-5 * np.abs(want)
+
+
+def _near_caustic(phi, ep):
+    h_c, phi_c, _, _ = ref.trt_caustic(ep, MarschnerParams())
+    return (ep < 2.0) & (np.abs(np.abs(ref.wrap_angle(phi)) - phi_c) < 2e-3)
+
+
+@pytest.mark.parametrize("absorption", ["chord", "paper"])
+@pytest.mark.parametrize("p", [0, 1, 2])
+def test_azimuthal_lobe(p, absorption):
+    ep, epp, phi = _root_grid()
+    cos_d = np.repeat(COS_D[None, :], phi.size // COS_D.size, 0).ravel()
+    sap = f64(ref.sigma_a_prime(np.array([0.0, 0.2, 1.37]), 1.55, cos_d[:, None]))
+    mode = 0 if absorption == "chord" else 1
+    out = probe(f"o[0] = vec4f(mw_azimuthal_lobe({p}u, a.x, a.y, a.z, b.xyz, {mode}u), 0.0);",
+                cols(phi, ep, epp), np.hstack([sap, np.zeros((sap.shape[0], 1))]))[:, 0, :3]
+    want = ref.azimuthal_lobe(p, phi, ep, epp, sap, absorption)
+    skip = _near_caustic(phi, ep) if p == 2 else np.zeros(phi.shape, bool)
+    assert skip.sum() <= 0.02 * skip.size
+    keep = ~skip
+    assert_close(f"azimuthal_lobe p={p}", out[keep], want[keep],
+                 _lobe_tolerance(p, phi, ep, want)[keep])
+
+
+def test_trt_caustic():
+    p = MarschnerParams()
+    ep = f64([1.2, 1.55, 1.7, 1.95, 1.99, 1.999, 2.0, 2.0001, 2.1, 2.15, 2.3, 2.35, 2.5, 10.0,
+              1200.0])
+    out = probe(f"let hp = {_hair_params_wgsl(p)};\n"
+                "let r = mw_trt_caustic(a.x, hp);\n"
+                "o[0] = vec4f(r.h_c, r.phi_c, r.delta_h, r.t);", cols(ep))[:, 0]
+    want = np.stack(ref.trt_caustic(ep, p), -1)
+    # γ_c = √(a₁/b₃) with a₁ = 12c/π − 2 → 0 as η' → 2⁻: δa₁ from the atan2 asin (3.4e-6·12/π)
+    # moves γ_c by δa₁/(2√(a₁b₃)); tolerance 2e-5 + that sensitivity.
+    c = ref.safe_asin(1.0 / ep)
+    a1 = np.maximum(12 * c / math.pi - 2, 1e-12)
+    sens = 1.5e-5 / (2 * np.sqrt(a1 * 48 * c / math.pi**3))
+    tol = 2e-5 + np.where(ep < 2, np.minimum(sens, 1.0), 0.0)[:, None]
+    assert_close("trt_caustic", out, want, tol)
+
+
+@pytest.mark.parametrize("trt", ["caustic", "plain"])
+def test_azimuthal_trt(trt):
+    p = MarschnerParams(trt=trt, sigma_a=(0.2, 0.6, 1.37))
+    ep, epp, phi = _root_grid()
+    cos_d = np.repeat(COS_D[None, :], phi.size // COS_D.size, 0).ravel()
+    sap = f64(ref.sigma_a_prime(np.array(p.sigma_a), 1.55, cos_d[:, None]))
+    out = probe(f"let hp = {_hair_params_wgsl(p)};\n"
+                f"o[0] = vec4f(mw_azimuthal_trt(a.x, a.y, a.z, b.xyz, hp, 0u, "
+                f"{'true' if trt == 'caustic' else 'false'}), 0.0);",
+                cols(phi, ep, epp), np.hstack([sap, np.zeros((sap.shape[0], 1))]))[:, 0, :3]
+    want = ref.azimuthal_trt(phi, ep, epp, sap, p)
+    skip = _near_caustic(phi, ep)
+    assert skip.sum() <= 0.02 * skip.size
+    keep = ~skip
+    assert_close(f"azimuthal_trt {trt}", out[keep], want[keep],
+                 _lobe_tolerance(2, phi, ep, want)[keep])
+
+
+def test_azimuthal_all_lobes_against_reference():
+    p = MarschnerParams(trt="caustic")
+    phi = f64(np.linspace(0, math.pi, 61))
+    ff, cc = (v.ravel() for v in np.meshgrid(phi, COS_D))
+    out = probe(f"let hp = {_hair_params_wgsl(p)};\n"
+                "let n = mw_azimuthal(a.x, a.y, hp, 0u, true);\n"
+                "o[0] = vec4f(n.n_r, n.n_tt);\no[1] = vec4f(n.n_trt, 0.0);", cols(ff, cc), k=2)
+    want = ref._azimuthal_cos(ff, cc, p)
+    ep = ref.bravais_indices(1.55, cc)[..., 0]
+    keep = ~_near_caustic(ff, ep)
+    got = np.concatenate([out[:, 0, :1], out[:, 0, 1:4], out[:, 1, :3]], -1)
+    exp = np.concatenate([want[:, 0, :1], want[:, 1, :], want[:, 2, :]], -1)
+    assert_close("azimuthal", got[keep], exp[keep], 1e-7 + 3e-5 * np.abs(exp[keep]))
+
+
+def test_eccentric_eta():
+    a = f64([0.5, 0.85, 1.0])
+    ph = f64(np.linspace(-math.pi, math.pi, 37))
+    aa, pp = (v.ravel() for v in np.meshgrid(a, ph))
+    out = probe("o[0] = vec4f(mw_eccentric_eta(1.55, a.x, a.y));", cols(aa, pp))[:, 0, 0]
+    want = np.array([ref.eccentric_eta(1.55, float(x), y) for x, y in zip(aa, pp, strict=True)])
+    assert_close("eccentric_eta", out, want, 0.0, 2e-6)  # a few roundings, cos(2φ_h)

@@ -8,7 +8,8 @@
 //
 // References: [SPEC] shared/MODEL-SPEC.md §12 (numerically hard cases);
 //             WGPU-NOTES "Precision": lavapipe's asin is off by 3.9e-4 and acos by 1.6e-4;
-//             atan2-based forms are within 3.4e-6.
+//             atan2-based forms are within 3.4e-6 absolute, but lavapipe's atan2 is only
+//             2e-5 relative near 0, so asin/acos here use their own atan (mw_atan_unit).
 //
 // Twins in marschner_wgpu/reference.py: safe_sqrt, safe_asin, safe_acos, wrap_angle,
 // smoothstep. mw_sinh_third_asinh and mw_cosh_third_acosh are the two compositions
@@ -22,16 +23,44 @@ fn mw_safe_sqrt(x: f32) -> f32 {
     return sqrt(max(x, 0.0));
 }
 
-// asin(clamp(x, −1, 1)) = atan2(x, √((1 − x)(1 + x)))
-fn mw_safe_asin(x: f32) -> f32 {
-    let s = clamp(x, -1.0, 1.0);
-    return atan2(s, mw_safe_sqrt((1.0 - s) * (1.0 + s)));
+// atan t for t ∈ [0, 1]: for t > tan(π/12), atan t = π/6 + atan((t√3 − 1)/(t + √3)); then
+// the odd Taylor series to u¹¹ on |u| ≤ tan(π/12) = 0.268 (truncation ≤ u¹³/13 ≈ 2e-9).
+// Relative error ≈ 2e-7 everywhere, down to 0. Lavapipe's own atan/atan2 are off by up to
+// 2e-5 *relative* near 0 (measured), which at grazing θ_d (c = asin(1/η') ≈ 1e-3) would be a
+// 1e-4 relative error in every azimuthal lobe.
+fn mw_atan_unit(t: f32) -> f32 {
+    let big = t > 0.267949192431123;
+    let u = select(t, (t * 1.73205080756888 - 1.0) / (t + 1.73205080756888), big);
+    let u2 = u * u;
+    let r = u * (1.0 + u2 * (-0.333333333333333 + u2 * (0.2 + u2 * (-0.142857142857143
+                + u2 * (0.111111111111111 + u2 * -0.0909090909090909)))));
+    return select(r, r + 0.523598775598299, big);
 }
 
-// acos(clamp(x, −1, 1)) = atan2(√((1 − x)(1 + x)), x)
+// atan2(y, x) for y ≥ 0, x ≥ 0 (not both 0): the first-quadrant angle, from mw_atan_unit of
+// min/max (no division by 0 unless both are 0, which gives 0).
+fn mw_atan2_quadrant1(y: f32, x: f32) -> f32 {
+    let lo = min(y, x);
+    let hi = max(y, x);
+    let r = mw_atan_unit(select(lo / hi, 0.0, hi <= 0.0));
+    return select(r, 0.5 * MW_PI - r, y > x);
+}
+
+// asin(clamp(x, −1, 1)) = atan2(x, √((1 − x)(1 + x))), the atan2 evaluated by
+// mw_atan2_quadrant1 on |x| (relative error ≈ 2e-7; see mw_atan_unit).
+fn mw_safe_asin(x: f32) -> f32 {
+    let s = clamp(x, -1.0, 1.0);
+    let a = abs(s);
+    let r = mw_atan2_quadrant1(a, mw_safe_sqrt((1.0 - a) * (1.0 + a)));
+    return select(r, -r, s < 0.0);
+}
+
+// acos(clamp(x, −1, 1)) = atan2(√((1 − x)(1 + x)), x); for x < 0, π − acos(−x).
 fn mw_safe_acos(x: f32) -> f32 {
     let s = clamp(x, -1.0, 1.0);
-    return atan2(mw_safe_sqrt((1.0 - s) * (1.0 + s)), s);
+    let a = abs(s);
+    let r = mw_atan2_quadrant1(mw_safe_sqrt((1.0 - a) * (1.0 + a)), a);
+    return select(r, MW_PI - r, s < 0.0);
 }
 
 // x wrapped to [−π, π]: x − 2π·round(x / 2π) (round half to even, as NumPy's np.round)

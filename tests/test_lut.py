@@ -1,0 +1,155 @@
+"""The LUT file contract: axes, maps, the NumPy bake, npz round trip and load errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from marschner_wgpu import LutFormatError, MarschnerParams
+from marschner_wgpu import lut
+from marschner_wgpu import reference as ref
+
+
+@pytest.fixture(scope="module")
+def small():
+    return lut.bake_numpy(MarschnerParams(), 32, 24)
+
+
+@pytest.mark.parametrize("n", [16, 17, 256, 2048])
+def test_texel_centres(n):
+    s = lut.texel_centers_signed(n)
+    c = lut.texel_centers_unsigned(n)
+    np.testing.assert_allclose(s, -1 + (2 * np.arange(n) + 1) / n)
+    np.testing.assert_allclose(c, (np.arange(n) + 0.5) / n)
+    # value → u lands exactly on the texel centre (i + ½)/n, and back
+    u = (np.arange(n) + 0.5) / n
+    np.testing.assert_allclose(lut.signed_to_u(s), u, atol=1e-15)
+    np.testing.assert_allclose(lut.unsigned_to_u(c), u, atol=1e-15)
+    np.testing.assert_allclose(lut.u_to_signed(lut.signed_to_u(s)), s, atol=1e-15)
+    np.testing.assert_allclose(lut.u_to_unsigned(lut.unsigned_to_u(c)), c, atol=1e-15)
+    assert s.min() > -1 and s.max() < 1 and c.min() > 0 and c.max() < 1
+
+
+def test_bake_numpy_layout_and_values(small):
+    p = MarschnerParams()
+    a = small
+    assert a["M"].shape == (32, 32, 4) and a["N_R"].shape == (24, 24)
+    assert a["N_TT"].shape == (24, 24, 3) and a["N_TRT"].shape == (24, 24, 3)
+    for k in ("M", "N_R", "N_TT", "N_TRT", "sin_theta_i", "cos_phi"):
+        assert a[k].dtype == np.float32
+    # rows index sin θ_r, columns sin θ_i
+    i, j = 5, 20
+    # the float64 centres (the stored axes are their float32 roundings)
+    si, sr = lut.texel_centers_signed(32)[i], lut.texel_centers_signed(32)[j]
+    m = ref.longitudinal(np.arcsin(si), np.arcsin(sr), p)
+    np.testing.assert_allclose(a["M"][j, i, :3], m, rtol=1e-6)
+    assert a["M"][j, i, 3] == pytest.approx(ref.cos_theta_d_from_sines(si, sr), rel=1e-6)
+    # rows index cos θ_d, columns cos φ
+    i, j = 3, 17
+    n = ref.azimuthal(np.arccos(lut.texel_centers_signed(24)[i]),
+                      np.arccos(lut.texel_centers_unsigned(24)[j]), p)
+    np.testing.assert_allclose(a["N_R"][j, i], n[0, 0], rtol=1e-6)
+    np.testing.assert_allclose(a["N_TT"][j, i], n[1], rtol=1e-6)
+    np.testing.assert_allclose(a["N_TRT"][j, i], n[2], rtol=1e-6)
+
+
+def test_single_channel_has_one_channel():
+    a = lut.bake_numpy(MarschnerParams(sigma_a=0.4), 16, 16)
+    assert a["N_TT"].shape == (16, 16, 1) and a["N_TRT"].shape == (16, 16, 1)
+
+
+def test_supersampling_averages_the_singular_lobes_only():
+    p = MarschnerParams(sigma_a=0.0, trt="plain")
+    a1 = lut.bake_numpy(p, 16, 32, supersample=1)
+    a4 = lut.bake_numpy(p, 16, 32, supersample=4)
+    np.testing.assert_array_equal(a1["N_R"], a4["N_R"])
+    np.testing.assert_array_equal(a1["M"], a4["M"])
+    assert not np.array_equal(a1["N_TRT"], a4["N_TRT"])
+    # an average of a non-negative function stays within its range on the texel
+    assert a4["N_TRT"].max() <= ref.LUT_VALUE_MAX
+
+
+def test_values_clamped_to_f16_range():
+    a = lut.bake_numpy(MarschnerParams(beta_r_deg=0.5, sigma_a=0.0, trt="plain"), 64, 64)
+    for k in ("M", "N_R", "N_TT", "N_TRT"):
+        assert np.isfinite(a[k]).all() and a[k].max() <= ref.LUT_VALUE_MAX
+
+
+@pytest.mark.parametrize("bad", [15, 2049, 0, 3.5, True, "256"])
+def test_bad_sizes(bad):
+    with pytest.raises(ValueError, match="m_size"):
+        lut.bake_numpy(MarschnerParams(), bad, 16)
+
+
+def test_npz_round_trip(tmp_path, small):
+    path = lut.save_luts(tmp_path / "l.npz", small)
+    back = lut.load_luts(path)
+    assert back["params"] == MarschnerParams()
+    for k, v in small.items():
+        np.testing.assert_array_equal(back[k], v)
+
+
+def _corrupt(tmp_path, arrays, name="bad.npz", **changes):
+    a = dict(arrays)
+    for k, v in changes.items():
+        if v is None:
+            a.pop(k)
+        else:
+            a[k] = v
+    p = tmp_path / name
+    np.savez(p, **a)
+    return p
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (dict(N_TT=None), "missing key 'N_TT'"),
+        (dict(format_version=np.array(2, np.int32)), "unknown format_version 2"),
+        (dict(M=np.zeros((32, 32, 3), np.float32)), "M has shape (32, 32, 3), expected "
+                                                     "(32, 32, 4)"),
+        (dict(N_R=np.zeros((24, 24), np.float64)), "N_R has dtype float64, expected float32"),
+        (dict(params_json=np.array('{"eta": 0.5}')), "params_json is not valid"),
+        (dict(cos_phi=np.linspace(-1, 1, 24).astype(np.float32)), "texel centres"),
+    ],
+)
+def test_load_errors(tmp_path, small, change, message):
+    p = _corrupt(tmp_path, small, **change)
+    with pytest.raises(LutFormatError) as ei:
+        lut.load_luts(p)
+    assert message in str(ei.value) and str(p) in str(ei.value)
+
+
+def test_load_non_finite_texel_names_index(tmp_path, small):
+    m = small["M"].copy()
+    m[3, 4, 1] = np.nan
+    p = _corrupt(tmp_path, small, M=m)
+    with pytest.raises(LutFormatError, match=r"M has a non-finite texel nan at index \(3, 4, 1\)"):
+        lut.load_luts(p)
+
+
+def test_load_not_a_file(tmp_path):
+    with pytest.raises(LutFormatError, match="no such file"):
+        lut.load_luts(tmp_path / "nope.npz")
+    (tmp_path / "junk.npz").write_bytes(b"not a zip")
+    with pytest.raises(LutFormatError, match="not a readable .npz"):
+        lut.load_luts(tmp_path / "junk.npz")
+
+
+def test_save_refuses_invalid_and_keeps_existing_file(tmp_path, small):
+    target = tmp_path / "l.npz"
+    lut.save_luts(target, small)
+    before = target.read_bytes()
+    bad = dict(small)
+    bad["N_R"] = bad["N_R"][:3]
+    with pytest.raises(LutFormatError):
+        lut.save_luts(target, bad)
+    assert target.read_bytes() == before
+
+
+def test_previews_written_with_scale_in_name(tmp_path, small):
+    files = lut.write_previews(tmp_path / "luts", small)
+    names = [f.name for f in files]
+    assert any(n.startswith("luts_M_R_x") and n.endswith(".png") for n in names)
+    assert any(n.startswith("luts_N_TRT_x") for n in names)
+    assert (tmp_path / "luts_previews.json").exists()

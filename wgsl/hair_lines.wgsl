@@ -1,0 +1,106 @@
+// requires: mw_hair_shading.wgsl
+//
+// hair_lines.wgsl — entry file of the hair pass: strands drawn as 1-pixel line strips
+// (topology line-strip, uint32 indices, primitive restart 0xFFFFFFFF between strands), shaded
+// per fragment (or per vertex) with mw_hair_shading.wgsl, written to an rgba16float HDR
+// target with a depth test against the head.
+//
+// References: [M03], [GG2], [CS], [SPEC] — see mw_hair_shading.wgsl.
+//
+// Bindings
+//   @group(0) @binding(0) frame      uniform MwFrame
+//   @group(0) @binding(1) lights     uniform MwLights
+//   @group(1) @binding(0) lut_m      texture_2d<f32>        (M_R, M_TT, M_TRT, cos θ_d)
+//   @group(1) @binding(1) lut_n      texture_2d_array<f32>  (mw_lut.wgsl layout)
+//   @group(1) @binding(2) lut_sampler sampler (clamp-to-edge; linear or nearest)
+// Vertex buffer 0 (stride 36 bytes): @location(0) position, @location(1) tangent (unit,
+// root → tip), @location(2) colour — float32x3 each, object space.
+//
+// Override constants (set by marschner_wgpu.plan.build_plan, key "hair"):
+//   MW_SHADING      0 flat colour (diffuse_color·c), 1 Kajiya–Kay (diffuse + ambient only),
+//                   2 LUT Marschner (+ diffuse + ambient)
+//   MW_LOBE_R, MW_LOBE_TT, MW_LOBE_TRT   lobe weights w_p ∈ {0, 1} of the LUT specular
+//   MW_RGB          the N LUT holds RGB N_TT/N_TRT (two layers)
+//   MW_DIFFUSE, MW_AMBIENT               add the filler terms
+//   MW_LIGHT_COUNT  lights evaluated (≤ MW_MAX_LIGHTS)
+//   MW_PER_VERTEX   shade at the vertices and interpolate (shading_rate "vertex")
+
+override MW_SHADING: u32 = 2u;
+override MW_LOBE_R: bool = true;
+override MW_LOBE_TT: bool = true;
+override MW_LOBE_TRT: bool = true;
+override MW_RGB: bool = true;
+override MW_DIFFUSE: bool = true;
+override MW_AMBIENT: bool = true;
+override MW_LIGHT_COUNT: u32 = 1u;
+override MW_PER_VERTEX: bool = false;
+
+@group(0) @binding(0) var<uniform> frame: MwFrame;
+@group(0) @binding(1) var<uniform> lights: MwLights;
+@group(1) @binding(0) var lut_m: texture_2d<f32>;
+@group(1) @binding(1) var lut_n: texture_2d_array<f32>;
+@group(1) @binding(2) var lut_sampler: sampler;
+
+struct HairVertexIn {
+    @location(0) position: vec3f,  // object space
+    @location(1) tangent: vec3f,   // unit, root → tip, object space
+    @location(2) color: vec3f,     // hair colour c (linear RGB)
+}
+
+struct HairVertexOut {
+    @builtin(position) clip: vec4f,
+    @location(0) world: vec3f,     // world-space position
+    @location(1) tangent: vec3f,   // world-space tangent (renormalised per fragment)
+    @location(2) color: vec3f,     // c, or the shaded radiance when MW_PER_VERTEX
+}
+
+// Radiance of the hair at world point p with world tangent t (any length) and colour c.
+fn hair_radiance(p: vec3f, t: vec3f, c: vec3f) -> vec3f {
+    if (MW_SHADING == 0u) {
+        return frame.diffuse_color * c;
+    }
+    let tangent = mw_safe_normalize(t);
+    let view = mw_safe_normalize(frame.eye - p);
+    let lobes = vec3f(select(0.0, 1.0, MW_LOBE_R), select(0.0, 1.0, MW_LOBE_TT),
+                      select(0.0, 1.0, MW_LOBE_TRT));
+    var out = vec3f(0.0);
+    if (MW_AMBIENT) {
+        out += mw_ambient_radiance(frame.ambient_color, c);
+    }
+    for (var i = 0u; i < min(MW_LIGHT_COUNT, MW_MAX_LIGHTS); i++) {
+        let ls = mw_light_at(lights.lights[i], p);
+        let angles = mw_hair_angles(ls.dir, view, tangent);
+        if (MW_SHADING == 2u) {
+            out += mw_lut_radiance(lut_m, lut_n, lut_sampler, angles, ls.irradiance, lobes,
+                                   MW_RGB);
+        }
+        if (MW_DIFFUSE) {
+            out += mw_diffuse_radiance(angles.x, ls.irradiance, frame.diffuse_color,
+                                       frame.diffuse_strength, c);
+        }
+    }
+    return min(out, vec3f(MW_HDR_MAX));
+}
+
+@vertex
+fn vs_hair(v: HairVertexIn) -> HairVertexOut {
+    let world = (frame.model * vec4f(v.position, 1.0)).xyz;
+    let tangent = mw_safe_normalize((frame.model * vec4f(v.tangent, 0.0)).xyz);
+    var out: HairVertexOut;
+    out.clip = frame.view_proj * vec4f(world, 1.0);
+    out.world = world;
+    out.tangent = tangent;
+    out.color = v.color;
+    if (MW_PER_VERTEX) {
+        out.color = hair_radiance(world, tangent, v.color);
+    }
+    return out;
+}
+
+@fragment
+fn fs_hair(f: HairVertexOut) -> @location(0) vec4f {
+    if (MW_PER_VERTEX) {
+        return vec4f(f.color, 1.0);
+    }
+    return vec4f(hair_radiance(f.world, f.tangent, f.color), 1.0);
+}

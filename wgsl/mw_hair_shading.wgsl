@@ -1,0 +1,138 @@
+// requires: mw_constants.wgsl, mw_math.wgsl, mw_angles.wgsl, mw_lut.wgsl
+//
+// mw_hair_shading.wgsl — radiance of a hair fibre lit by directional and point lights:
+// the LUT Marschner specular, the Kajiya–Kay diffuse filler and the ambient filler.
+//
+// References: [M03] Marschner et al., "Light Scattering from Human Hair Fibers", SIGGRAPH 2003;
+//             [GG2] Nguyen & Donnelly, GPU Gems 2 ch. 23 (LUT shading, angles from dots);
+//             [CS]  Crystal Space GSoC 2010 hair shader (diffuse √(1 − sin²θ_i), ambient);
+//             [SPEC] shared/MODEL-SPEC.md §1–2, §11.
+//
+// Symbols
+//   T   unit tangent, root → tip (world space);  L, V  unit vectors toward light and eye.
+//   sin θ_i = L·T, sin θ_r = V·T, cos θ_i = √(1 − sin²θ_i); cos φ, cos θ_d as mw_hair_angles.
+//   E   irradiance of a light on a surface perpendicular to L, times the light's colour
+//       (directional: intensity·colour; point: I·colour/d², d the distance to the light).
+//   c   the hair colour: the strand's per-point colour (HAIR files; white by default).
+//
+// Radiance of one light (the project's convention, [SPEC] §2: L_o = S·E·cos θ_i):
+//   L_spec    = S·E·cos θ_i,
+//     S       = min(Σ_p w_p M_p(sin θ_i, sin θ_r) N_p(cos φ, cos θ_d)
+//                   / max(cos²θ_d, MW_COS2_THETA_D_MIN), MW_S_MAX),  w_p ∈ {0, 1} per lobe;
+//   L_diffuse = k_d·cos θ_i·diffuse_color·c·E                     ([CS] Kajiya–Kay diffuse);
+//   L_ambient = ambient_color·c (once, not per light)               ([CS]).
+// cos θ_d is the exact value from the angles (mw_hair_angles), not the M LUT's filtered
+// fourth channel, so the specular agrees with reference.scattering up to the LUT filtering.
+//
+// How colour enters
+//   RGB σ_a (two-layer N LUT): N_TT and N_TRT are RGB, so absorption colours the specular;
+//   N_R is colourless (surface reflection is white). The hair colour c does not multiply the
+//   specular: the physical colour is σ_a's.
+//   Single-channel σ_a (one-layer N LUT, the [CS] layout): N_TT and N_TRT are scalars and the
+//   specular is grey (times the light colour). The hair's colour then comes from the filler
+//   terms only: diffuse_color·c in L_diffuse and c in L_ambient — set diffuse_color to the
+//   hair colour.
+//
+// Precision: LUT values are filtered by the sampler (lavapipe filters at full float precision;
+// real GPUs use ≈8-bit sub-texel weights, ≈4e-3 relative); rgba16float LUTs hold ≈3 decimal
+// digits. Every function here is finite for any finite input: angles are clamped in
+// mw_hair_angles and zero-length vectors give sin θ = 0, cos φ = 0.
+
+// Largest value written to the rgba16float HDR target (f16's largest finite value): keeps a
+// huge point-light irradiance from becoming inf in the target.
+const MW_HDR_MAX: f32 = 65504.0;
+// Floor on d² (scene units²) in a point light's E = I/d² and L = d/|d|.
+const MW_POINT_LIGHT_D2_MIN: f32 = 1.0e-8;
+// MwLight.kind values.
+const MW_LIGHT_DIRECTIONAL: u32 = 0u;
+const MW_LIGHT_POINT: u32 = 1u;
+// Size of MwLights.lights (marschner_wgpu.scene.MAX_LIGHTS).
+const MW_MAX_LIGHTS: u32 = 8u;
+
+// One light, host-shared (uniform). Layout checked against render.LIGHT_DTYPE by a test.
+struct MwLight {
+    vector: vec3f,      // directional: unit vector toward the light; point: world position
+    kind: u32,          // MW_LIGHT_DIRECTIONAL or MW_LIGHT_POINT
+    radiance: vec3f,    // colour × intensity (E for directional, I for point)
+    _pad0: f32,         // padding to a 16-byte row
+}
+
+// Every light of the scene (uniform); entries at and above the light count are unused.
+struct MwLights {
+    lights: array<MwLight, 8>,  // MW_MAX_LIGHTS entries
+}
+
+// The renderer's per-frame values, host-shared (uniform; render.FRAME_DTYPE, checked by a
+// test). Matrices are column-major (scene.Camera.view_proj_for_wgsl).
+struct MwFrame {
+    view_proj: mat4x4f,     // world → clip (WebGPU depth [0, 1])
+    model: mat4x4f,         // object → world: points with w = 1, tangents and normals w = 0
+    eye: vec3f,             // world-space eye position (V = normalize(eye − p))
+    light_count: u32,       // lights in use (head pass; the hair pass uses MW_LIGHT_COUNT)
+    diffuse_color: vec3f,   // Kajiya–Kay diffuse colour (linear RGB)
+    diffuse_strength: f32,  // k_d
+    ambient_color: vec3f,   // ambient radiance per unit albedo (linear RGB)
+    head_ambient: f32,      // 1: the head pass adds ambient_color·albedo, 0: it does not
+    head_color: vec3f,      // head albedo (linear RGB)
+    _pad0: f32,             // padding to a 16-byte row
+}
+
+// Direction toward a light and its irradiance at a point.
+struct MwLightSample {
+    dir: vec3f,         // unit L (0 when a point light sits on the point)
+    irradiance: vec3f,  // E·colour
+}
+
+// v / |v|, or 0 for a zero vector (never NaN).
+fn mw_safe_normalize(v: vec3f) -> vec3f {
+    let d2 = dot(v, v);
+    return select(vec3f(0.0), v * inverseSqrt(max(d2, 1.0e-30)), d2 > 0.0);
+}
+
+// L and E of `light` at world point p: directional E = radiance; point E = radiance/d²,
+// L = (position − p)/d, d² floored at MW_POINT_LIGHT_D2_MIN.
+fn mw_light_at(light: MwLight, p: vec3f) -> MwLightSample {
+    if (light.kind == MW_LIGHT_POINT) {
+        let d = light.vector - p;
+        let d2 = max(dot(d, d), MW_POINT_LIGHT_D2_MIN);
+        return MwLightSample(mw_safe_normalize(d), light.radiance / d2);
+    }
+    return MwLightSample(light.vector, light.radiance);
+}
+
+// Kajiya–Kay diffuse factor [CS]: cos θ_i = √(1 − sin²θ_i) (sin θ_i clamped to [−1, 1]).
+fn mw_kajiya_kay(sin_theta_i: f32) -> f32 {
+    let s = clamp(sin_theta_i, -1.0, 1.0);
+    return mw_safe_sqrt((1.0 - s) * (1.0 + s));
+}
+
+// S = min(Σ_p w_p M_p N_p / max(cos²θ_d, MW_COS2_THETA_D_MIN), MW_S_MAX) from the LUTs,
+// `angles` = mw_hair_angles(L, V, T) = (sin θ_i, sin θ_r, cos φ, cos θ_d);
+// `lobes` = (w_R, w_TT, w_TRT); `rgb`: the N LUT was baked from an RGB σ_a.
+fn mw_lut_scattering(lut_m: texture_2d<f32>, lut_n: texture_2d_array<f32>, s: sampler,
+                     angles: vec4f, lobes: vec3f, rgb: bool) -> vec3f {
+    let m = mw_sample_m(lut_m, s, angles.x, angles.y);
+    let n = mw_sample_n(lut_n, s, angles.z, angles.w, rgb);
+    let sum = lobes.x * m.x * vec3f(n.n_r) + lobes.y * m.y * n.n_tt + lobes.z * m.z * n.n_trt;
+    let cos2 = max(angles.w * angles.w, MW_COS2_THETA_D_MIN);
+    return min(max(sum, vec3f(0.0)) / cos2, vec3f(MW_S_MAX));
+}
+
+// LUT Marschner radiance of one light: S·E·cos θ_i.
+fn mw_lut_radiance(lut_m: texture_2d<f32>, lut_n: texture_2d_array<f32>, s: sampler,
+                   angles: vec4f, irradiance: vec3f, lobes: vec3f, rgb: bool) -> vec3f {
+    let S = mw_lut_scattering(lut_m, lut_n, s, angles, lobes, rgb);
+    return S * irradiance * mw_kajiya_kay(angles.x);
+}
+
+// Kajiya–Kay diffuse radiance of one light: k_d·cos θ_i·diffuse_color·c·E.
+fn mw_diffuse_radiance(sin_theta_i: f32, irradiance: vec3f, diffuse_color: vec3f,
+                       diffuse_strength: f32, hair_color: vec3f) -> vec3f {
+    return diffuse_strength * mw_kajiya_kay(sin_theta_i) * diffuse_color * hair_color *
+        irradiance;
+}
+
+// Ambient radiance: ambient_color·c.
+fn mw_ambient_radiance(ambient_color: vec3f, hair_color: vec3f) -> vec3f {
+    return ambient_color * hair_color;
+}
