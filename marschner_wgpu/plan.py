@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from . import reference as ref
+from .errors import SceneError
 from .params import MarschnerParams
 
 __all__ = [
@@ -304,8 +305,8 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
                               "sigma_a is a scalar: single-channel N_TT/N_TRT"))
     decisions.append(Decision("MSAA", r.msaa > 1, f"render.msaa = {r.msaa}"))
     if fx.shadows != "none":
-        raise NotImplementedError(f"effects.shadows = {fx.shadows!r} is not implemented yet "
-                                  "(issue 9); use 'none'")
+        raise SceneError(f"effects.shadows = {fx.shadows!r} is not implemented yet "
+                         "(self-shadowing is issue 9): expected 'none'")
 
     uses_lut = shading == "lut" and bool(lobes)
     luts: list[str] = []

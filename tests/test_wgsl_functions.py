@@ -472,3 +472,29 @@ def test_eccentric_eta():
     out = probe("o[0] = vec4f(mw_eccentric_eta(1.55, a.x, a.y));", cols(aa, pp))[:, 0, 0]
     want = np.array([ref.eccentric_eta(1.55, float(x), y) for x, y in zip(aa, pp, strict=True)])
     assert_close("eccentric_eta", out, want, 0.0, 2e-6)  # a few roundings, cos(2φ_h)
+
+
+# --- mw_lut.wgsl axis maps -------------------------------------------------------------------
+
+@pytest.mark.parametrize("n", [16, 256, 2048])
+def test_lut_axis_maps_round_trip_and_hit_centres(n):
+    from marschner_wgpu import lut
+
+    i = np.arange(n)
+    out = probe(f"let i = u32(a.x);\n"
+                f"let s = mw_texel_center_signed(i, {n}u);\n"
+                f"let c = mw_texel_center_unsigned(i, {n}u);\n"
+                "o[0] = vec4f(s, c, mw_u_to_signed(mw_signed_to_u(s)), "
+                "mw_u_to_unsigned(mw_unsigned_to_u(c)));\n"
+                f"o[1] = vec4f(mw_signed_to_u(s) * {n}.0 - 0.5, mw_unsigned_to_u(c) * {n}.0 - 0.5,"
+                f" f32(mw_u_to_texel(mw_signed_to_u(s), {n}u)), 0.0);",
+                cols(i), k=2, requires="mw_lut.wgsl")
+    s, c = out[:, 0, 0], out[:, 0, 1]
+    assert_close("texel centres signed", s, lut.texel_centers_signed(n), 2 * F32_EPS)
+    assert_close("texel centres unsigned", c, lut.texel_centers_unsigned(n), 0.0, F32_EPS)
+    assert_close("u_to_signed∘signed_to_u", out[:, 0, 2], s, 2 * F32_EPS)  # two roundings
+    assert np.array_equal(out[:, 0, 3], c)  # identity maps
+    # A centre maps to u = (i + ½)/n, i.e. texel coordinate u·n − ½ = i (f32: ≤ n·ε/2)
+    assert_close("texel coordinate (signed)", out[:, 1, 0], i, n * F32_EPS)
+    assert_close("texel coordinate (unsigned)", out[:, 1, 1], i, n * F32_EPS)
+    assert np.array_equal(out[:, 1, 2], i)  # nearest lookup of a centre is its own texel

@@ -1,0 +1,32 @@
+"""``marschner-wgpu bench KIND [options]``: benchmarks that print Markdown tables.
+
+Each kind lives in its own module and takes its own options (``bench KIND --help``):
+``bake`` (GPU vs NumPy LUT bake), ``render`` (frame time per shading mode), ``effects``
+(frame and bake time per effect plan). Timings are wall clock to a blocking readback, warm,
+medians; compare ratios within one run, never absolute times across machines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+#: kind → "module:function(argv) -> int"
+BENCHES = {
+    "bake": "marschner_wgpu.bench:run_bench_bake",
+    "render": "marschner_wgpu.bench_render:run_bench_render",
+    "effects": "marschner_wgpu.bench_effects:run_bench_effects",
+}
+
+
+def configure(parser: argparse.ArgumentParser):
+    parser.add_argument("kind", choices=sorted(BENCHES), help="which benchmark to run")
+    parser.add_argument("options", nargs=argparse.REMAINDER,
+                        help="options of that benchmark (see bench KIND --help)")
+
+    def run(args: argparse.Namespace) -> int:
+        module, func = BENCHES[args.kind].split(":")
+        fn = getattr(importlib.import_module(module), func)
+        return int(fn(list(args.options)) or 0)
+
+    return run

@@ -1,0 +1,138 @@
+"""The effect plan: each decision for a set of scenes, and the honesty of the cull bounds."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from marschner_wgpu import MarschnerParams, SceneError
+from marschner_wgpu import plan as planmod
+from marschner_wgpu import reference as ref
+from marschner_wgpu.plan import build_plan, lobe_radiance_bound
+from marschner_wgpu.scene import load_scene
+
+BLACK = [20.0, 30.0, 40.0]  # σ_a of very dark hair: TT and TRT are invisible
+
+
+def plan_of(d, **kw):
+    return build_plan(load_scene(d), **kw)
+
+
+def test_default_plan_runs_everything():
+    p = plan_of({})
+    assert p.lobes == ("R", "TT", "TRT") and p.culled == ()
+    assert p.passes == ("bake_m", "bake_n", "head", "hair", "tonemap")
+    assert p.luts == ("M_R", "M_TT", "M_TRT", "cos_theta_d", "N_R", "N_TT", "N_TRT")
+    assert p.rgb and p.diffuse and p.ambient and p.head_pass and p.msaa == 4
+    assert p.constants["hair"] == {
+        "MW_SHADING": 2, "MW_LOBE_R": True, "MW_LOBE_TT": True, "MW_LOBE_TRT": True,
+        "MW_RGB": True, "MW_DIFFUSE": True, "MW_AMBIENT": True, "MW_LIGHT_COUNT": 1}
+    assert p.constants["bake_n"]["MW_TRT_CAUSTIC"] is True
+    assert p.constants["bake_n"]["MW_SUPERSAMPLE"] == 1
+
+
+def test_only_requested_lobes_are_baked_and_compiled():
+    p = plan_of({"effects": {"lobes": ["R", "TT"]}})
+    assert p.lobes == ("R", "TT")
+    assert p.luts == ("M_R", "M_TT", "cos_theta_d", "N_R", "N_TT")
+    for name in ("bake_m", "bake_n", "hair"):
+        assert p.constants[name]["MW_LOBE_TRT"] is False
+        assert p.constants[name]["MW_LOBE_TT"] is True
+    assert any(d.effect == "lobe TRT" and not d.enabled and "effects.lobes" in d.reason
+               for d in p.decisions)
+
+
+def test_dark_hair_culls_tt_and_trt_with_recorded_bound():
+    p = plan_of({"material": {"sigma_a": BLACK}})
+    assert p.lobes == ("R",)
+    assert [c.effect for c in p.culled] == ["lobe TT", "lobe TRT"]
+    assert all(c.bound < planmod.CULL_THRESHOLD_8BIT for c in p.culled)
+    assert p.luts == ("M_R", "cos_theta_d", "N_R")
+    full = plan_of({"material": {"sigma_a": BLACK}, "effects": {"auto_cull": False}})
+    assert full.lobes == ("R", "TT", "TRT") and full.culled == ()
+
+
+def test_brighter_exposure_keeps_what_darker_culls():
+    base = {"material": {"sigma_a": 14.0}}
+    dark = plan_of({**base, "render": {"exposure": -4.0}})
+    bright = plan_of({**base, "render": {"exposure": 8.0}})
+    assert "TT" not in dark.lobes and "TT" in bright.lobes
+
+
+def test_no_lights_means_no_specular_no_diffuse_no_bake():
+    p = plan_of({"lights": []})
+    assert p.lobes == () and not p.diffuse and p.ambient
+    assert "bake_m" not in p.passes and p.luts == ()
+    assert p.constants["hair"]["MW_LIGHT_COUNT"] == 0
+    assert "bake_n" not in p.constants
+
+
+def test_head_off_and_kajiya_kay():
+    p = plan_of({"head": {"enabled": False}, "render": {"shading": "kajiya-kay"}})
+    assert p.passes == ("hair", "tonemap") and p.luts == () and p.lobes == ()
+    assert p.constants["hair"]["MW_SHADING"] == 1
+
+
+def test_single_channel_and_flat_baseline():
+    p = plan_of({"material": {"sigma_a": 0.5}})
+    assert not p.rgb and p.constants["bake_n"]["MW_RGB"] is False
+    f = build_plan(load_scene({}), shading="flat")
+    assert f.constants["hair"]["MW_SHADING"] == 0 and not f.diffuse and not f.ambient
+    assert f.luts == ()
+
+
+def test_point_light_without_bounds_is_never_culled():
+    scene = {"material": {"sigma_a": BLACK},
+             "lights": [{"type": "point", "position": [0, 1, 3], "intensity": 1.0}]}
+    assert plan_of(scene).lobes == ("R", "TT", "TRT")
+    far = plan_of(scene, hair_bounds=([-1, -1, -1], [1, 1, 1]))
+    assert far.lobes == ("R",)
+    inside = plan_of({**scene, "lights": [{"type": "point", "position": [0, 0, 0]}]},
+                     hair_bounds=([-1, -1, -1], [1, 1, 1]))
+    assert inside.lobes == ("R", "TT", "TRT")
+
+
+def test_shadows_not_implemented_is_a_clear_scene_error():
+    with pytest.raises(SceneError, match="effects.shadows = 'opacity' is not implemented"):
+        plan_of({"effects": {"shadows": "opacity"}})
+
+
+def test_plan_json_keys():
+    d = json.loads(plan_of({"material": {"sigma_a": BLACK}}).to_json())
+    for k in ("lobes", "culled", "passes", "luts", "constants"):
+        assert k in d
+    assert set(d["culled"][0]) == {"effect", "reason", "bound"}
+    assert "Effect plan" in plan_of({}).explain()
+
+
+@np.errstate(under="ignore")  # tails multiply to below f64 range: 0 is right
+def _per_lobe_s(params, ti, tr, phi):
+    td = 0.5 * (tr - ti)
+    m = ref.longitudinal(ti, tr, params)
+    n = ref.azimuthal(phi, td, params, phi_h=phi / 2)
+    return np.minimum(m[..., :, None] * n / np.maximum(np.cos(td) ** 2,
+                                                       ref.COS2_THETA_D_MIN)[..., None, None],
+                      ref.S_MAX)
+
+
+@pytest.mark.parametrize("params", [
+    MarschnerParams(),
+    MarschnerParams(sigma_a=0.0, trt="plain", beta_r_deg=0.5),
+    MarschnerParams(sigma_a=(1.0, 3.0, 6.0), absorption="paper", eccentricity=0.85),
+    MarschnerParams(sigma_a=5.0, glint_scale=5.0, caustic_width_deg=10.0),
+])
+def test_bound_is_an_upper_bound_of_every_lobe(params):
+    rng = np.random.default_rng(7)
+    n = 200_000
+    ti = rng.uniform(-math.pi / 2, math.pi / 2, n)
+    tr = np.concatenate([rng.uniform(-math.pi / 2, math.pi / 2, n // 2),
+                         -ti[: n // 2] + rng.normal(0, 0.05, n // 2)])  # near θ_h = 0
+    tr = np.clip(tr, -math.pi / 2, math.pi / 2)
+    phi = rng.uniform(-math.pi, math.pi, n)
+    s = _per_lobe_s(params, ti, tr, phi)  # (n, lobe, colour)
+    for p, lobe in enumerate(("R", "TT", "TRT")):
+        bound = lobe_radiance_bound(params, lobe)
+        assert np.all(s[:, p, :].max(axis=0) <= bound + 1e-12), lobe
