@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import reference as ref
+from ._io import atomic_write
 from .errors import LutFormatError
 from .params import MarschnerParams
 
@@ -163,14 +163,8 @@ def bake_numpy(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
 
 def _atomic_savez(path: Path, arrays: dict[str, np.ndarray]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez_compressed(f, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_write(path) as tmp:
+        np.savez_compressed(tmp, **arrays)
 
 
 def save_luts(path: str | os.PathLike, arrays: dict[str, np.ndarray],

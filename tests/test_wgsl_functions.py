@@ -481,12 +481,12 @@ def test_lut_axis_maps_round_trip_and_hit_centres(n):
     from marschner_wgpu import lut
 
     i = np.arange(n)
-    out = probe(f"let i = u32(a.x);\n"
-                f"let s = mw_texel_center_signed(i, {n}u);\n"
-                f"let c = mw_texel_center_unsigned(i, {n}u);\n"
-                "o[0] = vec4f(s, c, mw_u_to_signed(mw_signed_to_u(s)), "
-                "mw_u_to_unsigned(mw_unsigned_to_u(c)));\n"
-                f"o[1] = vec4f(mw_signed_to_u(s) * {n}.0 - 0.5, mw_unsigned_to_u(c) * {n}.0 - 0.5,"
+    out = probe(f"let ti = u32(a.x);\n"
+                f"let s = mw_texel_center_signed(ti, {n}u);\n"
+                f"let cu = mw_texel_center_unsigned(ti, {n}u);\n"
+                "o[0] = vec4f(s, cu, mw_u_to_signed(mw_signed_to_u(s)), "
+                "mw_u_to_unsigned(mw_unsigned_to_u(cu)));\n"
+                f"o[1] = vec4f(mw_signed_to_u(s) * {n}.0 - 0.5, mw_unsigned_to_u(cu) * {n}.0 - 0.5,"
                 f" f32(mw_u_to_texel(mw_signed_to_u(s), {n}u)), 0.0);",
                 cols(i), k=2, requires="mw_lut.wgsl")
     s, c = out[:, 0, 0], out[:, 0, 1]
