@@ -52,8 +52,9 @@ __all__ = [
 FORMATS = ("rgba16float", "rgba32float")
 #: Lobe names, in channel order.
 LOBES = ("R", "TT", "TRT")
-#: Workgroup size (MW_WG_X, MW_WG_Y) of both bake shaders. 8×8 was the fastest of those tried
-#: on lavapipe (``marschner-wgpu bench bake --workgroups`` prints the comparison).
+#: Workgroup size (MW_WG_X, MW_WG_Y) of both bake shaders. On lavapipe 8×8, 16×4, 32×2 and
+#: 64×1 measured within run-to-run noise of each other (``marschner-wgpu bench bake
+#: --workgroup WxH`` compares them); 8×8 keeps neighbouring texels of both axes together.
 WORKGROUP_SIZE = (8, 8)
 #: Number of bakes the result cache keeps (least recently used dropped first).
 CACHE_SIZE = 16

@@ -36,7 +36,8 @@ SUBCOMMANDS: list[tuple[str, str, str]] = [
     ("info", "print the wgpu adapter, features and limits in use", "marschner_wgpu.cli:_info"),
     ("bake", "bake the M and N lookup textures to a .npz (+ preview PNGs)",
      "marschner_wgpu.cli:_bake"),
-    ("render", "render a scene to a PNG (or a turntable GIF)", "marschner_wgpu.render_cli:configure"),
+    ("render", "render a scene to a PNG (or a turntable GIF)",
+     "marschner_wgpu.render_cli:configure"),
     ("bench", "run a benchmark and print its table (bake, render, effects)",
      "marschner_wgpu.bench_cli:configure"),
 ]

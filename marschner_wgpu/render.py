@@ -669,10 +669,10 @@ class Renderer:
         t0 = time.perf_counter()
         if not isinstance(scene, _scene_cls()):
             scene = load_scene(scene)
+        hair_vertex_data_check(hair_model)  # before drawable(): NaN segments look "empty"
         model, _ = hair_model.drawable()
         bounds_lo = bounds_hi = None
         if model.n_points:
-            hair_vertex_data_check(model)
             bounds_lo, bounds_hi = (b.astype(np.float64) for b in model.bounds())
         if plan is None:
             plan = build_plan(scene, hair_bounds=None if bounds_lo is None else

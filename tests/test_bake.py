@@ -312,3 +312,44 @@ def test_mw_lut_readers_hit_texel_centres(device, pset, lobes, nearest):
     close("N_TRT", got[:, :, 2, 0:3], np.broadcast_to(a["N_TRT"], (32, 32, 3)))
     if "TRT" not in lobes:
         assert not got[:, :, 2].any(), "a one-layer RGB LUT must read N_TRT = 0, not N_TT"
+
+
+def critical_angle_mask(params: MarschnerParams, size: int) -> np.ndarray:
+    """N texels (H, W) where a TT or TRT root meets a Fresnel critical angle within 1e-3:
+    |h/η'' − 1| or |h·η''/η' − 1| < 1e-3 (η'' < 1 above θ_d = 57.2°, [SPEC] §12 case 6).
+    F has an infinite derivative there (cos γ' = √(1 − sin²γ/n²) → 0), so f32 rounding of h
+    becomes ≈ √ε in A; the texel value is not representable to 1e-3 in f32."""
+    from marschner_wgpu import reference as ref
+
+    phi = ref.safe_acos(lut.texel_centers_signed(size))[None, :]
+    bi = ref.bravais_indices(params.eta, lut.texel_centers_unsigned(size))
+    ep, epp = bi[:, 0][:, None], bi[:, 1][:, None]
+    c = ref.safe_asin(1.0 / ep)
+    mask = np.zeros((size, size), bool)
+    for p in (1, 2):
+        g, valid = ref.gamma_roots(p, *np.broadcast_arrays(c, phi))
+        h = np.abs(np.sin(g))
+        near = (np.abs(h / epp[..., None] - 1) < 1e-3) | \
+            (np.abs(h * epp[..., None] / ep[..., None] - 1) < 1e-3)
+        mask |= (near & valid).any(-1)
+    return mask
+
+
+@pytest.mark.parametrize("fmt", bake.FORMATS)
+@pytest.mark.parametrize("pset", ["default-rgb-caustic-chord", "rgb-plain-chord-black",
+                                  "single-plain-paper"])
+def test_bake_matches_numpy_at_256(device, pset, fmt):
+    """The default size, every channel. Excluded, here only, and counted: N_TT/N_TRT texels
+    at a Fresnel critical angle (critical_angle_mask: 97 of 65536; one of them in these sets
+    exceeds 1e-3 relative without it). No exclusion was needed at the TT support edge or the
+    plain-TRT caustic."""
+    params = PARAM_SETS[pset]
+    got = channels(bake.bake_luts(params, 256, 256, format=fmt).to_numpy(), params)
+    want = channels(lut.bake_numpy(params, 256, 256), params)
+    edge = critical_angle_mask(params, 256)
+    assert edge.sum() < 0.005 * edge.size, f"{edge.sum()} texels excluded"  # 97 at 256²
+    for name in want:
+        g, w = got[name], want[name]
+        if name.startswith(("N_TT", "N_TRT")):
+            g, w = np.where(edge, 0.0, g), np.where(edge, 0.0, w)
+        check_channel(name, g, w, fmt)

@@ -132,6 +132,24 @@ fn mw_fresnel_cs(eta_perp: f32, eta_par: f32, cos_g: f32, sin_g: f32) -> f32 {
                 + mw_fresnel_component(eta_par, cos_g, sin_g, true));
 }
 
+// 1 − F(η', η'', γ) from cos γ (≥ 0) and sin γ, without the cancellation of 1 − F near
+// grazing incidence (F → 1, where f32 would keep no digits of (1 − F)²):
+// 1 − F_s = 4n cos γ cos γ'/(cos γ + n cos γ')², 1 − F_p = 4n cos γ cos γ'/(n cos γ + cos γ')²
+// (= 1 − r² = (1 − r)(1 + r)); 0 where mw_fresnel_component gives 1.
+fn mw_fresnel_transmission_cs(eta_perp: f32, eta_par: f32, cos_g: f32, sin_g: f32) -> f32 {
+    var sum = 0.0;
+    for (var k = 0u; k < 2u; k += 1u) {
+        let n = select(eta_perp, eta_par, k == 1u);
+        let sin_t = sin_g / n;
+        let cos_t = mw_safe_sqrt((1.0 - sin_t) * (1.0 + sin_t));
+        let den = select(cos_g + n * cos_t, n * cos_g + cos_t, k == 1u);
+        if (abs(sin_t) < 1.0 && abs(den) >= MW_FRESNEL_DEN_MIN) {
+            sum += 4.0 * n * cos_g * cos_t / (den * den);
+        }
+    }
+    return 0.5 * sum;
+}
+
 // Absorption along one internal segment:
 //   chord [Z07]: T = exp(−2σ_a′ cos γ_t);  paper [M03]: T = exp(−2σ_a′(1 + cos 2γ_t))
 //   (2(1 + cos 2γ) = 4cos²γ).
@@ -155,7 +173,8 @@ fn mw_sigma_a_prime(sigma_a: vec3f, eta: f32, cos_theta_d: f32) -> vec3f {
 //   A(p, h) = (1 − F(η', η'', γ_i))² F(1/η', 1/η'', γ_t)^(p−1) T(h)^p.
 // Evaluated without inverse trigonometry: sin γ_i = h, cos γ_i = √(1 − h²),
 // sin γ_t = h/η', cos γ_t = √(1 − h²/η'²) (the same values reference.attenuation reaches
-// through asin, cos and sin).
+// through asin, cos and sin); 1 − F by mw_fresnel_transmission_cs (no cancellation at
+// grazing h).
 fn mw_attenuation(p: u32, h: f32, eta_perp: f32, eta_par: f32, sigma_ap: vec3f,
                   absorption: u32) -> vec3f {
     let hc = clamp(h, -1.0, 1.0);
@@ -167,7 +186,8 @@ fn mw_attenuation(p: u32, h: f32, eta_perp: f32, eta_par: f32, sigma_ap: vec3f,
     let sin_gt = clamp(hc / eta_perp, -1.0, 1.0);
     let cos_gt = mw_safe_sqrt((1.0 - sin_gt) * (1.0 + sin_gt));
     let t = mw_transmittance(sigma_ap, cos_gt, absorption);
-    var a = (1.0 - f_out) * (1.0 - f_out) * t;
+    let t_out = mw_fresnel_transmission_cs(eta_perp, eta_par, cos_gi, hc);  // 1 − f_out
+    var a = t_out * t_out * t;
     if (p >= 2u) {
         let f_in = mw_fresnel_cs(1.0 / eta_perp, 1.0 / eta_par, cos_gt, sin_gt);
         for (var k = 1u; k < p; k += 1u) {

@@ -1,0 +1,114 @@
+"""The render benchmark (``marschner-wgpu bench render``): frame time per shading mode.
+
+Method: straight strands of 32 vertices (``generate_hair(n, "straight", scalp="sphere",
+segments=31)``, no head, one directional light) rendered by one warm :class:`Renderer` at
+each size and MSAA setting, for three fragment variants of ``hair_lines.wgsl`` selected by the
+plan's ``MW_SHADING`` override: flat colour (0), Kajiya–Kay diffuse + ambient (1) and LUT
+Marschner (2, + diffuse + ambient). A frame is wall clock from ``Renderer.render`` (uniform
+writes, recording, submit) to the end of the blocking uint8 readback (no HDR readback); each
+figure is the median of ``repeats`` frames after two warm-up frames (pipeline creation and
+lavapipe's first-use compile; the LUTs are baked in the warm-up). ``ratio`` is the frame time
+over the flat-colour frame time of the same row. On a shared CPU adapter timings vary ±40 %
+between runs: compare ratios within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from typing import Any
+
+__all__ = ["bench_render", "format_table", "run_bench_render"]
+
+SHADINGS = ("flat", "kajiya-kay", "lut")
+
+
+def bench_render(strands: tuple[int, ...] = (10_000, 50_000), sizes: tuple[int, ...] = (512, 1024),
+                 msaas: tuple[int, ...] = (1, 4), repeats: int = 5) -> list[dict[str, Any]]:
+    """One dict per (strands, size, msaa): ``strands, vertices, size, msaa`` and, per shading
+    s, ``<s>_ms`` and ``<s>_ratio`` (to flat)."""
+    from .hair import generate_hair
+    from .plan import build_plan
+    from .render import Renderer
+    from .scene import load_scene
+
+    if repeats < 1:
+        raise ValueError(f"repeats = {repeats!r}: expected ≥ 1")
+    renderer = Renderer()
+    rows = []
+    for n in strands:
+        model = generate_hair(n, "straight", scalp="sphere", seed=0, segments=31)
+        for size in sizes:
+            for msaa in msaas:
+                scene = load_scene({
+                    "camera": {"eye": [0.0, 0.0, 4.0], "target": [0.0, 0.2, 0.0]},
+                    "lights": [{"direction": [-1.0, 1.0, 1.5], "intensity": 3.0}],
+                    "head": {"enabled": False},
+                    "render": {"width": size, "height": size, "msaa": msaa},
+                    "effects": {"auto_cull": False},
+                })
+                row: dict[str, Any] = {"strands": n, "vertices": model.n_points, "size": size,
+                                       "msaa": msaa}
+                for shading in SHADINGS:
+                    plan = build_plan(scene, shading=shading)
+                    for _ in range(2):
+                        renderer.render_hair(model, scene, hdr=False, plan=plan)
+                    times = []
+                    for _ in range(repeats):
+                        t0 = time.perf_counter()
+                        renderer.render_hair(model, scene, hdr=False, plan=plan)
+                        times.append(time.perf_counter() - t0)
+                    row[f"{shading}_ms"] = statistics.median(times) * 1e3
+                for shading in SHADINGS:
+                    row[f"{shading}_ratio"] = row[f"{shading}_ms"] / row["flat_ms"]
+                rows.append(row)
+    return rows
+
+
+def format_table(rows: list[dict[str, Any]], device: str = "") -> str:
+    """A Markdown table of :func:`bench_render` rows."""
+    head = ("| strands | vertices | size | MSAA | flat ms | Kajiya–Kay ms (×flat) "
+            "| LUT Marschner ms (×flat) |")
+    lines = [f"Render frame time, median, wall clock to blocking readback{device}", "", head,
+             "|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['strands']} | {r['vertices']} | {r['size']}² | {r['msaa']}× | "
+                     f"{r['flat_ms']:.1f} | {r['kajiya-kay_ms']:.1f} "
+                     f"({r['kajiya-kay_ratio']:.2f}) | {r['lut_ms']:.1f} ({r['lut_ratio']:.2f}) |")
+    return "\n".join(lines)
+
+
+def _ints(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}"
+                                         ) from None
+
+
+def run_bench_render(argv: list[str]) -> int:
+    """``marschner-wgpu bench render [--quick] [--strands ..] [--sizes ..] [--msaa ..]``."""
+    import json
+
+    from . import gpu
+
+    p = argparse.ArgumentParser(prog="marschner-wgpu bench render",
+                                description="frame time of flat, Kajiya–Kay and LUT Marschner "
+                                            "hair shading")
+    p.add_argument("--quick", action="store_true",
+                   help="10k strands at 256² and 512², MSAA 1 and 4, 5 frames each")
+    p.add_argument("--strands", type=_ints, default=(10_000, 50_000))
+    p.add_argument("--sizes", type=_ints, default=(512, 1024))
+    p.add_argument("--msaa", type=_ints, default=(1, 4))
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--json", action="store_true", help="print the rows as JSON")
+    a = p.parse_args(argv)
+    if a.quick:
+        a.strands, a.sizes = (10_000,), (256, 512)
+    rows = bench_render(a.strands, a.sizes, a.msaa, a.repeats)
+    if a.json:
+        print(json.dumps(rows, indent=2))
+    else:
+        print(format_table(rows, f" ({gpu.adapter_info()['name']})"))
+    return 0

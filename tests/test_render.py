@@ -1,0 +1,428 @@
+"""The renderer (marschner_wgpu.render): goldens, a physics check against the float64
+reference, hard geometry, caches, occlusion, chunking, errors and the ``render`` CLI.
+
+Renders are small (≤ 256², a few thousand strands): lavapipe has 2 CPU cores.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from marschner_wgpu import gpu, lut, wgsl
+from marschner_wgpu import reference as ref
+from marschner_wgpu.errors import DeviceError
+from marschner_wgpu.hair import HairModel
+from marschner_wgpu.render import (
+    FRAME_DTYPE,
+    LIGHT_DTYPE,
+    TONEMAP_DTYPE,
+    Renderer,
+    RenderError,
+    luts_from_arrays,
+)
+from marschner_wgpu.scene import load_scene
+
+SCENES = "assets/scenes"
+
+
+@pytest.fixture(scope="module")
+def renderer(device):
+    return Renderer()
+
+
+def _scene(name: str, *overrides: str):
+    from marschner_wgpu.scene import assets_dir
+
+    return load_scene(assets_dir() / "scenes" / f"{name}.toml", overrides=list(overrides))
+
+
+# --- uniform layouts: the WGSL struct is the source of truth ---------------------------------
+
+_WGSL_TYPES = {"f32": (4, 4), "u32": (4, 4), "vec3f": (12, 16), "vec4f": (16, 16),
+               "mat4x4f": (64, 16)}
+
+
+def _wgsl_struct_layout(source: str, name: str) -> tuple[list[tuple[str, int]], int]:
+    body = re.search(r"struct\s+" + name + r"\s*\{(.*?)\n\}", source, re.S).group(1)
+    fields, offset, align_max = [], 0, 4
+    for line in body.splitlines():
+        line = line.split("//")[0].strip().rstrip(",")
+        if not line:
+            continue
+        fname, ftype = (x.strip() for x in line.split(":"))
+        size, align = _WGSL_TYPES[ftype]
+        offset = -(-offset // align) * align
+        fields.append((fname, offset))
+        offset += size
+        align_max = max(align_max, align)
+    return fields, -(-offset // align_max) * align_max
+
+
+@pytest.mark.parametrize(("file", "struct", "dtype"), [
+    ("mw_hair_shading.wgsl", "MwFrame", FRAME_DTYPE),
+    ("mw_hair_shading.wgsl", "MwLight", LIGHT_DTYPE),
+    ("tonemap.wgsl", "MwTonemap", TONEMAP_DTYPE),
+])
+def test_uniform_layout_matches_wgsl(file, struct, dtype):
+    fields, size = _wgsl_struct_layout(wgsl.read(file), struct)
+    assert [f for f, _ in fields] == list(dtype.names)
+    assert [o for _, o in fields] == [dtype.fields[n][1] for n in dtype.names]
+    assert size == dtype.itemsize
+
+
+def test_light_array_matches_max_lights():
+    from marschner_wgpu.scene import MAX_LIGHTS
+
+    src = wgsl.read("mw_hair_shading.wgsl")
+    assert f"array<MwLight, {MAX_LIGHTS}>" in src
+    assert f"const MW_MAX_LIGHTS: u32 = {MAX_LIGHTS}u;" in src
+
+
+# --- goldens -----------------------------------------------------------------------------------
+# Tolerances: the package defaults, max_abs 2/255 and mean FLIP 0.005. A render is
+# deterministic on one lavapipe build (fixed seed, camera, lights; no clock); the slack covers
+# rounding differences between Mesa/LLVM builds. A moved strand, a wrong lobe or a changed
+# exposure moves pixels by far more than 2/255, so the tolerance does not hide real changes.
+
+GOLDENS = {
+    "render_default_256": ("default", ["render.width=256", "render.height=256"]),
+    "render_backlit_256": ("backlit", ["render.width=256", "render.height=256"]),
+    "render_single_channel_192": ("single_channel", ["render.width=192", "render.height=192"]),
+    "render_rgb_192": ("single_channel", ["render.width=192", "render.height=192",
+                                          "material.sigma_a=[0.5447, 0.9061, 1.781]"]),
+    "render_head_occlusion_256": ("head_occlusion", ["render.width=256", "render.height=256"]),
+    "render_kajiya_kay_128": ("default", ["render.width=128", "render.height=128",
+                                          "render.shading=kajiya-kay", "render.msaa=1"]),
+}
+
+
+@pytest.mark.golden
+@pytest.mark.parametrize("name", sorted(GOLDENS))
+def test_golden(renderer, golden, name):
+    scene_name, overrides = GOLDENS[name]
+    result = renderer.render(_scene(scene_name, *overrides))
+    assert result.image.dtype == np.uint8 and result.image.shape[2] == 4
+    assert np.isfinite(result.hdr).all()
+    golden(name, result.image)
+
+
+def test_single_channel_and_rgb_luts_differ(renderer):
+    """The single-channel scene uses a one-layer N LUT, its RGB variant two layers."""
+    single = renderer.render(_scene("single_channel", "render.width=64", "render.height=64"))
+    rgb = renderer.render(_scene("single_channel", "render.width=64", "render.height=64",
+                                 "material.sigma_a=[0.5447, 0.9061, 1.781]"))
+    assert single.plan.constants["hair"]["MW_RGB"] is False
+    assert rgb.plan.constants["hair"]["MW_RGB"] is True
+    assert np.abs(single.hdr - rgb.hdr).max() > 0.01
+
+
+# --- physics: one straight strand against the float64 reference ------------------------------
+
+PHYS_W = PHYS_H = 128
+PHYS_FOV = 30.0
+PHYS_EYE = 3.0
+PHYS_L = np.array([0.3, 1.0, -0.5]) / math.sqrt(0.09 + 1.0 + 0.25)
+PHYS_E = 2.0
+PHYS_ROW = 64
+
+
+def _physics_setup(lut_size: int = 256, diffuse: bool = True):
+    f = 1.0 / math.tan(math.radians(PHYS_FOV) / 2)
+    ndc_y = 1.0 - 2.0 * (PHYS_ROW + 0.5) / PHYS_H
+    y0 = ndc_y * PHYS_EYE / f  # world y whose projection is row PHYS_ROW's centre
+    x = np.linspace(-0.7, 0.7, 29)
+    pts = np.stack([x, np.full_like(x, y0), np.zeros_like(x)], axis=1)
+    model = HairModel(points=pts, counts=[len(x)])
+    scene = _scene("physics_strand",
+                   f"render.width={PHYS_W}", f"render.height={PHYS_H}", "render.shading=lut",
+                   f"render.lut_size={lut_size}", "effects.auto_cull=false",
+                   f"effects.diffuse={'true' if diffuse else 'false'}",
+                   f"effects.ambient={'true' if diffuse else 'false'}",
+                   "material.diffuse_strength=0.3", "material.ambient_color=[0.02, 0.03, 0.04]",
+                   f"lights[0].direction=[{PHYS_L[0]}, {PHYS_L[1]}, {PHYS_L[2]}]",
+                   f"lights[0].intensity={PHYS_E}")
+    return model, scene, y0, f
+
+
+def _physics_pixels(result, y0, f):
+    """Columns covered by the strand in row PHYS_ROW, and the world point at each centre."""
+    row = result.hdr[PHYS_ROW, :, :3]
+    cols = np.flatnonzero(row.max(axis=1) > 0)
+    ndc_x = 2.0 * (cols + 0.5) / PHYS_W - 1.0
+    xw = ndc_x * PHYS_EYE / f  # aspect 1
+    p = np.stack([xw, np.full_like(xw, y0), np.zeros_like(xw)], axis=1)
+    return cols, row[cols], p
+
+
+def _expected(p, scene, s_fn, fill: bool = True):
+    """S·E·cos θ_i (+ diffuse and ambient when ``fill``) at world points p (white hair)."""
+    m = scene.material
+    T = np.array([1.0, 0.0, 0.0])
+    V = np.array([0.0, 0.0, PHYS_EYE]) - p
+    V /= np.linalg.norm(V, axis=1, keepdims=True)
+    L = np.broadcast_to(PHYS_L, V.shape)
+    ang = ref.hair_angles(L, V, np.broadcast_to(T, V.shape))
+    cos_i = np.sqrt(1.0 - ang[:, 0] ** 2)
+    S = s_fn(ang)
+    spec = S * PHYS_E * cos_i[:, None]
+    diffuse = m.diffuse_strength * cos_i[:, None] * np.asarray(m.diffuse_color) * PHYS_E
+    if not fill:
+        return spec
+    return spec + diffuse + np.asarray(m.ambient_color)
+
+
+def test_physics_strand_matches_reference(renderer):
+    """HDR = S·E·cos θ_i + k_d cos θ_i diffuse_color E + ambient, S from reference.scattering
+    at each pixel's exact angles. Tolerance 1 % relative (+ 2e-4 absolute): the LUT path
+    interpolates a 256² rgba16float table bilinearly, real GPUs filter with ≈8-bit weights
+    (≈4e-3 relative, WGPU-NOTES) and the HDR target is f16 (≈5e-4). Measured on lavapipe:
+    1.2e-3 relative (7.9e-4 absolute) at radiances 0.09–0.65."""
+    model, scene, y0, f = _physics_setup(256)
+    result = renderer.render_hair(model, scene)
+    cols, got, p = _physics_pixels(result, y0, f)
+    assert len(cols) > 0.5 * PHYS_W  # the strand spans most of the row
+    params = scene.material.params
+
+    def exact(ang):
+        ti, tr = np.arcsin(ang[:, 0]), np.arcsin(ang[:, 1])
+        return ref.scattering(ti, tr, np.arccos(ang[:, 2]), params)
+
+    want = _expected(p, scene, exact)
+    err = np.abs(got - want) / (np.abs(want) + 2e-4 / 0.01)
+    assert err.max() < 0.01, f"max relative error {err.max():.4f}"
+    # Specular matters here: without it the pixels would be far off.
+    spec_free = _expected(p, scene, lambda a: np.zeros((len(a), 3)))
+    assert np.abs(got - spec_free).max() > 0.05
+
+
+def test_physics_strand_matches_lut_interpolation(renderer):
+    """The same strand, against S computed from the *host* LUT (lut.bake_numpy, uploaded with
+    luts_from_arrays as rgba32float) interpolated bilinearly in NumPy at the same texel
+    centres: isolates the renderer's plumbing (angles, mapping, sum, cos θ_i, E) from LUT
+    resolution. Tolerance 0.4 % relative + 1e-3: the f16 HDR target (≈5e-4) and f32 angles."""
+    model, scene, y0, f = _physics_setup(64, diffuse=False)
+    params = scene.material.params
+    arrays = lut.bake_numpy(params, 64, 64)
+    host = Renderer(luts=luts_from_arrays(arrays, format="rgba32float"))
+    result = host.render_hair(model, scene)
+    cols, got, p = _physics_pixels(result, y0, f)
+    assert len(cols) > 0.5 * PHYS_W
+
+    def bilinear(table, u, v):
+        h, w = table.shape[:2]
+        x = np.clip(u * w - 0.5, 0, w - 1)
+        y = np.clip(v * h - 0.5, 0, h - 1)
+        x0, y0_ = np.floor(x).astype(int), np.floor(y).astype(int)
+        x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0_ + 1, h - 1)
+        fx, fy = (x - x0)[..., None], (y - y0_)[..., None]
+        t = table if table.ndim == 3 else table[..., None]
+        return ((t[y0_, x0] * (1 - fx) + t[y0_, x1] * fx) * (1 - fy)
+                + (t[y1, x0] * (1 - fx) + t[y1, x1] * fx) * fy)
+
+    def from_lut(ang):
+        m = bilinear(arrays["M"].astype(np.float64), (ang[:, 0] + 1) / 2, (ang[:, 1] + 1) / 2)
+        un, vn = (ang[:, 2] + 1) / 2, ang[:, 3]
+        n_r = bilinear(arrays["N_R"].astype(np.float64), un, vn)
+        n_tt = bilinear(arrays["N_TT"].astype(np.float64), un, vn)
+        n_trt = bilinear(arrays["N_TRT"].astype(np.float64), un, vn)
+        s = m[:, 0:1] * n_r + m[:, 1:2] * n_tt + m[:, 2:3] * n_trt
+        return np.minimum(s / np.maximum(ang[:, 3:4] ** 2, ref.COS2_THETA_D_MIN), ref.S_MAX)
+
+    assert not result.plan.diffuse and not result.plan.ambient
+    want = _expected(p, scene, from_lut, fill=False)
+    err = np.abs(got - want) / (np.abs(want) + 1e-3 / 0.004)
+    assert err.max() < 0.004, f"max relative error {err.max():.5f}"
+
+
+# --- robustness --------------------------------------------------------------------------------
+
+
+def test_hard_geometry_is_finite(renderer):
+    """Strands along the view direction, tangent ∥ light, zero-length segments, one-point and
+    all-identical strands, a hairpin: every HDR value is finite."""
+    eye = np.array([0.0, 0.0, 3.0])
+    strands = [
+        np.array([[0.0, 0.0, -0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.5]]),  # along the view
+        np.array([[0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.4, 0.4, 0.0]]),
+        np.array([[0.3, -0.3, 0.0]]),  # one point
+        np.array([[-0.3, 0.3, 0.0], [-0.3, 0.3, 0.0]]),  # all identical
+        np.array([[-0.5, -0.5, 0.0], [-0.5, 0.0, 0.0], [-0.5, -0.5, 0.0]]),  # hairpin
+        np.array([[0.5, -0.2, 0.0], [0.5, 0.0, 0.0], [0.5, 0.2, 0.0]]),  # ∥ light (+y)
+    ]
+    model = HairModel(points=np.concatenate(strands), counts=[len(s) for s in strands])
+    scene = _scene("physics_strand", "render.width=64", "render.height=64",
+                   "render.shading=lut", "lights[0].direction=[0, 1, 0]",
+                   f"camera.eye=[{eye[0]}, {eye[1]}, {eye[2]}]")
+    for msaa in (1, 4):
+        result = renderer.render_hair(model, scene.with_overrides([f"render.msaa={msaa}"]))
+        assert np.isfinite(result.hdr).all()
+        assert result.hdr[..., :3].max() > 0  # something was drawn
+
+
+def test_non_finite_points_are_rejected(renderer):
+    model = HairModel(points=[[0, 0, 0], [0, 1, 0]], counts=[2])
+    bad = np.array([[0, 0, 0], [np.nan, 1, 0]], dtype=np.float32)
+    object.__setattr__(model, "points", bad)  # a HairModel validates; simulate a corrupt one
+    with pytest.raises(RenderError, match="not finite"):
+        renderer.render_hair(model, _scene("physics_strand", "render.width=32",
+                                           "render.height=32", "render.shading=lut"))
+
+
+def test_camera_change_does_not_rebake(renderer):
+    scene = _scene("default", "render.width=64", "render.height=64", "render.msaa=1")
+    renderer.render(scene)
+    before = gpu.stats.snapshot()
+    moved = scene.with_overrides(["camera.eye=[1.0, 0.5, 4.0]"])
+    result = renderer.render(moved)
+    after = gpu.stats.snapshot()
+    assert after["dispatches"] == before["dispatches"]  # no bake
+    assert after["pipelines_created"] == before["pipelines_created"]
+    assert result.timings["bake"] < 50
+    # while a material change does bake again
+    renderer.render(moved.with_overrides(["material.eta=1.6"]))
+    assert gpu.stats.dispatches > after["dispatches"]
+
+
+def test_head_occludes_hair(renderer):
+    """Strands behind the head: where the head is, the pixels are the head's; outside it the
+    hair shows; without the head the same strands show through."""
+    xs = np.linspace(-2.0, 2.0, 9)
+    strands = [np.stack([xs, np.full_like(xs, y), np.full_like(xs, -1.6)], axis=1)
+               for y in np.linspace(-0.6, 0.9, 40)]
+    model = HairModel(points=np.concatenate(strands), counts=[len(s) for s in strands])
+    empty = HairModel(points=np.zeros((0, 3)), counts=np.zeros(0, dtype=np.uint32))
+    base = _scene("default", "render.width=96", "render.height=96", "render.msaa=1",
+                  "render.background=[0, 0, 0]")
+    with_hair = renderer.render_hair(model, base)
+    head_only = renderer.render_hair(empty, base)
+    no_head = renderer.render_hair(model, base.with_overrides(["head.enabled=false"]))
+    head_mask = head_only.hdr[..., :3].max(axis=2) > 0
+    hair_mask = no_head.hdr[..., :3].max(axis=2) > 0
+    behind = head_mask & hair_mask
+    assert behind.sum() > 50  # the test set-up really puts hair behind the head
+    np.testing.assert_array_equal(with_hair.hdr[behind], head_only.hdr[behind])
+    visible = hair_mask & ~head_mask
+    assert visible.sum() > 50
+    np.testing.assert_array_equal(with_hair.hdr[visible], no_head.hdr[visible])
+
+
+def test_chunked_draw_matches_single_draw(renderer):
+    scene = _scene("default", "render.width=64", "render.height=64", "render.msaa=1",
+                   "hair.strands=300")
+    whole = renderer.render(scene)
+    small = Renderer(max_chunk_bytes=64 * 1024)
+    chunked = small.render(scene)
+    assert whole.stats["chunks"] == 1 and chunked.stats["chunks"] > 3
+    np.testing.assert_array_equal(whole.image, chunked.image)
+
+
+def test_too_large_models_raise_before_allocating(device):
+    model = HairModel(points=np.zeros((64, 3)) + np.arange(64)[:, None], counts=[64])
+    scene = _scene("physics_strand", "render.width=32", "render.height=32",
+                   "render.shading=lut")
+    with pytest.raises(DeviceError, match="renderer's limit"):
+        Renderer(max_total_bytes=1000).render_hair(model, scene)
+    with pytest.raises(DeviceError, match="strand 0 has 64 points"):
+        Renderer(max_chunk_bytes=1000).render_hair(model, scene)
+
+
+def test_rgba32float_linear_needs_feature(renderer, monkeypatch):
+    monkeypatch.setattr(gpu, "features", lambda: frozenset())
+    scene = _scene("physics_strand", "render.width=32", "render.height=32",
+                   "render.shading=lut", "render.lut_format=rgba32float")
+    with pytest.raises(DeviceError, match="float32-filterable"):
+        renderer.render(scene)
+
+
+def test_tonemap_applies_exposure_and_srgb(renderer):
+    scene = _scene("default", "render.width=64", "render.height=64", "render.msaa=1")
+    a = renderer.render(scene)
+    b = renderer.render(scene.with_overrides(["render.exposure=1.0"]))
+    np.testing.assert_array_equal(a.hdr, b.hdr)  # hdr is before exposure
+    for res, scale in ((a, 1.0), (b, 2.0)):
+        x = np.clip(res.hdr[..., :3] * scale, 0, 1)
+        srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+        assert np.abs(np.round(srgb * 255) - res.image[..., :3]).max() <= 1
+    assert (res.image[..., 3] == 255).all()
+
+
+def test_flat_shading_is_diffuse_colour(renderer):
+    from marschner_wgpu.plan import build_plan
+
+    scene = _scene("physics_strand", "render.width=32", "render.height=32")
+    model = HairModel(points=[[-0.5, 0.01, 0], [0.5, 0.01, 0]], counts=[2])
+    res = renderer.render_hair(model, scene, plan=build_plan(scene, shading="flat"))
+    drawn = res.hdr[..., :3].max(axis=2) > 0
+    assert drawn.sum() > 5
+    want = np.broadcast_to(np.asarray(scene.material.diffuse_color), (drawn.sum(), 3))
+    # one f16 step (lavapipe rounds f32 → f16 toward zero: 0.15 → 0.14990)
+    np.testing.assert_allclose(res.hdr[drawn][:, :3], want, rtol=2**-10)
+
+
+def test_result_save_and_repr_png(renderer, tmp_path):
+    import imageio.v3 as iio
+
+    res = renderer.render(_scene("default", "render.width=32", "render.height=32"))
+    path = res.save(tmp_path / "x.png")
+    np.testing.assert_array_equal(iio.imread(path), res.image)
+    assert res._repr_png_().startswith(b"\x89PNG")
+    assert set(res.timings) >= {"load", "bake", "encode", "gpu"}
+
+
+def test_render_scene_default(device):
+    from marschner_wgpu.render import render_scene
+
+    res = render_scene(overrides=["render.width=32", "render.height=32"])
+    assert res.image.shape == (32, 32, 4)
+
+
+# --- CLI --------------------------------------------------------------------------------------
+
+
+def test_cli_render_png_and_hdr(device, tmp_path, capsys):
+    import imageio.v3 as iio
+
+    from marschner_wgpu.cli import main
+
+    png, npy = tmp_path / "o.png", tmp_path / "o.npy"
+    rc = main(["render", "--set", "render.width=48", "--set", "render.height=32",
+               "-o", str(png), "--hdr", str(npy)])
+    assert rc == 0
+    assert iio.imread(png).shape == (32, 48, 4)
+    hdr = np.load(npy)
+    assert hdr.shape == (32, 48, 4) and hdr.dtype == np.float32 and np.isfinite(hdr).all()
+
+
+def test_cli_turntable_gif(device, tmp_path, capsys):
+    import imageio.v3 as iio
+
+    from marschner_wgpu.cli import main
+
+    gif = tmp_path / "t.gif"
+    assert main(["render", "--set", "render.width=32", "--set", "render.height=32",
+                 "--turntable", "3", "-o", str(gif)]) == 0
+    assert iio.imread(gif).shape[0] == 3
+    assert "3/3" in capsys.readouterr().err
+
+
+def test_cli_turntable_eyes_rotate_about_up():
+    from marschner_wgpu.render_cli import turntable_eyes
+
+    eyes = np.array(turntable_eyes((0, 1, 2), (0, 1, 0), (0, 1, 0), 4))
+    np.testing.assert_allclose(eyes, [[0, 1, 2], [2, 1, 0], [0, 1, -2], [-2, 1, 0]], atol=1e-12)
+
+
+@pytest.mark.parametrize("args", [["--set", "render.msaa=3"], ["--set", "nope.key=1"],
+                                  ["--turntable", "2", "-o", "x.png"]])
+def test_cli_bad_input_exits_2(device, tmp_path, capsys, args, monkeypatch):
+    from marschner_wgpu.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["render", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("marschner-wgpu: error:")
+
