@@ -333,6 +333,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         "MW_DIFFUSE": diffuse,
         "MW_AMBIENT": ambient,
         "MW_LIGHT_COUNT": n_lights,
+        "MW_PER_VERTEX": r.shading_rate == "vertex",
     }
     return EffectPlan(
         lobes=tuple(lobes), requested_lobes=tuple(fx.lobes), rgb=rgb, trt_mode=params.trt,

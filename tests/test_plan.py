@@ -29,7 +29,8 @@ def test_default_plan_runs_everything():
     assert p.rgb and p.diffuse and p.ambient and p.head_pass and p.msaa == 4
     assert p.constants["hair"] == {
         "MW_SHADING": 2, "MW_LOBE_R": True, "MW_LOBE_TT": True, "MW_LOBE_TRT": True,
-        "MW_RGB": True, "MW_DIFFUSE": True, "MW_AMBIENT": True, "MW_LIGHT_COUNT": 1}
+        "MW_RGB": True, "MW_DIFFUSE": True, "MW_AMBIENT": True, "MW_LIGHT_COUNT": 1,
+        "MW_PER_VERTEX": False}
     assert p.constants["bake_n"]["MW_TRT_CAUSTIC"] is True
     assert p.constants["bake_n"]["MW_SUPERSAMPLE"] == 1
 
