@@ -106,6 +106,10 @@ def pack_struct(code: str, name: str, values: dict) -> bytes:
     """Bytes of ``struct name`` with fields from ``values`` (padding and omitted fields 0;
     a nested struct or array of structs takes a dict or a list of dicts)."""
     fields, _, size = struct_layout(code, name)
+    unknown = set(values) - {f[0] for f in fields}
+    if unknown:
+        raise ValueError(f"struct {name} has no field(s) {sorted(unknown)}: its fields are "
+                         f"{[f[0] for f in fields]}")
     out = bytearray(size)
     for fname, offset, ftype, fsize in fields:
         if fname not in values:
@@ -122,7 +126,8 @@ def pack_struct(code: str, name: str, values: dict) -> bytes:
             b = pack_struct(code, t, v)
             out[offset: offset + len(b)] = b
         else:
-            dt = "<u4" if t in ("u32",) or t.startswith("vec") and "u" in t[4:] else "<f4"
+            kind = re.fullmatch(r"(?:vec[234]<?)?([fui])(?:32)?>?", t)  # element type
+            dt = {"u": "<u4", "i": "<i4"}.get(kind.group(1) if kind else "f", "<f4")
             b = np.asarray(v, dtype=dt).reshape(-1).tobytes()
             if len(b) > fsize:
                 raise ValueError(f"{name}.{fname}: {len(b)} bytes given for a {fsize}-byte {t}")
@@ -176,7 +181,8 @@ def write_png(path: Path, rgba: np.ndarray) -> None:
         return struct.pack(">I", len(data)) + tag + data + struct.pack(
             ">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
 
-    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0))
+    header = struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0)  # 8-bit RGBA, no interlace
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
                      + chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b""))
 
 
@@ -270,7 +276,8 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
         {"binding": 0, "resource": m_view}, {"binding": 1, "resource": n_view},
         {"binding": 2, "resource": sampler}])
     gt = device.create_bind_group(layout=tonemap.get_bind_group_layout(0), entries=[
-        {"binding": 0, "resource": hdr.create_view()}, {"binding": 1, "resource": {"buffer": tone}}])
+        {"binding": 0, "resource": hdr.create_view()},
+        {"binding": 1, "resource": {"buffer": tone}}])
 
     enc = device.create_command_encoder(label="standalone render")
     p = enc.begin_render_pass(

@@ -40,6 +40,8 @@ SUBCOMMANDS: list[tuple[str, str, str]] = [
      "marschner_wgpu.render_cli:configure"),
     ("bench", "run a benchmark and print its table (bake, render, effects)",
      "marschner_wgpu.bench_cli:configure"),
+    ("wgsl", "print a composed, ready-to-paste WGSL module",
+     "marschner_wgpu.wgsl_cli:configure"),
 ]
 
 Runner = Callable[[argparse.Namespace], "int | None"]

@@ -123,7 +123,11 @@ def _dawn_bake(tmp_path: Path, case: dict, params) -> dict:
              "--rgb", "true" if params.rgb else "false", "--trt", params.trt,
              "--absorption", params.absorption)
     if r.returncode == 3:
-        reason = r.stderr.strip().splitlines()[-1]
+        # bake.mjs's own message last, Dawn's adapter-discovery warnings (e.g. "eglInitialize
+        # failed with EGL_NOT_INITIALIZED") before it.
+        lines = [ln.strip() for ln in r.stderr.splitlines()
+                 if ln.strip() and "XDG_RUNTIME_DIR" not in ln and "artificially reduced" not in ln]
+        reason = " | ".join(lines[-4:])
         if os.environ.get("MARSCHNER_EXPECT_DAWN") == "1":
             pytest.fail(f"MARSCHNER_EXPECT_DAWN=1 but Dawn cannot execute: {reason}")
         pytest.skip(f"Dawn cannot execute here: {reason}")
@@ -163,7 +167,7 @@ def test_dawn_bake_matches_wgpu(device, tmp_path, case_name):
         a64, b64 = a.astype(np.float64), b.astype(np.float64)
         err = np.abs(a64 - b64)
         bound = atol + rtol * np.abs(b64)
-        worst = np.unravel_index(np.argmax(err - bound), err.shape)
+        worst = tuple(int(j) for j in np.unravel_index(np.argmax(err - bound), err.shape))
         assert (err <= bound).all(), (
             f"{case_name} {label}: Dawn and wgpu differ by {err[worst]:.3g} at {worst} "
             f"(Dawn {a[worst]:.6g}, wgpu {b[worst]:.6g}; allowed {bound[worst]:.3g})")

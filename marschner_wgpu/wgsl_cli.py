@@ -1,0 +1,46 @@
+"""``marschner-wgpu wgsl NAME``: print a composed, ready-to-paste WGSL module.
+
+The module is ``NAME`` preceded by everything its ``// requires:`` header names, recursively,
+each file once, dependencies first (``marschner_wgpu.wgsl.source``). ``--list`` prints the
+files with their requirements.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def configure(parser: argparse.ArgumentParser):
+    parser.add_argument("name", nargs="?", help="a file of wgsl/, e.g. mw_marschner.wgsl")
+    parser.add_argument("--no-requirements", action="store_true",
+                        help="print the file alone, without what it requires")
+    parser.add_argument("--list", action="store_true", help="list the files and their needs")
+    parser.add_argument("-o", "--output", help="write to this file instead of stdout")
+
+    def run(args: argparse.Namespace) -> int:
+        from . import wgsl
+        from .cli import UsageError
+
+        if args.list:
+            for name in wgsl.list_files():
+                reqs = wgsl.requirements(name)
+                print(f"{name}: {', '.join(reqs) if reqs else '(none)'}")
+            return 0
+        if not args.name:
+            raise UsageError("wgsl: give a file name (see `marschner-wgpu wgsl --list`)")
+        name = args.name if args.name.endswith(".wgsl") else args.name + ".wgsl"
+        if name not in wgsl.list_files():
+            raise UsageError(f"wgsl: no file {name!r}: expected one of "
+                             f"{', '.join(wgsl.list_files())}")
+        text = wgsl.source(name, with_requirements=not args.no_requirements)
+        if args.output:
+            from ._io import write_text_atomic
+
+            write_text_atomic(args.output, text)
+            print(f"wrote {args.output}", file=sys.stderr)
+        else:
+            sys.stdout.write(text)
+        return 0
+
+    return run
