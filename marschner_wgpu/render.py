@@ -66,8 +66,11 @@ __all__ = [
     "RenderResult",
     "Renderer",
     "hair_vertex_data",
+    "drawn_hair_bounds",
     "luts_from_arrays",
+    "plan_for",
     "render_scene",
+    "scene_hair_model",
 ]
 
 #: HDR colour target format (linear radiance, clamps at 65504).
@@ -265,6 +268,44 @@ def _plan_chunks(counts: np.ndarray, chunk_bytes: int, max_total_bytes: int) -> 
     return chunks
 
 
+def scene_hair_model(scene: Any) -> HairModel:
+    """The hair model of ``scene`` (a ``Scene``), read or generated, uncached and without a
+    device (:meth:`Renderer.load_hair` caches it)."""
+    from . import hair as hair_mod
+
+    spec = scene.hair
+    if spec.from_file:
+        return hair_mod.read_hair(spec.file)
+    return hair_mod.generate_hair(**spec.generator_kwargs(scene.head))
+
+
+def drawn_hair_bounds(model: HairModel) -> tuple[np.ndarray, np.ndarray] | None:
+    """float64 ``(lo, hi)`` of ``model`` (already ``drawable()``), None when it has no points."""
+    if not model.n_points:
+        return None
+    lo, hi = model.bounds()
+    return lo.astype(np.float64), hi.astype(np.float64)
+
+
+def plan_for(scene: Any, hair_model: HairModel | None = None, *,
+             shading: str | None = None) -> Any:
+    """The effect plan :meth:`Renderer.render_hair` builds for ``scene`` (a ``Scene``) and
+    ``hair_model`` (default: :func:`scene_hair_model`); needs no device (``render
+    --explain --dry-run``).
+
+    ``hair_bounds`` is the box of the drawn strands only, not the head's: the culled lobes
+    shade hair fragments alone, which lie inside that box, so it is the tightest valid box for
+    bounding point-light irradiance (adding the head could only loosen the bound).
+    """
+    from .plan import build_plan
+
+    if hair_model is None:
+        hair_model = scene_hair_model(scene)
+    hair_vertex_data_check(hair_model)
+    model, _ = hair_model.drawable()
+    return build_plan(scene, hair_bounds=drawn_hair_bounds(model), shading=shading)
+
+
 def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
                      format: str = "rgba16float") -> Any:
     """Upload LUT arrays of the npz contract (``lut.bake_numpy``, ``lut.load_luts``) into GPU
@@ -397,8 +438,6 @@ class Renderer:
 
     def load_hair(self, scene: Any) -> HairModel:
         """The scene's hair model (read or generated once per ``HairSpec``)."""
-        from . import hair as hair_mod
-
         spec = scene.hair
         if spec.from_file:
             st = os.stat(spec.file)
@@ -407,10 +446,7 @@ class Renderer:
             key = (spec, scene.head.mesh if spec.scalp == "head" else None)
         model = self._hair_models.get(key)
         if model is None:
-            if spec.from_file:
-                model = hair_mod.read_hair(spec.file)
-            else:
-                model = hair_mod.generate_hair(**spec.generator_kwargs(scene.head))
+            model = scene_hair_model(scene)
             self._hair_models[key] = model
             while len(self._hair_models) > 4:
                 self._hair_models.popitem(last=False)
@@ -671,12 +707,10 @@ class Renderer:
             scene = load_scene(scene)
         hair_vertex_data_check(hair_model)  # before drawable(): NaN segments look "empty"
         model, _ = hair_model.drawable()
-        bounds_lo = bounds_hi = None
-        if model.n_points:
-            bounds_lo, bounds_hi = (b.astype(np.float64) for b in model.bounds())
+        bounds = drawn_hair_bounds(model)
+        bounds_lo, bounds_hi = bounds if bounds is not None else (None, None)
         if plan is None:
-            plan = build_plan(scene, hair_bounds=None if bounds_lo is None else
-                              (bounds_lo, bounds_hi))
+            plan = build_plan(scene, hair_bounds=bounds)  # as plan_for(): the hair's box only
         self._check_plan(plan)
         head = None
         if "head" in plan.passes:

@@ -4,7 +4,7 @@ or a turntable of N frames to a GIF/MP4.
 ::
 
     marschner-wgpu render [SCENE.toml] -o out.png [--hdr out.npy] [--set section.key=value ...]
-                          [--turntable N] [--plan]
+                          [--turntable N] [--explain] [--plan-json PLAN.json] [--dry-run]
 
 No scene: the bundled ``assets/scenes/default.toml``. ``--set`` values are TOML values
 (``render.width=256``, ``camera.eye=[0, 0.3, 4]``) or bare strings (``render.shading=lut``),
@@ -12,6 +12,13 @@ applied as ``scene.load_scene`` overrides. ``--turntable N`` rotates the eye abo
 up axis through the target in N equal steps and writes the frames with imageio (a GIF, or an
 MP4 when the output ends in ``.mp4`` and imageio has a video plugin), with a progress bar on
 stderr. Cheap to import: wgpu and the renderer are imported inside ``run``.
+
+The effect plan (``marschner_wgpu.plan``): ``--explain`` prints it in words and then renders
+as usual; ``--plan-json FILE`` writes ``plan.to_json()`` atomically (keys ``lobes``,
+``culled`` with effect/reason/bound, ``passes``, ``luts``, ``constants``, …); ``--dry-run``
+builds the plan (and does what ``--explain``/``--plan-json`` ask) but renders and writes no
+image, and needs no GPU. The plan printed or written is the one the frame is rendered from
+(:func:`marschner_wgpu.render.plan_for`: point lights bounded by the hair's box).
 """
 
 from __future__ import annotations
@@ -40,8 +47,12 @@ def configure(parser: argparse.ArgumentParser) -> Any:
                         help="render N frames around the target and write an animation")
     parser.add_argument("--fps", type=float, default=20.0,
                         help="frames per second of a turntable (default 20)")
-    parser.add_argument("--plan", action="store_true",
-                        help="print the effect plan's decisions before rendering")
+    parser.add_argument("--explain", action="store_true",
+                        help="print the effect plan in words, then render (unless --dry-run)")
+    parser.add_argument("--plan-json", type=Path, default=None, metavar="PLAN.json",
+                        help="write the effect plan as JSON (atomically)")
+    parser.add_argument("--dry-run", action="store_true",
+                        help="build the effect plan only: no render, no image, no GPU")
     return run
 
 
@@ -76,7 +87,7 @@ def _progress(i: int, n: int) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from .cli import UsageError, parse_set
-    from .render import Renderer
+    from .render import Renderer, plan_for, scene_hair_model
     from .scene import default_scene_path, load_scene
 
     overrides = dict(parse_set(item) for item in args.set_items)
@@ -85,14 +96,24 @@ def run(args: argparse.Namespace) -> int:
     out: Path = args.output
     if not out.parent.is_dir():
         raise UsageError(f"output folder {str(out.parent)!r} does not exist")
-    renderer = Renderer()
-    if args.plan:
-        from .plan import build_plan
+    if args.plan_json is not None and not args.plan_json.parent.is_dir():
+        raise UsageError(f"--plan-json folder {str(args.plan_json.parent)!r} does not exist")
+    renderer = None if args.dry_run else Renderer()
+    model = scene_hair_model(scene) if renderer is None else renderer.load_hair(scene)
+    plan = plan_for(scene, model)  # camera-independent: one plan for every turntable frame
+    if args.explain:
+        print(plan.explain())
+    if args.plan_json is not None:
+        from ._io import write_text_atomic
 
-        print(build_plan(scene).explain())
+        write_text_atomic(args.plan_json, plan.to_json() + "\n")
+        print(f"wrote {args.plan_json}")
+    if renderer is None:
+        print("dry run: nothing rendered")
+        return 0
 
     if args.turntable is None:
-        result = renderer.render(scene, hdr=args.hdr is not None)
+        result = renderer.render_hair(model, scene, hdr=args.hdr is not None, plan=plan)
         result.save(out)
         print(f"wrote {out} ({scene.render.width}×{scene.render.height}, "
               f"{result.timings['total']:.0f} ms)")
@@ -119,7 +140,8 @@ def run(args: argparse.Namespace) -> int:
     for i, eye in enumerate(turntable_eyes(cam.eye, cam.target, cam.up, n)):
         _progress(i, n)
         frame_scene = scene.replace(camera=dataclasses.replace(cam, eye=eye))
-        frames.append(renderer.render(frame_scene, hdr=False).image[..., :3])
+        frames.append(renderer.render_hair(model, frame_scene, hdr=False, plan=plan)
+                      .image[..., :3])
     _progress(n, n)
     with atomic_write(out) as tmp:
         if out.suffix.lower() == ".gif":

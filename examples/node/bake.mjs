@@ -95,7 +95,7 @@ const TYPES = {
 };
 
 /** [{ name, type, offset, count }] and size of `struct NAME` in `code`. */
-export function structLayout(code, name) {
+function structLayout(code, name) {
   const m = new RegExp(`struct\\s+${name}\\s*\\{([^}]*)\\}`).exec(code);
   if (!m) throw new Error(`struct ${name} not found in the WGSL`);
   const body = m[1].replace(/\/\/[^\n]*/g, '');
