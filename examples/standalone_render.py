@@ -138,8 +138,10 @@ def pack_struct(code: str, name: str, values: dict) -> bytes:
 # ---- scene: a few strands, camera, light --------------------------------------------------
 
 def make_strands(count: int = 24, points: int = 32) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (position, tangent, colour: float32 × 9) and uint32 strip indices with
-    primitive restart: strands hanging from a row of roots, curving in a deterministic wave."""
+    """Vertices (position, tangent, colour, cross-section axis: float32 × 12) and uint32 strip
+    indices with primitive restart: strands hanging from a row of roots, curving in a
+    deterministic wave. The axis (hair_lines.wgsl @location(3)) is read only by the eccentric
+    analytic path; any vector will do for LUT shading (here: T × z, ⊥ the tangent)."""
     verts, idx = [], []
     for s in range(count):
         x0 = -0.8 + 1.6 * s / (count - 1)
@@ -149,8 +151,10 @@ def make_strands(count: int = 24, points: int = 32) -> tuple[np.ndarray, np.ndar
         tan = np.gradient(p, axis=0)
         tan /= np.linalg.norm(tan, axis=1, keepdims=True)
         col = np.tile([1.0, 1.0, 1.0], (points, 1))
+        axis = np.cross(tan, [0.0, 0.0, 1.0])
+        axis /= np.linalg.norm(axis, axis=1, keepdims=True)
         base = s * points
-        verts.append(np.concatenate([p, tan, col], axis=1))
+        verts.append(np.concatenate([p, tan, col, axis], axis=1))
         idx.extend([*range(base, base + points), RESTART])
     return np.concatenate(verts).astype(np.float32), np.asarray(idx, dtype=np.uint32)
 
@@ -236,8 +240,11 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
     light_dir = np.array([0.4, 0.6, 1.0]) / np.linalg.norm([0.4, 0.6, 1.0])
     lights = pack_struct(hair_code, "MwLights", {"lights": [
         {"vector": light_dir, "kind": 0, "radiance": (6.0, 6.0, 6.0)}]})
+    # MwHairMaterial (binding 2) is read only by the analytic path (MW_SHADING = 3): zeros here.
+    material = pack_struct(hair_code, "MwHairMaterial", {})
     ubuf = [device.create_buffer_with_data(label=lbl, data=d, usage=usage.UNIFORM)
-            for lbl, d in (("MwFrame", frame), ("MwLights", lights))]
+            for lbl, d in (("MwFrame", frame), ("MwLights", lights),
+                           ("MwHairMaterial", material))]
     tone = device.create_buffer_with_data(
         label="MwTonemap", data=pack_struct(tone_code, "MwTonemap", {"exposure_scale": 1.0}),
         usage=usage.UNIFORM)
@@ -247,10 +254,11 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
     hair = device.create_render_pipeline(
         label="hair", layout="auto",
         vertex={"module": hair_mod, "entry_point": "vs_hair", "constants": {"MW_RGB": rgb},
-                "buffers": [{"array_stride": 36, "step_mode": "vertex", "attributes": [
+                "buffers": [{"array_stride": 48, "step_mode": "vertex", "attributes": [
                     {"format": f4x3, "offset": 0, "shader_location": 0},
                     {"format": f4x3, "offset": 12, "shader_location": 1},
-                    {"format": f4x3, "offset": 24, "shader_location": 2}]}]},
+                    {"format": f4x3, "offset": 24, "shader_location": 2},
+                    {"format": f4x3, "offset": 36, "shader_location": 3}]}]},
         primitive={"topology": "line-strip", "strip_index_format": "uint32"},
         depth_stencil={"format": "depth24plus", "depth_write_enabled": True,
                        "depth_compare": "less"},
@@ -275,6 +283,18 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
     g1 = device.create_bind_group(layout=hair.get_bind_group_layout(1), entries=[
         {"binding": 0, "resource": m_view}, {"binding": 1, "resource": n_view},
         {"binding": 2, "resource": sampler}])
+    # Group 2: self-shadowing (mw_shadow.wgsl), read only when MW_SHADOWS ≠ 0: 1×1 dummies.
+    shadow_maps = device.create_texture(label="shadow planes (unused)", size=(1, 1, 1),
+                                        format="rgba16float", usage=tu.TEXTURE_BINDING)
+    shadow_depth = device.create_texture(label="shadow depth (unused)", size=(1, 1, 1),
+                                         format="depth32float", usage=tu.TEXTURE_BINDING)
+    shadow_frames = device.create_buffer(label="MwShadows", usage=usage.UNIFORM,
+                                         size=struct_layout(hair_code, "MwShadows")[2])
+    g2 = device.create_bind_group(layout=hair.get_bind_group_layout(2), entries=[
+        {"binding": 0, "resource": {"buffer": shadow_frames}},
+        {"binding": 1, "resource": shadow_maps.create_view(dimension="2d-array")},
+        {"binding": 2, "resource": shadow_depth.create_view(dimension="2d-array")},
+        {"binding": 3, "resource": sampler}])
     gt = device.create_bind_group(layout=tonemap.get_bind_group_layout(0), entries=[
         {"binding": 0, "resource": hdr.create_view()},
         {"binding": 1, "resource": {"buffer": tone}}])
@@ -288,6 +308,7 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
     p.set_pipeline(hair)
     p.set_bind_group(0, g0)
     p.set_bind_group(1, g1)
+    p.set_bind_group(2, g2)
     p.set_vertex_buffer(0, vbuf)
     p.set_index_buffer(ibuf, "uint32")
     p.draw_indexed(len(idx))

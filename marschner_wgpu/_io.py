@@ -9,6 +9,7 @@ destination. On any exception the temporary file is removed and the destination 
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import secrets
 from collections.abc import Iterator
@@ -20,6 +21,8 @@ __all__ = ["atomic_write", "write_bytes_atomic", "write_text_atomic"]
 @contextlib.contextmanager
 def atomic_write(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary path to write; on success it replaces ``path`` atomically.
+
+    Raises ``IsADirectoryError`` before the body runs when ``path`` is a folder.
 
     The temporary name keeps ``path``'s suffix (``np.savez`` appends ``.npz`` to a name that
     lacks it, imageio picks the format from it) and starts with a dot so it is hidden.
@@ -34,6 +37,9 @@ def atomic_write(path: str | os.PathLike[str]) -> Iterator[Path]:
     'hello'
     """
     dest = Path(path)
+    if dest.is_dir():  # checked first: os.replace would fail only after the body's work
+        raise IsADirectoryError(errno.EISDIR, "cannot write the output: a folder is in the way "
+                                "(expected a file name)", str(dest))
     tmp = dest.with_name(f".{dest.stem}.{secrets.token_hex(4)}.tmp{dest.suffix}")
     try:
         yield tmp

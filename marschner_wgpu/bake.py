@@ -10,7 +10,8 @@ LUT (see ``wgsl/bake_common.wgsl`` and ``docs/lut-format.md``).
 
 Caches
 ------
-- Results: a bake is cached by (``params.content_hash``, sizes, format, supersample, lobes);
+- Results: a bake is cached by (``params.content_hash``, sizes, format, supersample, lobes,
+  N axis);
   a second identical request returns the same :class:`Luts` and records no GPU work
   (``gpu.stats.dispatches`` does not move). The cache holds the last :data:`CACHE_SIZE` bakes.
 - Pipelines: :func:`marschner_wgpu.gpu.compute_pipeline` caches them by (source, entry point,
@@ -103,9 +104,12 @@ class Luts:
         layer, as ``mw_sample_n`` expects).
     params : MarschnerParams
     key : tuple
-        The cache key (content hash, m_size, n_size, format, supersample, lobes).
+        The cache key (content hash, m_size, n_size, format, supersample, lobes, n_axis).
     format : str
         ``"rgba16float"`` or ``"rgba32float"``.
+    n_axis : str
+        First axis of ``lut_n``: ``"cos_phi"`` (cos φ = −1 + (2i + 1)/W_n) or ``"phi"``
+        (φ = π(i + ½)/W_n; sample with ``mw_sample_n_phi``).
     """
 
     params: MarschnerParams
@@ -119,6 +123,7 @@ class Luts:
     n_texture: Any
     m_view: Any
     n_view: Any
+    n_axis: str = "cos_phi"
     _arrays: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
     @property
@@ -153,17 +158,23 @@ class Luts:
             n_tt = l0[..., 1:2]
             n_trt = l0[..., 2:3]
         f32 = np.float32
+        phi_axis = self.n_axis == "phi"
+        cos_phi = (np.cos(lut.texel_centers_phi(self.n_size)) if phi_axis
+                   else lut.texel_centers_signed(self.n_size))
+        extra = {"phi": lut.texel_centers_phi(self.n_size).astype(f32)} if phi_axis else {}
         return {
             "sin_theta_i": lut.texel_centers_signed(self.m_size).astype(f32),
             "sin_theta_r": lut.texel_centers_signed(self.m_size).astype(f32),
             "M": np.ascontiguousarray(m, dtype=f32),
-            "cos_phi": lut.texel_centers_signed(self.n_size).astype(f32),
+            "cos_phi": cos_phi.astype(f32),
+            **extra,
             "cos_theta_d": lut.texel_centers_unsigned(self.n_size).astype(f32),
             "N_R": np.ascontiguousarray(l0[..., 0], dtype=f32),
             "N_TT": np.ascontiguousarray(n_tt, dtype=f32),
             "N_TRT": np.ascontiguousarray(n_trt, dtype=f32),
             "params_json": np.array(self.params.to_json()),
             "format_version": np.array(lut.FORMAT_VERSION, dtype=np.int32),
+            "n_axis": np.array(self.n_axis),
         }
 
     def save(self, path: Any) -> Any:
@@ -236,7 +247,7 @@ def _row_bytes(width: int, fmt: str) -> int:
 
 def _bake(params: MarschnerParams, m_size: int, n_size: int, fmt: str, supersample: int,
           lobes: tuple[str, ...], key: tuple, workgroup: tuple[int, int] = WORKGROUP_SIZE,
-          which: str = "MN") -> Luts:
+          which: str = "MN", n_axis: str = "cos_phi") -> Luts:
     """Record and submit the bake (no cache). ``which`` ("M", "N" or "MN") exists for the
     benchmark's per-dispatch profile; a partial bake leaves the other texture uninitialised."""
     import wgpu
@@ -256,7 +267,7 @@ def _bake(params: MarschnerParams, m_size: int, n_size: int, fmt: str, supersamp
     n_const = _common_constants(n_size, fmt, lobes, workgroup)
     n_const.update(MW_RGB=params.rgb, MW_TRT_CAUSTIC=params.trt == "caustic",
                    MW_ABSORPTION_PAPER=params.absorption == "paper",
-                   MW_SUPERSAMPLE=supersample)
+                   MW_SUPERSAMPLE=supersample, MW_N_AXIS_PHI=n_axis == "phi")
     jobs = []
     if "M" in which:
         jobs.append(("bake_m.wgsl", "mw_bake_m", m_const, m_tex, m_size, 1))
@@ -291,12 +302,13 @@ def _bake(params: MarschnerParams, m_size: int, n_size: int, fmt: str, supersamp
     return Luts(params=params, key=key, format=fmt, m_size=m_size, n_size=n_size,
                 supersample=supersample, lobes=lobes, m_texture=m_tex, n_texture=n_tex,
                 m_view=m_tex.create_view(dimension="2d"),
-                n_view=n_tex.create_view(dimension="2d-array"))
+                n_view=n_tex.create_view(dimension="2d-array"), n_axis=n_axis)
 
 
 def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
               format: str = "rgba16float", supersample: int = 1, device: Any = None,
-              lobes: Iterable[str] = LOBES, *, cache: bool = True) -> Luts:
+              lobes: Iterable[str] = LOBES, *, cache: bool = True,
+              n_axis: str = "cos_phi") -> Luts:
     """Bake (or fetch from the cache) the M and N LUTs of ``params`` on the GPU.
 
     Parameters
@@ -317,6 +329,9 @@ def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
     cache : bool
         False bakes again even when an identical bake is cached (benchmarks); the result
         still replaces the cache entry.
+    n_axis : {"cos_phi", "phi"}
+        First axis of ``lut_n``: cos φ (default) or φ/π (texel centres φ_i = π(i + ½)/W_n),
+        as :func:`lut.bake_n_numpy`; part of the cache key.
 
     Returns
     -------
@@ -326,17 +341,18 @@ def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
     Raises
     ------
     ValueError
-        A size, format, supersample or lobe name out of range, or a foreign device.
+        A size, format, supersample, lobe name or N axis out of range, or a foreign device.
     """
     m, n, fmt, k, lob = _check_args(params, m_size, n_size, format, supersample, lobes)
+    axis = lut.check_n_axis(n_axis)
     if device is not None and device is not gpu.get_device():
         raise ValueError("device must be marschner_wgpu.gpu.get_device() (one device per "
                          "process; pipelines and textures live on it), got another device")
-    key = (params.content_hash, m, n, fmt, k, lob)
+    key = (params.content_hash, m, n, fmt, k, lob, axis)
     if cache and key in _cache:
         _cache.move_to_end(key)
         return _cache[key]
-    result = _bake(params, m, n, fmt, k, lob, key)
+    result = _bake(params, m, n, fmt, k, lob, key, n_axis=axis)
     _cache[key] = result
     _cache.move_to_end(key)
     while len(_cache) > CACHE_SIZE:
@@ -346,13 +362,14 @@ def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
 
 def warm_up(params: MarschnerParams | None = None, m_size: int = 256, n_size: int = 256,
             format: str = "rgba16float", supersample: int = 1,
-            lobes: Iterable[str] = LOBES) -> None:
+            lobes: Iterable[str] = LOBES, n_axis: str = "cos_phi") -> None:
     """Create the pipelines of this configuration and run one bake to completion, so that
     lavapipe's first-use shader compile is not part of a later timing. The result is not
     cached."""
     params = params if params is not None else MarschnerParams()
     m, n, fmt, k, lob = _check_args(params, m_size, n_size, format, supersample, lobes)
-    luts = _bake(params, m, n, fmt, k, lob, key=("warm-up",))
+    axis = lut.check_n_axis(n_axis)
+    luts = _bake(params, m, n, fmt, k, lob, key=("warm-up",), n_axis=axis)
     _wait(luts)
 
 

@@ -16,6 +16,7 @@ BENCHES = {
     "bake": "marschner_wgpu.bench:run_bench_bake",
     "render": "marschner_wgpu.bench_render:run_bench_render",
     "effects": "marschner_wgpu.bench_effects:run_bench_effects",
+    "accuracy": "marschner_wgpu.bench_accuracy:run_bench_accuracy",
 }
 
 

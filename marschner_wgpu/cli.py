@@ -7,9 +7,10 @@ is one line here plus a module of its own; that module must be cheap to import (
 NumPy-heavy code and the like inside ``run``), because every registration is configured on
 every invocation.
 
-Every :class:`~marschner_wgpu.errors.MarschnerError` and ``ValueError`` (bad parameters) is
-printed as one line ``marschner-wgpu: error: <message>`` on stderr with exit status 2 and no
-traceback. Set ``MARSCHNER_WGPU_TRACEBACK=1`` to get the traceback instead.
+Every :class:`~marschner_wgpu.errors.MarschnerError`, ``ValueError`` (bad parameters) and
+``OSError`` (an output that cannot be written: a folder in its place, no permission, a full
+disk) is printed as one line ``marschner-wgpu: error: <message>`` on stderr with exit status 2
+and no traceback. Set ``MARSCHNER_WGPU_TRACEBACK=1`` to get the traceback instead.
 """
 
 from __future__ import annotations
@@ -71,6 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _one_line(err: BaseException) -> str:
+    if isinstance(err, OSError) and err.strerror:  # "path: Permission denied", no "[Errno 13]"
+        where = f"{err.filename}: " if err.filename is not None else ""
+        return " ".join(f"{where}{err.strerror}".split())
     return " ".join(str(err).split()) or type(err).__name__
 
 
@@ -79,7 +83,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         status = args._run(args)
-    except (MarschnerError, ValueError) as e:
+    except (MarschnerError, ValueError, OSError) as e:
         if os.environ.get("MARSCHNER_WGPU_TRACEBACK") == "1":
             raise
         print(f"{PROG}: error: {_one_line(e)}", file=sys.stderr)

@@ -389,7 +389,8 @@ class HairModel:
         d = p[1:] - p[:-1]
         scale = max(1.0, float(np.abs(p).max()))
         tol = _DEGENERATE_ULPS * float(np.finfo(np.float32).eps) * scale
-        ok = np.einsum("ij,ij->i", d, d) > tol * tol
+        with np.errstate(under="ignore"):  # squares of tiny steps underflow to 0: correct
+            ok = np.einsum("ij,ij->i", d, d) > tol * tol
         ends = self.offsets[1:-1] - 1  # last point of every strand but the final one
         ok[ends] = False
         return ok
@@ -428,7 +429,8 @@ class HairModel:
         lost = (np.einsum("ij,ij->i", t, t) < 1e-12) & has_f
         t[lost] = f[lost]
         good = has_f | has_b
-        out[good] = _unit(t[good])
+        with np.errstate(under="ignore"):  # a component below f32's range is 0: correct
+            out[good] = _unit(t[good])
         return out
 
     def drawable(self) -> tuple[HairModel, int]:

@@ -11,6 +11,11 @@ Arrays (float32): ``sin_theta_i`` (W_m,), ``sin_theta_r`` (H_m,), ``M`` (H_m, W_
 channels [M_R, M_TT, M_TRT, cos_theta_d]; ``cos_phi`` (W_n,), ``cos_theta_d`` (H_n,),
 ``N_R`` (H_n, W_n), ``N_TT`` and ``N_TRT`` (H_n, W_n, C); ``params_json``, ``format_version``.
 Rows index the second axis, columns the first.
+
+The N columns are indexed by cos φ (``n_axis = "cos_phi"``, the default) or by φ/π
+(``n_axis = "phi"``: centres φ_i = π(i + ½)/W, maps ``phi_to_u(φ) = φ/π``,
+``u_to_phi(u) = πu``); a φ-axis file also holds ``phi`` (W_n,) and the optional key
+``n_axis`` says which (absent: cos_phi). ``cos_phi`` always holds cos φ of each column.
 """
 
 from __future__ import annotations
@@ -37,6 +42,10 @@ __all__ = [
     "u_to_signed",
     "unsigned_to_u",
     "u_to_unsigned",
+    "texel_centers_phi",
+    "phi_to_u",
+    "u_to_phi",
+    "N_AXES",
     "bake_numpy",
     "save_luts",
     "load_luts",
@@ -48,6 +57,8 @@ FORMAT_VERSION = 1
 LUT_SIZE_MIN = 16
 LUT_SIZE_MAX = 2048
 M_CHANNELS = ("M_R", "M_TT", "M_TRT", "cos_theta_d")
+#: First axis of the N LUT: cos φ ∈ [−1, 1] (default) or φ/π ∈ [0, 1].
+N_AXES = ("cos_phi", "phi")
 
 _EXPECTED_KEYS = ("sin_theta_i", "sin_theta_r", "M", "cos_phi", "cos_theta_d", "N_R", "N_TT",
                   "N_TRT", "params_json", "format_version")
@@ -90,6 +101,26 @@ def u_to_unsigned(u):
     return np.asarray(u)
 
 
+def texel_centers_phi(n: int) -> np.ndarray:
+    """Centres π(i + ½)/n of a φ axis over [0, π] (``n_axis = "phi"``)."""
+    return np.pi * texel_centers_unsigned(n)
+
+
+def phi_to_u(phi):
+    return np.asarray(phi) / np.pi
+
+
+def u_to_phi(u):
+    return np.asarray(u) * np.pi
+
+
+def check_n_axis(n_axis: Any) -> str:
+    """Validate an N-axis name (``N_AXES``)."""
+    if not isinstance(n_axis, str) or n_axis not in N_AXES:
+        raise ValueError(f"n_axis = {n_axis!r} is invalid: expected one of {N_AXES}")
+    return n_axis
+
+
 # ---- NumPy reference bake ----------------------------------------------------------------
 
 def bake_m_numpy(params: MarschnerParams, size: int) -> dict[str, np.ndarray]:
@@ -105,14 +136,26 @@ def bake_m_numpy(params: MarschnerParams, size: int) -> dict[str, np.ndarray]:
     return {"sin_theta_i": s, "sin_theta_r": s, "M": out}
 
 
-def bake_n_numpy(params: MarschnerParams, size: int, supersample: int = 1
-                 ) -> dict[str, np.ndarray]:
+def bake_n_numpy(params: MarschnerParams, size: int, supersample: int = 1,
+                 n_axis: str = "cos_phi") -> dict[str, np.ndarray]:
     """N LUTs at texel centres; N_TT and N_TRT averaged over k×k sub-texel samples when
     ``supersample`` = k > 1 (the lobes with a support edge or a caustic). N_R is smooth and
-    always point-sampled at the centre."""
-    cphi = texel_centers_signed(size)
+    always point-sampled at the centre. ``n_axis``: columns at cos φ_i = −1 + (2i + 1)/W
+    ("cos_phi") or at φ_i = π(i + ½)/W ("phi"; a sub-texel offset is π/W per texel)."""
+    n_axis = check_n_axis(n_axis)
     cd = texel_centers_unsigned(size)
-    phi = ref.safe_acos(cphi)[None, :]
+    if n_axis == "phi":
+        phi_c = texel_centers_phi(size)
+        cphi = np.cos(phi_c)
+
+        def column_phi(ox: float) -> np.ndarray:
+            return np.clip(phi_c + ox * np.pi / size, 0.0, np.pi)
+    else:
+        cphi = texel_centers_signed(size)
+
+        def column_phi(ox: float) -> np.ndarray:
+            return ref.safe_acos(np.clip(cphi + ox * 2.0 / size, -1.0, 1.0))
+    phi = column_phi(0.0)[None, :]
     cdg = cd[:, None]
     phi_b, cd_b = np.broadcast_arrays(phi, cdg)
     n = ref._azimuthal_cos(phi_b, cd_b, params)  # (H, W, 3 lobes, 3 colours)
@@ -127,21 +170,23 @@ def bake_n_numpy(params: MarschnerParams, size: int, supersample: int = 1
         offs = (np.arange(k) + 0.5) / k - 0.5  # in texels
         for ox in offs:
             for oy in offs:
-                cp = np.clip(cphi + ox * 2.0 / size, -1.0, 1.0)
                 cdd = np.clip(cd + oy * 1.0 / size, 0.0, 1.0)
-                pb, cb = np.broadcast_arrays(ref.safe_acos(cp)[None, :], cdd[:, None])
+                pb, cb = np.broadcast_arrays(column_phi(ox)[None, :], cdd[:, None])
                 ns = ref._azimuthal_cos(pb, cb, params)
                 acc_tt += ns[..., 1, :C]
                 acc_trt += ns[..., 2, :C]
         n_tt = acc_tt / (k * k)
         n_trt = acc_trt / (k * k)
-    return {"cos_phi": cphi, "cos_theta_d": cd, "N_R": n_r, "N_TT": n_tt, "N_TRT": n_trt}
+    out = {"cos_phi": cphi, "cos_theta_d": cd, "N_R": n_r, "N_TT": n_tt, "N_TRT": n_trt}
+    if n_axis == "phi":
+        out["phi"] = column_phi(0.0)
+    return out
 
 
 def bake_numpy(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
-               supersample: int = 1) -> dict[str, np.ndarray]:
+               supersample: int = 1, n_axis: str = "cos_phi") -> dict[str, np.ndarray]:
     """The whole LUT set of the npz contract, computed by the float64 reference and stored as
-    float32 (values clamped to ``LUT_VALUE_MAX``)."""
+    float32 (values clamped to ``LUT_VALUE_MAX``); ``n_axis`` as :func:`bake_n_numpy`."""
     m_size = check_size("m_size", m_size)
     n_size = check_size("n_size", n_size)
     if isinstance(supersample, bool) or not isinstance(supersample, (int, np.integer)) or not (
@@ -149,13 +194,14 @@ def bake_numpy(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
         raise ValueError(f"supersample = {supersample!r} is invalid: expected an integer 1 … 8")
     out: dict[str, Any] = {}
     out.update(bake_m_numpy(params, m_size))
-    out.update(bake_n_numpy(params, n_size, supersample))
+    out.update(bake_n_numpy(params, n_size, supersample, n_axis))
     for k in ("M", "N_R", "N_TT", "N_TRT"):
         out[k] = np.minimum(out[k], ref.LUT_VALUE_MAX)
     with np.errstate(under="ignore"):  # tails below f32's range are stored as 0
         arrays = {k: np.asarray(v, dtype=np.float32) for k, v in out.items()}
     arrays["params_json"] = np.array(params.to_json())
     arrays["format_version"] = np.array(FORMAT_VERSION, dtype=np.int32)
+    arrays["n_axis"] = np.array(n_axis)
     return arrays
 
 
@@ -225,13 +271,42 @@ def validate_luts(arrays: dict[str, np.ndarray], source: str = "<arrays>") -> Ma
         if bad.any():
             idx = tuple(int(i) for i in np.argwhere(bad)[0])
             raise fail(f"{k} has a non-finite texel {float(a[idx])!r} at index {idx}")
-    for k, centres in (("sin_theta_i", texel_centers_signed(wm[0])),
-                       ("sin_theta_r", texel_centers_signed(hm[0])),
-                       ("cos_phi", texel_centers_signed(wn[0])),
-                       ("cos_theta_d", texel_centers_unsigned(hn[0]))):
+    n_axis = lut_n_axis(arrays, source)
+    if n_axis == "phi":
+        phi = np.asarray(arrays["phi"]) if "phi" in arrays else None
+        if phi is None:
+            raise fail("n_axis is 'phi' but the key 'phi' (the φ texel centres) is missing")
+        if phi.dtype != np.float32 or phi.shape != wn:
+            raise fail(f"phi has dtype {phi.dtype} and shape {phi.shape}, expected float32 "
+                       f"{wn} (one per N column)")
+        cos_centres = np.cos(texel_centers_phi(wn[0]))
+    elif "phi" in arrays:
+        raise fail("the key 'phi' is present but n_axis is 'cos_phi': expected n_axis = "
+                   "'phi' for a φ-axis N LUT")
+    else:
+        cos_centres = texel_centers_signed(wn[0])
+    centres_of = [("sin_theta_i", texel_centers_signed(wm[0])),
+                  ("sin_theta_r", texel_centers_signed(hm[0])),
+                  ("cos_phi", cos_centres),
+                  ("cos_theta_d", texel_centers_unsigned(hn[0]))]
+    if n_axis == "phi":
+        centres_of.append(("phi", texel_centers_phi(wn[0])))
+    for k, centres in centres_of:
         if not np.allclose(arrays[k], centres, rtol=0, atol=1e-6):
             raise fail(f"{k} does not hold the texel centres of docs/lut-format.md")
     return params
+
+
+def lut_n_axis(arrays: dict[str, Any], source: str = "<arrays>") -> str:
+    """The N axis of LUT arrays: the optional 0-d string ``n_axis`` (absent: "cos_phi")."""
+    if "n_axis" not in arrays:
+        return "cos_phi"
+    v = np.asarray(arrays["n_axis"])
+    value = str(v[()]) if v.shape == () and v.dtype.kind in "US" else None
+    if value not in N_AXES:
+        raise LutFormatError(f"{source}: n_axis is {v.tolist()!r}, expected a string, one of "
+                             f"{N_AXES}")
+    return value
 
 
 def load_luts(path: str | os.PathLike) -> dict[str, Any]:

@@ -25,6 +25,7 @@ from .errors import ParamsError
 
 __all__ = [
     "BETA_R_MIN_DEG",
+    "ECCENTRICITY_MIN",
     "ETA_MAX",
     "MarschnerParams",
     "TRT_MODES",
@@ -43,6 +44,11 @@ ETA_MAX = 3.0
 #: Largest accepted absorption per unit radius. exp(-2·1e4) underflows to exactly 0 in f32
 #: and f64, so larger values cannot change any result; refusing them catches unit mistakes.
 SIGMA_A_MAX = 1.0e4
+#: Smallest accepted eccentricity a. η*₂ = 2(η − 1)/a² − η + 2 [M03 §5.2.3] grows as 1/a²:
+#: at a = 1e-3 it is ≤ 4e6 (η ≤ 3) and every f32 term of the eccentric TRT stays finite;
+#: below ≈ 1e-10 η*² overflows f32 (the shaders return NaN) and at a ≲ 1e-154 the float64
+#: reference divides by zero. Measured hair lies at 0.85 to 1 [M03 Table 1].
+ECCENTRICITY_MIN = 1.0e-3
 TRT_MODES = ("caustic", "plain")
 ABSORPTION_MODES = ("chord", "paper")
 
@@ -108,7 +114,7 @@ class MarschnerParams:
     eccentricity : float
         a, ratio of the fibre's minor to major axis. Default 1.0 (round): the LUT path cannot
         hold eccentricity (it needs φ_h), so the default keeps LUT and analytic paths equal.
-        Table 1: 0.85 to 1. Accepted: 0 < a ≤ 1.
+        Table 1: 0.85 to 1. Accepted: 1e-3 (``ECCENTRICITY_MIN``) ≤ a ≤ 1.
     trt : {"caustic", "plain"}
         "caustic": the full [M03] §4.3 TRT with notch and glint (default: it is the model).
         "plain": the plain N_P(2) of the Crystal Space shader, singularity clamped.
@@ -142,9 +148,8 @@ class MarschnerParams:
             _check_real("caustic_width_deg", self.caustic_width_deg, 0.5, 90.0))
         put(self, "caustic_fade", _check_real("caustic_fade", self.caustic_fade, 1e-3, 2.0))
         put(self, "caustic_limit", _check_real("caustic_limit", self.caustic_limit, 0.0, 1.0))
-        put(self, "eccentricity", _check_real("eccentricity", self.eccentricity, 0.0, 1.0,
-                                              lo_open=True,
-                                              expected="a finite number in (0, 1]"))
+        put(self, "eccentricity", _check_real("eccentricity", self.eccentricity,
+                                              ECCENTRICITY_MIN, 1.0))
         if self.trt not in TRT_MODES:
             raise _fail("trt", self.trt, f"one of {TRT_MODES}")
         if self.absorption not in ABSORPTION_MODES:

@@ -42,7 +42,6 @@ from typing import Any
 import numpy as np
 
 from . import reference as ref
-from .errors import SceneError
 from .params import MarschnerParams
 
 __all__ = [
@@ -238,10 +237,13 @@ def output_bound_8bit(radiance: np.ndarray, exposure_scale: float) -> float:
 
 
 def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
-               shading: str | None = None) -> EffectPlan:
+               shading: str | None = None, strand_alpha_min: float | None = None
+               ) -> EffectPlan:
     """Decide every effect of ``scene`` (a ``scene.Scene``).
 
     ``hair_bounds`` (min, max corners) lets point lights be bounded for culling.
+    ``strand_alpha_min``: the smallest strand-point alpha of the hair model
+    (``shadows.strand_alpha``); without it only ``material.opacity`` decides transparency.
     ``shading`` overrides ``scene.render.shading``; it also accepts ``"flat"`` (a flat-colour
     baseline, used by the benchmarks).
     """
@@ -304,17 +306,28 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     decisions.append(Decision("RGB absorption", rgb, "sigma_a is an RGB triple" if rgb else
                               "sigma_a is a scalar: single-channel N_TT/N_TRT"))
     decisions.append(Decision("MSAA", r.msaa > 1, f"render.msaa = {r.msaa}"))
-    if fx.shadows != "none":
-        raise SceneError(f"effects.shadows = {fx.shadows!r} is not implemented yet "
-                         "(self-shadowing is issue 9): expected 'none'")
+    from .shadows import plan_shadows, plan_transparency  # issue 9; lazy: no import cycle
+
+    shadow = plan_shadows(scene, shading)
+    decisions.append(Decision("shadows", shadow.mode != "none", shadow.reason))
+    oit, oit_reason = plan_transparency(scene, strand_alpha_min)
+    decisions.append(Decision("transparency", oit, oit_reason))
 
     uses_lut = shading == "lut" and bool(lobes)
+    eccentric = shading == "analytic" and "TRT" in lobes and params.eccentricity < 1.0
+    if marschner and params.eccentricity < 1.0:
+        decisions.append(Decision("eccentricity", eccentric, (
+            f"a = {params.eccentricity:g}: η*(φ_h) for TRT, per fragment" if eccentric else
+            "lobe TRT is off" if shading == "analytic" else
+            f"a = {params.eccentricity:g} ignored: the LUTs hold a round fibre (needs "
+            "render.shading = 'analytic')")))
     luts: list[str] = []
     if uses_lut:
         luts = [f"M_{lobe}" for lobe in lobes] + ["cos_theta_d"] + [f"N_{lobe}" for lobe in
                                                                        lobes]
-    passes = (["bake_m", "bake_n"] if uses_lut else []) + (["head"] if head else []) + [
-        "hair", "tonemap"]
+    passes = (["bake_m", "bake_n"] if uses_lut else []) + list(shadow.passes) + (
+        ["head"] if head else []) + (["hair_oit", "oit_composite"] if oit else ["hair"]) + [
+        "tonemap"]
     lobe_consts = {f"MW_LOBE_{lobe}": lobe in lobes for lobe in LOBES}
     constants: dict[str, dict[str, bool | int | float]] = {}
     if uses_lut:
@@ -325,6 +338,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
             "MW_TRT_CAUSTIC": params.trt == "caustic",
             "MW_ABSORPTION_PAPER": params.absorption == "paper",
             "MW_SUPERSAMPLE": int(r.supersample),
+            "MW_N_AXIS_PHI": r.n_axis == "phi",
         }
     constants["hair"] = {
         "MW_SHADING": SHADING_CODES[shading],
@@ -334,13 +348,21 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         "MW_AMBIENT": ambient,
         "MW_LIGHT_COUNT": n_lights,
         "MW_PER_VERTEX": r.shading_rate == "vertex",
+        "MW_N_AXIS_PHI": uses_lut and r.n_axis == "phi",
+        "MW_TRT_CAUSTIC": params.trt == "caustic",
+        "MW_ABSORPTION_PAPER": params.absorption == "paper",
+        "MW_ECCENTRIC": eccentric,
+        **shadow.hair_constants,
     }
+    constants.update(shadow.pass_constants)
+    if oit:
+        constants["hair_oit"] = dict(constants["hair"])
     return EffectPlan(
         lobes=tuple(lobes), requested_lobes=tuple(fx.lobes), rgb=rgb, trt_mode=params.trt,
         absorption=params.absorption, diffuse=diffuse, ambient=ambient, head_pass=head,
         msaa=r.msaa, shading=shading, shading_rate=r.shading_rate, lut_size=r.lut_size,
         lut_format=r.lut_format, lut_filter=r.lut_filter, n_axis=r.n_axis,
-        supersample=r.supersample, shadows=fx.shadows, light_count=n_lights,
+        supersample=r.supersample, shadows=shadow.mode, light_count=n_lights,
         passes=tuple(passes), luts=tuple(luts), constants=constants, culled=tuple(culled),
         decisions=tuple(decisions), params=params,
     )

@@ -48,6 +48,7 @@ __all__ = [
     "azimuthal",
     "scattering",
     "hair_angles",
+    "half_azimuth",
     "gaussian",
     "bravais_indices",
     "fresnel",
@@ -95,7 +96,8 @@ COS2_THETA_D_MIN = 1.0e-2
 S_MAX = 1.0e3
 #: ε inside the inverse square root of cos φ = (L⊥·V⊥)/√(|L⊥|²|V⊥|² + ε) ([SPEC] §1): makes
 #: T ∥ L or T ∥ V give cos φ = 0 instead of 0/0. Biases cos φ by < 0.5 % only where
-#: |L⊥|²|V⊥|² < 1e-8 (both within 0.6° of the tangent).
+#: |L⊥|²|V⊥|² < 1e-8 (both within 0.6° of the tangent). Also the threshold of |L⊥|²|V⊥|²
+#: below which the half azimuth φ_h (``half_azimuth``) is 0 (undefined azimuths).
 EPS_COS_PHI = 1.0e-10
 #: Floor on |dφ̂/dγ| in N_p = Σ A cos γ / (2|dφ̂/dγ|). The plain TRT has a true singularity at
 #: its caustic (dφ̂/dγ = 0); the floor bounds each root's contribution by 1/(2·DPHI_MIN) = 5000
@@ -201,6 +203,30 @@ def hair_angles(light, view, tangent):
     cos_phi = np.clip(num / np.sqrt(den2 + EPS_COS_PHI), -1.0, 1.0)
     cos_d = cos_theta_d_from_sines(sin_i, sin_r)
     return np.stack([sin_i, sin_r, cos_phi, cos_d], axis=-1)
+
+
+@_underflow_is_zero
+def half_azimuth(light, view, tangent, axis):
+    """φ_h = (φ_i + φ_r)/2 (mod π) in the cross-section frame of major axis ``axis`` [M03
+    §5.2.3], [SPEC] §8; arrays (..., 3) → (...).
+
+    â = axis − (axis·T)T normalised, b̂ = T × â; φ_i = atan2(L·b̂, L·â), φ_r likewise for V;
+    φ_h = ½ atan2(sin(φ_i + φ_r), cos(φ_i + φ_r)) from the products of the components (one
+    atan2), which is (φ_i + φ_r)/2 up to a multiple of π — all that η*(φ_h) depends on
+    (cos 2φ_h). 0 where |L⊥|²|V⊥|²|â|⁴ ≤ EPS_COS_PHI (an azimuth is undefined).
+    """
+    L = np.asarray(light, dtype=np.float64)
+    V = np.asarray(view, dtype=np.float64)
+    T = np.asarray(tangent, dtype=np.float64)
+    A = np.asarray(axis, dtype=np.float64)
+    a = A - np.sum(A * T, axis=-1, keepdims=True) * T
+    ahat = a / np.sqrt(np.maximum(np.sum(a * a, axis=-1, keepdims=True), 1e-30))
+    bhat = np.cross(T, ahat)
+    xl, yl = np.sum(L * ahat, axis=-1), np.sum(L * bhat, axis=-1)
+    xv, yv = np.sum(V * ahat, axis=-1), np.sum(V * bhat, axis=-1)
+    s = yl * xv + xl * yv
+    c = xl * xv - yl * yv
+    return np.where(s * s + c * c > EPS_COS_PHI, 0.5 * np.arctan2(s, c), 0.0)
 
 
 # --------------------------------------------------------------------------------------------

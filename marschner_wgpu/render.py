@@ -14,6 +14,12 @@ Passes and files
              0xFFFFFFFF between strands; shading from ``wgsl/mw_hair_shading.wgsl``.
 ``tonemap``  ``wgsl/tonemap.wgsl``    fullscreen triangle, HDR → sRGB uint8.
 ``bake_m``/``bake_n``  the LUT bake (both in one ``bake_luts`` call).
+``shadow_depth``/``shadow_opacity``  light-space passes of ``effects.shadows``
+             (``wgsl/shadow_deep.wgsl``, ``wgsl/shadow_opacity.wgsl``), before the camera pass;
+             the hair pass reads them as bind group 2 (a dummy group when off).
+``hair_oit``/``oit_composite``  transparent hair instead of ``hair`` (weighted blended OIT,
+             ``wgsl/hair_oit.wgsl``, ``wgsl/oit_composite.wgsl``) when some strand alpha < 1.
+             Encoding, the choice of OIT over sorting and its artefacts: ``shadows.py``.
 Only the passes listed in ``plan.passes`` are encoded; an unknown pass name is an error.
 
 Decisions
@@ -24,7 +30,9 @@ Decisions
   HAIR file has colours) multiplies the diffuse and ambient terms; the specular is coloured by
   σ_a only (RGB LUTs) or grey (single-channel LUTs: then colour comes from ``diffuse_color``).
 - cos θ_d is the exact value from the angles, not the M LUT's filtered fourth channel.
-- Vertex data are vertex buffers (36 bytes per point: position, tangent, colour). Strands are
+- Vertex data are vertex buffers (48 bytes per point: position, tangent, colour, and the
+  cross-section major axis of ``analytic.vertex_axes`` that the eccentric analytic path
+  measures φ_h from). Strands are
   grouped into chunks whose vertex and index buffers each fit ``min(max-buffer-size,
   max-storage-buffer-binding-size)`` (so a later storage-buffer path has the same bound), one
   draw per chunk. A single strand larger than a chunk, or a model larger than
@@ -53,7 +61,7 @@ from typing import Any
 
 import numpy as np
 
-from . import gpu, wgsl
+from . import gpu, shadows, wgsl
 from .errors import DeviceError, MarschnerError
 from .hair import HairModel
 
@@ -79,12 +87,13 @@ HDR_FORMAT = "rgba16float"
 DEPTH_FORMAT = "depth32float"
 #: Output format (sRGB encoded in ``tonemap.wgsl``).
 LDR_FORMAT = "rgba8unorm"
-#: Bytes per hair vertex: position, tangent, colour (float32x3 each).
-VERTEX_STRIDE = 36
+#: Bytes per hair vertex: position, tangent, colour, cross-section axis (float32x3 each).
+VERTEX_STRIDE = 48
 #: Default cap on the GPU memory of one hair model (vertex + index bytes, all chunks).
 DEFAULT_MAX_TOTAL_BYTES = 2 * 1024**3
 #: Passes the renderer knows.
-KNOWN_PASSES = ("bake_m", "bake_n", "head", "hair", "tonemap")
+KNOWN_PASSES = ("bake_m", "bake_n", "shadow_depth", "shadow_opacity", "head", "hair",
+                "hair_oit", "oit_composite", "tonemap")
 _MAX_LIGHTS = 8  # scene.MAX_LIGHTS; MW_MAX_LIGHTS in mw_hair_shading.wgsl
 
 #: Host layout of ``struct MwLight`` (``wgsl/mw_hair_shading.wgsl``).
@@ -180,7 +189,8 @@ class RenderResult:
 
 
 def hair_vertex_data(model: HairModel) -> np.ndarray:
-    """(N, 9) float32 vertex data of ``model``: position, unit tangent (root → tip), colour.
+    """(N, 12) float32 vertex data of ``model``: position, unit tangent (root → tip), colour,
+    unit cross-section major axis ⊥ tangent (:func:`marschner_wgpu.analytic.vertex_axes`).
 
     Raises
     ------
@@ -196,10 +206,13 @@ def hair_vertex_data(model: HairModel) -> np.ndarray:
             bad = int(np.flatnonzero(~finite)[0])
             raise RenderError(f"hair {name}[{bad}] = {arr[bad].tolist()} is not finite: "
                               "expected finite coordinates for every point")
-    out = np.empty((model.n_points, 9), dtype=np.float32)
+    from .analytic import vertex_axes
+
+    out = np.empty((model.n_points, 12), dtype=np.float32)
     out[:, 0:3] = points
     out[:, 3:6] = model.tangents()
     out[:, 6:9] = colors
+    out[:, 9:12] = vertex_axes(model)
     return out
 
 
@@ -297,13 +310,21 @@ def plan_for(scene: Any, hair_model: HairModel | None = None, *,
     shade hair fragments alone, which lie inside that box, so it is the tightest valid box for
     bounding point-light irradiance (adding the head could only loosen the bound).
     """
-    from .plan import build_plan
-
     if hair_model is None:
         hair_model = scene_hair_model(scene)
     hair_vertex_data_check(hair_model)
     model, _ = hair_model.drawable()
-    return build_plan(scene, hair_bounds=drawn_hair_bounds(model), shading=shading)
+    return _plan_drawn(scene, model, shading)
+
+
+def _plan_drawn(scene: Any, model: HairModel, shading: str | None = None) -> Any:
+    """The one place the renderer builds a plan (``model`` is already ``drawable()``): what
+    the plan learns from the hair model is added here, for render_hair and plan_for alike."""
+    from .plan import build_plan
+    from .shadows import strand_alpha_min
+
+    return build_plan(scene, hair_bounds=drawn_hair_bounds(model), shading=shading,
+                      strand_alpha_min=strand_alpha_min(model))
 
 
 def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
@@ -313,9 +334,12 @@ def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
     a way for tests to render from reference-baked LUTs.
 
     Returns an object with ``m_texture``, ``n_texture``, ``m_view`` (2d), ``n_view``
-    (2d-array), ``format``, ``rgb`` and ``n_layers``.
+    (2d-array), ``format``, ``rgb``, ``n_layers`` and ``n_axis`` (the arrays' optional
+    ``n_axis``, default "cos_phi").
     """
     import wgpu
+
+    from .lut import lut_n_axis
 
     if format not in ("rgba16float", "rgba32float"):
         raise ValueError(f"format = {format!r}: expected 'rgba16float' or 'rgba32float'")
@@ -356,7 +380,7 @@ def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
     n_tex = upload("lut_n (host)", layers)
     return _HostLuts(m_texture=m_tex, n_texture=n_tex, m_view=m_tex.create_view(dimension="2d"),
                      n_view=n_tex.create_view(dimension="2d-array"), format=format, rgb=rgb,
-                     n_layers=len(layers))
+                     n_layers=len(layers), n_axis=lut_n_axis(dict(arrays)))
 
 
 @dataclasses.dataclass(eq=False)
@@ -368,6 +392,7 @@ class _HostLuts:
     format: str
     rgb: bool
     n_layers: int
+    n_axis: str = "cos_phi"
 
 
 # --------------------------------------------------------------------------------------------
@@ -433,6 +458,10 @@ class Renderer:
             label="MwLights", size=LIGHT_DTYPE.itemsize * _MAX_LIGHTS, usage=u)
         self._tonemap_buf = self.device.create_buffer(
             label="MwTonemap", size=TONEMAP_DTYPE.itemsize, usage=u)
+        from .analytic import HAIR_MATERIAL_DTYPE
+
+        self._material_buf = self.device.create_buffer(
+            label="MwHairMaterial", size=HAIR_MATERIAL_DTYPE.itemsize, usage=u)
 
     # ---- loading -----------------------------------------------------------------------
 
@@ -551,6 +580,7 @@ class Renderer:
                 label="MwFrame + MwLights", entries=[
                     {"binding": 0, "visibility": vis, "buffer": {"type": "uniform"}},
                     {"binding": 1, "visibility": vis, "buffer": {"type": "uniform"}},
+                    {"binding": 2, "visibility": vis, "buffer": {"type": "uniform"}},
                 ])
         return self._layouts[key]
 
@@ -579,6 +609,7 @@ class Renderer:
                 label="MwFrame + MwLights", layout=self._frame_layout(), entries=[
                     {"binding": 0, "resource": {"buffer": self._frame_buf}},
                     {"binding": 1, "resource": {"buffer": self._lights_buf}},
+                    {"binding": 2, "resource": {"buffer": self._material_buf}},
                 ])
         return self._layouts[key]
 
@@ -590,7 +621,8 @@ class Renderer:
         def factory(device: Any) -> Any:
             layout = device.create_pipeline_layout(
                 label="hair", bind_group_layouts=[self._frame_layout(),
-                                                  self._lut_layout(filterable)])
+                                                  self._lut_layout(filterable),
+                                                  shadows.hair_bind_group_layout(self)])
             return device.create_render_pipeline(
                 label="hair_lines", layout=layout,
                 vertex={"module": module, "entry_point": "vs_hair", "constants": consts,
@@ -601,7 +633,9 @@ class Renderer:
                                          {"format": "float32x3", "offset": 12,
                                           "shader_location": 1},
                                          {"format": "float32x3", "offset": 24,
-                                          "shader_location": 2}]}]},
+                                          "shader_location": 2},
+                                         {"format": "float32x3", "offset": 36,
+                                          "shader_location": 3}]}]},
                 primitive={"topology": "line-strip", "strip_index_format": "uint32"},
                 depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
                                "depth_compare": "less"},
@@ -699,7 +733,6 @@ class Renderer:
                     plan: Any = None) -> RenderResult:
         """Render ``hair_model`` (world space) with everything else from ``scene`` (a
         ``Scene``, path or dict): camera, lights, material, head, render settings, effects."""
-        from .plan import build_plan
         from .scene import load_scene
 
         t0 = time.perf_counter()
@@ -710,7 +743,7 @@ class Renderer:
         bounds = drawn_hair_bounds(model)
         bounds_lo, bounds_hi = bounds if bounds is not None else (None, None)
         if plan is None:
-            plan = build_plan(scene, hair_bounds=bounds)  # as plan_for(): the hair's box only
+            plan = _plan_drawn(scene, model)  # the same plan as plan_for()
         self._check_plan(plan)
         head = None
         if "head" in plan.passes:
@@ -735,7 +768,11 @@ class Renderer:
 
                 luts = bake_luts(plan.params, m_size=plan.lut_size, n_size=plan.lut_size,
                                  format=plan.lut_format, supersample=plan.supersample,
-                                 lobes=plan.bake_lobes)
+                                 lobes=plan.bake_lobes, n_axis=plan.n_axis)
+            if getattr(luts, "n_axis", "cos_phi") != plan.n_axis:
+                raise RenderError(f"the LUTs index N by {getattr(luts, 'n_axis', 'cos_phi')!r} "
+                                  f"but render.n_axis = {plan.n_axis!r}: bake or load LUTs "
+                                  "with the plan's N axis")
         else:
             luts = self._dummy()
         # Nearest sampling binds the LUTs as unfilterable (works for any float format).
@@ -752,9 +789,14 @@ class Renderer:
         if bounds_lo is not None:
             planes["bounds"] = (bounds_lo, bounds_hi)
         self._write_uniforms(scene, plan, planes)
-        chunks = self._hair_gpu(model) if ("hair" in plan.passes and model.n_points) else []
+        oit = "hair_oit" in plan.passes
+        chunks = self._hair_gpu(model) if (("hair" in plan.passes or oit)
+                                           and model.n_points) else []
 
         encoder = self.device.create_command_encoder(label="render")
+        shadow_group = shadows.encode_shadows(  # the plan's shadow passes, or a dummy group
+            self, encoder, plan, scene, model, chunks, head,
+            None if bounds_lo is None else (bounds_lo, bounds_hi))
         bg = scene.render.background
         color_att: dict[str, Any] = {
             "view": targets["color_view"], "load_op": "clear", "store_op": "store",
@@ -765,7 +807,8 @@ class Renderer:
         rpass = encoder.begin_render_pass(
             label="head + hair", color_attachments=[color_att],
             depth_stencil_attachment={"view": targets["depth_view"], "depth_clear_value": 1.0,
-                                      "depth_load_op": "clear", "depth_store_op": "discard"})
+                                      "depth_load_op": "clear",
+                                      "depth_store_op": "store" if oit else "discard"})
         if head is not None:
             rpass.set_pipeline(self._head_pipeline(msaa))
             rpass.set_bind_group(0, self._frame_group())
@@ -773,16 +816,21 @@ class Renderer:
             rpass.set_index_buffer(head[1], "uint32")
             rpass.draw_indexed(head[2])
             gpu.stats.draws += 1
-        if chunks:
+        if chunks and not oit:
             rpass.set_pipeline(self._hair_pipeline(plan.constants["hair"], msaa, lut_filterable))
             rpass.set_bind_group(0, self._frame_group())
             rpass.set_bind_group(1, self._lut_group(luts, plan.lut_filter, lut_filterable))
+            rpass.set_bind_group(2, shadow_group)
             for vb, ib, n in chunks:
                 rpass.set_vertex_buffer(0, vb)
                 rpass.set_index_buffer(ib, "uint32")
                 rpass.draw_indexed(n)
                 gpu.stats.draws += 1
         rpass.end()
+        if oit:  # transparent hair: weighted blended OIT over the opaque image (shadows.py)
+            shadows.encode_oit(self, encoder, plan, scene, model, targets, chunks, (
+                self._frame_group(), self._lut_group(luts, plan.lut_filter, lut_filterable),
+                shadow_group), lut_filterable)
         tpass = encoder.begin_render_pass(label="tonemap", color_attachments=[{
             "view": targets["ldr_view"], "load_op": "clear", "store_op": "store",
             "clear_value": (0.0, 0.0, 0.0, 0.0)}])
@@ -819,16 +867,10 @@ class Renderer:
             raise RenderError(f"the effect plan has no 'tonemap' pass ({list(plan.passes)}): "
                               "the renderer's output image is the tonemap pass's target")
         hair = plan.constants.get("hair", {})
-        if hair.get("MW_SHADING") == 3 or plan.shading == "analytic":
-            raise RenderError("render.shading = 'analytic' is not implemented by the renderer "
-                              "yet: use 'lut' (or 'kajiya-kay')")
         if plan.shading_rate == "vertex" and not hair.get("MW_PER_VERTEX", False):
             raise RenderError("render.shading_rate = 'vertex' needs the hair constant "
                               "MW_PER_VERTEX, which the effect plan does not set: use "
                               "'fragment'")
-        if getattr(plan, "n_axis", "cos_phi") != "cos_phi":
-            raise RenderError(f"render.n_axis = {plan.n_axis!r} is not implemented (the LUT "
-                              "bake and mw_lut.wgsl index N by cos φ): use 'cos_phi'")
         if int(hair.get("MW_LIGHT_COUNT", 0)) > _MAX_LIGHTS:
             raise RenderError(f"MW_LIGHT_COUNT = {hair['MW_LIGHT_COUNT']} exceeds "
                               f"{_MAX_LIGHTS} lights")
@@ -862,6 +904,9 @@ class Renderer:
         q.write_buffer(self._frame_buf, 0, frame.tobytes())
         q.write_buffer(self._lights_buf, 0, lights.tobytes())
         q.write_buffer(self._tonemap_buf, 0, tone.tobytes())
+        from .analytic import hair_material_array
+
+        q.write_buffer(self._material_buf, 0, hair_material_array(plan.params).tobytes())
 
 
 def hair_vertex_data_check(model: HairModel) -> None:

@@ -36,7 +36,9 @@ Tables and keys
     is the one source of truth; its ``ParamsError`` is re-raised as ``SceneError`` naming
     ``material.<field>``), plus the look terms ``diffuse_color`` (3 numbers in [0, 1]),
     ``diffuse_strength`` (≥ 0) and ``ambient_color`` (3 numbers ≥ 0) — [CS] style filler terms,
-    not physics.
+    not physics; ``opacity`` (α_m in [0, 1], default 1): a strand point's alpha is
+    α_m·(1 − transparency) with the HAIR file's per-point transparency (clamped to [0, 1]);
+    any alpha below 1 makes the plan render the hair order-independently transparent.
 ``[render]``
     ``width``, ``height`` (integers 16..4096, default 512), ``msaa`` 1 | 4 (default 4),
     ``lut_size`` 16..2048 (256), ``lut_format`` "rgba16float" | "rgba32float" (rgba16float: it is
@@ -49,7 +51,14 @@ Tables and keys
 ``[effects]``
     ``lobes`` (a subset of ["R", "TT", "TRT"], default all; stored in that order), ``diffuse``,
     ``ambient``, ``auto_cull`` (booleans, default true), ``shadows`` "none" | "opacity" | "deep"
-    (default "none"). *Extension point*: a new effect is one field on ``Effects`` with
+    (default "none", see Decisions), ``shadow_resolution`` (texels per side of each light's
+    shadow maps, 16..4096, default 512), ``shadow_layers`` (opacity planes per light: 4, 8,
+    12 or 16; absent: 16 for "opacity" [GG2], 4 for "deep" [YK08]), ``shadow_kappa`` (κ in
+    [0.01, 10], default 0.5: the optical thickness of one opaque strand fragment, so light
+    through n strand fragments of opacity α is attenuated by exp(−κ·n·α)),
+    ``shadow_deep_depth`` (scene units > 0, default 0.25: how far behind the first hair the
+    deep layers reach). ``shadows`` needs directional lights (a point light is a
+    ``SceneError`` from the plan). *Extension point*: a new effect is one field on ``Effects`` with
     ``metadata=_check(...)``; loading, validation, ``to_dict``, overrides and error messages
     follow from the field.
 
@@ -78,6 +87,13 @@ Decisions
 - Light ``direction`` points toward the light; ``exposure`` is in stops; at most
   ``MAX_LIGHTS`` lights; an empty ``lights = []`` is allowed.
 - Generator shape keys left out mean ``generate_hair``'s defaults, not restated here.
+- ``effects.shadows`` defaults to "none": it is the cheapest and keeps every existing image.
+  Measured with ``bench_shadows`` on lavapipe (default scene, 512², 4× MSAA, 512² maps):
+  "opacity" costs 1.6× (2000 strands) to 2.0× (10 000) the frame time, "deep" 1.4× to 2.0×,
+  while on the sparse 2000-strand default hair they darken the hair by only 2–4 % on average
+  (mostly the side away from the light, in the head's shadow). A user who wants
+  self-shadowing should pick "deep": at 4 layers it is no dearer than 16 opacity slices and
+  resolves the lit surface more finely (``marschner_wgpu.shadows``).
 
 Overrides are ``"section.key=value"`` strings (the value parsed as a TOML value, falling back to
 the plain string, so ``hair.file=x.hair`` needs no quotes), ``"lights[0].key=value"``, or
@@ -627,6 +643,8 @@ class Material:
     diffuse_strength: float = dataclasses.field(default=0.2, metadata=_check(_real(0.0)))
     ambient_color: tuple[float, float, float] = dataclasses.field(
         default=(0.03, 0.03, 0.035), metadata=_check(_vec3(lo=0.0)))
+    #: Strand opacity α_m ∈ [0, 1], times the HAIR file's per-point 1 − transparency.
+    opacity: float = dataclasses.field(default=1.0, metadata=_check(_real(0.0, 1.0)))
 
     def __post_init__(self) -> None:
         if not isinstance(self.params, MarschnerParams):
@@ -678,6 +696,16 @@ class Effects:
     auto_cull: bool = dataclasses.field(default=True, metadata=_check(_bool))
     shadows: str = dataclasses.field(default="none",
                                      metadata=_check(_choice("none", "opacity", "deep")))
+    #: Side of each light's square shadow maps, texels (marschner_wgpu.shadows).
+    shadow_resolution: int = dataclasses.field(default=512, metadata=_check(_int(16, 4096)))
+    #: Opacity planes per light: 4, 8, 12 or 16; absent: 16 ("opacity") or 4 ("deep").
+    shadow_layers: int | None = dataclasses.field(
+        default=None, metadata=_check(_optional(_choice(4, 8, 12, 16))))
+    #: κ, the optical thickness of one opaque strand fragment: T = exp(−κ·Σα).
+    shadow_kappa: float = dataclasses.field(default=0.5, metadata=_check(_real(0.01, 10.0)))
+    #: Total depth of the deep opacity layers behind the first hair, scene units.
+    shadow_deep_depth: float = dataclasses.field(
+        default=0.25, metadata=_check(_real(0.0, COORD_MAX, lo_open=True)))
 
     def __post_init__(self) -> None:
         _validate(self)

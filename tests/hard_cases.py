@@ -98,3 +98,21 @@ CASES: tuple[HardCase, ...] = (
 )
 
 CASE_NAMES = tuple(c.name for c in CASES)
+
+
+# Bounds every level checks against.
+
+
+def m_peak(p: MarschnerParams) -> np.ndarray:
+    """Peak of each unit-area Gaussian M_p (R, TT, TRT): 1/(β_p √(2π))."""
+    return 1.0 / (np.array(p.betas_rad) * math.sqrt(2 * math.pi))
+
+
+def n_bound(p: MarschnerParams) -> float:
+    """Upper bound of any N_p: each of ≤ 3 roots contributes A/(2|dφ/dh|) ≤ 1/(2·DPHI_MIN)
+    (A ≤ 1, the DPHI_MIN floor), plus the caustic glint t·k_G·A(h_c)·Δh·[g + g] ≤
+    2·k_G·Δh_M·g(w_c; 0)."""
+    from marschner_wgpu.reference import DPHI_MIN
+
+    glint = 2.0 * p.glint_scale * p.caustic_limit / (p.caustic_width_rad * math.sqrt(2 * math.pi))
+    return 3.0 / (2.0 * DPHI_MIN) + glint

@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from marschner_wgpu import LutFormatError, MarschnerParams
-from marschner_wgpu import lut
+from marschner_wgpu import LutFormatError, MarschnerParams, lut
 from marschner_wgpu import reference as ref
 
 

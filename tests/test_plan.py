@@ -30,7 +30,8 @@ def test_default_plan_runs_everything():
     assert p.constants["hair"] == {
         "MW_SHADING": 2, "MW_LOBE_R": True, "MW_LOBE_TT": True, "MW_LOBE_TRT": True,
         "MW_RGB": True, "MW_DIFFUSE": True, "MW_AMBIENT": True, "MW_LIGHT_COUNT": 1,
-        "MW_PER_VERTEX": False}
+        "MW_PER_VERTEX": False, "MW_N_AXIS_PHI": False, "MW_TRT_CAUSTIC": True,
+        "MW_ABSORPTION_PAPER": False, "MW_ECCENTRIC": False}
     assert p.constants["bake_n"]["MW_TRT_CAUSTIC"] is True
     assert p.constants["bake_n"]["MW_SUPERSAMPLE"] == 1
 
@@ -96,9 +97,11 @@ def test_point_light_without_bounds_is_never_culled():
     assert inside.lobes == ("R", "TT", "TRT")
 
 
-def test_shadows_not_implemented_is_a_clear_scene_error():
-    with pytest.raises(SceneError, match="effects.shadows = 'opacity' is not implemented"):
-        plan_of({"effects": {"shadows": "opacity"}})
+def test_shadows_with_a_point_light_are_a_clear_scene_error():
+    """Shadows are implemented for directional lights (issue 9; tests/test_shadows.py)."""
+    with pytest.raises(SceneError, match=r"directional lights only: lights\[0\] is a point"):
+        plan_of({"effects": {"shadows": "opacity"},
+                 "lights": [{"type": "point", "position": [0, 1, 3]}]})
 
 
 def test_plan_json_keys():

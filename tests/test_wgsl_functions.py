@@ -15,93 +15,18 @@ import re
 
 import numpy as np
 import pytest
+from probe import F32_EPS, assert_close, cols, f64, probe
+from probe import hair_params_wgsl as _hair_params_wgsl
 
-from marschner_wgpu import MarschnerParams, gpu, wgsl
+from marschner_wgpu import MarschnerParams, wgsl
 from marschner_wgpu import reference as ref
 
 pytestmark = pytest.mark.gpu
 
-F32_EPS = float(np.finfo(np.float32).eps)  # 1.19e-7
 #: mw_safe_asin/acos use their own atan (lavapipe's is 2e-5 relative near 0): ≈ 2 ulp of
 #: the result, and at most 1 ulp(π) = 2.4e-7 absolute.
 ASIN_ATOL = 3e-7
 ASIN_RTOL = 3e-7
-
-PROBE = """
-@group(0) @binding(0) var<storage, read> probe_in: array<vec4f>;
-@group(0) @binding(1) var<storage, read_write> probe_out: array<vec4f>;
-@compute @workgroup_size(64)
-fn probe_main(@builtin(global_invocation_id) gid: vec3u) {{
-    let i = gid.x;
-    if (i >= arrayLength(&probe_in) / 3u) {{ return; }}
-    let a = probe_in[3u * i];
-    let b = probe_in[3u * i + 1u];
-    let c = probe_in[3u * i + 2u];
-    var o: array<vec4f, {k}>;
-    {body}
-    for (var k = 0u; k < {k}u; k += 1u) {{ probe_out[{k}u * i + k] = o[k]; }}
-}}
-"""
-
-
-def probe(body: str, a, b=None, c=None, k: int = 1, requires: str = "mw_marschner.wgsl"):
-    """Run ``body`` (WGSL statements reading vec4f ``a``, ``b``, ``c``, writing ``o[0..k)``)
-    once per row of the (n, 4) arrays ``a``, ``b``, ``c``; returns (n, k, 4) float64."""
-    import wgpu
-
-    a = np.asarray(a, dtype=np.float32).reshape(-1, 4)
-    b = np.zeros_like(a) if b is None else np.asarray(b, np.float32).reshape(-1, 4)
-    c = np.zeros_like(a) if c is None else np.asarray(c, np.float32).reshape(-1, 4)
-    n = a.shape[0]
-    src = wgsl.source(requires) + PROBE.format(k=k, body=body)
-    device = gpu.get_device()
-    pipe = gpu.compute_pipeline(src, "probe_main", label=f"probe {requires}")
-    inp = np.stack([a, b, c], axis=1).reshape(-1, 4)
-    buf_in = device.create_buffer_with_data(data=inp.tobytes(), usage=wgpu.BufferUsage.STORAGE)
-    buf_out = device.create_buffer(size=n * k * 16,
-                                   usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC)
-    bg = device.create_bind_group(layout=pipe.get_bind_group_layout(0), entries=[
-        {"binding": 0, "resource": {"buffer": buf_in}},
-        {"binding": 1, "resource": {"buffer": buf_out}}])
-    enc = device.create_command_encoder()
-    cp = enc.begin_compute_pass()
-    cp.set_pipeline(pipe)
-    cp.set_bind_group(0, bg)
-    gpu.dispatch(cp, -(-n // 64))
-    cp.end()
-    gpu.submit(enc.finish())
-    out = gpu.read_buffer(buf_out, np.float32).reshape(n, k, 4).astype(np.float64)
-    assert np.isfinite(out).all(), "probe returned NaN or inf"
-    return out
-
-
-def cols(*columns) -> np.ndarray:
-    """Stack up to four equally long columns into (n, 4) float32 (missing columns 0)."""
-    cs = [np.asarray(c, dtype=np.float64).ravel() for c in columns]
-    n = max(c.size for c in cs)
-    cs = [np.broadcast_to(c, (n,)) if c.size == 1 else c for c in cs]
-    cs += [np.zeros(n)] * (4 - len(cs))
-    return np.stack(cs, axis=-1).astype(np.float32)
-
-
-def f64(x) -> np.ndarray:
-    """The float32 inputs as float64, so both sides see exactly the same numbers."""
-    return np.asarray(x, dtype=np.float32).astype(np.float64)
-
-
-def assert_close(name, got, want, atol, rtol=0.0):
-    got, want = np.asarray(got, np.float64), np.asarray(want, np.float64)
-    with np.errstate(under="ignore"):  # rtol·|want| of an underflowed tail is 0, as intended
-        tol = atol + rtol * np.abs(want)
-    err = np.abs(got - want)
-    bad = err > tol
-    if bad.any():
-        i = int(np.argmax(err - tol))
-        raise AssertionError(f"{name}: {int(bad.sum())} of {bad.size} points out of tolerance; "
-                             f"worst at flat index {i}: got {got.ravel()[i]!r}, want "
-                             f"{want.ravel()[i]!r}, |err| {err.ravel()[i]:.3g} > "
-                             f"tol {np.broadcast_to(tol, err.shape).ravel()[i]:.3g}")
-
 
 # --- constants -------------------------------------------------------------------------------
 
@@ -209,15 +134,6 @@ def test_hair_angles_generic_and_degenerate():
 
 
 # --- mw_marschner.wgsl: longitudinal ---------------------------------------------------------
-
-def _hair_params_wgsl(p: MarschnerParams) -> str:
-    s = p.sigma_a_rgb
-    a, b = p.alphas_rad, p.betas_rad
-    return (f"MwHairParams({p.eta!r}, vec3f({s[0]!r}, {s[1]!r}, {s[2]!r}), "
-            f"vec3f({a[0]!r}, {a[1]!r}, {a[2]!r}), vec3f({b[0]!r}, {b[1]!r}, {b[2]!r}), "
-            f"{p.glint_scale!r}, {p.caustic_width_rad!r}, {p.caustic_fade!r}, "
-            f"{p.caustic_limit!r})")
-
 
 def _exp_rtol(u):
     """Relative error of exp(−u) in f32: the argument u carries ≈ 4 roundings (each ≤ ε·u)

@@ -1,4 +1,4 @@
-// requires: mw_hair_shading.wgsl
+// requires: mw_hair_shading.wgsl, mw_shadow.wgsl
 //
 // hair_lines.wgsl — entry file of the hair pass: strands drawn as 1-pixel line strips
 // (topology line-strip, uint32 indices, primitive restart 0xFFFFFFFF between strands), shaded
@@ -10,20 +10,34 @@
 // Bindings
 //   @group(0) @binding(0) frame      uniform MwFrame
 //   @group(0) @binding(1) lights     uniform MwLights
+//   @group(0) @binding(2) hair_material uniform MwHairMaterial (read by MW_SHADING = 3 only)
 //   @group(1) @binding(0) lut_m      texture_2d<f32>        (M_R, M_TT, M_TRT, cos θ_d)
 //   @group(1) @binding(1) lut_n      texture_2d_array<f32>  (mw_lut.wgsl layout)
 //   @group(1) @binding(2) lut_sampler sampler (clamp-to-edge; linear or nearest)
-// Vertex buffer 0 (stride 36 bytes): @location(0) position, @location(1) tangent (unit,
-// root → tip), @location(2) colour — float32x3 each, object space.
+//   @group(2) @binding(0) shadow_frames  uniform MwShadows (mw_shadow.wgsl; MW_SHADOWS ≠ 0)
+//   @group(2) @binding(1) shadow_maps    texture_2d_array<f32>  opacity planes, 4 per layer
+//   @group(2) @binding(2) shadow_first_depth texture_depth_2d_array  head depth, z₀ (MW_SHADOWS 2)
+//   @group(2) @binding(3) shadow_sampler sampler (linear, clamp-to-edge)
+// Vertex buffer 0 (stride 48 bytes): @location(0) position, @location(1) tangent (unit,
+// root → tip), @location(2) colour, @location(3) axis (unit major axis of the cross section,
+// ⊥ tangent; marschner_wgpu.analytic.vertex_axes; read by MW_SHADING = 3 with MW_ECCENTRIC
+// only, any value otherwise) — float32x3 each, object space.
 //
 // Override constants (set by marschner_wgpu.plan.build_plan, key "hair"):
 //   MW_SHADING      0 flat colour (diffuse_color·c), 1 Kajiya–Kay (diffuse + ambient only),
-//                   2 LUT Marschner (+ diffuse + ambient)
-//   MW_LOBE_R, MW_LOBE_TT, MW_LOBE_TRT   lobe weights w_p ∈ {0, 1} of the LUT specular
+//                   2 LUT Marschner (+ diffuse + ambient),
+//                   3 analytic Marschner, no LUT (+ diffuse + ambient)
+//   MW_LOBE_R, MW_LOBE_TT, MW_LOBE_TRT   lobe weights w_p ∈ {0, 1} of the specular
 //   MW_RGB          the N LUT holds RGB N_TT/N_TRT (two layers)
 //   MW_DIFFUSE, MW_AMBIENT               add the filler terms
 //   MW_LIGHT_COUNT  lights evaluated (≤ MW_MAX_LIGHTS)
 //   MW_PER_VERTEX   shade at the vertices and interpolate (shading_rate "vertex")
+//   MW_N_AXIS_PHI   LUT path: the N LUT's first axis is φ/π (n_axis "phi"), not cos φ
+//   MW_TRT_CAUSTIC, MW_ABSORPTION_PAPER  analytic path: [M03] §4.3 caustic TRT (else plain
+//                   N_P(2)); path 4cos²γ_t [M03] (else the chord 2cos γ_t [Z07])
+//   MW_ECCENTRIC    analytic path: η*(φ_h) for TRT ([M03] §5.2.3), a = hair_material.eccentricity
+//   MW_SHADOWS      0 none, 1 opacity shadow maps, 2 deep opacity maps: each light's direct
+//                   terms × exp(−κ·O) (mw_shadow.wgsl); MW_SHADOW_LAYERS planes per light
 
 override MW_SHADING: u32 = 2u;
 override MW_LOBE_R: bool = true;
@@ -34,17 +48,29 @@ override MW_DIFFUSE: bool = true;
 override MW_AMBIENT: bool = true;
 override MW_LIGHT_COUNT: u32 = 1u;
 override MW_PER_VERTEX: bool = false;
+override MW_N_AXIS_PHI: bool = false;
+override MW_TRT_CAUSTIC: bool = true;
+override MW_ABSORPTION_PAPER: bool = false;
+override MW_ECCENTRIC: bool = false;
+override MW_SHADOWS: u32 = 0u;
+override MW_SHADOW_LAYERS: u32 = 16u;
 
 @group(0) @binding(0) var<uniform> frame: MwFrame;
 @group(0) @binding(1) var<uniform> lights: MwLights;
+@group(0) @binding(2) var<uniform> hair_material: MwHairMaterial;
 @group(1) @binding(0) var lut_m: texture_2d<f32>;
 @group(1) @binding(1) var lut_n: texture_2d_array<f32>;
 @group(1) @binding(2) var lut_sampler: sampler;
+@group(2) @binding(0) var<uniform> shadow_frames: MwShadows;
+@group(2) @binding(1) var shadow_maps: texture_2d_array<f32>;
+@group(2) @binding(2) var shadow_first_depth: texture_depth_2d_array;
+@group(2) @binding(3) var shadow_sampler: sampler;
 
 struct HairVertexIn {
     @location(0) position: vec3f,  // object space
     @location(1) tangent: vec3f,   // unit, root → tip, object space
     @location(2) color: vec3f,     // hair colour c (linear RGB)
+    @location(3) axis: vec3f,      // cross-section major axis, object space
 }
 
 struct HairVertexOut {
@@ -52,10 +78,12 @@ struct HairVertexOut {
     @location(0) world: vec3f,     // world-space position
     @location(1) tangent: vec3f,   // world-space tangent (renormalised per fragment)
     @location(2) color: vec3f,     // c, or the shaded radiance when MW_PER_VERTEX
+    @location(3) axis: vec3f,      // world-space major axis (orthogonalised per fragment)
 }
 
-// Radiance of the hair at world point p with world tangent t (any length) and colour c.
-fn hair_radiance(p: vec3f, t: vec3f, c: vec3f) -> vec3f {
+// Radiance of the hair at world point p with world tangent t (any length), colour c and
+// cross-section major axis `axis` (world; used by the eccentric analytic path only).
+fn hair_radiance(p: vec3f, t: vec3f, c: vec3f, axis: vec3f) -> vec3f {
     if (MW_SHADING == 0u) {
         return frame.diffuse_color * c;
     }
@@ -63,16 +91,37 @@ fn hair_radiance(p: vec3f, t: vec3f, c: vec3f) -> vec3f {
     let view = mw_safe_normalize(frame.eye - p);
     let lobes = vec3f(select(0.0, 1.0, MW_LOBE_R), select(0.0, 1.0, MW_LOBE_TT),
                       select(0.0, 1.0, MW_LOBE_TRT));
+    let hp = mw_hair_material_params(hair_material);
+    let absorption = select(MW_ABSORB_CHORD, MW_ABSORB_PAPER, MW_ABSORPTION_PAPER);
     var out = vec3f(0.0);
     if (MW_AMBIENT) {
         out += mw_ambient_radiance(frame.ambient_color, c);
     }
     for (var i = 0u; i < min(MW_LIGHT_COUNT, MW_MAX_LIGHTS); i++) {
-        let ls = mw_light_at(lights.lights[i], p);
+        var ls = mw_light_at(lights.lights[i], p);
+        if (MW_SHADOWS != 0u) {
+            ls.irradiance *= mw_shadow_light_transmittance(
+                shadow_maps, shadow_sampler, shadow_first_depth, shadow_frames.lights[i], p,
+                MW_SHADOW_LAYERS, MW_SHADOWS == 2u);
+        }
         let angles = mw_hair_angles(ls.dir, view, tangent);
         if (MW_SHADING == 2u) {
-            out += mw_lut_radiance(lut_m, lut_n, lut_sampler, angles, ls.irradiance, lobes,
-                                   MW_RGB);
+            if (MW_N_AXIS_PHI) {
+                let S = mw_lut_scattering_phi(lut_m, lut_n, lut_sampler, angles, lobes, MW_RGB);
+                out += mw_specular_radiance(S, ls.irradiance, angles.x);
+            } else {
+                out += mw_lut_radiance(lut_m, lut_n, lut_sampler, angles, ls.irradiance, lobes,
+                                       MW_RGB);
+            }
+        }
+        if (MW_SHADING == 3u) {
+            var phi_h = 0.0;
+            if (MW_ECCENTRIC) {
+                phi_h = mw_half_azimuth(ls.dir, view, tangent, axis);
+            }
+            let S = mw_analytic_scattering(angles, phi_h, hp, hair_material.eccentricity, lobes,
+                                           absorption, MW_TRT_CAUSTIC, MW_ECCENTRIC);
+            out += mw_specular_radiance(S, ls.irradiance, angles.x);
         }
         if (MW_DIFFUSE) {
             out += mw_diffuse_radiance(angles.x, ls.irradiance, frame.diffuse_color,
@@ -91,8 +140,9 @@ fn vs_hair(v: HairVertexIn) -> HairVertexOut {
     out.world = world;
     out.tangent = tangent;
     out.color = v.color;
+    out.axis = (frame.model * vec4f(v.axis, 0.0)).xyz;
     if (MW_PER_VERTEX) {
-        out.color = hair_radiance(world, tangent, v.color);
+        out.color = hair_radiance(world, tangent, v.color, out.axis);
     }
     return out;
 }
@@ -102,5 +152,5 @@ fn fs_hair(f: HairVertexOut) -> @location(0) vec4f {
     if (MW_PER_VERTEX) {
         return vec4f(f.color, 1.0);
     }
-    return vec4f(hair_radiance(f.world, f.tangent, f.color), 1.0);
+    return vec4f(hair_radiance(f.world, f.tangent, f.color, f.axis), 1.0);
 }

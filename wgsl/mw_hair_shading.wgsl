@@ -1,12 +1,13 @@
-// requires: mw_constants.wgsl, mw_math.wgsl, mw_angles.wgsl, mw_lut.wgsl
+// requires: mw_constants.wgsl, mw_math.wgsl, mw_angles.wgsl, mw_marschner.wgsl, mw_lut.wgsl
 //
 // mw_hair_shading.wgsl — radiance of a hair fibre lit by directional and point lights:
-// the LUT Marschner specular, the Kajiya–Kay diffuse filler and the ambient filler.
+// the Marschner specular from the LUTs or evaluated analytically per fragment, the Kajiya–Kay
+// diffuse filler and the ambient filler.
 //
 // References: [M03] Marschner et al., "Light Scattering from Human Hair Fibers", SIGGRAPH 2003;
 //             [GG2] Nguyen & Donnelly, GPU Gems 2 ch. 23 (LUT shading, angles from dots);
 //             [CS]  Crystal Space GSoC 2010 hair shader (diffuse √(1 − sin²θ_i), ambient);
-//             [SPEC] shared/MODEL-SPEC.md §1–2, §11.
+//             [SPEC] shared/MODEL-SPEC.md §1–2, §8, §11.
 //
 // Symbols
 //   T   unit tangent, root → tip (world space);  L, V  unit vectors toward light and eye.
@@ -23,6 +24,16 @@
 //   L_ambient = ambient_color·c (once, not per light)               ([CS]).
 // cos θ_d is the exact value from the angles (mw_hair_angles), not the M LUT's filtered
 // fourth channel, so the specular agrees with reference.scattering up to the LUT filtering.
+//
+// Two paths to the same S, sharing the angles and the combination (mw_scattering_from_lobes,
+// the one place holding the sum, the cos²θ_d floor and the S clamp):
+//   LUT       M_p from lut_m at (sin θ_i, sin θ_r), N_p from lut_n at (cos φ, cos θ_d)
+//             (mw_lut_scattering) or at (φ, cos θ_d) (mw_lut_scattering_phi, φ-axis LUTs);
+//             the fibre is round (eccentricity needs φ_h, which the LUT has no axis for).
+//   analytic  M_p and N_p evaluated per fragment by the functions the bake uses
+//             (mw_longitudinal, mw_azimuthal_lobe, mw_azimuthal_trt of mw_marschner.wgsl), with
+//             eccentricity: η*(φ_h) in place of η for TRT only ([M03 §5.2.3], [SPEC] §8), φ_h
+//             from mw_half_azimuth in the strand's cross-section frame.
 //
 // How colour enters
 //   RGB σ_a (two-layer N LUT): N_TT and N_TRT are RGB, so absorption colours the specular;
@@ -77,6 +88,22 @@ struct MwFrame {
     _pad0: f32,             // padding to a 16-byte row
 }
 
+// The Marschner parameters of the hair, host-shared (uniform; marschner_wgpu.analytic
+// .HAIR_MATERIAL_DTYPE, checked by a test): the layout of MwBakeParams (bake_common.wgsl) with
+// the eccentricity in place of its first padding float. Read by the analytic path only.
+struct MwHairMaterial {
+    sigma_a: vec3f,         // σ_a per unit radius, RGB (three equal values when single)
+    eta: f32,               // η
+    alpha: vec3f,           // (α_R, α_TT, α_TRT), radians [M03 Table 1]
+    glint_scale: f32,       // k_G
+    beta: vec3f,            // (β_R, β_TT, β_TRT), radians [M03 Table 1]
+    caustic_width: f32,     // w_c, radians
+    caustic_fade: f32,      // Δη'
+    caustic_limit: f32,     // Δh_M
+    eccentricity: f32,      // a, minor/major axis ratio of the cross section (1: round)
+    _pad0: f32,             // padding to a 16-byte row
+}
+
 // Direction toward a light and its irradiance at a point.
 struct MwLightSample {
     dir: vec3f,         // unit L (0 when a point light sits on the point)
@@ -106,23 +133,89 @@ fn mw_kajiya_kay(sin_theta_i: f32) -> f32 {
     return mw_safe_sqrt((1.0 - s) * (1.0 + s));
 }
 
-// S = min(Σ_p w_p M_p N_p / max(cos²θ_d, MW_COS2_THETA_D_MIN), MW_S_MAX) from the LUTs,
+// The uniform as the library's parameter struct (eccentricity is passed separately).
+fn mw_hair_material_params(m: MwHairMaterial) -> MwHairParams {
+    return MwHairParams(m.eta, m.sigma_a, m.alpha, m.beta, m.glint_scale, m.caustic_width,
+                        m.caustic_fade, m.caustic_limit);
+}
+
+// S = min(max(Σ_p w_p M_p N_p, 0) / max(cos²θ_d, MW_COS2_THETA_D_MIN), MW_S_MAX) from the
+// lobes, `m` = (M_R, M_TT, M_TRT), `lobes` = (w_R, w_TT, w_TRT). Both shading paths end here.
+fn mw_scattering_from_lobes(m: vec3f, n_r: f32, n_tt: vec3f, n_trt: vec3f,
+                            cos_theta_d: f32, lobes: vec3f) -> vec3f {
+    let sum = lobes.x * m.x * vec3f(n_r) + lobes.y * m.y * n_tt + lobes.z * m.z * n_trt;
+    let cos2 = max(cos_theta_d * cos_theta_d, MW_COS2_THETA_D_MIN);
+    return min(max(sum, vec3f(0.0)) / cos2, vec3f(MW_S_MAX));
+}
+
+// S from the LUTs (cos φ-axis N LUT),
 // `angles` = mw_hair_angles(L, V, T) = (sin θ_i, sin θ_r, cos φ, cos θ_d);
 // `lobes` = (w_R, w_TT, w_TRT); `rgb`: the N LUT was baked from an RGB σ_a.
 fn mw_lut_scattering(lut_m: texture_2d<f32>, lut_n: texture_2d_array<f32>, s: sampler,
                      angles: vec4f, lobes: vec3f, rgb: bool) -> vec3f {
     let m = mw_sample_m(lut_m, s, angles.x, angles.y);
     let n = mw_sample_n(lut_n, s, angles.z, angles.w, rgb);
-    let sum = lobes.x * m.x * vec3f(n.n_r) + lobes.y * m.y * n.n_tt + lobes.z * m.z * n.n_trt;
-    let cos2 = max(angles.w * angles.w, MW_COS2_THETA_D_MIN);
-    return min(max(sum, vec3f(0.0)) / cos2, vec3f(MW_S_MAX));
+    return mw_scattering_from_lobes(m.xyz, n.n_r, n.n_tt, n.n_trt, angles.w, lobes);
 }
 
-// LUT Marschner radiance of one light: S·E·cos θ_i.
+// S from the LUTs with a φ-axis N LUT: as mw_lut_scattering, φ = acos(cos φ) (mw_safe_acos,
+// atan2-based: one inverse trigonometric call per lookup).
+fn mw_lut_scattering_phi(lut_m: texture_2d<f32>, lut_n: texture_2d_array<f32>, s: sampler,
+                         angles: vec4f, lobes: vec3f, rgb: bool) -> vec3f {
+    let m = mw_sample_m(lut_m, s, angles.x, angles.y);
+    let n = mw_sample_n_phi(lut_n, s, mw_safe_acos(angles.z), angles.w, rgb);
+    return mw_scattering_from_lobes(m.xyz, n.n_r, n.n_tt, n.n_trt, angles.w, lobes);
+}
+
+// S evaluated per fragment, no LUT (reference twin: reference.scattering with phi_h):
+//   θ_i = asin(sin θ_i), θ_r = asin(sin θ_r), φ = acos(cos φ) (mw_safe_asin / mw_safe_acos);
+//   (M_R, M_TT, M_TRT) = mw_longitudinal(θ_i, θ_r);
+//   (η', η'') = mw_bravais_indices(η, cos θ_d), σ_a′ = mw_sigma_a_prime(σ_a, η, cos θ_d);
+//   N_R = mw_azimuthal_lobe(0, φ), N_TT = mw_azimuthal_lobe(1, φ);
+//   N_TRT = mw_azimuthal_trt(φ) with η replaced by η* = mw_eccentric_eta(η, a, φ_h) in the
+//   Bravais indices and σ_a′ when `eccentric` ([M03 §5.2.3]: TRT only; reference._azimuthal_cos);
+//   S = mw_scattering_from_lobes. A lobe with weight 0 is not evaluated.
+// `absorption`: MW_ABSORB_CHORD or MW_ABSORB_PAPER; `caustic`: the [M03] §4.3 TRT.
+fn mw_analytic_scattering(angles: vec4f, phi_h: f32, hp: MwHairParams, eccentricity: f32,
+                          lobes: vec3f, absorption: u32, caustic: bool, eccentric: bool)
+        -> vec3f {
+    let m = mw_longitudinal(mw_safe_asin(angles.x), mw_safe_asin(angles.y), hp);
+    let phi = mw_safe_acos(angles.z);
+    let cos_d = angles.w;
+    let bi = mw_bravais_indices(hp.eta, cos_d);
+    let sap = mw_sigma_a_prime(hp.sigma_a, hp.eta, cos_d);
+    var n_r = 0.0;
+    var n_tt = vec3f(0.0);
+    var n_trt = vec3f(0.0);
+    if (lobes.x != 0.0) {
+        n_r = mw_azimuthal_lobe(0u, phi, bi.x, bi.y, vec3f(0.0), absorption).x;
+    }
+    if (lobes.y != 0.0) {
+        n_tt = mw_azimuthal_lobe(1u, phi, bi.x, bi.y, sap, absorption);
+    }
+    if (lobes.z != 0.0) {
+        var bt = bi;
+        var st = sap;
+        if (eccentric) {
+            let eta_s = mw_eccentric_eta(hp.eta, eccentricity, phi_h);
+            bt = mw_bravais_indices(eta_s, cos_d);
+            st = mw_sigma_a_prime(hp.sigma_a, eta_s, cos_d);
+        }
+        n_trt = mw_azimuthal_trt(phi, bt.x, bt.y, st, hp, absorption, caustic);
+    }
+    return mw_scattering_from_lobes(m, n_r, n_tt, n_trt, cos_d, lobes);
+}
+
+// Specular radiance of one light from its S: S·E·cos θ_i.
+fn mw_specular_radiance(S: vec3f, irradiance: vec3f, sin_theta_i: f32) -> vec3f {
+    return S * irradiance * mw_kajiya_kay(sin_theta_i);
+}
+
+// LUT Marschner radiance of one light: S·E·cos θ_i (cos φ-axis N LUT).
 fn mw_lut_radiance(lut_m: texture_2d<f32>, lut_n: texture_2d_array<f32>, s: sampler,
                    angles: vec4f, irradiance: vec3f, lobes: vec3f, rgb: bool) -> vec3f {
-    let S = mw_lut_scattering(lut_m, lut_n, s, angles, lobes, rgb);
-    return S * irradiance * mw_kajiya_kay(angles.x);
+    return mw_specular_radiance(mw_lut_scattering(lut_m, lut_n, s, angles, lobes, rgb),
+                                irradiance, angles.x);
 }
 
 // Kajiya–Kay diffuse radiance of one light: k_d·cos θ_i·diffuse_color·c·E.

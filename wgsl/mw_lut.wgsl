@@ -1,4 +1,4 @@
-// requires:
+// requires: mw_constants.wgsl
 //
 // mw_lut.wgsl — axis maps of the Marschner LUTs and the functions that read them in a shader.
 //
@@ -10,7 +10,8 @@
 //          sin θ_i = −1 + (2i + 1)/W_m, sin θ_r = −1 + (2j + 1)/H_m
 //          → (M_R, M_TT, M_TRT, cos θ_d).
 //   lut_n  texture_2d_array<f32>, W_n × H_n, texel (x = i, y = j):
-//          cos φ = −1 + (2i + 1)/W_n, cos θ_d = (j + ½)/H_n;
+//          cos φ = −1 + (2i + 1)/W_n (n_axis "cos_phi", the default) or
+//          φ = π(i + ½)/W_n (n_axis "phi"), and cos θ_d = (j + ½)/H_n;
 //          single-channel σ_a: one layer (N_R, N_TT, N_TRT, 0);
 //          RGB σ_a: layer 0 (N_R, N_TT.r, N_TT.g, N_TT.b), layer 1 (N_TRT.r, N_TRT.g,
 //          N_TRT.b, 0); layer 1 is absent when the bake disabled TRT (N_TRT then reads 0).
@@ -18,6 +19,11 @@
 // centre maps to u = (i + ½)/W, which a sampler reads as texel i exactly.
 //   signed s ∈ [−1, 1] (sines, cos φ):  u = (s + 1)/2,  s = 2u − 1
 //   unsigned c ∈ [0, 1] (cos θ_d):      u = c,          c = u
+//   azimuth φ ∈ [0, π] (n_axis "phi"):  u = φ/π,        φ = πu
+// The φ axis spends its texels evenly in φ (the cos φ axis has Δφ ≈ √(2Δcos φ) near φ = 0
+// and π, where the TT lobe peaks) at the price of one acos per lookup; the N LUT does not
+// record its axis, so the caller picks mw_sample_n or mw_sample_n_phi to match the bake
+// (Luts.n_axis, the npz key n_axis).
 // Samplers: clamp-to-edge on both axes (neither axis is periodic); linear filtering of an
 // rgba32float LUT needs the `float32-filterable` feature, rgba16float is filterable in core.
 // mw_unpack_n is the one place that knows the channel swizzles of lut_n.
@@ -59,6 +65,21 @@ fn mw_u_to_unsigned(u: f32) -> f32 {
     return u;
 }
 
+// Texel centre of texel i of an n-texel φ axis: π(i + ½)/n.
+fn mw_texel_center_phi(i: u32, n: u32) -> f32 {
+    return MW_PI * mw_texel_center_unsigned(i, n);
+}
+
+// u = φ/π
+fn mw_phi_to_u(phi: f32) -> f32 {
+    return phi * (1.0 / MW_PI);
+}
+
+// φ = πu
+fn mw_u_to_phi(u: f32) -> f32 {
+    return u * MW_PI;
+}
+
 // The N lobes from the texels of layer 0 and layer 1 (layer 1 ignored unless rgb and
 // has_layer1): single (N_R, N_TT, N_TRT, 0); RGB (N_R, N_TT.rgb) + (N_TRT.rgb, 0).
 fn mw_unpack_n(layer0: vec4f, layer1: vec4f, rgb: bool, has_layer1: bool) -> MwNSample {
@@ -75,12 +96,10 @@ fn mw_sample_m(t: texture_2d<f32>, s: sampler, sin_theta_i: f32, sin_theta_r: f3
     return textureSampleLevel(t, s, uv, 0.0);
 }
 
-// N_R, N_TT, N_TRT at (cos φ, cos θ_d), filtered by the sampler (use clamp-to-edge).
+// N_R, N_TT, N_TRT at texture coordinate uv, filtered by the sampler (use clamp-to-edge).
 // rgb: the LUT was baked from an RGB σ_a (two layers, or one when TRT was disabled: the
 // layer count is read with textureNumLayers, so N_TRT is 0 then, never N_TT).
-fn mw_sample_n(t: texture_2d_array<f32>, s: sampler, cos_phi: f32, cos_theta_d: f32,
-               rgb: bool) -> MwNSample {
-    let uv = vec2f(mw_signed_to_u(cos_phi), mw_unsigned_to_u(cos_theta_d));
+fn mw_sample_n_uv(t: texture_2d_array<f32>, s: sampler, uv: vec2f, rgb: bool) -> MwNSample {
     let l0 = textureSampleLevel(t, s, uv, 0, 0.0);
     let has_layer1 = textureNumLayers(t) > 1u;
     var l1 = vec4f(0.0);
@@ -88,6 +107,20 @@ fn mw_sample_n(t: texture_2d_array<f32>, s: sampler, cos_phi: f32, cos_theta_d: 
         l1 = textureSampleLevel(t, s, uv, 1, 0.0);
     }
     return mw_unpack_n(l0, l1, rgb, has_layer1);
+}
+
+// N_R, N_TT, N_TRT at (cos φ, cos θ_d) of a cos φ-axis LUT (see mw_sample_n_uv).
+fn mw_sample_n(t: texture_2d_array<f32>, s: sampler, cos_phi: f32, cos_theta_d: f32,
+               rgb: bool) -> MwNSample {
+    let uv = vec2f(mw_signed_to_u(cos_phi), mw_unsigned_to_u(cos_theta_d));
+    return mw_sample_n_uv(t, s, uv, rgb);
+}
+
+// N_R, N_TT, N_TRT at (φ, cos θ_d), φ ∈ [0, π], of a φ-axis LUT (see mw_sample_n_uv).
+fn mw_sample_n_phi(t: texture_2d_array<f32>, s: sampler, phi: f32, cos_theta_d: f32,
+                   rgb: bool) -> MwNSample {
+    let uv = vec2f(mw_phi_to_u(phi), mw_unsigned_to_u(cos_theta_d));
+    return mw_sample_n_uv(t, s, uv, rgb);
 }
 
 // Index of the texel whose cell holds u ∈ [0, 1] on an n-texel axis: clamp(⌊u·n⌋, 0, n − 1).
@@ -103,11 +136,10 @@ fn mw_load_m(t: texture_2d<f32>, sin_theta_i: f32, sin_theta_r: f32) -> vec4f {
     return textureLoad(t, xy, 0);
 }
 
-// Nearest-texel variant of mw_sample_n.
-fn mw_load_n(t: texture_2d_array<f32>, cos_phi: f32, cos_theta_d: f32, rgb: bool) -> MwNSample {
+// Nearest-texel variant of mw_sample_n_uv.
+fn mw_load_n_uv(t: texture_2d_array<f32>, uv: vec2f, rgb: bool) -> MwNSample {
     let size = textureDimensions(t);
-    let xy = vec2i(mw_u_to_texel(mw_signed_to_u(cos_phi), size.x),
-                   mw_u_to_texel(mw_unsigned_to_u(cos_theta_d), size.y));
+    let xy = vec2i(mw_u_to_texel(uv.x, size.x), mw_u_to_texel(uv.y, size.y));
     let l0 = textureLoad(t, xy, 0, 0);
     let has_layer1 = textureNumLayers(t) > 1u;
     var l1 = vec4f(0.0);
@@ -115,4 +147,14 @@ fn mw_load_n(t: texture_2d_array<f32>, cos_phi: f32, cos_theta_d: f32, rgb: bool
         l1 = textureLoad(t, xy, 1, 0);
     }
     return mw_unpack_n(l0, l1, rgb, has_layer1);
+}
+
+// Nearest-texel variant of mw_sample_n.
+fn mw_load_n(t: texture_2d_array<f32>, cos_phi: f32, cos_theta_d: f32, rgb: bool) -> MwNSample {
+    return mw_load_n_uv(t, vec2f(mw_signed_to_u(cos_phi), mw_unsigned_to_u(cos_theta_d)), rgb);
+}
+
+// Nearest-texel variant of mw_sample_n_phi.
+fn mw_load_n_phi(t: texture_2d_array<f32>, phi: f32, cos_theta_d: f32, rgb: bool) -> MwNSample {
+    return mw_load_n_uv(t, vec2f(mw_phi_to_u(phi), mw_unsigned_to_u(cos_theta_d)), rgb);
 }

@@ -1,0 +1,194 @@
+"""The accuracy benchmark (marschner_wgpu.bench_accuracy): the ``--quick`` sweep runs in-process
+and writes a complete CSV, and its data have the properties numerics guarantee.
+
+One module-scoped quick sweep (64² images, LUTs ≤ 128², medians of 3) feeds every test.
+Only properties are asserted, never measured numbers: timings are noisy on lavapipe, and
+the numbers move whenever the shading changes.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from marschner_wgpu import bench_accuracy as ba
+
+#: Mean FLIP of the analytic path's image against the float64 CPU shading of the same
+#: fragments (strand scene): f32 GPU arithmetic, the f16 HDR target and 8-bit output move a
+#: few pixels by one 8-bit step, which is a mean FLIP of order 1e-3; a wrong lobe, angle or
+#: colour is an order of magnitude above 0.01.
+ANALYTIC_FLIP_MAX = 0.01
+
+
+@pytest.fixture(scope="module")
+def sweep(device, tmp_path_factory):
+    out = tmp_path_factory.mktemp("accuracy")
+    return ba.bench_accuracy(out, quick=True)
+
+
+@pytest.fixture(scope="module")
+def csv_rows(sweep):
+    with open(sweep.files["csv"], newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        header = reader.fieldnames
+        rows = list(reader)
+    return header, rows
+
+
+def _rows(sweep, scene, **match):
+    return [r for r in sweep.rows if r["scene"] == scene
+            and all(r[k] == v for k, v in match.items())]
+
+
+def test_files_written(sweep):
+    assert sweep.files["csv"].is_file()
+    md = sweep.files["md"].read_text(encoding="utf-8")
+    assert "| config |" in md and "Knee of the measured front" in md
+    for knob in sweep.unavailable:  # an unavailable knob is named in the notes
+        assert f"`{knob}`" in md
+    if "png" in sweep.files:
+        assert sweep.files["png"].read_bytes().startswith(b"\x89PNG")
+
+
+def test_csv_has_every_column_and_finite_numbers(csv_rows):
+    header, rows = csv_rows
+    assert list(header[:len(ba.COLUMNS)]) == list(ba.COLUMNS)
+    numeric = ("bake_ms", "frame_ms", "lut_max_rel_err", "lut_rms_rel_err", "image_flip",
+               "image_psnr")
+    for r in rows:
+        for k in numeric:
+            if r["shading"] == "analytic" and k.startswith("lut_"):
+                assert r[k] == "", "analytic rows have no LUT"  # no LUT: not applicable
+                continue
+            v = float(r[k])
+            assert math.isfinite(v), (k, r)
+            assert v >= 0.0, (k, r)
+        assert float(r["frame_ms"]) > 0
+        assert r["reference"]
+
+
+def test_one_row_per_quick_combination(sweep, csv_rows):
+    """Every combination of the quick grid is either a row or skipped with a reason that
+    names an unavailable knob; none twice."""
+    _, rows = csv_rows
+    planned = {(scene, c) for scene, cs in ba.quick_grid().items() for c in cs}
+    assert sum(len(cs) for cs in ba.quick_grid().values()) == len(planned)
+    skipped = {(s, c) for s, c, _ in sweep.skipped}
+    for _, c, why in sweep.skipped:
+        knob = "shading" if c.shading == "analytic" else "n_axis"
+        assert knob in sweep.unavailable and why
+    keys = [(r["scene"], r["label"]) for r in rows]
+    assert len(keys) == len(set(keys))
+    assert len(rows) + len(skipped) == len(planned)
+    assert {(s, c.label()) for s, c in planned - skipped} == set(keys)
+
+
+def test_lut_error_falls_with_size(sweep):
+    """On the quick grid's size series (base configuration otherwise), the largest LUT
+    reproduces the float64 function better than the smallest, read as the shader reads it
+    (``lut_interp_*``: bilinear reconstruction at a fixed probe grid; the interpolation error
+    of a piecewise smooth function falls with the texel spacing). The texel-centre error
+    ``lut_*_rel_err`` measures the bake and storage only and need not fall."""
+    base = ba.quick_grid()["default"][0]
+    series = sorted((r for r in _rows(sweep, "default", format=base.format,
+                                      filter=base.filter, trt=base.trt, n_axis=base.n_axis,
+                                      supersample=base.supersample, shading="lut",
+                                      shading_rate=base.shading_rate)),
+                    key=lambda r: r["lut_size"])
+    assert len(series) >= 2
+    small, large = series[0], series[-1]
+    assert large["lut_size"] > small["lut_size"]
+    assert large["lut_interp_rms_rel_err"] < small["lut_interp_rms_rel_err"]
+
+
+def test_rgba32float_not_less_accurate_than_rgba16float(sweep):
+    """At the texel centres the two formats hold the same f32 bake; f32 storage rounds to
+    2^-24 relative, f16 to 2^-11, so rgba32float's error is never the larger."""
+    base = ba.quick_grid()["default"][0]
+    pairs = {}
+    for r in _rows(sweep, "default", lut_size=base.lut_size, filter=base.filter,
+                   trt=base.trt, n_axis=base.n_axis, supersample=base.supersample,
+                   shading="lut", shading_rate=base.shading_rate):
+        pairs[r["format"]] = r
+    f16, f32 = pairs["rgba16float"], pairs["rgba32float"]
+    assert f32["lut_max_rel_err"] <= f16["lut_max_rel_err"]
+    assert f32["lut_rms_rel_err"] <= f16["lut_rms_rel_err"]
+
+
+def test_nearest_reconstructs_the_lut_worse_than_linear(sweep):
+    """At the same LUT, nearest filtering reconstructs the function worse than bilinear at
+    the probe points (a piecewise-constant fit has O(h) error, bilinear O(h²) on the smooth
+    parts). Image error is not asserted: on a 64² image with MSAA both can be within noise
+    of each other, and nothing guarantees their order there."""
+    base = ba.quick_grid()["default"][0]
+    by_filter = {r["filter"]: r for r in _rows(
+        sweep, "default", lut_size=base.lut_size, format=base.format, trt=base.trt,
+        n_axis=base.n_axis, supersample=base.supersample, shading="lut",
+        shading_rate=base.shading_rate)}
+    assert by_filter["nearest"]["lut_interp_rms_rel_err"] > \
+        by_filter["linear"]["lut_interp_rms_rel_err"]
+
+
+def test_analytic_matches_float64_shading(sweep):
+    rows = _rows(sweep, "strand", shading="analytic", shading_rate="fragment")
+    if "shading" in sweep.unavailable:
+        assert not rows
+        pytest.skip(f"analytic shading unavailable: {sweep.unavailable['shading']}")
+    (row,) = rows
+    assert row["reference"] == "float64 CPU shading"
+    assert row["image_flip"] < ANALYTIC_FLIP_MAX
+
+
+def test_lut_strand_close_to_float64_shading(sweep):
+    """The base LUT configuration on the strand scene against the float64 CPU shading: the
+    check that the CPU reference and the renderer agree on geometry, angles and tonemap
+    (a mismatch there is a FLIP of order 0.1)."""
+    base = ba.quick_grid()["strand"][0]
+    (row,) = [r for r in _rows(sweep, "strand") if r["label"] == base.label()]
+    assert row["image_flip"] < 0.05
+
+
+# --- pure helpers --------------------------------------------------------------------------
+
+
+def test_pareto_front_and_knee():
+    pts = [(1.0, 1.0), (2.0, 0.1), (3.0, 0.09), (2.5, 0.5), (10.0, 0.08), (0.5, 2.0)]
+    front = ba.pareto_front(pts)
+    assert front == [5, 0, 1, 2, 4]  # (2.5, 0.5) is dominated by (2.0, 0.1)
+    assert ba.knee(pts, front) == 1  # the error stops falling fast after (2.0, 0.1)
+    assert ba.knee(pts, []) is None
+
+
+def test_lut_errors_definition():
+    """Relative error per channel over texels above 1e-3 of the channel max, max over
+    channels; a tiny texel below the floor does not count."""
+    def arrays(scale):
+        m = np.ones((16, 16, 4))
+        n_r = np.ones((16, 16))
+        n_r[0, 0] = 1e-6  # below the floor
+        return {"M": m, "N_R": n_r * scale, "N_TT": np.ones((16, 16, 3)),
+                "N_TRT": np.ones((16, 16, 3))}
+
+    ref = arrays(1.0)
+    test = arrays(1.0)
+    test["N_R"] = test["N_R"] * 1.01
+    test["N_R"][0, 0] = 1.0  # huge relative error, but excluded
+    e = ba.lut_errors(test, ref, ("R", "TT", "TRT"))
+    assert e["lut_max_rel_err"] == pytest.approx(0.01)
+    assert e["lut_worst_channel"] == "N_R"
+    assert e["lut_rms_rel_err"] == pytest.approx(0.01)
+
+
+def test_sampler_emulation_hits_texel_centres():
+    t = np.arange(12.0).reshape(3, 4)
+    u = (np.arange(4) + 0.5) / 4
+    v = (np.arange(3) + 0.5) / 3
+    for filt in ("nearest", "linear"):
+        np.testing.assert_allclose(ba._sample(t, u, v, filt), t)
+
+
+def test_srgb_encode_endpoints():
+    np.testing.assert_allclose(ba.srgb_encode(np.array([0.0, 1.0, 2.0])), [0.0, 1.0, 1.0])

@@ -1,0 +1,254 @@
+"""Self-shadowing (marschner_wgpu.shadows, wgsl/mw_shadow.wgsl): a known answer for both
+modes, the plan's passes and constants, draw counts, finiteness and goldens.
+
+Known answer: a target strand lies directly below a uniform layer of n strand fragments
+(five parallel strands per layer, one per light-space texel row, exactly on the rows'
+centres, so every texel around the target holds n fragments and the filtered lookup is exact)
+lit from straight above. The model (mw_shadow.wgsl) predicts that the light's direct term on
+the target is multiplied by T = exp(−κ·n·α), α the strands' opacity. Kajiya–Kay shading
+without ambient: the pixel is k_d·cos θ_i·diffuse_color·E, all direct, so shadowed /
+unshadowed = T. Renders ≤ 128², shadow maps 128².
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from marschner_wgpu import gpu, wgsl
+from marschner_wgpu.hair import HairModel
+from marschner_wgpu.plan import build_plan
+from marschner_wgpu.render import Renderer
+from marschner_wgpu.scene import load_scene
+from marschner_wgpu.shadows import SHADOW_LIGHT_DTYPE, light_frame, strand_alpha
+
+SIZE = 96
+MAP = 128
+KAPPA = 0.35
+
+
+@pytest.fixture(scope="module")
+def renderer(device):
+    return Renderer()
+
+
+def _scene(*overrides: str):
+    from marschner_wgpu.scene import assets_dir
+
+    return load_scene(assets_dir() / "scenes" / "default.toml", overrides=[
+        f"render.width={SIZE}", f"render.height={SIZE}", *overrides])
+
+
+def _layered_model(n: int, target_y: float = 0.0) -> HairModel:
+    """Anchors fixing the bounds to [−1, 1]³, n layers of five strands at y = 0.5 + 0.02·m on
+    the centres of light-space rows j_c − 2 … j_c + 2, and the target strand at y = target_y
+    on row j_c; every strand runs along x."""
+    anchors = [np.array([[-1.0, -1.0, -1.0], [-0.95, -1.0, -1.0]]),
+               np.array([[1.0, 1.0, 1.0], [0.95, 1.0, 1.0]])]
+    frame = light_frame([0.0, 1.0, 0.0], np.full(3, -1.0), np.full(3, 1.0))
+    m = frame.view_proj
+    assert np.allclose(frame.up, [0, 0, 1]), "the test assumes the light's v axis is world z"
+
+    def row_z(j: int) -> float:  # world z of light-space texel row j's centre
+        y_clip = 1.0 - 2.0 * (j + 0.5) / MAP
+        return (y_clip - m[1, 3]) / m[1, 2]
+
+    jc = MAP // 2
+    strands = list(anchors)
+    x = np.linspace(-0.4, 0.4, 9)
+    for layer in range(n):
+        for j in range(jc - 2, jc + 3):
+            strands.append(np.stack([x, np.full_like(x, 0.5 + 0.02 * layer),
+                                     np.full_like(x, row_z(j))], axis=1))
+    xt = np.linspace(-0.3, 0.3, 7)
+    strands.append(np.stack([xt, np.full_like(xt, target_y), np.full_like(xt, row_z(jc))],
+                            axis=1))
+    return HairModel(points=np.concatenate(strands).astype(np.float32),
+                     counts=[len(s) for s in strands])
+
+
+def _sheet_scene(mode: str, opacity: float = 1.0):
+    return _scene("render.shading=kajiya-kay", "render.msaa=1", "head.enabled=false",
+                  "effects.ambient=false", "render.background=[0, 0, 0]",
+                  "camera.eye=[0, 0, 3]", "camera.target=[0, 0, 0]", "camera.fov_deg=20",
+                  "lights[0].direction=[0, 1, 0]", "lights[0].intensity=2",
+                  f"effects.shadows={mode}", f"effects.shadow_resolution={MAP}",
+                  f"effects.shadow_kappa={KAPPA}", f"material.opacity={opacity}")
+
+
+def _target_pixels(hdr: np.ndarray) -> np.ndarray:
+    band = hdr[SIZE // 2 - 3:SIZE // 2 + 3, :, :3]  # the target's rows (y = 0 on screen centre)
+    return band[band.max(axis=2) > 1e-3]
+
+
+# Tolerance: 1 % relative. Error sources: rgba16float HDR values (≈5e-4 relative, in both
+# renders), f32 exp, and f16 opacity planes (n·α exact in f16 here). Measured on lavapipe:
+# below 1e-3 for every case.
+KNOWN_ANSWER_RTOL = 0.01
+
+
+@pytest.mark.parametrize("mode", ["opacity", "deep"])
+@pytest.mark.parametrize(("n", "alpha"), [(1, 1.0), (3, 1.0), (2, 0.5)])
+def test_known_answer_transmittance(renderer, mode, n, alpha):
+    model = _layered_model(n)
+    lit = renderer.render_hair(model, _sheet_scene("none", alpha))
+    shadowed = renderer.render_hair(model, _sheet_scene(mode, alpha))
+    assert ("shadow_opacity" in shadowed.plan.passes) and (
+        ("shadow_depth" in shadowed.plan.passes) == (mode == "deep"))
+    a, b = _target_pixels(lit.hdr), _target_pixels(shadowed.hdr)
+    assert len(a) > 0.3 * SIZE and len(a) == len(b)  # the target spans a third of the row
+    want = math.exp(-KAPPA * n * alpha)
+    ratio = b.sum(axis=0) / a.sum(axis=0)
+    np.testing.assert_allclose(ratio, want, rtol=KNOWN_ANSWER_RTOL)
+    # pixel by pixel as well (the layer is uniform along the target)
+    np.testing.assert_allclose(b, a * want, rtol=KNOWN_ANSWER_RTOL, atol=2e-3)
+
+
+@pytest.mark.parametrize("mode", ["opacity", "deep"])
+def test_no_self_shadowing_and_no_shadow_from_behind(renderer, mode):
+    """n = 0 layers: the lone target (and the anchors) are unshadowed; a strand *below* the
+    target (farther from the light) does not shadow it either."""
+    model = _layered_model(0)
+    lit = renderer.render_hair(model, _sheet_scene("none"))
+    shadowed = renderer.render_hair(model, _sheet_scene(mode))
+    np.testing.assert_allclose(_target_pixels(shadowed.hdr), _target_pixels(lit.hdr),
+                               rtol=1e-3)
+
+
+@pytest.mark.parametrize("mode", ["opacity", "deep"])
+def test_head_is_opaque_to_light(renderer, mode):
+    """Strands under the head (seen from the light straight above) receive no direct light;
+    strands beside it are lit."""
+    xs = np.linspace(-0.3, 0.3, 7)
+    below = [np.stack([xs, np.full_like(xs, -1.6), np.full_like(xs, z)], axis=1)
+             for z in (-0.1, 0.0, 0.1)]
+    beside = [np.stack([xs + 1.6, np.full_like(xs, -1.6), np.full_like(xs, z)], axis=1)
+              for z in (-0.1, 0.0, 0.1)]
+    model = HairModel(points=np.concatenate(below + beside).astype(np.float32),
+                      counts=[7] * 6)
+    scene = _scene("render.shading=kajiya-kay", "render.msaa=1", "effects.ambient=false",
+                   "render.background=[0, 0, 0]", "lights[0].direction=[0, 1, 0]",
+                   "camera.eye=[0.8, -1.6, 5]", "camera.target=[0.8, -1.6, 0]",
+                   f"effects.shadows={mode}", f"effects.shadow_resolution={MAP}")
+    res = renderer.render_hair(model, scene)
+    lit = renderer.render_hair(model, scene.with_overrides(["effects.shadows=none"]))
+    drawn = lit.hdr[..., :3].max(axis=2) > 1e-3
+    cols = np.arange(SIZE)[None, :].repeat(SIZE, 0)
+    left, right = drawn & (cols < SIZE // 2), drawn & (cols >= SIZE // 2)
+    assert left.sum() > 10 and right.sum() > 10
+    assert res.hdr[left][:, :3].max() < 1e-3  # below the head: black (no ambient)
+    np.testing.assert_allclose(res.hdr[right], lit.hdr[right], rtol=1e-3)
+
+
+def test_plan_passes_and_constants():
+    none = build_plan(_scene())
+    assert not {"shadow_depth", "shadow_opacity"} & set(none.passes)
+    assert "MW_SHADOWS" not in none.constants["hair"]
+    opac = build_plan(_scene("effects.shadows=opacity"))
+    assert opac.passes.index("shadow_opacity") < opac.passes.index("hair")
+    assert "shadow_depth" not in opac.passes
+    assert opac.constants["hair"]["MW_SHADOWS"] == 1
+    assert opac.constants["hair"]["MW_SHADOW_LAYERS"] == 16
+    assert opac.constants["shadow_opacity"] == {"MW_SHADOW_LAYERS": 16,
+                                                "MW_SHADOW_DEEP": False}
+    deep = build_plan(_scene("effects.shadows=deep"))
+    assert deep.passes[:4] == ("bake_m", "bake_n", "shadow_depth", "shadow_opacity")
+    assert deep.constants["hair"]["MW_SHADOWS"] == 2
+    assert deep.constants["shadow_opacity"]["MW_SHADOW_LAYERS"] == 4
+    assert build_plan(_scene("effects.shadows=deep", "effects.shadow_layers=8")
+                      ).constants["hair"]["MW_SHADOW_LAYERS"] == 8
+    d = {x.effect: x for x in deep.decisions}["shadows"]
+    assert d.enabled and "deep opacity maps" in d.reason
+    js = deep.to_json_dict()
+    assert "shadow_depth" in js["passes"] and js["constants"]["hair"]["MW_SHADOWS"] == 2
+    # no lights: nothing to shadow, the plan says why
+    dark = build_plan(load_scene({"lights": [], "effects": {"shadows": "opacity"}}))
+    assert dark.shadows == "none" and "shadow_opacity" not in dark.passes
+    assert "no lights" in {x.effect: x for x in dark.decisions}["shadows"].reason
+
+
+def test_shadow_passes_do_not_run_when_off(renderer):
+    """gpu.stats: shadows off draws head + hair chunks + tonemap only; opacity adds one head
+    and one hair draw per light; deep adds head depth, hair depth and hair opacity (its head
+    is a depth map, not in the opacity planes)."""
+    base = _scene("render.msaa=1", "hair.strands=200", "render.width=48", "render.height=48",
+                  "effects.shadow_resolution=64")
+    counts = {}
+    for mode in ("none", "opacity", "deep"):
+        scene = base.with_overrides([f"effects.shadows={mode}"])
+        renderer.render(scene)  # warm (bake, pipelines)
+        before = gpu.stats.draws
+        res = renderer.render(scene)
+        counts[mode] = gpu.stats.draws - before
+        assert np.isfinite(res.hdr).all()
+    assert counts["none"] == 1 + 1 + 1  # head, one hair chunk, tonemap
+    assert counts["opacity"] == counts["none"] + 2
+    assert counts["deep"] == counts["none"] + 3
+
+
+def test_shadows_darken_the_default_scene_and_stay_finite(renderer):
+    """No NaN/Inf; shadows only remove light (ratio ≤ 1 up to f16 rounding) and remove some."""
+    lit = renderer.render(_scene("render.msaa=1", "effects.shadow_resolution=128"))
+    for mode in ("opacity", "deep"):
+        res = renderer.render(_scene("render.msaa=1", f"effects.shadows={mode}",
+                                     "effects.shadow_resolution=128"))
+        assert np.isfinite(res.hdr).all()
+        assert (res.hdr[..., :3] <= lit.hdr[..., :3] * (1 + 2e-3) + 1e-4).all()
+        assert res.hdr[..., :3].sum() < 0.99 * lit.hdr[..., :3].sum()
+
+
+def test_point_light_with_shadows_is_refused():
+    from marschner_wgpu.errors import SceneError
+
+    with pytest.raises(SceneError, match="directional lights only"):
+        build_plan(_scene("effects.shadows=deep", "lights=[{type='point', "
+                          "position=[0, 2, 2]}]"))
+
+
+def test_shadow_light_layout_matches_wgsl():
+    from test_render import _wgsl_struct_layout
+
+    fields, size = _wgsl_struct_layout(wgsl.read("mw_shadow.wgsl"), "MwShadowLight")
+    assert [f for f, _ in fields] == list(SHADOW_LIGHT_DTYPE.names)
+    assert [o for _, o in fields] == [SHADOW_LIGHT_DTYPE.fields[n][1]
+                                      for n in SHADOW_LIGHT_DTYPE.names]
+    assert size == SHADOW_LIGHT_DTYPE.itemsize
+
+
+def test_light_frame_encloses_bounds():
+    lo, hi = np.array([-0.8, -1.2, -1.0]), np.array([0.8, 1.0, 0.9])
+    for L in ([-1.0, 1.0, 1.5], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]):
+        f = light_frame(np.asarray(L) / np.linalg.norm(L), lo, hi)
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])])
+        c = f.project(corners)
+        assert (np.abs(c[:, :2]) < 1).all() and (c[:, 2] > 0).all() and (c[:, 2] < 1).all()
+        # depth grows away from the light
+        toward = f.project([lo + (hi - lo) / 2 + np.asarray(L)])[0, 2]
+        assert toward < f.project([lo + (hi - lo) / 2])[0, 2]
+
+
+def test_strand_alpha():
+    m = HairModel(points=np.zeros((3, 3)) + np.arange(3)[:, None], counts=[3],
+                  transparency=[0.0, 0.25, 1.5])
+    np.testing.assert_allclose(strand_alpha(m, 0.5), [0.5, 0.375, 0.0])
+
+
+GOLDENS = {
+    "shadow_none_160": "none",
+    "shadow_opacity_160": "opacity",
+    "shadow_deep_160": "deep",
+}
+
+
+@pytest.mark.golden
+@pytest.mark.parametrize("name", sorted(GOLDENS))
+def test_shadow_golden(renderer, golden, name):
+    """The default scene at 160², shadow maps 256², without and with each shadow mode."""
+    res = renderer.render(_scene("render.width=160", "render.height=160",
+                                 f"effects.shadows={GOLDENS[name]}",
+                                 "effects.shadow_resolution=256"))
+    assert np.isfinite(res.hdr).all()
+    golden(name, res.image)

@@ -1,0 +1,75 @@
+// requires: hair_lines.wgsl
+//
+// hair_oit.wgsl — entry points of the transparent hair pass: the hair of hair_lines.wgsl
+// (same bindings, overrides and hair_radiance) drawn with weighted blended order-independent
+// transparency [MB13] into two targets, depth-tested against the opaque head (no depth write);
+// oit_composite.wgsl then blends the result over the opaque image.
+//
+// References: [MB13] McGuire & Bavoil, "Weighted Blended Order-Independent Transparency",
+//             JCGT 2(2), 2013 (eqs. 6–10).
+//
+//   accum  (rgba16float, blend one + one)              Σ (C·α·w, α·w)
+//   reveal (r16float, blend zero + (1 − src))          Π (1 − α)
+//   w(d) = clamp(MW_OIT_WEIGHT_MAX·(1 − d)³, MW_OIT_WEIGHT_MIN, MW_OIT_WEIGHT_MAX) with d the
+//   fragment's window depth ∈ [0, 1] (the camera's near/far are fitted to the scene bounds):
+//   [MB13] eq. 10 with its range compressed from [1e-2, 3e3] to [1e-2, 8], so that
+//   Σ C·α·w stays inside f16 (65504) for up to 32 fragments of radiance ≤ MW_OIT_RADIANCE_MAX.
+// Bindings: as hair_lines.wgsl. Vertex buffers: buffer 0 as hair_lines.wgsl; buffer 1 stride 4,
+// @location(7) α float32 (strand-point alpha, shadows.strand_alpha).
+
+// Radiance clamp of a transparent fragment (keeps the weighted sums finite in f16).
+const MW_OIT_RADIANCE_MAX: f32 = 256.0;
+const MW_OIT_WEIGHT_MIN: f32 = 0.01;
+const MW_OIT_WEIGHT_MAX: f32 = 8.0;
+
+struct HairOitVertexOut {
+    @builtin(position) clip: vec4f,
+    @location(0) world: vec3f,
+    @location(1) tangent: vec3f,
+    @location(2) color: vec3f,
+    @location(3) axis: vec3f,
+    @location(7) alpha: f32,       // strand-point alpha ∈ [0, 1]
+}
+
+struct HairOitOut {
+    @location(0) accum: vec4f,     // (C·α·w, α·w)
+    @location(1) reveal: f32,      // α (the blend multiplies the target by 1 − α)
+}
+
+// [MB13] weight, compressed range (see the header).
+fn mw_oit_weight(depth: f32) -> f32 {
+    let a = clamp(1.0 - depth, 0.0, 1.0);
+    return clamp(MW_OIT_WEIGHT_MAX * a * a * a, MW_OIT_WEIGHT_MIN, MW_OIT_WEIGHT_MAX);
+}
+
+@vertex
+fn vs_hair_oit(v: HairVertexIn, @location(7) alpha: f32) -> HairOitVertexOut {
+    // As vs_hair of hair_lines.wgsl (an entry point cannot be called), plus α.
+    let world = (frame.model * vec4f(v.position, 1.0)).xyz;
+    let tangent = mw_safe_normalize((frame.model * vec4f(v.tangent, 0.0)).xyz);
+    var out: HairOitVertexOut;
+    out.clip = frame.view_proj * vec4f(world, 1.0);
+    out.world = world;
+    out.tangent = tangent;
+    out.color = v.color;
+    out.axis = (frame.model * vec4f(v.axis, 0.0)).xyz;
+    if (MW_PER_VERTEX) {
+        out.color = hair_radiance(world, tangent, v.color, out.axis);
+    }
+    out.alpha = clamp(alpha, 0.0, 1.0);
+    return out;
+}
+
+@fragment
+fn fs_hair_oit(f: HairOitVertexOut) -> HairOitOut {
+    var c = f.color;
+    if (!MW_PER_VERTEX) {
+        c = hair_radiance(f.world, f.tangent, f.color, f.axis);
+    }
+    c = min(c, vec3f(MW_OIT_RADIANCE_MAX));
+    let aw = f.alpha * mw_oit_weight(f.clip.z);
+    var out: HairOitOut;
+    out.accum = vec4f(c * aw, aw);
+    out.reveal = f.alpha;
+    return out;
+}
