@@ -215,14 +215,17 @@ def full_grid() -> dict[str, list[Config]]:
         Config(lut_size=64, filter="nearest"),                            # cheapest LUT corner
         Config(lut_size=128, supersample=2),                              # small, blurred
         Config(lut_size=128, format="rgba32float"),                       # small, precise
-        Config(lut_size=128, n_axis="phi"),                               # small, φ axis
+        Config(lut_size=64, n_axis="phi"),                                # φ axis series
+        Config(lut_size=128, n_axis="phi"),
+        Config(lut_size=512, n_axis="phi"),
         Config(lut_size=512, supersample=4),                              # large, f16
         Config(lut_size=128, shading_rate="vertex"),                      # cheapest shading
         _r(REFERENCE_LUT, trt="plain"),                                   # plain TRT reference
     ]
     strand = [BASE, Config(lut_size=32), Config(lut_size=64), Config(lut_size=128),
               Config(lut_size=512), Config(format="rgba32float"), Config(filter="nearest"),
-              Config(supersample=4), Config(n_axis="phi"), Config(shading_rate="vertex"),
+              Config(supersample=4), Config(n_axis="phi"), Config(lut_size=128, n_axis="phi"),
+              Config(shading_rate="vertex"),
               REFERENCE_LUT, Config(shading="analytic"),
               Config(shading="analytic", shading_rate="vertex")]
     return {"default": _dedupe(main), "backlit": _dedupe(main), "strand": _dedupe(strand)}
