@@ -60,6 +60,11 @@ VARIANTS: list[Variant] = [
     Variant("dark hair, culled", ("material.sigma_a=[20.0, 30.0, 40.0]",
                                   "effects.auto_cull=true"), "TT, TRT auto-culled"),
     Variant("kajiya-kay", ("render.shading='kajiya-kay'",), "no bake, no lobes"),
+    Variant("opacity shadows", ("effects.shadows='opacity'",),
+            "16 opacity-map slices per light (issue 9)"),
+    Variant("deep shadows", ("effects.shadows='deep'",),
+            "depth pass + 4 deep opacity layers per light (issue 9)"),
+    Variant("transparent", ("material.opacity=0.5",), "weighted blended OIT (issue 9)"),
 ]
 
 #: ``--quick``: two scenes, small frames and LUTs, so the whole run takes seconds.

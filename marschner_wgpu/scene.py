@@ -47,7 +47,8 @@ Tables and keys
     3 numbers ≥ 0), ``exposure`` in **EV stops**: pixel values are scaled by 2**exposure
     (range [-20, 20], default 0), ``shading`` "lut" | "analytic" | "kajiya-kay",
     ``shading_rate`` "fragment" | "vertex", ``lut_filter`` "linear" | "nearest", ``n_axis``
-    "cos_phi" | "phi" (the N LUT's azimuth axis), ``supersample`` 1..8.
+    "phi" | "cos_phi" (the N LUT's azimuth axis; default "phi", the knee of the measured
+    accuracy/time front, docs/accuracy.md), ``supersample`` 1..8.
 ``[effects]``
     ``lobes`` (a subset of ["R", "TT", "TRT"], default all; stored in that order), ``diffuse``,
     ``ambient``, ``auto_cull`` (booleans, default true), ``shadows`` "none" | "opacity" | "deep"
@@ -87,6 +88,11 @@ Decisions
 - Light ``direction`` points toward the light; ``exposure`` is in stops; at most
   ``MAX_LIGHTS`` lights; an empty ``lights = []`` is allowed.
 - Generator shape keys left out mean ``generate_hair``'s defaults, not restated here.
+- ``render.n_axis`` defaults to "phi" (one acos per fragment): in the measured sweep
+  (``marschner-wgpu bench accuracy``, docs/accuracy.md) it cut the back-lit image error 6×
+  (mean FLIP 0.0094 → 0.0015) at no measurable frame or bake cost, because a cos φ axis puts
+  few texels near forward scattering, where TT lives. The other LUT defaults (256², rgba16float,
+  linear, no supersampling) were already at the knee.
 - ``effects.shadows`` defaults to "none": it is the cheapest and keeps every existing image.
   Measured with ``bench_shadows`` on lavapipe (default scene, 512², 4× MSAA, 512² maps):
   "opacity" costs 1.6× (2000 strands) to 2.0× (10 000) the frame time, "deep" 1.4× to 2.0×,
@@ -673,7 +679,7 @@ class RenderSettings:
         default="fragment", metadata=_check(_choice("fragment", "vertex")))
     lut_filter: str = dataclasses.field(
         default="linear", metadata=_check(_choice("linear", "nearest")))
-    n_axis: str = dataclasses.field(default="cos_phi",
+    n_axis: str = dataclasses.field(default="phi",
                                     metadata=_check(_choice("cos_phi", "phi")))
     supersample: int = dataclasses.field(default=1, metadata=_check(_int(1, 8)))
 

@@ -161,7 +161,7 @@ def _used_luts(plan):
     luts, d = _delta(lambda: bake.bake_luts(plan.params, m_size=plan.lut_size,
                                             n_size=plan.lut_size, format=plan.lut_format,
                                             supersample=plan.supersample,
-                                            lobes=plan.bake_lobes))
+                                            lobes=plan.bake_lobes, n_axis=plan.n_axis))
     assert d["dispatches"] == 0, "expected the renderer's cached bake"
     return luts
 

@@ -30,7 +30,7 @@ def test_default_plan_runs_everything():
     assert p.constants["hair"] == {
         "MW_SHADING": 2, "MW_LOBE_R": True, "MW_LOBE_TT": True, "MW_LOBE_TRT": True,
         "MW_RGB": True, "MW_DIFFUSE": True, "MW_AMBIENT": True, "MW_LIGHT_COUNT": 1,
-        "MW_PER_VERTEX": False, "MW_N_AXIS_PHI": False, "MW_TRT_CAUSTIC": True,
+        "MW_PER_VERTEX": False, "MW_N_AXIS_PHI": True, "MW_TRT_CAUSTIC": True,
         "MW_ABSORPTION_PAPER": False, "MW_ECCENTRIC": False}
     assert p.constants["bake_n"]["MW_TRT_CAUSTIC"] is True
     assert p.constants["bake_n"]["MW_SUPERSAMPLE"] == 1

@@ -205,6 +205,7 @@ def test_physics_strand_matches_lut_interpolation(renderer):
     centres: isolates the renderer's plumbing (angles, mapping, sum, cos θ_i, E) from LUT
     resolution. Tolerance 0.4 % relative + 1e-3: the f16 HDR target (≈5e-4) and f32 angles."""
     model, scene, y0, f = _physics_setup(64, diffuse=False)
+    scene = scene.with_overrides(["render.n_axis='cos_phi'"])  # the bilinear model below
     params = scene.material.params
     arrays = lut.bake_numpy(params, 64, 64)
     host = Renderer(luts=luts_from_arrays(arrays, format="rgba32float"))

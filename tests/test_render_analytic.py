@@ -420,7 +420,7 @@ def test_phi_and_cos_axis_renders_agree_within_the_lut_errors(renderer):
     + f16 slack, each e measured as in the analytic test (float64 bilinear reads of
     lut.bake_numpy against reference.scattering on these pixels). Measured on lavapipe:
     e_cos 1.04e-2, e_phi 1.05e-2 (at 64² the M table dominates both), |phi − cos| 1.3e-3."""
-    c_res, cols, c_got, p, model, scene = _phys(renderer, lut_size=64)
+    c_res, cols, c_got, p, model, scene = _phys(renderer, "render.n_axis=cos_phi", lut_size=64)
     f_res, f_cols, f_got, _, _, _ = _phys(renderer, "render.n_axis=phi", lut_size=64)
     assert np.array_equal(cols, f_cols)
     assert f_res.plan.constants["hair"]["MW_N_AXIS_PHI"] is True

@@ -95,7 +95,7 @@ def test_empty_scene_defaults(fake_assets):
     r = s.render
     assert (r.width, r.height, r.msaa, r.lut_size, r.supersample) == (512, 512, 4, 256, 1)
     assert (r.lut_format, r.shading, r.shading_rate, r.lut_filter, r.n_axis) == (
-        "rgba16float", "lut", "fragment", "linear", "cos_phi")
+        "rgba16float", "lut", "fragment", "linear", "phi")
     assert r.exposure == 0.0 and r.exposure_scale == 1.0
     e = s.effects
     assert e.lobes == ("R", "TT", "TRT") and e.lobe_mask == 0b111
