@@ -252,3 +252,123 @@ def test_shadow_golden(renderer, golden, name):
                                  "effects.shadow_resolution=256"))
     assert np.isfinite(res.hdr).all()
     golden(name, res.image)
+
+
+# --------------------------------------------------------------------------------------------
+# Several shadowed lights, each render in a subprocess: lavapipe (Mesa 22.3) crashed its shader
+# compiler with SIGSEGV on the hair shader with exactly two shadowed lights in "opacity" mode
+# (a divergent early return in mw_shadow_light_transmittance inside the unrolled light loop),
+# which killed the whole process; in a child process such a crash fails the test instead.
+
+_MULTI_LIGHT_CHILD = r"""
+import sys
+import numpy as np
+from marschner_wgpu.render import Renderer
+from marschner_wgpu.scene import assets_dir, load_scene
+
+mode, layers, out = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+extra = sys.argv[4:]
+LIGHTS = {"a": "{type='directional', direction=[0.3, 0.5, -1.0], intensity=2.0}",
+          "b": "{type='directional', direction=[0.6, 0.2, 1.0], intensity=1.0}",
+          "c": "{type='directional', direction=[-0.8, 0.6, 0.2], intensity=1.0}"}
+renderer = Renderer()
+
+def render(keys, shadows):
+    scene = load_scene(assets_dir() / "scenes" / "default.toml", overrides=[
+        "lights=[" + ", ".join(LIGHTS[k] for k in keys) + "]", f"effects.shadows='{shadows}'",
+        f"effects.shadow_layers={layers}", "effects.ambient=false",
+        "render.background=[0, 0, 0]", "render.width=64", "render.height=64",
+        "hair.strands=400", "effects.shadow_resolution=64", *extra])
+    return renderer.render(scene).hdr[..., :3]
+
+res = {k: render(k, mode) for k in ("a", "b", "c", "ab", "abc")}
+res["b_lit"] = render("b", "none")
+np.savez(out, **res)
+"""
+
+
+def _run_child(tmp_path, mode: str, layers: int, *extra: str) -> dict[str, np.ndarray]:
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / f"{mode}_{layers}.npz"
+    env = {k: v for k, v in os.environ.items() if k != "MARSCHNER_WGPU_TRACEBACK"}
+    proc = subprocess.run([sys.executable, "-c", _MULTI_LIGHT_CHILD, mode, str(layers),
+                           str(out), *extra], capture_output=True, text=True, env=env,
+                          timeout=300)
+    assert proc.returncode == 0, (
+        f"the child render process exited with {proc.returncode} (-11/139: a segfault in "
+        f"the Vulkan driver):\n{proc.stderr[-3000:]}")
+    with np.load(out) as z:
+        return {k: z[k].astype(np.float64) for k in z.files}
+
+
+@pytest.mark.parametrize(("mode", "layers", "extra"), [
+    ("opacity", 4, ()), ("opacity", 16, ()), ("deep", 4, ()), ("deep", 8, ()),
+    ("opacity", 8, ("render.msaa=4",))])
+def test_multi_light_shadows_subprocess(device, tmp_path, mode, layers, extra):
+    """Two and three shadowed directional lights render (no crash), stay finite, and each
+    light is shadowed by its own map: without ambient or background the HDR image is
+    linear in the lights, so render(a, b) = render(a) + render(b) and render(a, b, c) =
+    render(a) + render(b) + render(c), with render(b) itself visibly darker than b
+    unshadowed (a second light that read the first light's planes, or none, would break
+    the sums). Tolerance: rgba16float HDR rounding in each term (≈5e-4 relative)."""
+    r = _run_child(tmp_path, mode, layers, *extra)
+    for v in r.values():
+        assert np.isfinite(v).all()
+    assert r["b"].sum() < 0.995 * r["b_lit"].sum()  # light b casts self-shadows
+    assert (r["b_lit"] - r["b"]).max() > 0.02
+    for combo in ("ab", "abc"):
+        want = sum(r[k] for k in combo)
+        np.testing.assert_allclose(r[combo], want, rtol=5e-3, atol=5e-3, err_msg=combo)
+    # and light b's shadow shows in the pair: unshadowed b does not fit
+    assert np.abs(r["ab"] - (r["a"] + r["b_lit"])).max() > 0.02
+
+
+_CRASH_MATRIX_CHILD = r"""
+import sys
+import numpy as np
+from marschner_wgpu.render import Renderer
+from marschner_wgpu.scene import assets_dir, load_scene
+
+DIRS = [[0.3, 0.5, -1.0], [0.6, 0.2, 1.0], [-0.8, 0.6, 0.2], [0, 1, 0], [1, 0.1, 0],
+        [-0.2, 0.3, 1], [0.5, -0.5, 0.7], [-1, 0.2, -0.3]]
+renderer = Renderer()
+for line in sys.argv[1:]:
+    mode, layers, n, *extra = line.split()
+    lights = ", ".join(f"{{type='directional', direction={DIRS[i]}}}" for i in range(int(n)))
+    scene = load_scene(assets_dir() / "scenes" / "default.toml", overrides=[
+        f"lights=[{lights}]", f"effects.shadows='{mode}'", f"effects.shadow_layers={layers}",
+        "render.width=32", "render.height=32", "hair.strands=150",
+        "effects.shadow_resolution=32", *extra])
+    hdr = renderer.render(scene).hdr
+    assert np.isfinite(hdr).all(), line
+    print("ok", line, flush=True)
+"""
+
+
+def test_shadow_light_and_layer_matrix_subprocess(device):
+    """Every plane count with 1, 2, 3 and 8 lights, and 2 lights with MSAA, OIT, per-vertex
+    shading and other shading models, in a child process (a driver crash fails the test
+    and names the configuration reached)."""
+    import os
+    import subprocess
+    import sys
+
+    configs = [f"{m} {k} {n} render.msaa=1" for m in ("opacity", "deep")
+               for k in (4, 8, 12, 16) for n in (1, 2, 3, 8)]
+    configs += [f"{m} {k} 2 {x}" for m in ("opacity", "deep") for k, x in (
+        (16, "render.msaa=4"), (4, "head.enabled=false"), (8, "material.opacity=0.5"),
+        (8, "render.shading_rate='vertex'"),
+        (8, "render.shading_rate='vertex' material.opacity=0.5"),
+        (4, "render.shading='kajiya-kay'"), (12, "render.shading='analytic'"))]
+    env = {k: v for k, v in os.environ.items() if k != "MARSCHNER_WGPU_TRACEBACK"}
+    proc = subprocess.run([sys.executable, "-c", _CRASH_MATRIX_CHILD, *configs],
+                          capture_output=True, text=True, env=env, timeout=600)
+    done = [ln[3:] for ln in proc.stdout.splitlines() if ln.startswith("ok ")]
+    assert proc.returncode == 0, (
+        f"exit {proc.returncode} after {len(done)}/{len(configs)} configurations; failed "
+        f"at {configs[len(done)] if len(done) < len(configs) else '?'!r}:\n"
+        f"{proc.stderr[-3000:]}")
+    assert done == configs

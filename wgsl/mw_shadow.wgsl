@@ -150,17 +150,25 @@ fn mw_shadow_deep_transmittance(maps: texture_2d_array<f32>,
 // Transmittance toward one light at world point p (for the hair pass): opacity maps
 // T = exp(−κ·O(z − Δ)) (sampler-filtered, z₀ = 0, the head inside O); deep maps
 // mw_shadow_deep_transmittance. 1 off the map.
+//
+// No early return: the lookups always run (at uv clamped onto the map, so every texel and
+// coordinate is in range) and select() picks 1 off the map. A divergent `return` before
+// the texture lookups, with the caller's light loop running more than once
+// (MW_LIGHT_COUNT ≥ 2), crashed Mesa 22.3 lavapipe's shader compiler (SIGSEGV in
+// libvulkan_lvp.so at the first draw, killing the process) for the sampled opacity path;
+// tests/test_shadows.py::test_multi_light_shadows_subprocess guards this.
 fn mw_shadow_light_transmittance(maps: texture_2d_array<f32>, s: sampler,
                                  first_depth: texture_depth_2d_array, light: MwShadowLight,
                                  p: vec3f, layers: u32, deep: bool) -> f32 {
     let c = mw_shadow_coords(light, p);
-    if (!mw_shadow_on_map(c.xy)) {
-        return 1.0;
-    }
+    let uv = clamp(c.xy, vec2f(0.0), vec2f(1.0));
+    var t = 1.0;
     if (deep) {
-        return mw_shadow_deep_transmittance(maps, first_depth, light, c.xy, c.z, layers);
+        t = mw_shadow_deep_transmittance(maps, first_depth, light, uv, c.z, layers);
+    } else {
+        let o = mw_shadow_opacity(maps, s, uv, light.layer_base, layers, c.z,
+                                  light.layer_depth);
+        t = mw_shadow_transmittance(light.kappa, o);
     }
-    let o = mw_shadow_opacity(maps, s, c.xy, light.layer_base, layers, c.z,
-                              light.layer_depth);
-    return mw_shadow_transmittance(light.kappa, o);
+    return select(1.0, t, mw_shadow_on_map(c.xy));
 }
