@@ -27,7 +27,8 @@ __all__ = ["bench_bake", "format_table", "run_bench_bake"]
 SINGLE_SIGMA_A = 0.9
 
 
-def _median_ms(fn: Callable[[], Any], repeats: int) -> float:
+def median_ms(fn: Callable[[], Any], repeats: int) -> float:
+    """Median wall-clock time of ``repeats`` calls of ``fn``, in ms (warm up before)."""
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -77,11 +78,11 @@ def bench_bake(sizes: Sequence[int] = (64, 128, 256, 512), colours: Sequence[str
 
                 for which in ("MN", "M", "N"):
                     run(which)  # warm-up: pipeline creation and lavapipe's compile
-                gpu_ms = _median_ms(lambda: run("MN"), repeats)
-                gpu_m = _median_ms(lambda: run("M"), repeats)
-                gpu_n = _median_ms(lambda: run("N"), repeats)
-                gpu_rb = _median_ms(lambda: run("MN", readback=True), repeats)
-                np_ms = _median_ms(lambda p=params, s=size: lut.bake_numpy(
+                gpu_ms = median_ms(lambda: run("MN"), repeats)
+                gpu_m = median_ms(lambda: run("M"), repeats)
+                gpu_n = median_ms(lambda: run("N"), repeats)
+                gpu_rb = median_ms(lambda: run("MN", readback=True), repeats)
+                np_ms = median_ms(lambda p=params, s=size: lut.bake_numpy(
                     p, s, s, supersample=supersample), repeats)
                 rows.append({
                     "size": size, "colour": colour, "trt": trt, "format": fmt,

@@ -83,7 +83,7 @@ from typing import Any
 
 import numpy as np
 
-from .bench import _median_ms
+from .bench import median_ms
 
 __all__ = [
     "BASE",
@@ -647,7 +647,7 @@ class _Sweep:
             return luts
 
         once()  # warm-up: pipeline creation and lavapipe's first-use compile
-        bake_ms = _median_ms(once, self.repeats)
+        bake_ms = median_ms(once, self.repeats)
         gpu_arrays = bake.bake_luts(params, cfg.lut_size, cfg.lut_size, cfg.format,
                                     cfg.supersample, lobes=lobes, **kw).to_numpy()
         ref = self.numpy_luts(params, cfg.lut_size, cfg.supersample, cfg.n_axis)
@@ -704,7 +704,7 @@ class _Sweep:
         times: list[list[float]] = [[] for _ in fns]
         for _ in range(self.repeats):
             for t, fn in zip(times, fns, strict=True):
-                t.append(_median_ms(fn, 1))
+                t.append(median_ms(fn, 1))
         for row, t in zip(rows, times, strict=True):
             row["frame_ms"] = statistics.median(t)
         self.frame_jobs = []

@@ -26,11 +26,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import statistics
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from .bench import median_ms
 
 __all__ = ["FULL", "QUICK", "VARIANTS", "Variant", "add_variant", "bench_effects",
            "format_table", "run_bench_effects"]
@@ -85,15 +85,6 @@ def add_variant(variant: Variant) -> None:
     VARIANTS.append(variant)
 
 
-def _median_ms(fn: Callable[[], Any], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times) * 1e3
-
-
 def bundled_scenes() -> list[str]:
     """Names of ``assets/scenes/*.toml``, sorted."""
     from .scene import assets_dir
@@ -140,7 +131,7 @@ def bench_effects(scenes: Sequence[str] | None = None, variants: Sequence[Varian
                     bake._wait(luts)
 
                 run_bake()  # warm-up: pipeline creation and compile
-                bake_ms = _median_ms(run_bake, repeats)
+                bake_ms = median_ms(run_bake, repeats)
 
             def frame(model: Any = model, scene: Any = scene, plan: Any = plan) -> None:
                 renderer.render_hair(model, scene, hdr=False, plan=plan)
@@ -150,7 +141,7 @@ def bench_effects(scenes: Sequence[str] | None = None, variants: Sequence[Varian
             row: dict[str, Any] = {
                 "scene": label, "variant": v.name, "note": v.note, "lobes": list(plan.lobes),
                 "culled": [c.effect for c in plan.culled], "passes": list(plan.passes),
-                "frame_ms": _median_ms(frame, repeats), "bake_ms": bake_ms}
+                "frame_ms": median_ms(frame, repeats), "bake_ms": bake_ms}
             if base is None:
                 base = row
             row["frame_ratio"] = row["frame_ms"] / base["frame_ms"]

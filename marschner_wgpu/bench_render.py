@@ -2,9 +2,11 @@
 
 Method: straight strands of 32 vertices (``generate_hair(n, "straight", scalp="sphere",
 segments=31)``, no head, one directional light) rendered by one warm :class:`Renderer` at
-each size and MSAA setting, for three fragment variants of ``hair_lines.wgsl`` selected by the
-plan's ``MW_SHADING`` override: flat colour (0), Kajiya–Kay diffuse + ambient (1) and LUT
-Marschner (2, + diffuse + ambient). A frame is wall clock from ``Renderer.render`` (uniform
+each size and MSAA setting, for the variants of ``hair_lines.wgsl`` selected by the plan's
+override constants: flat colour (``MW_SHADING`` 0), Kajiya–Kay diffuse + ambient (1), LUT
+Marschner + diffuse + ambient (2) at fragment rate and at vertex rate (``MW_PER_VERTEX``:
+shaded once per strand vertex, interpolated by the raster), and the analytic path (3, no LUT)
+at both rates. A frame is wall clock from ``Renderer.render`` (uniform
 writes, recording, submit) to the end of the blocking uint8 readback (no HDR readback); each
 figure is the median of ``repeats`` frames after two warm-up frames (pipeline creation and
 lavapipe's first-use compile; the LUTs are baked in the warm-up). ``ratio`` is the frame time
@@ -15,13 +17,21 @@ between runs: compare ratios within one run.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from typing import Any
 
-__all__ = ["bench_render", "format_table", "run_bench_render"]
+from .bench import median_ms
 
-SHADINGS = ("flat", "kajiya-kay", "lut")
+__all__ = ["SHADINGS", "bench_render", "format_table", "run_bench_render"]
+
+#: (column name, plan shading, render.shading_rate)
+SHADINGS = (
+    ("flat", "flat", "fragment"),
+    ("kajiya-kay", "kajiya-kay", "fragment"),
+    ("lut", "lut", "fragment"),
+    ("lut-vertex", "lut", "vertex"),
+    ("analytic", "analytic", "fragment"),
+    ("analytic-vertex", "analytic", "vertex"),
+)
 
 
 def bench_render(strands: tuple[int, ...] = (10_000, 50_000), sizes: tuple[int, ...] = (512, 1024),
@@ -41,41 +51,43 @@ def bench_render(strands: tuple[int, ...] = (10_000, 50_000), sizes: tuple[int, 
         model = generate_hair(n, "straight", scalp="sphere", seed=0, segments=31)
         for size in sizes:
             for msaa in msaas:
-                scene = load_scene({
+                base = {
                     "camera": {"eye": [0.0, 0.0, 4.0], "target": [0.0, 0.2, 0.0]},
                     "lights": [{"direction": [-1.0, 1.0, 1.5], "intensity": 3.0}],
                     "head": {"enabled": False},
                     "render": {"width": size, "height": size, "msaa": msaa},
                     "effects": {"auto_cull": False},
-                })
+                }
                 row: dict[str, Any] = {"strands": n, "vertices": model.n_points, "size": size,
                                        "msaa": msaa}
-                for shading in SHADINGS:
+                for name, shading, rate in SHADINGS:
+                    scene = load_scene({**base, "render": {**base["render"],
+                                                           "shading_rate": rate}})
                     plan = build_plan(scene, shading=shading)
+
+                    def frame(scene: Any = scene, plan: Any = plan, model: Any = model) -> None:
+                        renderer.render_hair(model, scene, hdr=False, plan=plan)
+
                     for _ in range(2):
-                        renderer.render_hair(model, scene, hdr=False, plan=plan)
-                    times = []
-                    for _ in range(repeats):
-                        t0 = time.perf_counter()
-                        renderer.render_hair(model, scene, hdr=False, plan=plan)
-                        times.append(time.perf_counter() - t0)
-                    row[f"{shading}_ms"] = statistics.median(times) * 1e3
-                for shading in SHADINGS:
-                    row[f"{shading}_ratio"] = row[f"{shading}_ms"] / row["flat_ms"]
+                        frame()
+                    row[f"{name}_ms"] = median_ms(frame, repeats)
+                for name, _, _ in SHADINGS:
+                    row[f"{name}_ratio"] = row[f"{name}_ms"] / row["flat_ms"]
                 rows.append(row)
     return rows
 
 
 def format_table(rows: list[dict[str, Any]], device: str = "") -> str:
     """A Markdown table of :func:`bench_render` rows."""
-    head = ("| strands | vertices | size | MSAA | flat ms | Kajiya–Kay ms (×flat) "
-            "| LUT Marschner ms (×flat) |")
+    cols = [name for name, _, _ in SHADINGS]
+    head = ("| strands | vertices | size | MSAA | flat ms | "
+            + " | ".join(f"{c} ms (×flat)" for c in cols[1:]) + " |")
     lines = [f"Render frame time, median, wall clock to blocking readback{device}", "", head,
-             "|---:|---:|---:|---:|---:|---:|---:|"]
+             "|" + "---:|" * (4 + len(cols))]
     for r in rows:
+        cells = " | ".join(f"{r[c + '_ms']:.1f} ({r[c + '_ratio']:.2f})" for c in cols[1:])
         lines.append(f"| {r['strands']} | {r['vertices']} | {r['size']}² | {r['msaa']}× | "
-                     f"{r['flat_ms']:.1f} | {r['kajiya-kay_ms']:.1f} "
-                     f"({r['kajiya-kay_ratio']:.2f}) | {r['lut_ms']:.1f} ({r['lut_ratio']:.2f}) |")
+                     f"{r['flat_ms']:.1f} | {cells} |")
     return "\n".join(lines)
 
 
@@ -94,8 +106,8 @@ def run_bench_render(argv: list[str]) -> int:
     from . import gpu
 
     p = argparse.ArgumentParser(prog="marschner-wgpu bench render",
-                                description="frame time of flat, Kajiya–Kay and LUT Marschner "
-                                            "hair shading")
+                                description="frame time of flat, Kajiya–Kay, LUT Marschner "
+                                            "(fragment and vertex rate) and analytic shading")
     p.add_argument("--quick", action="store_true",
                    help="10k strands at 256² and 512², MSAA 1 and 4, 5 frames each")
     p.add_argument("--strands", type=_ints, default=(10_000, 50_000))

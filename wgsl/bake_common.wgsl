@@ -6,9 +6,11 @@
 // References: docs/lut-format.md (the GPU texture layout and the staging-buffer layout below).
 //
 // Bindings (group 0)
-//   0  uniform MwBakeParams          per-bake material parameters (marschner_wgpu.bake fills
-//                                    it through a NumPy structured dtype with the same offsets;
-//                                    tests/test_uniform_layout.py checks them)
+//   0  uniform MwMarschnerParams     per-bake material parameters (struct in mw_marschner.wgsl;
+//                                    eccentricity is ignored: the LUTs are of a round fibre;
+//                                    marschner_wgpu.bake fills it through a NumPy structured
+//                                    dtype with the same offsets; tests/test_uniform_layout.py
+//                                    checks them); mw_hair_params(mw_bake_params) unpacks it
 //   1  storage array<u32>, rw        staging buffer, copied by copy_buffer_to_texture into the
 //                                    LUT texture (rgba16float or rgba32float) after the dispatch
 //
@@ -28,21 +30,7 @@
 //   MW_OUTPUT_F16                 true: rgba16float texel bytes, false: rgba32float
 //   MW_LOBE_R, MW_LOBE_TT, MW_LOBE_TRT   enabled lobes; a disabled lobe's channels hold 0
 
-// Per-bake parameters, 16-byte rows (uniform address space layout).
-struct MwBakeParams {
-    sigma_a: vec3f,         // σ_a per unit radius, RGB (three equal values when single)
-    eta: f32,               // η
-    alpha: vec3f,           // (α_R, α_TT, α_TRT), radians [M03 Table 1]
-    glint_scale: f32,       // k_G
-    beta: vec3f,            // (β_R, β_TT, β_TRT), radians [M03 Table 1]
-    caustic_width: f32,     // w_c, radians
-    caustic_fade: f32,      // Δη'
-    caustic_limit: f32,     // Δh_M
-    _pad0: f32,
-    _pad1: f32,
-}
-
-@group(0) @binding(0) var<uniform> mw_bake_params: MwBakeParams;
+@group(0) @binding(0) var<uniform> mw_bake_params: MwMarschnerParams;
 @group(0) @binding(1) var<storage, read_write> mw_bake_out: array<u32>;
 
 override MW_LUT_WIDTH: u32 = 256u;
@@ -53,13 +41,6 @@ override MW_OUTPUT_F16: bool = true;
 override MW_LOBE_R: bool = true;
 override MW_LOBE_TT: bool = true;
 override MW_LOBE_TRT: bool = true;
-
-// The uniform as the library's parameter struct.
-fn mw_bake_hair_params() -> MwHairParams {
-    let b = mw_bake_params;
-    return MwHairParams(b.eta, b.sigma_a, b.alpha, b.beta, b.glint_scale, b.caustic_width,
-                        b.caustic_fade, b.caustic_limit);
-}
 
 // u32 words per staging row: W·(8 | 16) bytes rounded up to a multiple of 256 bytes.
 fn mw_bake_row_words() -> u32 {

@@ -17,7 +17,8 @@ fn mw_bake_m(@builtin(global_invocation_id) gid: vec3u) {
     }
     let sin_i = mw_texel_center_signed(gid.x, MW_LUT_WIDTH);
     let sin_r = mw_texel_center_signed(gid.y, MW_LUT_HEIGHT);
-    let m = mw_longitudinal(mw_safe_asin(sin_i), mw_safe_asin(sin_r), mw_bake_hair_params());
+    let hp = mw_hair_params(mw_bake_params);
+    let m = mw_longitudinal(mw_safe_asin(sin_i), mw_safe_asin(sin_r), hp);
     let on = vec3<bool>(MW_LOBE_R, MW_LOBE_TT, MW_LOBE_TRT);
     let cos_d = mw_cos_theta_d_from_sines(sin_i, sin_r);
     mw_bake_store(gid.x, gid.y, 0u, vec4f(select(vec3f(0.0), m, on), cos_d));

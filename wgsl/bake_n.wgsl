@@ -68,7 +68,7 @@ fn mw_bake_n(@builtin(global_invocation_id) gid: vec3u) {
     if (gid.x >= MW_LUT_WIDTH || gid.y >= MW_LUT_HEIGHT) {
         return;
     }
-    let hp = mw_bake_hair_params();
+    let hp = mw_hair_params(mw_bake_params);
     let absorption = select(MW_ABSORB_CHORD, MW_ABSORB_PAPER, MW_ABSORPTION_PAPER);
     let phi = mw_bake_column_phi(gid.x, 0.0);
     let cos_d = mw_texel_center_unsigned(gid.y, MW_LUT_HEIGHT);

@@ -10,7 +10,8 @@
 // Bindings
 //   @group(0) @binding(0) frame      uniform MwFrame
 //   @group(0) @binding(1) lights     uniform MwLights
-//   @group(0) @binding(2) hair_material uniform MwHairMaterial (read by MW_SHADING = 3 only)
+//   @group(0) @binding(2) hair_material uniform MwMarschnerParams (mw_marschner.wgsl; read by
+//                         MW_SHADING = 3 only)
 //   @group(1) @binding(0) lut_m      texture_2d<f32>        (M_R, M_TT, M_TRT, cos θ_d)
 //   @group(1) @binding(1) lut_n      texture_2d_array<f32>  (mw_lut.wgsl layout)
 //   @group(1) @binding(2) lut_sampler sampler (clamp-to-edge; linear or nearest)
@@ -57,7 +58,7 @@ override MW_SHADOW_LAYERS: u32 = 16u;
 
 @group(0) @binding(0) var<uniform> frame: MwFrame;
 @group(0) @binding(1) var<uniform> lights: MwLights;
-@group(0) @binding(2) var<uniform> hair_material: MwHairMaterial;
+@group(0) @binding(2) var<uniform> hair_material: MwMarschnerParams;
 @group(1) @binding(0) var lut_m: texture_2d<f32>;
 @group(1) @binding(1) var lut_n: texture_2d_array<f32>;
 @group(1) @binding(2) var lut_sampler: sampler;
@@ -91,7 +92,7 @@ fn hair_radiance(p: vec3f, t: vec3f, c: vec3f, axis: vec3f) -> vec3f {
     let view = mw_safe_normalize(frame.eye - p);
     let lobes = vec3f(select(0.0, 1.0, MW_LOBE_R), select(0.0, 1.0, MW_LOBE_TT),
                       select(0.0, 1.0, MW_LOBE_TRT));
-    let hp = mw_hair_material_params(hair_material);
+    let hp = mw_hair_params(hair_material);
     let absorption = select(MW_ABSORB_CHORD, MW_ABSORB_PAPER, MW_ABSORPTION_PAPER);
     var out = vec3f(0.0);
     if (MW_AMBIENT) {
@@ -131,8 +132,10 @@ fn hair_radiance(p: vec3f, t: vec3f, c: vec3f, axis: vec3f) -> vec3f {
     return min(out, vec3f(MW_HDR_MAX));
 }
 
-@vertex
-fn vs_hair(v: HairVertexIn) -> HairVertexOut {
+// The vertex stage of the hair (vs_hair here, vs_hair_oit of hair_oit.wgsl: an entry point
+// cannot be called): object → world → clip, and with MW_PER_VERTEX the shaded radiance in
+// place of the colour.
+fn hair_vertex(v: HairVertexIn) -> HairVertexOut {
     let world = (frame.model * vec4f(v.position, 1.0)).xyz;
     let tangent = mw_safe_normalize((frame.model * vec4f(v.tangent, 0.0)).xyz);
     var out: HairVertexOut;
@@ -147,10 +150,21 @@ fn vs_hair(v: HairVertexIn) -> HairVertexOut {
     return out;
 }
 
+// The fragment's radiance (fs_hair here, fs_hair_oit of hair_oit.wgsl): the interpolated
+// per-vertex radiance with MW_PER_VERTEX, else hair_radiance of the interpolated values.
+fn hair_fragment_radiance(f: HairVertexOut) -> vec3f {
+    if (MW_PER_VERTEX) {
+        return f.color;
+    }
+    return hair_radiance(f.world, f.tangent, f.color, f.axis);
+}
+
+@vertex
+fn vs_hair(v: HairVertexIn) -> HairVertexOut {
+    return hair_vertex(v);
+}
+
 @fragment
 fn fs_hair(f: HairVertexOut) -> @location(0) vec4f {
-    if (MW_PER_VERTEX) {
-        return vec4f(f.color, 1.0);
-    }
-    return vec4f(hair_radiance(f.world, f.tangent, f.color, f.axis), 1.0);
+    return vec4f(hair_fragment_radiance(f), 1.0);
 }

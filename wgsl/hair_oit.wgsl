@@ -1,8 +1,9 @@
 // requires: hair_lines.wgsl
 //
 // hair_oit.wgsl — entry points of the transparent hair pass: the hair of hair_lines.wgsl
-// (same bindings, overrides and hair_radiance) drawn with weighted blended order-independent
-// transparency [MB13] into two targets, depth-tested against the opaque head (no depth write);
+// (same bindings and overrides; its hair_vertex and hair_fragment_radiance) drawn with
+// weighted blended order-independent transparency [MB13] into two targets, depth-tested
+// against the opaque head (no depth write);
 // oit_composite.wgsl then blends the result over the opaque image.
 //
 // References: [MB13] McGuire & Bavoil, "Weighted Blended Order-Independent Transparency",
@@ -44,29 +45,15 @@ fn mw_oit_weight(depth: f32) -> f32 {
 
 @vertex
 fn vs_hair_oit(v: HairVertexIn, @location(7) alpha: f32) -> HairOitVertexOut {
-    // As vs_hair of hair_lines.wgsl (an entry point cannot be called), plus α.
-    let world = (frame.model * vec4f(v.position, 1.0)).xyz;
-    let tangent = mw_safe_normalize((frame.model * vec4f(v.tangent, 0.0)).xyz);
-    var out: HairOitVertexOut;
-    out.clip = frame.view_proj * vec4f(world, 1.0);
-    out.world = world;
-    out.tangent = tangent;
-    out.color = v.color;
-    out.axis = (frame.model * vec4f(v.axis, 0.0)).xyz;
-    if (MW_PER_VERTEX) {
-        out.color = hair_radiance(world, tangent, v.color, out.axis);
-    }
-    out.alpha = clamp(alpha, 0.0, 1.0);
-    return out;
+    // vs_hair of hair_lines.wgsl, plus α.
+    let h = hair_vertex(v);
+    return HairOitVertexOut(h.clip, h.world, h.tangent, h.color, h.axis, clamp(alpha, 0.0, 1.0));
 }
 
 @fragment
 fn fs_hair_oit(f: HairOitVertexOut) -> HairOitOut {
-    var c = f.color;
-    if (!MW_PER_VERTEX) {
-        c = hair_radiance(f.world, f.tangent, f.color, f.axis);
-    }
-    c = min(c, vec3f(MW_OIT_RADIANCE_MAX));
+    let h = HairVertexOut(f.clip, f.world, f.tangent, f.color, f.axis);
+    let c = min(hair_fragment_radiance(h), vec3f(MW_OIT_RADIANCE_MAX));
     let aw = f.alpha * mw_oit_weight(f.clip.z);
     var out: HairOitOut;
     out.accum = vec4f(c * aw, aw);

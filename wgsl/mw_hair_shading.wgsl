@@ -33,7 +33,9 @@
 //   analytic  M_p and N_p evaluated per fragment by the functions the bake uses
 //             (mw_longitudinal, mw_azimuthal_lobe, mw_azimuthal_trt of mw_marschner.wgsl), with
 //             eccentricity: η*(φ_h) in place of η for TRT only ([M03 §5.2.3], [SPEC] §8), φ_h
-//             from mw_half_azimuth in the strand's cross-section frame.
+//             from mw_half_azimuth in the strand's cross-section frame; the material is the
+//             MwMarschnerParams uniform of mw_marschner.wgsl (the bake's layout), unpacked by
+//             mw_hair_params.
 //
 // How colour enters
 //   RGB σ_a (two-layer N LUT): N_TT and N_TRT are RGB, so absorption colours the specular;
@@ -88,22 +90,6 @@ struct MwFrame {
     _pad0: f32,             // padding to a 16-byte row
 }
 
-// The Marschner parameters of the hair, host-shared (uniform; marschner_wgpu.analytic
-// .HAIR_MATERIAL_DTYPE, checked by a test): the layout of MwBakeParams (bake_common.wgsl) with
-// the eccentricity in place of its first padding float. Read by the analytic path only.
-struct MwHairMaterial {
-    sigma_a: vec3f,         // σ_a per unit radius, RGB (three equal values when single)
-    eta: f32,               // η
-    alpha: vec3f,           // (α_R, α_TT, α_TRT), radians [M03 Table 1]
-    glint_scale: f32,       // k_G
-    beta: vec3f,            // (β_R, β_TT, β_TRT), radians [M03 Table 1]
-    caustic_width: f32,     // w_c, radians
-    caustic_fade: f32,      // Δη'
-    caustic_limit: f32,     // Δh_M
-    eccentricity: f32,      // a, minor/major axis ratio of the cross section (1: round)
-    _pad0: f32,             // padding to a 16-byte row
-}
-
 // Direction toward a light and its irradiance at a point.
 struct MwLightSample {
     dir: vec3f,         // unit L (0 when a point light sits on the point)
@@ -131,12 +117,6 @@ fn mw_light_at(light: MwLight, p: vec3f) -> MwLightSample {
 fn mw_kajiya_kay(sin_theta_i: f32) -> f32 {
     let s = clamp(sin_theta_i, -1.0, 1.0);
     return mw_safe_sqrt((1.0 - s) * (1.0 + s));
-}
-
-// The uniform as the library's parameter struct (eccentricity is passed separately).
-fn mw_hair_material_params(m: MwHairMaterial) -> MwHairParams {
-    return MwHairParams(m.eta, m.sigma_a, m.alpha, m.beta, m.glint_scale, m.caustic_width,
-                        m.caustic_fade, m.caustic_limit);
 }
 
 // S = min(max(Σ_p w_p M_p N_p, 0) / max(cos²θ_d, MW_COS2_THETA_D_MIN), MW_S_MAX) from the

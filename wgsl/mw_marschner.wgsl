@@ -30,6 +30,7 @@
 // longitudinal, bravais_indices, fresnel (+ _fresnel_component), transmittance, sigma_a_prime,
 // attenuation, phi_hat, dphi_hat, solve_depressed_cubic, gamma_roots, azimuthal_lobe,
 // trt_caustic, azimuthal_trt, eccentric_eta, and azimuthal (as mw_azimuthal, round fibre).
+// mw_hair_params (MwMarschnerParams → MwHairParams) has no twin: it only unpacks the uniform.
 
 // Per-material parameters of the model (function-scope struct; never host-shared).
 struct MwHairParams {
@@ -41,6 +42,24 @@ struct MwHairParams {
     caustic_width: f32,     // w_c, radians
     caustic_fade: f32,      // Δη'
     caustic_limit: f32,     // Δh_M
+}
+
+// The model's parameters as a host-shared uniform, the one layout of both uses (16-byte rows,
+// named padding): the LUT bake's `mw_bake_params` (bake_common.wgsl), which ignores
+// `eccentricity` (the LUTs are of a round fibre), and the hair passes' `hair_material`
+// (hair_lines.wgsl), read by the analytic path. Host layout: marschner_wgpu.bake
+// .MARSCHNER_PARAMS_DTYPE, checked against this struct by tests/test_uniform_layout.py.
+struct MwMarschnerParams {
+    sigma_a: vec3f,         // σ_a per unit radius, RGB (three equal values when single)
+    eta: f32,               // η
+    alpha: vec3f,           // (α_R, α_TT, α_TRT), radians [M03 Table 1]
+    glint_scale: f32,       // k_G
+    beta: vec3f,            // (β_R, β_TT, β_TRT), radians [M03 Table 1]
+    caustic_width: f32,     // w_c, radians
+    caustic_fade: f32,      // Δη'
+    caustic_limit: f32,     // Δh_M
+    eccentricity: f32,      // a, minor/major axis ratio of the cross section (1: round)
+    _pad0: f32,             // padding to a 16-byte row
 }
 
 // Roots of the depressed cubic x³ + Px + Q = 0: `count` (1 or 3) leading slots are used,
@@ -69,6 +88,13 @@ struct MwAzimuthal {
     n_r: f32,
     n_tt: vec3f,
     n_trt: vec3f,
+}
+
+// The uniform as the functions' parameter struct (eccentricity is not in it: callers that
+// model it pass it to mw_eccentric_eta themselves).
+fn mw_hair_params(u: MwMarschnerParams) -> MwHairParams {
+    return MwHairParams(u.eta, u.sigma_a, u.alpha, u.beta, u.glint_scale, u.caustic_width,
+                        u.caustic_fade, u.caustic_limit);
 }
 
 // ---- longitudinal term [M03 §4.1], [SPEC] §3 -------------------------------------------------

@@ -1,4 +1,4 @@
-// requires:
+// requires: mw_fullscreen.wgsl
 //
 // oit_composite.wgsl — entry file of the weighted-blended OIT composite [MB13]: a fullscreen
 // triangle over the resolved opaque HDR image (head and background), blended with
@@ -18,12 +18,10 @@ const MW_OIT_EPS: f32 = 1.0e-5;
 @group(0) @binding(0) var oit_accum: texture_2d<f32>;
 @group(0) @binding(1) var oit_reveal: texture_2d<f32>;
 
-// One triangle covering the viewport: vertices (−1, −1), (3, −1), (−1, 3).
+// The fullscreen triangle (mw_fullscreen.wgsl).
 @vertex
 fn vs_oit_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4f {
-    let x = f32(i32(i & 1u) * 4 - 1);
-    let y = f32(i32(i >> 1u) * 4 - 1);
-    return vec4f(x, y, 0.0, 1.0);
+    return mw_fullscreen_position(i);
 }
 
 @fragment

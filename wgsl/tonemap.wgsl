@@ -1,4 +1,4 @@
-// requires:
+// requires: mw_fullscreen.wgsl
 //
 // tonemap.wgsl — entry file of the last pass: the resolved rgba16float HDR image (linear
 // radiance) scaled by the exposure and encoded to sRGB into an rgba8unorm target.
@@ -31,12 +31,10 @@ fn mw_srgb_encode(x: vec3f) -> vec3f {
     return select(hi, 12.92 * c, c <= vec3f(0.0031308));
 }
 
-// One triangle covering the viewport: vertices (−1, −1), (3, −1), (−1, 3).
+// The fullscreen triangle (mw_fullscreen.wgsl).
 @vertex
 fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4f {
-    let x = f32(i32(i & 1u) * 4 - 1);
-    let y = f32(i32(i >> 1u) * 4 - 1);
-    return vec4f(x, y, 0.0, 1.0);
+    return mw_fullscreen_position(i);
 }
 
 @fragment
