@@ -240,11 +240,11 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
     light_dir = np.array([0.4, 0.6, 1.0]) / np.linalg.norm([0.4, 0.6, 1.0])
     lights = pack_struct(hair_code, "MwLights", {"lights": [
         {"vector": light_dir, "kind": 0, "radiance": (6.0, 6.0, 6.0)}]})
-    # MwHairMaterial (binding 2) is read only by the analytic path (MW_SHADING = 3): zeros here.
-    material = pack_struct(hair_code, "MwHairMaterial", {})
+    # MwMarschnerParams (binding 2) is read only by the analytic path (MW_SHADING = 3): zeros.
+    material = pack_struct(hair_code, "MwMarschnerParams", {})
     ubuf = [device.create_buffer_with_data(label=lbl, data=d, usage=usage.UNIFORM)
             for lbl, d in (("MwFrame", frame), ("MwLights", lights),
-                           ("MwHairMaterial", material))]
+                           ("MwMarschnerParams", material))]
     tone = device.create_buffer_with_data(
         label="MwTonemap", data=pack_struct(tone_code, "MwTonemap", {"exposure_scale": 1.0}),
         usage=usage.UNIFORM)

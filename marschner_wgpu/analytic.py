@@ -1,11 +1,13 @@
-"""Host side of the analytic shading path (``render.shading = "analytic"``): the material
-uniform and the fibre cross-section frame that eccentricity needs.
+"""Host side of the analytic shading path (``render.shading = "analytic"``): the fibre
+cross-section frame that eccentricity needs.
 
 The analytic path evaluates M_p and N_p per fragment with the WGSL functions the LUT bake uses
 (``mw_analytic_scattering`` in ``wgsl/mw_hair_shading.wgsl``), so it needs the Marschner
-parameters at draw time (:data:`HAIR_MATERIAL_DTYPE`, the ``MwHairMaterial`` uniform) and, for
-an elliptical fibre ([M03] §5.2.3, [SPEC] §8: η*(φ_h) in place of η for TRT), the orientation
-of each fibre's cross section, from which φ_h = (φ_i + φ_r)/2 is measured.
+parameters at draw time — the bake's own uniform, ``MwMarschnerParams``
+(:data:`marschner_wgpu.bake.MARSCHNER_PARAMS_DTYPE`, filled by
+:func:`marschner_wgpu.bake.marschner_params_array`) — and, for an elliptical fibre ([M03]
+§5.2.3, [SPEC] §8: η*(φ_h) in place of η for TRT), the orientation of each fibre's cross
+section, from which φ_h = (φ_i + φ_r)/2 is measured.
 
 The cross-section frame
 -----------------------
@@ -46,41 +48,13 @@ import math
 import numpy as np
 
 from .hair import HairModel
-from .params import MarschnerParams
 
-__all__ = ["GOLDEN_FRACTION", "HAIR_MATERIAL_DTYPE", "hair_material_array", "strand_angles",
-           "vertex_axes"]
+__all__ = ["GOLDEN_FRACTION", "strand_angles", "vertex_axes"]
 
 #: (√5 − 1)/2: ψ_s = 2π·frac(s·GOLDEN_FRACTION) rotates strand s's cross section.
 GOLDEN_FRACTION = (math.sqrt(5.0) - 1.0) / 2.0
 #: Below this |a − (a·T)T|², the transported axis is replaced by T's reference axis.
 _AXIS_NORM2_MIN = 1e-12
-
-#: Host layout of ``struct MwHairMaterial`` (``wgsl/mw_hair_shading.wgsl``): the layout of
-#: ``bake.BAKE_PARAMS_DTYPE`` with ``eccentricity`` in place of ``_pad0``.
-HAIR_MATERIAL_DTYPE = np.dtype({
-    "names": ["sigma_a", "eta", "alpha", "glint_scale", "beta", "caustic_width",
-              "caustic_fade", "caustic_limit", "eccentricity", "_pad0"],
-    "formats": [("<f4", (3,)), "<f4", ("<f4", (3,)), "<f4", ("<f4", (3,)), "<f4",
-                "<f4", "<f4", "<f4", "<f4"],
-    "offsets": [0, 12, 16, 28, 32, 44, 48, 52, 56, 60],
-    "itemsize": 64,
-})
-
-
-def hair_material_array(params: MarschnerParams) -> np.ndarray:
-    """The ``MwHairMaterial`` uniform of ``params`` (shape (1,), :data:`HAIR_MATERIAL_DTYPE`)."""
-    a = np.zeros(1, dtype=HAIR_MATERIAL_DTYPE)
-    a["sigma_a"] = params.sigma_a_rgb
-    a["eta"] = params.eta
-    a["alpha"] = params.alphas_rad
-    a["glint_scale"] = params.glint_scale
-    a["beta"] = params.betas_rad
-    a["caustic_width"] = params.caustic_width_rad
-    a["caustic_fade"] = params.caustic_fade
-    a["caustic_limit"] = params.caustic_limit
-    a["eccentricity"] = params.eccentricity
-    return a
 
 
 def strand_angles(n_strands: int) -> np.ndarray:

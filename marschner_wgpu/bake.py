@@ -36,15 +36,15 @@ from . import gpu, lut, wgsl
 from .params import MarschnerParams
 
 __all__ = [
-    "BAKE_PARAMS_DTYPE",
     "CACHE_SIZE",
     "FORMATS",
     "LOBES",
+    "MARSCHNER_PARAMS_DTYPE",
     "WORKGROUP_SIZE",
     "Luts",
     "bake_luts",
-    "bake_params_array",
     "clear_cache",
+    "marschner_params_array",
     "warm_up",
 ]
 
@@ -61,11 +61,13 @@ WORKGROUP_SIZE = (8, 8)
 CACHE_SIZE = 16
 SUPERSAMPLE_MAX = 8
 
-#: Host layout of ``struct MwBakeParams`` (``wgsl/bake_common.wgsl``): 16-byte rows, named
-#: padding. ``tests/test_uniform_layout.py`` parses the WGSL struct and compares.
-BAKE_PARAMS_DTYPE = np.dtype({
+#: Host layout of ``struct MwMarschnerParams`` (``wgsl/mw_marschner.wgsl``): 16-byte rows,
+#: named padding. One layout for the bake uniform (``bake_common.wgsl``, which ignores
+#: ``eccentricity``) and the hair passes' material uniform (``hair_lines.wgsl``, read by the
+#: analytic path). ``tests/test_uniform_layout.py`` parses the WGSL struct and compares.
+MARSCHNER_PARAMS_DTYPE = np.dtype({
     "names": ["sigma_a", "eta", "alpha", "glint_scale", "beta", "caustic_width",
-              "caustic_fade", "caustic_limit", "_pad0", "_pad1"],
+              "caustic_fade", "caustic_limit", "eccentricity", "_pad0"],
     "formats": [("<f4", (3,)), "<f4", ("<f4", (3,)), "<f4", ("<f4", (3,)), "<f4",
                 "<f4", "<f4", "<f4", "<f4"],
     "offsets": [0, 12, 16, 28, 32, 44, 48, 52, 56, 60],
@@ -76,9 +78,10 @@ _BYTES_PER_TEXEL = {"rgba16float": 8, "rgba32float": 16}
 _COPY_ROW_ALIGN = 256  # bytes_per_row of copy_buffer_to_texture must be a multiple of 256
 
 
-def bake_params_array(params: MarschnerParams) -> np.ndarray:
-    """The ``MwBakeParams`` uniform for ``params`` (shape (1,), :data:`BAKE_PARAMS_DTYPE`)."""
-    a = np.zeros(1, dtype=BAKE_PARAMS_DTYPE)
+def marschner_params_array(params: MarschnerParams) -> np.ndarray:
+    """The ``MwMarschnerParams`` uniform of ``params`` (shape (1,),
+    :data:`MARSCHNER_PARAMS_DTYPE`): the bake's and the hair passes' uniform."""
+    a = np.zeros(1, dtype=MARSCHNER_PARAMS_DTYPE)
     a["sigma_a"] = params.sigma_a_rgb
     a["eta"] = params.eta
     a["alpha"] = params.alphas_rad
@@ -87,6 +90,7 @@ def bake_params_array(params: MarschnerParams) -> np.ndarray:
     a["caustic_width"] = params.caustic_width_rad
     a["caustic_fade"] = params.caustic_fade
     a["caustic_limit"] = params.caustic_limit
+    a["eccentricity"] = params.eccentricity
     return a
 
 
@@ -260,8 +264,8 @@ def _bake(params: MarschnerParams, m_size: int, n_size: int, fmt: str, supersamp
                                   usage=tex_usage, dimension="2d", mip_level_count=1)
     n_tex = device.create_texture(label="lut_n", size=(n_size, n_size, layers), format=fmt,
                                   usage=tex_usage, dimension="2d", mip_level_count=1)
-    uniform = device.create_buffer_with_data(label="MwBakeParams",
-                                             data=bake_params_array(params).tobytes(),
+    uniform = device.create_buffer_with_data(label="MwMarschnerParams (bake)",
+                                             data=marschner_params_array(params).tobytes(),
                                              usage=wgpu.BufferUsage.UNIFORM)
     m_const = _common_constants(m_size, fmt, lobes, workgroup)
     n_const = _common_constants(n_size, fmt, lobes, workgroup)

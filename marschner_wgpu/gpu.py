@@ -45,6 +45,7 @@ __all__ = [
     "compute_pipeline",
     "dispatch",
     "draw",
+    "draw_indexed",
     "features",
     "get_adapter",
     "get_device",
@@ -84,8 +85,8 @@ class GpuStats:
     """Counts of GPU work recorded through this module since the last :meth:`reset`.
 
     ``pipelines_created`` and ``shader_modules_created`` count cache misses only; the others
-    count calls of :func:`dispatch`, :func:`draw` and :func:`submit` (or code that increments
-    them itself).
+    count calls of :func:`dispatch`, :func:`draw`, :func:`draw_indexed` and :func:`submit` (or
+    code that increments them itself).
     """
 
     dispatches: int = 0
@@ -341,6 +342,17 @@ def draw(render_pass: Any, vertex_count: int, instance_count: int = 1,
          first_vertex: int = 0, first_instance: int = 0) -> None:
     """``render_pass.draw(...)``, counted in :data:`stats`."""
     render_pass.draw(vertex_count, instance_count, first_vertex, first_instance)
+    stats.draws += 1
+
+
+def draw_indexed(render_pass: Any, vertex_buffers: Iterable[Any], index_buffer: Any,
+                 index_count: int) -> None:
+    """Bind ``vertex_buffers`` to slots 0, 1, … and ``index_buffer`` (uint32 indices), then
+    ``render_pass.draw_indexed(index_count)``, counted in :data:`stats`."""
+    for slot, buffer in enumerate(vertex_buffers):
+        render_pass.set_vertex_buffer(slot, buffer)
+    render_pass.set_index_buffer(index_buffer, "uint32")
+    render_pass.draw_indexed(index_count)
     stats.draws += 1
 
 

@@ -458,10 +458,10 @@ class Renderer:
             label="MwLights", size=LIGHT_DTYPE.itemsize * _MAX_LIGHTS, usage=u)
         self._tonemap_buf = self.device.create_buffer(
             label="MwTonemap", size=TONEMAP_DTYPE.itemsize, usage=u)
-        from .analytic import HAIR_MATERIAL_DTYPE
+        from .bake import MARSCHNER_PARAMS_DTYPE
 
         self._material_buf = self.device.create_buffer(
-            label="MwHairMaterial", size=HAIR_MATERIAL_DTYPE.itemsize, usage=u)
+            label="MwMarschnerParams (hair)", size=MARSCHNER_PARAMS_DTYPE.itemsize, usage=u)
 
     # ---- loading -----------------------------------------------------------------------
 
@@ -812,20 +812,14 @@ class Renderer:
         if head is not None:
             rpass.set_pipeline(self._head_pipeline(msaa))
             rpass.set_bind_group(0, self._frame_group())
-            rpass.set_vertex_buffer(0, head[0])
-            rpass.set_index_buffer(head[1], "uint32")
-            rpass.draw_indexed(head[2])
-            gpu.stats.draws += 1
+            gpu.draw_indexed(rpass, [head[0]], head[1], head[2])
         if chunks and not oit:
             rpass.set_pipeline(self._hair_pipeline(plan.constants["hair"], msaa, lut_filterable))
             rpass.set_bind_group(0, self._frame_group())
             rpass.set_bind_group(1, self._lut_group(luts, plan.lut_filter, lut_filterable))
             rpass.set_bind_group(2, shadow_group)
             for vb, ib, n in chunks:
-                rpass.set_vertex_buffer(0, vb)
-                rpass.set_index_buffer(ib, "uint32")
-                rpass.draw_indexed(n)
-                gpu.stats.draws += 1
+                gpu.draw_indexed(rpass, [vb], ib, n)
         rpass.end()
         if oit:  # transparent hair: weighted blended OIT over the opaque image (shadows.py)
             shadows.encode_oit(self, encoder, plan, scene, model, targets, chunks, (
@@ -904,9 +898,9 @@ class Renderer:
         q.write_buffer(self._frame_buf, 0, frame.tobytes())
         q.write_buffer(self._lights_buf, 0, lights.tobytes())
         q.write_buffer(self._tonemap_buf, 0, tone.tobytes())
-        from .analytic import hair_material_array
+        from .bake import marschner_params_array
 
-        q.write_buffer(self._material_buf, 0, hair_material_array(plan.params).tobytes())
+        q.write_buffer(self._material_buf, 0, marschner_params_array(plan.params).tobytes())
 
 
 def hair_vertex_data_check(model: HairModel) -> None:

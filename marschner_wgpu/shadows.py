@@ -521,17 +521,11 @@ def encode_shadows(renderer: Any, encoder: Any, plan: Any, scene: Any, model: An
                 dpass.set_bind_group(0, group)
                 if not hair and head is not None:
                     dpass.set_pipeline(_depth_pipeline(res, hair=False))
-                    dpass.set_vertex_buffer(0, head[0])
-                    dpass.set_index_buffer(head[1], "uint32")
-                    dpass.draw_indexed(head[2])
-                    gpu.stats.draws += 1
+                    gpu.draw_indexed(dpass, [head[0]], head[1], head[2])
                 if hair and chunks:
                     dpass.set_pipeline(_depth_pipeline(res, hair=True))
                     for vb, ib, count in chunks:
-                        dpass.set_vertex_buffer(0, vb)
-                        dpass.set_index_buffer(ib, "uint32")
-                        dpass.draw_indexed(count)
-                        gpu.stats.draws += 1
+                        gpu.draw_indexed(dpass, [vb], ib, count)
                 dpass.end()
         group = renderer.device.create_bind_group(
             label=f"shadow_opacity light {i}", layout=res.pass_layout, entries=[
@@ -548,18 +542,11 @@ def encode_shadows(renderer: Any, encoder: Any, plan: Any, scene: Any, model: An
         consts = plan.constants["shadow_opacity"]
         if head is not None and not deep:  # deep: the head is its depth map
             opass.set_pipeline(_opacity_pipeline(res, consts, hair=False, targets=per_light))
-            opass.set_vertex_buffer(0, head[0])
-            opass.set_index_buffer(head[1], "uint32")
-            opass.draw_indexed(head[2])
-            gpu.stats.draws += 1
+            gpu.draw_indexed(opass, [head[0]], head[1], head[2])
         if chunks:
             opass.set_pipeline(_opacity_pipeline(res, consts, hair=True, targets=per_light))
             for (vb, ib, count), ab in zip(chunks, alpha, strict=True):
-                opass.set_vertex_buffer(0, vb)
-                opass.set_vertex_buffer(1, ab)
-                opass.set_index_buffer(ib, "uint32")
-                opass.draw_indexed(count)
-                gpu.stats.draws += 1
+                gpu.draw_indexed(opass, [vb, ab], ib, count)
         opass.end()
     res.last_maps = (maps, depth)  # tests read the planes back
     return res.hair_group(maps, depth)
@@ -693,11 +680,7 @@ def encode_oit(renderer: Any, encoder: Any, plan: Any, scene: Any, model: Any,
             hpass.set_bind_group(g, group)
         alpha = res.alpha_buffers(renderer, model, scene.material.opacity)
         for (vb, ib, count), ab in zip(chunks, alpha, strict=True):
-            hpass.set_vertex_buffer(0, vb)
-            hpass.set_vertex_buffer(1, ab)
-            hpass.set_index_buffer(ib, "uint32")
-            hpass.draw_indexed(count)
-            gpu.stats.draws += 1
+            gpu.draw_indexed(hpass, [vb, ab], ib, count)
     hpass.end()
     cpass = encoder.begin_render_pass(label="oit_composite", color_attachments=[{
         "view": targets["resolved_view"], "load_op": "load", "store_op": "store"}])

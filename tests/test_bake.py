@@ -221,11 +221,11 @@ def test_to_numpy_reads_back_once(device, monkeypatch):
 
 def test_uniform_matches_params():
     p = MarschnerParams(eta=1.6, sigma_a=(0.1, 0.2, 0.3), alpha_r_deg=-6.0, beta_r_deg=8.0)
-    a = bake.bake_params_array(p)[0]
+    a = bake.marschner_params_array(p)[0]
     assert np.allclose(a["sigma_a"], p.sigma_a_rgb) and a["eta"] == np.float32(1.6)
     assert np.allclose(a["alpha"], p.alphas_rad) and np.allclose(a["beta"], p.betas_rad)
     assert a["caustic_width"] == np.float32(p.caustic_width_rad)
-    assert a["_pad0"] == 0 and a["_pad1"] == 0
+    assert a["eccentricity"] == np.float32(p.eccentricity) and a["_pad0"] == 0
 
 
 # --- mw_lut.wgsl readers on a baked LUT -------------------------------------------------------

@@ -92,7 +92,7 @@ def test_standalone_uniform_layouts_match_the_package():
 
     code = wgsl.source("hair_lines.wgsl") + wgsl.source("bake_m.wgsl")
     for name, dtype in (("MwFrame", render.FRAME_DTYPE), ("MwLight", render.LIGHT_DTYPE),
-                        ("MwBakeParams", bake.BAKE_PARAMS_DTYPE)):
+                        ("MwMarschnerParams", bake.MARSCHNER_PARAMS_DTYPE)):
         fields, _, size = sr.struct_layout(code, name)
         assert [(f[0], f[1]) for f in fields] == [(n, dtype.fields[n][1]) for n in dtype.names]
         assert size == dtype.itemsize, name

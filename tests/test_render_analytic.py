@@ -12,6 +12,7 @@ back-scattering), so that TRT, the lobe eccentricity changes, is a large part of
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -115,21 +116,17 @@ def _phys(renderer, *overrides, lut_size=256, model_scene=None):
 
 # --- the material uniform ----------------------------------------------------------------------
 
-def test_hair_material_dtype_matches_wgsl_struct():
-    from test_uniform_layout import WGSL_TYPES, parse_struct
-
-    members, size = parse_struct(wgsl.read("mw_hair_shading.wgsl"), "MwHairMaterial")
-    dt = analytic.HAIR_MATERIAL_DTYPE
-    assert list(dt.names) == [m for m, _, _ in members]
-    for member, typ, offset in members:
-        assert dt.fields[member][1] == offset, member
-        assert dt.fields[member][0] == np.dtype(WGSL_TYPES[typ][2]), member
-        assert offset // 16 == (offset + WGSL_TYPES[typ][1] - 1) // 16, f"{member} straddles"
-    assert dt.itemsize == size == sum(WGSL_TYPES[t][1] for _, t, _ in members)
-    # the same rows as the bake uniform, so both can be filled from one MarschnerParams
+def test_hair_material_is_the_bake_uniform():
+    """The hair passes and the bake bind one struct (its layout: test_uniform_layout.py), so
+    one MarschnerParams fills both; only the analytic path reads the eccentricity."""
+    assert re.search(r"var<uniform>\s+hair_material\s*:\s*MwMarschnerParams\s*;",
+                     wgsl.read("hair_lines.wgsl"))
+    assert re.search(r"var<uniform>\s+mw_bake_params\s*:\s*MwMarschnerParams\s*;",
+                     wgsl.read("bake_common.wgsl"))
     p = MarschnerParams(eccentricity=0.9, sigma_a=(0.1, 0.2, 0.3))
-    a, b = analytic.hair_material_array(p), bake.bake_params_array(p)
-    assert a.tobytes()[:56] == b.tobytes()[:56] and a["eccentricity"] == np.float32(0.9)
+    a = bake.marschner_params_array(p)
+    assert a.dtype == bake.MARSCHNER_PARAMS_DTYPE and a["eccentricity"] == np.float32(0.9)
+    assert np.allclose(a["sigma_a"], (0.1, 0.2, 0.3))
 
 
 # --- the cross-section frame -------------------------------------------------------------------

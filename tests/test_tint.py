@@ -110,9 +110,9 @@ CASES = {
 
 
 def _dawn_bake(tmp_path: Path, case: dict, params) -> dict:
-    from marschner_wgpu.bake import bake_params_array
+    from marschner_wgpu.bake import marschner_params_array
 
-    u = bake_params_array(params)[0]
+    u = marschner_params_array(params)[0]
     uniform = {name: np.asarray(u[name]).tolist() for name in u.dtype.names}
     (tmp_path / "uniform.json").write_text(json.dumps(uniform))
     out = tmp_path / "dawn"

@@ -1,5 +1,6 @@
-"""The WGSL struct MwBakeParams (wgsl/bake_common.wgsl) is the source of truth for the bake
-uniform; marschner_wgpu.bake.BAKE_PARAMS_DTYPE must match it member by member.
+"""The WGSL struct MwMarschnerParams (wgsl/mw_marschner.wgsl) is the source of truth for the
+Marschner uniform (the bake's and the hair passes'); marschner_wgpu.bake.MARSCHNER_PARAMS_DTYPE
+must match it member by member.
 
 The parser applies the WGSL layout rules (WGSL spec §"Alignment and Size", uniform address
 space): align/size f32 4/4, vec2 8/8, vec3 16/12, vec4 16/16; a member's offset is rounded up
@@ -46,9 +47,9 @@ def test_parser_applies_vec3_alignment():
     assert members == [("a", "f32", 0), ("b", "vec3f", 16), ("c", "f32", 28)] and size == 32
 
 
-def test_bake_params_dtype_matches_wgsl_struct():
-    members, size = parse_struct(wgsl.read("bake_common.wgsl"), "MwBakeParams")
-    dt = bake.BAKE_PARAMS_DTYPE
+def test_marschner_params_dtype_matches_wgsl_struct():
+    members, size = parse_struct(wgsl.read("mw_marschner.wgsl"), "MwMarschnerParams")
+    dt = bake.MARSCHNER_PARAMS_DTYPE
     assert list(dt.names) == [m for m, _, _ in members], "member names or order differ"
     for member, typ, offset in members:
         field_dtype, field_offset = dt.fields[member][:2]
@@ -58,7 +59,7 @@ def test_bake_params_dtype_matches_wgsl_struct():
 
 
 def test_rows_are_16_bytes_with_named_padding():
-    members, size = parse_struct(wgsl.read("bake_common.wgsl"), "MwBakeParams")
+    members, size = parse_struct(wgsl.read("mw_marschner.wgsl"), "MwMarschnerParams")
     assert size % 16 == 0
     for member, typ, offset in members:
         end = offset + WGSL_TYPES[typ][1]
@@ -83,12 +84,12 @@ fn echo_params() {
     echo[0] = vec4f(b.sigma_a, b.eta);
     echo[1] = vec4f(b.alpha, b.glint_scale);
     echo[2] = vec4f(b.beta, b.caustic_width);
-    echo[3] = vec4f(b.caustic_fade, b.caustic_limit, b._pad0, b._pad1);
+    echo[3] = vec4f(b.caustic_fade, b.caustic_limit, b.eccentricity, b._pad0);
 }
 """
     p = MarschnerParams(eta=1.6, sigma_a=(0.1, 0.2, 0.3), glint_scale=2.5, caustic_fade=0.25,
-                        caustic_limit=0.35)
-    arr = bake.bake_params_array(p)
+                        caustic_limit=0.35, eccentricity=0.9)
+    arr = bake.marschner_params_array(p)
     d = gpu.get_device()
     pipe = gpu.compute_pipeline(src, "echo_params", label="uniform echo")
     ub = d.create_buffer_with_data(data=arr.tobytes(), usage=wgpu.BufferUsage.UNIFORM)

@@ -1,10 +1,12 @@
 // bake.mjs — bake marschner_wgpu's Marschner LUTs with Dawn (npm `webgpu`), using only the plain
 // WGSL files: bake_m.wgsl / bake_n.wgsl composed from their `// requires:` headers, their
-// override constants, and the uniform struct MwBakeParams (bake_common.wgsl) whose byte layout
-// is computed here from the WGSL text itself (the struct is the source of truth).
+// override constants, and the uniform struct MwMarschnerParams (mw_marschner.wgsl, bound by
+// bake_common.wgsl) whose byte layout is computed here from the WGSL text itself (the struct is
+// the source of truth).
 //
 // What it does (the same as marschner_wgpu/bake.py, minus the copy into textures):
-//   binding 0  uniform MwBakeParams, filled field by field at the offsets parsed from the WGSL
+//   binding 0  uniform MwMarschnerParams, filled field by field at the offsets parsed from the
+//              WGSL
 //   binding 1  storage array<u32>: the staging buffer, rows padded to 256 bytes
 //   overrides  MW_LUT_WIDTH = MW_LUT_HEIGHT = size, MW_WG_X = MW_WG_Y = 8, MW_OUTPUT_F16,
 //              MW_LOBE_R/TT/TRT, and for bake_n MW_RGB, MW_TRT_CAUSTIC, MW_ABSORPTION_PAPER,
@@ -31,8 +33,10 @@
 //        [--backend opengl|opengles|vulkan]
 // U.json: { "sigma_a": [r, g, b], "eta": η, "alpha": [..3 rad], "glint_scale": k_G,
 //           "beta": [..3 rad], "caustic_width": rad, "caustic_fade": Δη', "caustic_limit": Δh_M }
-// (the MwBakeParams field names; `_pad*` fields may be omitted). Python writes it with
-// marschner_wgpu.bake.bake_params_array(params). Without --uniform the defaults below are used.
+// (the MwMarschnerParams field names; `_pad*` fields may be omitted, and so may "eccentricity",
+// which the bake ignores: 1 is written). Python writes it with
+// marschner_wgpu.bake.marschner_params_array(params). Without --uniform the defaults below are
+// used.
 // --rgb defaults to false when the three sigma_a values are equal, true otherwise (pass it
 // explicitly to match a MarschnerParams whose scalar/RGB kind you know).
 
@@ -41,7 +45,7 @@ import { join } from 'node:path';
 import { parseArgs } from 'node:util';
 import { compose } from './compose.mjs';
 
-// MarschnerParams() defaults of marschner_wgpu 0.1 as MwBakeParams values ([M03] Table 1:
+// MarschnerParams() defaults of marschner_wgpu 0.1 as MwMarschnerParams values ([M03] Table 1:
 // α_R = −7.5°, α_TT = −α_R/2, α_TRT = −3α_R/2, β_R = 7.5°, β_TT = β_R/2, β_TRT = 2β_R; η = 1.55;
 // w_c = 15°, Δη' = 0.3, Δh_M = 0.5; σ_a: the package's default brown).
 const DEG = Math.PI / 180;
@@ -51,6 +55,8 @@ const DEFAULT_UNIFORM = {
   beta: [7.5 * DEG, 3.75 * DEG, 15 * DEG], caustic_width: 15 * DEG,
   caustic_fade: 0.3, caustic_limit: 0.5,
 };
+// MwMarschnerParams fields the bake does not read, with the value written when omitted.
+const UNREAD_BY_BAKE = { eccentricity: 1.0 };
 const WG = [8, 8];
 
 const { values: opt } = parseArgs({
@@ -87,7 +93,7 @@ const rgb = opt.rgb !== undefined ? opt.rgb === 'true'
 const f16 = opt.format === 'rgba16float';
 
 // ---- the uniform layout, from the WGSL struct ------------------------------------------------
-// WGSL alignment/size of the scalar and vector types MwBakeParams may use (WGSL §14.4.1).
+// WGSL alignment/size of the scalar and vector types MwMarschnerParams may use (WGSL §14.4.1).
 const TYPES = {
   f32: [4, 4, 1], u32: [4, 4, 1], i32: [4, 4, 1],
   vec2f: [8, 8, 2], vec3f: [16, 12, 3], vec4f: [16, 16, 4],
@@ -117,17 +123,18 @@ function structLayout(code, name) {
 function packUniform(layout, values) {
   const known = new Set(layout.fields.map((f) => f.name));
   const unknown = Object.keys(values).filter((key) => !known.has(key));
-  if (unknown.length) throw new Error(`unknown MwBakeParams field(s) ${unknown.join(', ')}; expected ${[...known].join(', ')}`);
+  if (unknown.length) throw new Error(`unknown MwMarschnerParams field(s) ${unknown.join(', ')}; expected ${[...known].join(', ')}`);
   const buf = new ArrayBuffer(layout.size);
   const view = new DataView(buf);
   for (const f of layout.fields) {
     let v = values[f.name];
     if (v === undefined) {
       if (f.name.startsWith('_pad')) v = 0;
-      else throw new Error(`MwBakeParams.${f.name} (${f.type}) is missing from the uniform values`);
+      else if (f.name in UNREAD_BY_BAKE) v = UNREAD_BY_BAKE[f.name];
+      else throw new Error(`MwMarschnerParams.${f.name} (${f.type}) is missing from the uniform values`);
     }
     const arr = Array.isArray(v) ? v : [v];
-    if (arr.length !== f.count) throw new Error(`MwBakeParams.${f.name}: expected ${f.count} value(s), got ${arr.length}`);
+    if (arr.length !== f.count) throw new Error(`MwMarschnerParams.${f.name}: expected ${f.count} value(s), got ${arr.length}`);
     arr.forEach((x, i) => {
       if (f.type === 'u32') view.setUint32(f.offset + 4 * i, x, true);
       else if (f.type === 'i32') view.setInt32(f.offset + 4 * i, x, true);
@@ -169,9 +176,9 @@ device.addEventListener?.('uncapturederror', (ev) => errors.push(ev.error.messag
 
 const mCode = compose('bake_m.wgsl').code;
 const nCode = compose('bake_n.wgsl').code;
-const layout = structLayout(mCode, 'MwBakeParams');
+const layout = structLayout(mCode, 'MwMarschnerParams');
 const uniformBytes = packUniform(layout, uniformValues);
-const uniform = device.createBuffer({ label: 'MwBakeParams', size: layout.size,
+const uniform = device.createBuffer({ label: 'MwMarschnerParams', size: layout.size,
                                       usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST });
 device.queue.writeBuffer(uniform, 0, uniformBytes);
 
