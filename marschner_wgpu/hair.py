@@ -67,9 +67,10 @@ Assets
     ``scripts/make_assets.py`` writes ``assets/head/head.obj`` (the bundled head, radius ≈ 1,
     +y up, face toward +z) and ``assets/hair/{straight_2k,wavy_2k,curly_1k}.hair``, each
     ``generate_hair(n, style, scalp="head", seed=0)`` (curly with ``segments=63``).
-    The default scene's hair is ``DEFAULT_HAIR`` = ``hair/wavy_2k.hair``: it is the same
-    model as the default scene's procedural ``generate_hair(2000, "wavy", scalp="head",
-    seed=0)``, stored so that tools without the generator can load it.
+    ``DEFAULT_HAIR`` = ``hair/wavy_2k.hair`` is the bundled example file: the same model as
+    ``generate_hair(2000, "wavy", scalp="head", seed=0)`` (a test holds the two together),
+    stored so that tools without the generator can load it. (The default scene grows its own
+    hair procedurally: see ``marschner_wgpu.scene``.)
 
 References
 ----------
@@ -879,7 +880,7 @@ def asset_path(relative: str) -> Path:
 
 
 def load_default_hair() -> HairModel:
-    """The default scene's hair, ``DEFAULT_HAIR``."""
+    """The bundled example hair, ``DEFAULT_HAIR`` (``generate_hair(2000, "wavy", ...)``)."""
     return read_hair(asset_path(DEFAULT_HAIR))
 
 

@@ -22,7 +22,7 @@ Tables and keys
     (direction [-1, 1, 1.5], intensity 3); ``lights = []`` gives none (ambient only).
 ``[hair]``
     Either ``file = "x.hair"`` or generator keys — never both: ``generator`` "straight" |
-    "wavy" | "curly" (default "wavy"), ``strands`` (default 2000), ``seed`` (default 0),
+    "wavy" | "curly" (default "straight"), ``strands`` (default 6000), ``seed`` (default 0),
     ``scalp`` "head" | "sphere" (default "head": roots on ``head.mesh``, whether or not the head
     is drawn), and ``segments``, ``length``, ``curl_radius``, ``curl_frequency``, ``jitter``,
     which default to *absent*, meaning ``hair.generate_hair``'s own defaults (this module does not
@@ -82,8 +82,10 @@ expects). ``load_scene`` checks that every file the scene will read exists (``ha
 
 Decisions
 ---------
-- The default hair is the generator (wavy, 2000 strands grown on the head: 0.1 s, and
-  self-describing in TOML) rather than the bundled ``assets/hair/wavy_2k.hair``.
+- The default hair is the generator (straight, 6000 strands grown on the head: 0.3 s, and
+  self-describing in TOML) rather than a bundled ``.hair`` file. Straight rather than wavy:
+  the wavy generator's per-strand random phase reads as a criss-cross mesh at this density,
+  and 6000 strands rather than 2000 so the bob reads as hair, not as separate lines, at 512².
 - The head is switched off with ``enabled = false``, not with a special ``mesh`` value.
 - Light ``direction`` points toward the light; ``exposure`` is in stops; at most
   ``MAX_LIGHTS`` lights; an empty ``lights = []`` is allowed.
@@ -96,10 +98,10 @@ Decisions
 - ``effects.shadows`` defaults to "none": it is the cheapest and keeps every existing image.
   Measured with ``bench_shadows`` on lavapipe (default scene, 512², 4× MSAA, 512² maps):
   "opacity" costs 1.6× (2000 strands) to 2.0× (10 000) the frame time, "deep" 1.4× to 2.0×,
-  while on the sparse 2000-strand default hair they darken the hair by only 2–4 % on average
-  (mostly the side away from the light, in the head's shadow). A user who wants
-  self-shadowing should pick "deep": at 4 layers it is no dearer than 16 opacity slices and
-  resolves the lit surface more finely (``marschner_wgpu.shadows``).
+  while on a sparse 2000-strand head (the default before it grew to 6000) they darken the
+  hair by only 2–4 % on average (mostly the side away from the light, in the head's shadow).
+  A user who wants self-shadowing should pick "deep": at 4 layers it is no dearer than 16
+  opacity slices and resolves the lit surface more finely (``marschner_wgpu.shadows``).
 
 Overrides are ``"section.key=value"`` strings (the value parsed as a TOML value, falling back to
 the plain string, so ``hair.file=x.hair`` needs no quotes), ``"lights[0].key=value"``, or
@@ -591,7 +593,7 @@ class HairSpec:
     scalp: str | None = dataclasses.field(
         default=None, metadata=_check(_optional(_choice("head", "sphere"))))
 
-    DEFAULTS = {"generator": "wavy", "strands": 2000, "seed": 0, "scalp": "head"}
+    DEFAULTS = {"generator": "straight", "strands": 6000, "seed": 0, "scalp": "head"}
 
     def __post_init__(self) -> None:
         _validate(self)

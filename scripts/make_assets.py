@@ -5,8 +5,8 @@ Writes, relative to the repository root:
 - ``assets/head/head.obj``: an icosphere (3 subdivisions, 1280 faces) projected radially onto
   an implicit head (cranium, jaw, nose and neck ellipsoids/cylinder, smooth union). Radius
   ≈ 1, centred at the origin, +y up, face toward +z.
-- ``assets/hair/straight_2k.hair``, ``wavy_2k.hair`` (``DEFAULT_HAIR``, the default scene's
-  hair): 2000 strands × 32 points;
+- ``assets/hair/straight_2k.hair``, ``wavy_2k.hair`` (``DEFAULT_HAIR``, the bundled example
+  file): 2000 strands × 32 points;
   ``curly_1k.hair``: 1000 strands × 64 points (a helix needs more points per turn).
 
 Everything is seeded, so rerunning the script reproduces the files byte for byte.
@@ -34,7 +34,7 @@ from marschner_wgpu.hair import (
 ROOT = Path(__file__).resolve().parent.parent
 
 #: (file name, style, strands, segments, seed). wavy_2k is DEFAULT_HAIR: the same model as
-#: the default scene's ``generate_hair(2000, "wavy", scalp="head", seed=0)``.
+#: ``generate_hair(2000, "wavy", scalp="head", seed=0)``.
 HAIR_ASSETS = (
     ("straight_2k.hair", "straight", 2000, 31, 0),
     ("wavy_2k.hair", "wavy", 2000, 31, 0),

@@ -85,7 +85,7 @@ def test_empty_scene_defaults(fake_assets):
     # front (+z, toward the eye), upper (+y), left (−x: the camera's right is +x)
     assert key.direction[0] < 0 < key.direction[1] and key.direction[2] > 0
     assert key.color == (1.0, 1.0, 1.0) and key.intensity > 0
-    assert s.hair == HairSpec(generator="wavy", strands=2000, seed=0, scalp="head")
+    assert s.hair == HairSpec(generator="straight", strands=6000, seed=0, scalp="head")
     assert s.hair.file is None and s.hair.strands <= 10_000
     assert s.hair.segments is None and s.hair.length is None  # generate_hair's defaults
     assert s.head.mesh == fake_assets / "head" / "head.obj" and s.head.enabled
@@ -432,7 +432,7 @@ def test_overrides_parse_toml_values_with_string_fallback(tmp_path, monkeypatch)
     assert s.with_overrides(["hair={file='x.hair'}"]).hair == s2.hair
     # and a generator key switches back from the file to the generator
     s3 = s2.with_overrides(["hair.generator=curly", "hair.scalp=sphere"])
-    assert s3.hair.file is None and s3.hair.generator == "curly" and s3.hair.strands == 2000
+    assert s3.hair.file is None and s3.hair.generator == "curly" and s3.hair.strands == 6000
 
 
 def test_override_errors(tmp_path):
