@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["bench_bake", "format_table", "run_bench_bake"]
+__all__ = ["bench_bake", "format_table", "median_ms", "run_bench_bake"]
 
 #: Single-channel σ_a of the benchmark (Table 1's range; medium absorption).
 SINGLE_SIGMA_A = 0.9
