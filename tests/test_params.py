@@ -77,8 +77,9 @@ def test_invalid_values_name_field_value_and_range(field, value, expected):
 
 
 def test_boundary_values_accepted():
-    MarschnerParams(beta_r_deg=BETA_R_MIN_DEG, eccentricity=1.0, sigma_a=0.0, eta=3.0)
-    MarschnerParams(eccentricity=1e-3)
+    p = MarschnerParams(beta_r_deg=BETA_R_MIN_DEG, eccentricity=1.0, sigma_a=0.0, eta=3.0)
+    assert (p.beta_r_deg, p.eccentricity, p.sigma_a, p.eta) == (BETA_R_MIN_DEG, 1.0, 0.0, 3.0)
+    assert MarschnerParams(eccentricity=1e-3).eccentricity == 1e-3
 
 
 def test_tied_lobe_parameters_table_1():
