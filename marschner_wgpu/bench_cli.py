@@ -1,8 +1,10 @@
 """``marschner-wgpu bench KIND [options]``: benchmarks that print Markdown tables.
 
 Each kind lives in its own module and takes its own options (``bench KIND --help``):
-``bake`` (GPU vs NumPy LUT bake), ``render`` (frame time per shading mode), ``effects``
-(frame and bake time per effect plan). Timings are wall clock to a blocking readback, warm,
+``bake`` (GPU vs NumPy LUT bake), ``render`` (frame time per shading mode and rate),
+``effects`` (frame and bake time per effect plan, shadow and transparency modes included),
+``shadows`` (shadow modes against none, by strand count), ``accuracy`` (the accuracy/time
+sweep of ``docs/accuracy.md``). Timings are wall clock to a blocking readback, warm,
 medians; compare ratios within one run, never absolute times across machines.
 """
 
@@ -17,6 +19,7 @@ BENCHES = {
     "render": "marschner_wgpu.bench_render:run_bench_render",
     "effects": "marschner_wgpu.bench_effects:run_bench_effects",
     "accuracy": "marschner_wgpu.bench_accuracy:run_bench_accuracy",
+    "shadows": "marschner_wgpu.bench_shadows:run_bench_shadows",
 }
 
 

@@ -39,7 +39,7 @@ SUBCOMMANDS: list[tuple[str, str, str]] = [
      "marschner_wgpu.cli:_bake"),
     ("render", "render a scene to a PNG (or a turntable GIF)",
      "marschner_wgpu.render_cli:configure"),
-    ("bench", "run a benchmark and print its table (bake, render, effects)",
+    ("bench", "run a benchmark and print its table (bake, render, effects, shadows, accuracy)",
      "marschner_wgpu.bench_cli:configure"),
     ("wgsl", "print a composed, ready-to-paste WGSL module",
      "marschner_wgpu.wgsl_cli:configure"),

@@ -1,0 +1,24 @@
+"""Every ``bench`` kind resolves to a function, and ``--help`` of each runs."""
+
+from __future__ import annotations
+
+import importlib
+
+import pytest
+
+from marschner_wgpu.bench_cli import BENCHES
+from marschner_wgpu.cli import main
+
+
+def test_every_documented_kind_is_registered():
+    assert set(BENCHES) == {"bake", "render", "effects", "shadows", "accuracy"}
+
+
+@pytest.mark.parametrize("kind", sorted(BENCHES))
+def test_each_bench_resolves_and_has_help(kind, capsys):
+    module, func = BENCHES[kind].split(":")
+    assert callable(getattr(importlib.import_module(module), func))
+    with pytest.raises(SystemExit) as e:
+        main(["bench", kind, "--help"])
+    assert e.value.code == 0
+    assert f"bench {kind}" in capsys.readouterr().out
