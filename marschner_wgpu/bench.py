@@ -21,10 +21,23 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["bench_bake", "format_table", "median_ms", "run_bench_bake"]
+__all__ = ["bench_bake", "emit", "format_table", "median_ms", "run_bench_bake"]
 
 #: Single-channel σ_a of the benchmark (Table 1's range; medium absorption).
 SINGLE_SIGMA_A = 0.9
+
+
+def emit(rows: Sequence[dict[str, Any]], as_json: bool,
+         table: Callable[[Any, str], str], note: str = "") -> int:
+    """Print a benchmark's rows: JSON, or ``table(rows, title)`` whose title names the adapter
+    (and ``note``). Returns the exit status 0."""
+    if as_json:
+        print(json.dumps(list(rows), indent=2))
+        return 0
+    from . import gpu
+
+    print(table(rows, f" ({gpu.adapter_info()['name']}{note})"))
+    return 0
 
 
 def median_ms(fn: Callable[[], Any], repeats: int) -> float:
@@ -94,11 +107,12 @@ def bench_bake(sizes: Sequence[int] = (64, 128, 256, 512), colours: Sequence[str
     return rows
 
 
-def format_table(rows: Sequence[dict[str, Any]]) -> str:
+def format_table(rows: Sequence[dict[str, Any]], device: str = "") -> str:
     """A Markdown table of :func:`bench_bake` rows."""
     head = ("| LUT | σ_a | TRT | format | GPU ms | M only | N only | + readback | NumPy ms "
             "| NumPy / GPU |")
-    lines = [head, "|---|---|---|---|---:|---:|---:|---:|---:|---:|"]
+    lines = [f"LUT bake time, median, wall clock to blocking readback{device}", "", head,
+             "|---|---|---|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lines.append(
             f"| {r['size']}² | {r['colour']} | {r['trt']} | {r['format']} "
@@ -140,5 +154,4 @@ def run_bench_bake(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     rows = bench_bake(sizes=args.sizes, repeats=args.repeats, format=args.format,
                       supersample=args.supersample, workgroup=args.workgroup)
-    print(json.dumps(rows, indent=1) if args.json else format_table(rows))
-    return 0
+    return emit(rows, args.json, format_table)

@@ -30,7 +30,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .bench import median_ms
+from .bench import emit, median_ms
 
 __all__ = ["FULL", "QUICK", "VARIANTS", "Variant", "add_variant", "bench_effects",
            "format_table", "run_bench_effects"]
@@ -174,9 +174,7 @@ def format_table(rows: list[dict[str, Any]], title: str = "") -> str:
 
 def run_bench_effects(argv: list[str]) -> int:
     """``marschner-wgpu bench effects [--quick] [--scenes a,b] [--variants x,y] [--set ..]``."""
-    import json
 
-    from . import gpu
 
     p = argparse.ArgumentParser(prog="marschner-wgpu bench effects",
                                 description="frame and bake time of each effect plan against "
@@ -214,9 +212,5 @@ def run_bench_effects(argv: list[str]) -> int:
     if bad_scenes:
         p.error(f"unknown scene(s) {bad_scenes}: expected names from {known_scenes}")
     rows = bench_effects(scenes, variants, overrides, a.repeats)
-    if a.json:
-        print(json.dumps(rows, indent=2))
-    else:
-        extra = f"; overrides {' '.join(overrides)}" if overrides else ""
-        print(format_table(rows, f" ({gpu.adapter_info()['name']}{extra})"))
-    return 0
+    extra = f"; overrides {' '.join(overrides)}" if overrides else ""
+    return emit(rows, a.json, format_table, extra)

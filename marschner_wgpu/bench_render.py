@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .bench import median_ms
+from .bench import emit, median_ms
 
 __all__ = ["SHADINGS", "bench_render", "format_table", "run_bench_render"]
 
@@ -101,10 +101,6 @@ def _ints(text: str) -> tuple[int, ...]:
 
 def run_bench_render(argv: list[str]) -> int:
     """``marschner-wgpu bench render [--quick] [--strands ..] [--sizes ..] [--msaa ..]``."""
-    import json
-
-    from . import gpu
-
     p = argparse.ArgumentParser(prog="marschner-wgpu bench render",
                                 description="frame time of flat, Kajiya–Kay, LUT Marschner "
                                             "(fragment and vertex rate) and analytic shading")
@@ -119,8 +115,4 @@ def run_bench_render(argv: list[str]) -> int:
     if a.quick:
         a.strands, a.sizes = (10_000,), (256, 512)
     rows = bench_render(a.strands, a.sizes, a.msaa, a.repeats)
-    if a.json:
-        print(json.dumps(rows, indent=2))
-    else:
-        print(format_table(rows, f" ({gpu.adapter_info()['name']})"))
-    return 0
+    return emit(rows, a.json, format_table)

@@ -18,6 +18,8 @@ import statistics
 import time
 from typing import Any
 
+from .bench import emit
+
 __all__ = ["MODES", "format_table", "run_bench_shadows", "shadow_rows"]
 
 MODES = ("none", "opacity", "deep")
@@ -79,10 +81,6 @@ def format_table(rows: list[dict[str, Any]], device: str = "") -> str:
 
 def run_bench_shadows(argv: list[str]) -> int:
     """``bench shadows [--quick] [--repeats N] [--json]``: prints a Markdown table."""
-    import json
-
-    from . import gpu
-
     p = argparse.ArgumentParser(prog="marschner-wgpu bench shadows",
                                 description="frame time of opacity and deep opacity shadow "
                                             "maps relative to no shadows")
@@ -92,8 +90,4 @@ def run_bench_shadows(argv: list[str]) -> int:
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
     a = p.parse_args(argv)
     rows = shadow_rows(a.quick, a.repeats)
-    if a.json:
-        print(json.dumps(rows, indent=2))
-    else:
-        print(format_table(rows, f" ({gpu.adapter_info()['name']})"))
-    return 0
+    return emit(rows, a.json, format_table)
