@@ -242,18 +242,23 @@ def test_physics_strand_matches_lut_interpolation(renderer):
 # --- robustness --------------------------------------------------------------------------------
 
 
+#: Hard geometry (shared with test_render_analytic): seen from +z, light along +y.
+HARD_STRANDS = [
+    np.array([[0.0, 0.0, -0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.5]]),  # along the view
+    np.array([[0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.4, 0.4, 0.0]]),
+    np.array([[0.3, -0.3, 0.0]]),  # one point
+    np.array([[-0.3, 0.3, 0.0], [-0.3, 0.3, 0.0]]),  # all identical
+    np.array([[-0.5, -0.5, 0.0], [-0.5, 0.0, 0.0], [-0.5, -0.5, 0.0]]),  # hairpin
+    np.array([[0.5, -0.2, 0.0], [0.5, 0.0, 0.0], [0.5, 0.2, 0.0]]),  # ∥ light (+y)
+    np.array([[-0.2, -0.6, 0.0], [-0.2, -0.4, 0.0], [0.0, -0.4, 0.0]]),  # 90° turn
+]
+
+
 def test_hard_geometry_is_finite(renderer):
     """Strands along the view direction, tangent ∥ light, zero-length segments, one-point and
-    all-identical strands, a hairpin: every HDR value is finite."""
+    all-identical strands, a hairpin, a right-angle turn: every HDR value is finite."""
     eye = np.array([0.0, 0.0, 3.0])
-    strands = [
-        np.array([[0.0, 0.0, -0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.5]]),  # along the view
-        np.array([[0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.4, 0.4, 0.0]]),
-        np.array([[0.3, -0.3, 0.0]]),  # one point
-        np.array([[-0.3, 0.3, 0.0], [-0.3, 0.3, 0.0]]),  # all identical
-        np.array([[-0.5, -0.5, 0.0], [-0.5, 0.0, 0.0], [-0.5, -0.5, 0.0]]),  # hairpin
-        np.array([[0.5, -0.2, 0.0], [0.5, 0.0, 0.0], [0.5, 0.2, 0.0]]),  # ∥ light (+y)
-    ]
+    strands = HARD_STRANDS
     model = HairModel(points=np.concatenate(strands), counts=[len(s) for s in strands])
     scene = _scene("physics_strand", "render.width=64", "render.height=64",
                    "render.shading=lut", "lights[0].direction=[0, 1, 0]",

@@ -17,7 +17,14 @@ import re
 import numpy as np
 import pytest
 from test_bake import PARAM_SETS, channels, check_channel
-from test_render import PHYS_EYE, PHYS_W, _physics_pixels, _physics_setup, _scene
+from test_render import (
+    HARD_STRANDS,
+    PHYS_EYE,
+    PHYS_W,
+    _physics_pixels,
+    _physics_setup,
+    _scene,
+)
 
 from marschner_wgpu import MarschnerParams, analytic, bake, gpu, lut, wgsl
 from marschner_wgpu import reference as ref
@@ -258,15 +265,6 @@ def test_eccentricity_changes_only_trt_and_only_in_analytic_mode(renderer):
     assert any(d.effect == "eccentricity" and not d.enabled for d in plan.decisions)
 
 
-HARD_STRANDS = [
-    np.array([[0.0, 0.0, -0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.5]]),  # along the view
-    np.array([[0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.4, 0.4, 0.0]]),
-    np.array([[0.3, -0.3, 0.0]]),  # one point
-    np.array([[-0.3, 0.3, 0.0], [-0.3, 0.3, 0.0]]),  # all identical
-    np.array([[-0.5, -0.5, 0.0], [-0.5, 0.0, 0.0], [-0.5, -0.5, 0.0]]),  # hairpin
-    np.array([[0.5, -0.2, 0.0], [0.5, 0.0, 0.0], [0.5, 0.2, 0.0]]),  # ∥ light (+y)
-    np.array([[-0.2, -0.6, 0.0], [-0.2, -0.4, 0.0], [0.0, -0.4, 0.0]]),  # 90° turn
-]
 
 
 @pytest.mark.parametrize("rate", ["fragment", "vertex"])
