@@ -28,13 +28,19 @@ bound is an upper bound, derived from the parameters alone, valid for every dire
   culled when that is below ``CULL_THRESHOLD_8BIT`` = 0.5; after rounding, a culled render
   then differs from the full render by at most 1 step (``CULLED_MAX_8BIT_DIFF``).
 
-These bounds are loose for TRT (the DPHI_MIN cap), so TRT is culled only for very dark hair;
-they are honest, which is what culling needs.
+This direction-free bound is loose for TRT (the DPHI_MIN cap). For the LUT path a second,
+tighter bound is taken from the LUT's own texel values (``lut_lobe_bound``): the renderer only
+ever reads convex combinations of texels, so the largest texel of each N row, divided by the
+smallest cos²θ_d that can read that row, bounds what is drawn. It culls TRT for black hair
+(melanin 8) under the default light, and TT too from melanin ≈ 12. Both bounds are honest; the
+plan keeps the smaller and says which (``Culled.reason``). Neither uses the light's direction:
+"TT when every light is on the camera's side" is not culled.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 from typing import Any
@@ -204,6 +210,60 @@ def lobe_radiance_bound(params: MarschnerParams, lobe: str) -> np.ndarray:
     return np.minimum(ref.S_MAX, m_max * n_max / ref.COS2_THETA_D_MIN)
 
 
+#: Relative slack on the CPU texel values when they stand for the GPU LUT's: the bake matches
+#: the float64 bake to 1e-3 relative (rgba32float; tests/test_bake.py, 1.5e-3 at a few
+#: total-reflection texels) and f16 storage adds 2^-11; 4e-3 covers both.
+LUT_BOUND_REL_SLACK = 4.0e-3
+#: Absolute slack: the tests' absolute tolerance below 1e-3 of a channel's maximum (times that
+#: maximum) plus f16's subnormal spacing (6e-8).
+LUT_BOUND_ABS_SLACK = 1.0e-3
+F16_SUBNORMAL_STEP = 6.0e-8
+#: The tighter LUT bound costs a CPU evaluation of the N LUT (≈ 0.2 s at 256², cached by
+#: parameters); it is only tried for TT and TRT (R's direction-free bound N_R ≤ ¼ is already
+#: close) and only when their direction-free bound is below this many 8-bit steps (lighter
+#: hair is far above the cull threshold either way). A cost heuristic only: either bound is an
+#: honest upper bound.
+LUT_BOUND_TRY_BELOW_8BIT = 1.0e6
+
+
+@functools.lru_cache(maxsize=16)
+def _n_texels(params: MarschnerParams, size: int, n_axis: str) -> dict[str, np.ndarray]:
+    from .lut import bake_n_numpy
+
+    return bake_n_numpy(params, size, 1, n_axis)
+
+
+def lut_lobe_bound(params: MarschnerParams, lobe: str, n_size: int, n_axis: str
+                   ) -> np.ndarray:
+    """Upper bound of S_p as the LUT path renders it, per colour channel (r, g, b).
+
+    The renderer samples M and N with clamp-to-edge bilinear (or nearest) filtering, a convex
+    combination of texels, and divides by max(cos²θ_d, COS2_THETA_D_MIN) with the exact cos θ_d
+    that also picks the N rows: row j is read only for cos θ_d within 1/H of its centre c_j.
+    So S_p ≤ M_p,peak · max_j [max_i N_p[j, i] / max((c_j − 1/H)₊², COS2_THETA_D_MIN)], with
+    N from the float64 texel values (``lut.bake_n_numpy``, no supersampling) widened by
+    ``LUT_BOUND_REL_SLACK`` and ``LUT_BOUND_ABS_SLACK`` to stand for the GPU's texels. M's
+    texels are samples of a Gaussian, so its peak 1/(β_p√(2π)) bounds them.
+    """
+    from .lut import texel_centers_unsigned
+
+    p = LOBES.index(lobe)
+    n = _n_texels(params, n_size, n_axis)
+    key = ("N_R", "N_TT", "N_TRT")[p]
+    tex = np.asarray(n[key], dtype=np.float64)
+    if tex.ndim == 2:
+        tex = tex[..., None]
+    tex = np.broadcast_to(tex, tex.shape[:2] + (3,)) if tex.shape[-1] == 1 else tex
+    chan_max = tex.max(axis=(0, 1))
+    row_max = tex.max(axis=1) * (1.0 + LUT_BOUND_REL_SLACK) + (
+        LUT_BOUND_ABS_SLACK * chan_max + F16_SUBNORMAL_STEP)
+    c = texel_centers_unsigned(tex.shape[0])
+    lo = np.maximum(c - 1.0 / tex.shape[0], 0.0)
+    inv = 1.0 / np.maximum(lo * lo, ref.COS2_THETA_D_MIN)
+    m_peak = 1.0 / (params.betas_rad[p] * math.sqrt(2.0 * math.pi))
+    return np.minimum(ref.S_MAX, m_peak * (row_max * inv[:, None]).max(axis=0))
+
+
 def _irradiance_bound(scene: Any, hair_bounds: tuple[np.ndarray, np.ndarray] | None
                       ) -> np.ndarray:
     """Σ_l E_l·colour_l per channel, an upper bound over all hair points."""
@@ -275,9 +335,17 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         if fx.auto_cull:
             bound = output_bound_8bit(lobe_radiance_bound(params, lobe) * irr,
                                       r.exposure_scale)
+            how = "direction-free"
+            if (shading == "lut" and r.supersample == 1 and lobe != "R"
+                    and CULL_THRESHOLD_8BIT <= bound < LUT_BOUND_TRY_BELOW_8BIT):
+                lut_bound = output_bound_8bit(
+                    lut_lobe_bound(params, lobe, r.lut_size, r.n_axis) * irr,
+                    r.exposure_scale)
+                if lut_bound < bound:
+                    bound, how = lut_bound, "LUT texel"
             if bound < CULL_THRESHOLD_8BIT:
-                reason = (f"largest possible contribution {bound:.3g} of an 8-bit step is "
-                          f"below {CULL_THRESHOLD_8BIT}")
+                reason = (f"largest possible contribution {bound:.3g} of an 8-bit step "
+                          f"({how} bound) is below {CULL_THRESHOLD_8BIT}")
                 culled.append(Culled(name, reason, bound))
                 decisions.append(Decision(name, False, "auto-culled: " + reason))
                 continue

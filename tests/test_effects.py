@@ -107,17 +107,50 @@ def test_material_modes_reach_the_bake_constants():
     assert not _decision(p, "MSAA").enabled and p.msaa == 1
 
 
-def test_dark_low_exposure_culls_trt_only():
-    """Culling by exposure: dark (not black) hair at −2 EV keeps TT and drops TRT; the same
-    hair at +2 EV keeps all three."""
-    dark = build_plan(_scene("default", "render.exposure=-2.0",
-                             "material.sigma_a=[8.0, 12.0, 20.0]"))
+MELANIN_8 = "material.sigma_a=[3.352, 5.576, 10.96]"  # MarschnerParams.from_melanin(8): black
+
+
+def test_black_hair_culls_trt_only_by_the_lut_texel_bound():
+    """Black hair (melanin 8) under the default light: the LUT texel bound drops TRT and keeps
+    TT; the direction-free bound alone (analytic shading) drops nothing; +6 EV keeps all."""
+    dark = build_plan(_scene("default", MELANIN_8))
     assert dark.lobes == ("R", "TT") and [c.effect for c in dark.culled] == ["lobe TRT"]
+    assert "LUT texel bound" in dark.culled[0].reason
     assert dark.luts == ("M_R", "M_TT", "cos_theta_d", "N_R", "N_TT")
     assert dark.constants["bake_n"]["MW_LOBE_TRT"] is False
-    bright = build_plan(_scene("default", "render.exposure=2.0",
+    analytic = build_plan(_scene("default", MELANIN_8, "render.shading=analytic"))
+    assert analytic.lobes == ("R", "TT", "TRT")
+    bright = build_plan(_scene("default", MELANIN_8, "render.exposure=6.0"))
+    assert bright.lobes == ("R", "TT", "TRT")
+
+
+def test_dark_low_exposure_culls_trt_only_without_the_lut_bound():
+    """Culling by exposure with the direction-free bound (analytic shading): dark (not black)
+    hair at −2 EV keeps TT and drops TRT; the same hair at +2 EV keeps all three."""
+    dark = build_plan(_scene("default", "render.exposure=-2.0", "render.shading=analytic",
+                             "material.sigma_a=[8.0, 12.0, 20.0]"))
+    assert dark.lobes == ("R", "TT") and [c.effect for c in dark.culled] == ["lobe TRT"]
+    assert "direction-free bound" in dark.culled[0].reason
+    bright = build_plan(_scene("default", "render.exposure=2.0", "render.shading=analytic",
                                "material.sigma_a=[8.0, 12.0, 20.0]"))
     assert bright.lobes == ("R", "TT", "TRT")
+
+
+@pytest.mark.parametrize("lobe", ["TT", "TRT"])
+@pytest.mark.parametrize("fmt", ["rgba16float", "rgba32float"])
+def test_lut_texel_bound_covers_the_gpu_texels(lobe, fmt):
+    """The bound's CPU texels, widened by the stated slack, are ≥ every texel the GPU bake
+    wrote, row by row: the premise that makes the LUT texel bound honest."""
+    params = load_scene({"material": {"sigma_a": [3.352, 5.576, 10.96]}}).material.params
+    luts = bake.bake_luts(params, m_size=32, n_size=64, format=fmt)
+    gpu_n = np.asarray(luts.to_numpy()[f"N_{lobe}"], dtype=np.float64)
+    cpu_n = np.asarray(planmod._n_texels(params, 64, "cos_phi")[f"N_{lobe}"], np.float64)
+    chan_max = cpu_n.max(axis=(0, 1))
+    widened = cpu_n.max(axis=1) * (1 + planmod.LUT_BOUND_REL_SLACK) + (
+        planmod.LUT_BOUND_ABS_SLACK * chan_max + planmod.F16_SUBNORMAL_STEP)
+    assert np.all(gpu_n.max(axis=1) <= widened)
+    # and the slack is not what carries it: the plain CPU maxima are within 1 % of the GPU's
+    assert np.all(gpu_n.max(axis=1) <= cpu_n.max(axis=1) * 1.01 + 1e-7)
 
 
 def test_explain_and_json_name_every_decision_and_bound():
@@ -211,10 +244,12 @@ CULL_SCENES = {
     "very dark hair, front-lit": ("default", [BLACK], ["lobe TT", "lobe TRT"]),
     "very dark hair, back-lit": ("backlit", [BLACK], ["lobe TT", "lobe TRT"]),
     "dark hair, −2 EV": ("default", ["render.exposure=-2.0", "material.sigma_a=[8.0, 12.0, 20.0]"],
-                         ["lobe TRT"]),
+                         ["lobe TT", "lobe TRT"]),
     "dark hair back-lit, −3 EV": ("backlit", ["render.exposure=-3.0",
                                                "material.sigma_a=[8.0, 12.0, 20.0]"],
-                                  ["lobe TRT"]),
+                                  ["lobe TT", "lobe TRT"]),
+    # TRT culled by the LUT texel bound alone (the direction-free bound keeps it)
+    "black hair (melanin 8), front-lit": ("default", [MELANIN_8], ["lobe TRT"]),
     # bounds 0.31 and 0.16 of a step: close to the threshold, the hardest case for honesty
     "dim light, −8 EV": ("default", ["render.exposure=-8.0", "lights[0].intensity=0.5",
                                      "material.sigma_a=[6.0, 9.0, 15.0]"],
