@@ -203,6 +203,8 @@ def _bake(parser: argparse.ArgumentParser) -> Runner:
                         help="GPU texture format (gpu backend only; default rgba16float)")
     parser.add_argument("--supersample", type=_positive_int, default=1,
                         help="samples per texel axis (default 1: the texel centre)")
+    parser.add_argument("--n-axis", choices=("cos_phi", "phi"), default="cos_phi",
+                        help="N LUT column axis (default cos_phi; docs/lut-format.md)")
     add_params_arguments(parser)
     parser.add_argument("-o", "--output", type=Path, default=Path("luts.npz"),
                         help="output .npz (default luts.npz); previews are written beside it")
@@ -224,7 +226,7 @@ def _run_bake(args: argparse.Namespace) -> int:
         from . import lut
 
         arrays = lut.bake_numpy(params, m_size=args.m_size, n_size=args.n_size,
-                                supersample=args.supersample)
+                                supersample=args.supersample, n_axis=args.n_axis)
         lut.save_luts(out, arrays, params)  # validates, then writes atomically
     else:
         try:
@@ -239,7 +241,7 @@ def _run_bake(args: argparse.Namespace) -> int:
 
         luts = bake_luts(params, m_size=args.m_size, n_size=args.n_size,
                          format=args.format or "rgba16float", supersample=args.supersample,
-                         device=gpu.get_device())
+                         device=gpu.get_device(), n_axis=args.n_axis)
         with atomic_write(out) as tmp:  # whatever Luts.save does, `out` is never half-written
             luts.save(tmp)
         arrays = lut.load_luts(out)

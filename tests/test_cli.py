@@ -200,3 +200,24 @@ def test_readme_first_lines_and_ci_command():
     assert lines[1] in ci
     assert "set -euo pipefail" in ci
     assert os.access(ROOT / ".ci" / "run", os.X_OK)
+
+
+@pytest.mark.gpu
+def test_bake_n_axis_phi_on_both_backends_agree(tmp_path, device):
+    """``bake --n-axis phi``: both backends record the axis and agree at the f16 bound."""
+    import numpy as np
+
+    from marschner_wgpu import load_luts
+
+    out = {}
+    for backend in ("gpu", "numpy"):
+        path = tmp_path / f"{backend}.npz"
+        assert cli.main(["bake", "--backend", backend, "--n-axis", "phi", "--m-size", "16",
+                         "--n-size", "32", "-o", str(path)]) == 0
+        out[backend] = load_luts(path)
+        assert str(out[backend]["n_axis"]) == "phi"
+    for key in ("N_R", "N_TT", "N_TRT"):
+        a, b = out["gpu"][key], out["numpy"][key]
+        # rgba16float: 2^-11 relative rounding plus f16 subnormal spacing
+        with np.errstate(under="ignore"):  # rtol·|b| of tiny texels
+            np.testing.assert_allclose(a, b, rtol=2.0**-10, atol=1e-7, err_msg=key)
