@@ -32,9 +32,15 @@ This direction-free bound is loose for TRT (the DPHI_MIN cap). For the LUT path 
 tighter bound is taken from the LUT's own texel values (``lut_lobe_bound``): the renderer only
 ever reads convex combinations of texels, so the largest texel of each N row, divided by the
 smallest cos²θ_d that can read that row, bounds what is drawn. It culls TRT for black hair
-(melanin 8) under the default light, and TT too from melanin ≈ 12. Both bounds are honest; the
-plan keeps the smaller and says which (``Culled.reason``). Neither uses the light's direction:
-"TT when every light is on the camera's side" is not culled.
+(melanin 8) under the default light, and TT too from melanin ≈ 12.
+
+A third bound uses the lights' directions for TT (``tt_geometric_bound``): with directional
+lights and the hair's bounding box, every view direction lies in a cone around the
+box-to-eye axis, so L·V ≥ κ for each light; TT needs |φ| ≥ 2c, which for L·V near 1 leaves only
+|θ_h| near 90°, where M_TT vanishes. It culls TT when every light is on the camera's side of the
+hair (the default scene's key light), for the analytic path exactly and for the LUT path with
+the TT edge, the rows and θ_h widened by one texel. All bounds are honest; the plan keeps the
+smallest and says which (``Culled.reason``).
 """
 
 from __future__ import annotations
@@ -264,6 +270,134 @@ def lut_lobe_bound(params: MarschnerParams, lobe: str, n_size: int, n_axis: str
     return np.minimum(ref.S_MAX, m_peak * (row_max * inv[:, None]).max(axis=0))
 
 
+#: θ_d intervals of the geometric TT bound's sweep over [0, π/2].
+GEOMETRIC_BOUND_INTERVALS = 2048
+
+
+def _bravais_perp(eta: float, theta_d: np.ndarray) -> np.ndarray:
+    return ref.bravais_indices(eta, np.cos(theta_d))[..., 0]
+
+
+def tt_geometric_bound(params: MarschnerParams, kappa: float, *,
+                       lut: tuple[int, int, str] | None = None) -> np.ndarray:
+    """Upper bound of S_TT·cos θ_i, per colour channel, over every tangent and every view
+    direction V whose L·V ≥ ``kappa`` (the light's cosine to the farthest view direction).
+
+    With θ_i = θ_h − θ_d, θ_r = θ_h + θ_d: L·V = sin²θ_h − sin²θ_d + (cos²θ_h − sin²θ_d)·cos φ.
+    N_TT = 0 unless |φ| ≥ 2c, c = asin(1/η'), i.e. cos φ ≤ C = cos 2c = 1 − 2/η'², and
+    cos²θ_h − sin²θ_d = cos θ_i cos θ_r ≥ 0, so TT needs
+    sin²θ_h ≥ (κ − C + sin²θ_d (1 + C)) / (1 − C): with the light near the camera only
+    |θ_h| near 90° remain, where M_TT(θ_h) = g(β_TT; θ_h − α_TT) vanishes. The sweep over θ_d
+    in ``GEOMETRIC_BOUND_INTERVALS`` intervals [a, b] uses only monotone pieces (η', hence C,
+    grows with θ_d; T_max and 1/(2 − 6c/π) shrink; 1/cos² grows), each taken at the end that
+    makes it larger, so every interval's figure bounds its whole interval. N_TT ≤
+    T_max/(2(2 − 6c/π)) as in ``lobe_radiance_bound``; |θ_h| ≤ π/2 − θ_d.
+
+    ``lut`` = (M size, N size, N axis) bounds what the LUT path draws instead: a filtered
+    lookup reads texels up to one spacing away, so the TT edge is widened by one N column
+    (2/W in cos φ, π/W in φ) and one N row (1/H in cos θ_d), θ_h by the widest M texel in θ
+    (π/2 − asin(1 − 2/W_m)), and N by the bake's tolerance (``LUT_BOUND_REL_SLACK``,
+    ``LUT_BOUND_ABS_SLACK``).
+    """
+    eta = params.eta
+    sigma = np.asarray(params.sigma_a_rgb, dtype=np.float64)
+    beta = params.betas_rad[1]
+    alpha = params.alphas_rad[1]
+    k = GEOMETRIC_BOUND_INTERVALS
+    edges = np.linspace(0.0, 0.5 * math.pi, k + 1)
+    a, b = edges[:-1], edges[1:]
+    if lut is None:
+        t_lo, t_hi, d_m, widen_col = a, b, 0.0, None
+    else:
+        m_size, n_size, n_axis = lut
+        t_lo = np.arccos(np.minimum(np.cos(a) + 1.0 / n_size, 1.0))
+        t_hi = np.arccos(np.maximum(np.cos(b) - 1.0 / n_size, 0.0))
+        d_m = 0.5 * math.pi - math.asin(1.0 - 2.0 / m_size)
+        widen_col = (n_axis, n_size)
+
+    def big_c(theta: np.ndarray) -> np.ndarray:
+        ep = _bravais_perp(eta, theta)
+        c = np.arcsin(np.minimum(1.0 / ep, 1.0))
+        if widen_col is None:
+            return np.cos(2.0 * c)
+        axis, n = widen_col
+        if axis == "phi":
+            return np.cos(np.maximum(2.0 * c - math.pi / n, 0.0))
+        return np.minimum(np.cos(2.0 * c) + 2.0 / n, 1.0)
+
+    c_lo, c_hi = big_c(t_lo), big_c(t_hi)  # C is non-decreasing in θ_d
+    # TT at some θ_d of the interval needs s·(1 − C(θ_d)) ≥ RHS(θ_d); every such s also meets
+    # s·D ≥ RHS_min with D = 1 − C_lo (the largest 1 − C) and RHS_min the smallest RHS.
+    rhs = kappa - c_hi + np.sin(t_lo) ** 2 * (1.0 + c_lo)
+    denom = 1.0 - c_lo
+    constrained = rhs > 0.0
+    s_lo = np.where(constrained & (denom > 0.0), rhs / np.where(denom > 0.0, denom, 1.0), 0.0)
+    h_lo = np.arcsin(np.sqrt(np.clip(s_lo, 0.0, 1.0)))
+    h_hi = 0.5 * math.pi - a
+    feasible = ~constrained | ((denom > 0.0) & (s_lo <= 1.0))
+    feasible &= h_lo <= h_hi
+    h_lo = np.maximum(h_lo - d_m, 0.0)
+    h_hi = h_hi + d_m
+    # max of the unimodal M_TT(θ_h) over [h_lo, h_hi] ∪ [−h_hi, −h_lo]: nearest point to α
+    near_pos = np.clip(alpha, h_lo, h_hi)
+    near_neg = np.clip(alpha, -h_hi, -h_lo)
+    dist = np.minimum(np.abs(near_pos - alpha), np.abs(near_neg - alpha))
+    with np.errstate(under="ignore"):
+        m_max = np.exp(-(dist * dist) / (2.0 * beta * beta)) / (beta * math.sqrt(2.0 * math.pi))
+    # N_TT ≤ T_max/(2(2 − 6c/π)), largest at the interval's smallest θ_d
+    ep = _bravais_perp(eta, t_lo)
+    c = np.arcsin(np.minimum(1.0 / ep, 1.0))
+    sap = ref.sigma_a_prime(sigma[None, :], eta, np.cos(t_lo)[:, None])
+    k2 = np.sqrt(1.0 - 1.0 / (ep * ep))[:, None]
+    with np.errstate(under="ignore"):
+        t_max = (np.exp(-2.0 * sap * k2) if params.absorption == "chord"
+                 else np.exp(-4.0 * sap * k2 * k2))
+    n_max = t_max / (2.0 * (2.0 - 6.0 * c / math.pi))[:, None]
+    if lut is not None:
+        n_top = n_max.max(axis=0)
+        n_max = n_max * (1.0 + LUT_BOUND_REL_SLACK) + (LUT_BOUND_ABS_SLACK * n_top
+                                                       + F16_SUBNORMAL_STEP)
+    inv = 1.0 / np.maximum(np.cos(b) ** 2, ref.COS2_THETA_D_MIN)
+    with np.errstate(under="ignore"):
+        s = np.where(feasible[:, None], m_max[:, None] * n_max * inv[:, None], 0.0)
+    return np.minimum(ref.S_MAX, s.max(axis=0))
+
+
+def _view_cone(scene: Any, hair_bounds: tuple[Any, Any] | None
+               ) -> tuple[np.ndarray, float] | None:
+    """(unit axis, half-angle) of a cone holding every direction from the hair to the eye."""
+    if hair_bounds is None:
+        return None
+    lo, hi = (np.asarray(x, dtype=np.float64) for x in hair_bounds)
+    centre = 0.5 * (lo + hi)
+    radius = 0.5 * float(np.linalg.norm(hi - lo))
+    to_eye = np.asarray(scene.camera.eye, dtype=np.float64) - centre
+    d = float(np.linalg.norm(to_eye))
+    if d <= radius or d == 0.0:
+        return None
+    return to_eye / d, math.asin(radius / d)
+
+
+def _tt_geometric_radiance(scene: Any, params: MarschnerParams,
+                           hair_bounds: tuple[Any, Any] | None,
+                           lut: tuple[int, int, str] | None) -> np.ndarray | None:
+    """Σ_l E_l·colour_l·tt_geometric_bound(κ_l), or None when it does not apply (a point
+    light, no hair bounds, the eye inside them)."""
+    cone = _view_cone(scene, hair_bounds)
+    if cone is None or any(light.type != "directional" for light in scene.lights):
+        return None
+    axis, half = cone
+    total = np.zeros(3)
+    for light in scene.lights:
+        L = np.asarray(light.direction, dtype=np.float64)
+        L = L / np.linalg.norm(L)
+        angle = math.acos(max(-1.0, min(1.0, float(L @ axis))))
+        kappa = math.cos(min(math.pi, angle + half))
+        total += (np.asarray(light.color, dtype=np.float64) * light.intensity
+                  * tt_geometric_bound(params, kappa, lut=lut))
+    return total
+
+
 def _irradiance_bound(scene: Any, hair_bounds: tuple[np.ndarray, np.ndarray] | None
                       ) -> np.ndarray:
     """Σ_l E_l·colour_l per channel, an upper bound over all hair points."""
@@ -343,6 +477,14 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
                     r.exposure_scale)
                 if lut_bound < bound:
                     bound, how = lut_bound, "LUT texel"
+            if lobe == "TT" and bound >= CULL_THRESHOLD_8BIT and shading in ("lut",
+                                                                            "analytic"):
+                lut_dims = ((r.lut_size, r.lut_size, r.n_axis) if shading == "lut" else None)
+                geo = _tt_geometric_radiance(scene, params, hair_bounds, lut_dims)
+                if geo is not None:
+                    geo_bound = output_bound_8bit(geo, r.exposure_scale)
+                    if geo_bound < bound:
+                        bound, how = geo_bound, "light-direction"
             if bound < CULL_THRESHOLD_8BIT:
                 reason = (f"largest possible contribution {bound:.3g} of an 8-bit step "
                           f"({how} bound) is below {CULL_THRESHOLD_8BIT}")

@@ -248,8 +248,10 @@ CULL_SCENES = {
     "dark hair back-lit, −3 EV": ("backlit", ["render.exposure=-3.0",
                                                "material.sigma_a=[8.0, 12.0, 20.0]"],
                                   ["lobe TT", "lobe TRT"]),
-    # TRT culled by the LUT texel bound alone (the direction-free bound keeps it)
-    "black hair (melanin 8), front-lit": ("default", [MELANIN_8], ["lobe TRT"]),
+    # TT culled by the light-direction bound, TRT by the LUT texel bound
+    "black hair (melanin 8), front-lit": ("default", [MELANIN_8], ["lobe TT", "lobe TRT"]),
+    # TT culled by the light-direction bound alone: brown hair, key light beside the camera
+    "brown hair, front-lit": ("default", [], ["lobe TT"]),
     # bounds 0.31 and 0.16 of a step: close to the threshold, the hardest case for honesty
     "dim light, −8 EV": ("default", ["render.exposure=-8.0", "lights[0].intensity=0.5",
                                      "material.sigma_a=[6.0, 9.0, 15.0]"],
@@ -276,8 +278,15 @@ def test_everything_enabled_renders_the_default_golden(renderer, golden):
     base = _scene("default", "render.width=256", "render.height=256")
     every = base.with_overrides(ALL_ON)
     a, b = renderer.render(base, hdr=False), renderer.render(every, hdr=False)
-    assert b.plan.constants == a.plan.constants and b.plan.passes == a.plan.passes
-    np.testing.assert_array_equal(b.image, a.image)
+    # The default scene's key light is on the camera's side, so auto-cull drops TT by the
+    # light-direction bound; everything else is the same plan, and the images agree to the
+    # culling bound.
+    assert [c.effect for c in a.plan.culled] == ["lobe TT"] and b.plan.culled == ()
+    assert b.plan.passes == a.plan.passes
+    assert {k: v for k, v in b.plan.constants["hair"].items() if k != "MW_LOBE_TT"} == {
+        k: v for k, v in a.plan.constants["hair"].items() if k != "MW_LOBE_TT"}
+    diff = int(np.abs(a.image.astype(np.int16) - b.image.astype(np.int16)).max())
+    assert diff <= planmod.CULLED_MAX_8BIT_DIFF
     golden("render_default_256", b.image)  # the golden of tests/test_render.py
 
 

@@ -140,3 +140,47 @@ def test_bound_is_an_upper_bound_of_every_lobe(params):
     for p, lobe in enumerate(("R", "TT", "TRT")):
         bound = lobe_radiance_bound(params, lobe)
         assert np.all(s[:, p, :].max(axis=0) <= bound + 1e-12), lobe
+
+
+@pytest.mark.parametrize("params", [
+    MarschnerParams(),
+    MarschnerParams(sigma_a=0.0, beta_r_deg=10.0, alpha_r_deg=-10.0),
+    MarschnerParams(sigma_a=(0.2, 0.5, 1.0), absorption="paper", eta=1.3, beta_r_deg=5.0),
+])
+@pytest.mark.parametrize("kappa", [1.0, 0.95, 0.7, 0.3, 0.0, -0.6, -1.0])
+@np.errstate(under="ignore")
+def test_tt_geometric_bound_is_an_upper_bound(params, kappa):
+    """Over a dense (θ_i, θ_r, φ) grid with edges, every configuration whose L·V ≥ κ has
+    S_TT·cos θ_i below ``tt_geometric_bound(κ)`` (and the LUT variant is no smaller)."""
+    th = np.concatenate([np.linspace(-math.pi / 2, math.pi / 2, 61), [0.0, 0.13]])
+    ph = np.concatenate([np.linspace(0.0, math.pi, 61), [2 * math.asin(1 / params.eta)]])
+    ti, tr, phi = np.meshgrid(th, th, ph, indexing="ij")
+    lv = np.sin(ti) * np.sin(tr) + np.cos(ti) * np.cos(tr) * np.cos(phi)
+    keep = lv >= kappa - 1e-12
+    ti, tr, phi = ti[keep], tr[keep], phi[keep]
+    td = 0.5 * (tr - ti)
+    m_tt = ref.longitudinal(ti, tr, params)[:, 1]
+    n_tt = ref.azimuthal(phi, td, params)[:, 1, :]
+    s_tt = np.minimum(m_tt[:, None] * n_tt / np.maximum(np.cos(td) ** 2,
+                                                       ref.COS2_THETA_D_MIN)[:, None],
+                      ref.S_MAX) * np.cos(ti)[:, None]
+    bound = planmod.tt_geometric_bound(params, kappa)
+    assert np.all(s_tt.max(axis=0) <= bound * (1 + 1e-12) + 1e-300)
+    lut_bound = planmod.tt_geometric_bound(params, kappa, lut=(64, 64, "cos_phi"))
+    assert np.all(lut_bound >= bound)
+    # and it is not vacuous: far below the direction-free bound when the light is near V
+    if kappa >= 0.7:
+        assert np.all(bound < 1e-6 * lobe_radiance_bound(params, "TT") + 1e-300)
+
+
+def test_front_light_culls_tt_by_light_direction_with_hair_bounds():
+    from marschner_wgpu.render import plan_for
+
+    scene = load_scene({"head": {"enabled": False}, "hair": {"strands": 50}})
+    p = plan_for(scene)  # the default key light is on the camera's side
+    assert "TT" not in p.lobes
+    assert any(c.effect == "lobe TT" and "light-direction bound" in c.reason for c in p.culled)
+    # without hair bounds the light direction cannot be used
+    assert "TT" in build_plan(scene).lobes
+    back = scene.with_overrides(["lights[0].direction=[0.3, 0.5, -1.0]"])
+    assert "TT" in plan_for(back).lobes
