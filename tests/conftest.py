@@ -41,3 +41,12 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if "device" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.gpu)
+
+
+@pytest.fixture(scope="module")
+def renderer(device):
+    """A fresh ``Renderer`` per test module (its pipeline, LUT and hair caches warm within a
+    module, as an application's would)."""
+    from marschner_wgpu.render import Renderer
+
+    return Renderer()

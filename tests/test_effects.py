@@ -16,7 +16,7 @@ import pytest
 from marschner_wgpu import bake, gpu
 from marschner_wgpu import plan as planmod
 from marschner_wgpu.plan import build_plan
-from marschner_wgpu.render import Renderer, plan_for
+from marschner_wgpu.render import plan_for
 from marschner_wgpu.scene import assets_dir, load_scene
 
 SMALL = ("render.width=128", "render.height=128")
@@ -32,11 +32,6 @@ def _scene(name: str, *overrides: str):
 def _decision(plan, effect: str):
     (d,) = [d for d in plan.decisions if d.effect == effect]
     return d
-
-
-@pytest.fixture(scope="module")
-def renderer(device):
-    return Renderer()
 
 
 # --- plans of the bundled scenes and of variants (CPU only) -----------------------------------

@@ -238,13 +238,6 @@ CAM_FOV = 1.5
 STRAND_HALF = 1.5
 
 
-@pytest.fixture(scope="module")
-def renderer(device):
-    from marschner_wgpu.render import Renderer
-
-    return Renderer()
-
-
 def _vec(v) -> str:
     return "[" + ", ".join(repr(float(x)) for x in v) + "]"
 

@@ -29,11 +29,6 @@ from marschner_wgpu.scene import load_scene
 SCENES = "assets/scenes"
 
 
-@pytest.fixture(scope="module")
-def renderer(device):
-    return Renderer()
-
-
 def _scene(name: str, *overrides: str):
     from marschner_wgpu.scene import assets_dir
 
@@ -158,6 +153,35 @@ def _physics_pixels(result, y0, f):
     return cols, row[cols], p
 
 
+def lut_bilinear(table, u, v):
+    """Clamp-to-edge bilinear read at texture coordinates (u, v) ∈ [0, 1] (as the sampler)."""
+    t = np.asarray(table, np.float64)
+    t = t if t.ndim == 3 else t[..., None]
+    h, w = t.shape[:2]
+    x = np.clip(u * w - 0.5, 0, w - 1)
+    y = np.clip(v * h - 0.5, 0, h - 1)
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
+    fx, fy = (x - x0)[..., None], (y - y0)[..., None]
+    return ((t[y0, x0] * (1 - fx) + t[y0, x1] * fx) * (1 - fy)
+            + (t[y1, x0] * (1 - fx) + t[y1, x1] * fx) * fy)
+
+
+def host_lut_scattering(arrays, n_axis="cos_phi"):
+    """S as the LUT path computes it from host LUT arrays (float64 bilinear), as a function
+    of the angles (sin θ_i, sin θ_r, cos φ, cos θ_d) (and an unused point argument)."""
+    def s(ang, p=None):
+        m = lut_bilinear(arrays["M"], (ang[:, 0] + 1) / 2, (ang[:, 1] + 1) / 2)
+        un = np.arccos(ang[:, 2]) / math.pi if n_axis == "phi" else (ang[:, 2] + 1) / 2
+        vn = ang[:, 3]
+        n_r = lut_bilinear(arrays["N_R"], un, vn)
+        n_tt = lut_bilinear(arrays["N_TT"], un, vn)
+        n_trt = lut_bilinear(arrays["N_TRT"], un, vn)
+        tot = m[:, 0:1] * n_r + m[:, 1:2] * n_tt + m[:, 2:3] * n_trt
+        return np.minimum(tot / np.maximum(ang[:, 3:4] ** 2, ref.COS2_THETA_D_MIN), ref.S_MAX)
+    return s
+
+
 def _expected(p, scene, s_fn, fill: bool = True):
     """S·E·cos θ_i (+ diffuse and ambient when ``fill``) at world points p (white hair)."""
     m = scene.material
@@ -213,28 +237,8 @@ def test_physics_strand_matches_lut_interpolation(renderer):
     cols, got, p = _physics_pixels(result, y0, f)
     assert len(cols) > 0.5 * PHYS_W
 
-    def bilinear(table, u, v):
-        h, w = table.shape[:2]
-        x = np.clip(u * w - 0.5, 0, w - 1)
-        y = np.clip(v * h - 0.5, 0, h - 1)
-        x0, y0_ = np.floor(x).astype(int), np.floor(y).astype(int)
-        x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0_ + 1, h - 1)
-        fx, fy = (x - x0)[..., None], (y - y0_)[..., None]
-        t = table if table.ndim == 3 else table[..., None]
-        return ((t[y0_, x0] * (1 - fx) + t[y0_, x1] * fx) * (1 - fy)
-                + (t[y1, x0] * (1 - fx) + t[y1, x1] * fx) * fy)
-
-    def from_lut(ang):
-        m = bilinear(arrays["M"].astype(np.float64), (ang[:, 0] + 1) / 2, (ang[:, 1] + 1) / 2)
-        un, vn = (ang[:, 2] + 1) / 2, ang[:, 3]
-        n_r = bilinear(arrays["N_R"].astype(np.float64), un, vn)
-        n_tt = bilinear(arrays["N_TT"].astype(np.float64), un, vn)
-        n_trt = bilinear(arrays["N_TRT"].astype(np.float64), un, vn)
-        s = m[:, 0:1] * n_r + m[:, 1:2] * n_tt + m[:, 2:3] * n_trt
-        return np.minimum(s / np.maximum(ang[:, 3:4] ** 2, ref.COS2_THETA_D_MIN), ref.S_MAX)
-
     assert not result.plan.diffuse and not result.plan.ambient
-    want = _expected(p, scene, from_lut, fill=False)
+    want = _expected(p, scene, host_lut_scattering(arrays), fill=False)
     err = np.abs(got - want) / (np.abs(want) + 1e-3 / 0.004)
     assert err.max() < 0.004, f"max relative error {err.max():.5f}"
 

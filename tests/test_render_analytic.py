@@ -24,6 +24,7 @@ from test_render import (
     _physics_pixels,
     _physics_setup,
     _scene,
+    host_lut_scattering,
 )
 
 from marschner_wgpu import MarschnerParams, analytic, bake, gpu, lut, wgsl
@@ -44,11 +45,6 @@ E_TEST = 20.0
 F16_TARGET = 2.0**-10
 #: f16 LUT storage: round to nearest, 2^-11 relative per texel (test_bake).
 F16_LUT = 2.0**-11
-
-
-@pytest.fixture(scope="module")
-def renderer(device):
-    return Renderer()
 
 
 def _directions(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -72,34 +68,6 @@ def _exact(params, phi_h_fn=None):
         ti, tr = np.arcsin(ang[:, 0]), np.arcsin(ang[:, 1])
         phi_h = None if phi_h_fn is None else phi_h_fn(p)
         return ref.scattering(ti, tr, np.arccos(ang[:, 2]), params, phi_h)
-    return s
-
-
-def _bilinear(table, u, v):
-    """Clamp-to-edge bilinear read at texture coordinates (u, v) ∈ [0, 1] (as the sampler)."""
-    t = np.asarray(table, np.float64)
-    t = t if t.ndim == 3 else t[..., None]
-    h, w = t.shape[:2]
-    x = np.clip(u * w - 0.5, 0, w - 1)
-    y = np.clip(v * h - 0.5, 0, h - 1)
-    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
-    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
-    fx, fy = (x - x0)[..., None], (y - y0)[..., None]
-    return ((t[y0, x0] * (1 - fx) + t[y0, x1] * fx) * (1 - fy)
-            + (t[y1, x0] * (1 - fx) + t[y1, x1] * fx) * fy)
-
-
-def _from_lut(arrays, n_axis="cos_phi"):
-    """S as the LUT path computes it, from host LUT arrays (float64 bilinear)."""
-    def s(ang, p):
-        m = _bilinear(arrays["M"], (ang[:, 0] + 1) / 2, (ang[:, 1] + 1) / 2)
-        un = np.arccos(ang[:, 2]) / math.pi if n_axis == "phi" else (ang[:, 2] + 1) / 2
-        vn = ang[:, 3]
-        n_r = _bilinear(arrays["N_R"], un, vn)
-        n_tt = _bilinear(arrays["N_TT"], un, vn)
-        n_trt = _bilinear(arrays["N_TRT"], un, vn)
-        tot = m[:, 0:1] * n_r + m[:, 1:2] * n_tt + m[:, 2:3] * n_trt
-        return np.minimum(tot / np.maximum(ang[:, 3:4] ** 2, ref.COS2_THETA_D_MIN), ref.S_MAX)
     return s
 
 
@@ -240,7 +208,8 @@ def test_analytic_and_lut_agree_within_the_measured_lut_error(renderer):
     assert np.array_equal(cols, l_cols)
     params = scene.material.params
     exact = _spec(p, _exact(params))
-    lut_err = _rel(_spec(p, _from_lut(lut.bake_numpy(params, 256, 256))), exact, FLOOR).max()
+    host = host_lut_scattering(lut.bake_numpy(params, 256, 256))
+    lut_err = _rel(_spec(p, host), exact, FLOOR).max()
     diff = _rel(a_got, l_got, FLOOR).max()
     bound = lut_err + F16_LUT + 2 * F16_TARGET
     assert diff <= bound, f"|analytic − LUT| {diff:.2e} > LUT error {lut_err:.2e} + slack"
@@ -422,8 +391,8 @@ def test_phi_and_cos_axis_renders_agree_within_the_lut_errors(renderer):
     assert f_res.plan.constants["bake_n"]["MW_N_AXIS_PHI"] is True
     params = scene.material.params
     exact = _spec(p, _exact(params))
-    e_cos = _rel(_spec(p, _from_lut(lut.bake_numpy(params, 64, 64))), exact, FLOOR).max()
-    e_phi = _rel(_spec(p, _from_lut(lut.bake_numpy(params, 64, 64, n_axis="phi"), "phi")),
+    e_cos = _rel(_spec(p, host_lut_scattering(lut.bake_numpy(params, 64, 64))), exact, FLOOR).max()
+    e_phi = _rel(_spec(p, host_lut_scattering(lut.bake_numpy(params, 64, 64, n_axis="phi"), "phi")),
                  exact, FLOOR).max()
     diff = _rel(f_got, c_got, FLOOR).max()
     bound = e_cos + e_phi + 2 * F16_LUT + 2 * F16_TARGET
@@ -471,7 +440,7 @@ def test_vertex_rate_differs_from_fragment_rate_by_the_interpolation_error(rende
     interp = _rel(_vertex_lerp(p, model, _exact(params)), exact, FLOOR).max()
     lut_err = 0.0
     if shading == "lut":
-        lut_err = _rel(_spec(p, _from_lut(lut.bake_numpy(params, 256, 256))), exact,
+        lut_err = _rel(_spec(p, host_lut_scattering(lut.bake_numpy(params, 256, 256))), exact,
                        FLOOR).max() + F16_LUT
     diff = _rel(vert, frag, FLOOR).max()
     assert 0 < diff <= interp + 2 * lut_err + 2 * F16_TARGET + 1e-3, (

@@ -20,18 +20,12 @@ import pytest
 from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.plan import build_plan
-from marschner_wgpu.render import Renderer
 from marschner_wgpu.scene import load_scene
 from marschner_wgpu.shadows import SHADOW_LIGHT_DTYPE, light_frame, strand_alpha
 
 SIZE = 96
 MAP = 128
 KAPPA = 0.35
-
-
-@pytest.fixture(scope="module")
-def renderer(device):
-    return Renderer()
 
 
 def _scene(*overrides: str):

@@ -5,20 +5,13 @@ background, per-point transparency from a HAIR model, and opaque scenes unchange
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.plan import build_plan
-from marschner_wgpu.render import Renderer
 from marschner_wgpu.scene import load_scene
 
 SIZE = 64
 BG = (0.2, 0.3, 0.4)
-
-
-@pytest.fixture(scope="module")
-def renderer(device):
-    return Renderer()
 
 
 def _scene(*overrides: str):
