@@ -64,6 +64,7 @@ import numpy as np
 from . import gpu, shadows, wgsl
 from .errors import DeviceError, MarschnerError
 from .hair import HairModel
+from .reference import LUT_VALUE_MAX
 
 __all__ = [
     "FRAME_DTYPE",
@@ -366,7 +367,7 @@ def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
         wgpu.TextureUsage.COPY_SRC
 
     def upload(label: str, data: np.ndarray) -> Any:
-        data = np.ascontiguousarray(np.minimum(data, 65504.0).astype(dtype))
+        data = np.ascontiguousarray(np.minimum(data, LUT_VALUE_MAX).astype(dtype))
         nl, h, w, _ = data.shape
         tex = device.create_texture(label=label, size=(w, h, nl), format=format, usage=usage,
                                     dimension="2d", mip_level_count=1)
