@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-WGSL_DIR = Path(__file__).resolve().parent.parent / "wgsl"
+WGSL_DIR = Path(__file__).resolve().parent.parent / "marschner_wgpu" / "wgsl"
 BACKGROUND = (0.02, 0.025, 0.03)  # HDR clear colour (linear RGB)
 RESTART = 0xFFFFFFFF
 

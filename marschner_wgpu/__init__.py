@@ -26,7 +26,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from .errors import (
+from marschner_wgpu.errors import (
     DeviceError,
     HairFileError,
     LutFormatError,
@@ -34,7 +34,7 @@ from .errors import (
     ParamsError,
     SceneError,
 )
-from .params import MarschnerParams
+from marschner_wgpu.model.params import MarschnerParams
 
 __version__ = "0.1.0"
 

@@ -1,5 +1,5 @@
 """``python -m marschner_wgpu``: the same as the ``marschner-wgpu`` command."""
 
-from .cli import main
+from marschner_wgpu.cli import main
 
 raise SystemExit(main())

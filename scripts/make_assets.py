@@ -119,7 +119,7 @@ def write_obj(path: Path, mesh: trimesh.Trimesh) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=ROOT / "assets", help="assets folder")
+    ap.add_argument("--out", type=Path, default=ROOT / "marschner_wgpu" / "assets", help="assets folder")
     args = ap.parse_args(argv)
     (args.out / "head").mkdir(parents=True, exist_ok=True)
     (args.out / "hair").mkdir(parents=True, exist_ok=True)

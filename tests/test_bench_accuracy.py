@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from marschner_wgpu import bench_accuracy as ba
+from marschner_wgpu.bench import accuracy as ba
 
 #: Mean FLIP of the analytic path's image against the float64 CPU shading of the same
 #: fragments (strand scene): f32 GPU arithmetic, the f16 HDR target and 8-bit output move a

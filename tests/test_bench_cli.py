@@ -6,7 +6,7 @@ import importlib
 
 import pytest
 
-from marschner_wgpu.bench_cli import BENCHES
+from marschner_wgpu.cli.bench import BENCHES
 from marschner_wgpu.cli import main
 
 

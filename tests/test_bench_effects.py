@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from marschner_wgpu import bench_effects as be
+from marschner_wgpu.bench import effects as be
 
 
 def _table_rows(text: str) -> list[list[str]]:
@@ -64,6 +64,6 @@ def test_bad_names_are_usage_errors(device, argv, capsys):
 
 
 def test_bench_cli_dispatches_effects():
-    from marschner_wgpu.bench_cli import BENCHES
+    from marschner_wgpu.cli.bench import BENCHES
 
-    assert BENCHES["effects"] == "marschner_wgpu.bench_effects:run_bench_effects"
+    assert BENCHES["effects"] == "marschner_wgpu.bench.effects:run_bench_effects"

@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from marschner_wgpu import cli
-from marschner_wgpu._io import atomic_write, write_text_atomic
-from marschner_wgpu.params import MarschnerParams
+from marschner_wgpu.files import atomic_write, write_text_atomic
+from marschner_wgpu.model.params import MarschnerParams
 
 ROOT = Path(__file__).resolve().parents[1]
 HAVE_LUT = importlib.util.find_spec("marschner_wgpu.lut") is not None

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from marschner_wgpu import MarschnerParams, ParamsError
-from marschner_wgpu.params import BETA_R_MIN_DEG
+from marschner_wgpu.model.params import BETA_R_MIN_DEG
 
 FIELDS = ["eta", "sigma_a", "alpha_r_deg", "beta_r_deg", "glint_scale", "caustic_width_deg",
           "caustic_fade", "caustic_limit", "eccentricity", "trt", "absorption"]

@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from marschner_wgpu import MarschnerParams
 from marschner_wgpu import reference as ref
-from marschner_wgpu.params import BETA_R_MIN_DEG, ECCENTRICITY_MIN, ETA_MAX, SIGMA_A_MAX
+from marschner_wgpu.model.params import BETA_R_MIN_DEG, ECCENTRICITY_MIN, ETA_MAX, SIGMA_A_MAX
 
 N_TRIPLES = 256
 KINDS = ("generic", "T=L", "T=-L", "T=V", "T=-V", "L=V", "L=-V", "axis_aligned",

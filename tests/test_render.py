@@ -26,7 +26,7 @@ from marschner_wgpu.render import (
 )
 from marschner_wgpu.scene import load_scene
 
-SCENES = "assets/scenes"
+SCENES = "marschner_wgpu/assets/scenes"
 
 
 def _scene(name: str, *overrides: str):
@@ -420,7 +420,7 @@ def test_cli_turntable_gif(device, tmp_path, capsys):
 
 
 def test_cli_turntable_eyes_rotate_about_up():
-    from marschner_wgpu.render_cli import turntable_eyes
+    from marschner_wgpu.cli.render import turntable_eyes
 
     eyes = np.array(turntable_eyes((0, 1, 2), (0, 1, 0), (0, 1, 0), 4))
     np.testing.assert_allclose(eyes, [[0, 1, 2], [2, 1, 0], [0, 1, -2], [-2, 1, 0]], atol=1e-12)

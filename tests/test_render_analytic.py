@@ -27,7 +27,9 @@ from test_render import (
     host_lut_scattering,
 )
 
-from marschner_wgpu import MarschnerParams, analytic, bake, gpu, lut, wgsl
+from marschner_wgpu import MarschnerParams, bake, gpu, lut, wgsl
+
+from marschner_wgpu.hair import cross_section as analytic
 from marschner_wgpu import reference as ref
 from marschner_wgpu.errors import LutFormatError
 from marschner_wgpu.hair import HairModel

@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from marschner_wgpu import scene as S
 from marschner_wgpu.errors import SceneError
-from marschner_wgpu.params import MarschnerParams
+from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.scene import (
     Camera,
     Effects,
@@ -34,7 +34,7 @@ from marschner_wgpu.scene import (
     load_scene,
 )
 
-REPO_ASSETS = Path(__file__).resolve().parents[1] / "assets"
+REPO_ASSETS = Path(__file__).resolve().parents[1] / "marschner_wgpu" / "assets"
 BUNDLED_SCENES = sorted(p.name for p in (REPO_ASSETS / "scenes").glob("*.toml"))
 # A scene that needs no files at all.
 NO_FILES = {"head": {"enabled": False}, "hair": {"scalp": "sphere"}}
@@ -114,15 +114,6 @@ def test_default_scene_path_and_assets_dir_in_source_tree():
     assert assets_dir() == REPO_ASSETS
     assert default_scene_path() == REPO_ASSETS / "scenes" / "default.toml"
     assert default_scene_path().is_file()
-
-
-def test_assets_dir_prefers_installed_assets(tmp_path, monkeypatch):
-    pkg = tmp_path / "site-packages" / "marschner_wgpu"
-    (pkg / "_assets").mkdir(parents=True)
-    monkeypatch.setattr(S, "_package_dir", lambda: pkg)
-    assert assets_dir() == pkg / "_assets"
-    shutil.rmtree(pkg / "_assets")
-    assert assets_dir() == tmp_path / "site-packages" / "assets"
 
 
 def test_exposure_is_stops():

@@ -21,7 +21,7 @@ from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.plan import build_plan
 from marschner_wgpu.scene import load_scene
-from marschner_wgpu.shadows import SHADOW_LIGHT_DTYPE, light_frame, strand_alpha
+from marschner_wgpu.render.shadows import SHADOW_LIGHT_DTYPE, light_frame, strand_alpha
 
 SIZE = 96
 MAP = 128

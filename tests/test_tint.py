@@ -147,7 +147,7 @@ def _dawn_bake(tmp_path: Path, case: dict, params) -> dict:
 @pytest.mark.parametrize("case_name", sorted(CASES))
 def test_dawn_bake_matches_wgpu(device, tmp_path, case_name):
     from marschner_wgpu.bake import bake_luts
-    from marschner_wgpu.params import MarschnerParams
+    from marschner_wgpu.model.params import MarschnerParams
 
     case = CASES[case_name]
     params = MarschnerParams(**case["params"])

@@ -60,9 +60,9 @@ def test_wheel_finds_its_wgsl_and_assets(tmp_path):
     pkg = site / "marschner_wgpu"
     for key in ("package", "wgsl_root", "assets", "default_scene", "head"):
         assert Path(got[key]).is_relative_to(pkg), f"{key} = {got[key]} is not inside {pkg}"
-    assert Path(got["wgsl_root"]) == pkg / "_wgsl"
+    assert Path(got["wgsl_root"]) == pkg / "wgsl"
     assert got["default_scene_exists"] and got["head_exists"]
-    assert got["files"] == sorted(p.name for p in (ROOT / "wgsl").glob("*.wgsl"))
+    assert got["files"] == sorted(p.name for p in (ROOT / "marschner_wgpu" / "wgsl").glob("*.wgsl"))
     # The composed source from the wheel is the one the repository's files give.
-    assert got["bake_m"].endswith((ROOT / "wgsl" / "bake_m.wgsl").read_text(encoding="utf-8"))
+    assert got["bake_m"].endswith((ROOT / "marschner_wgpu" / "wgsl" / "bake_m.wgsl").read_text(encoding="utf-8"))
     assert "// ---- mw_constants.wgsl ----" in got["bake_m"]

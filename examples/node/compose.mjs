@@ -18,7 +18,7 @@ import { fileURLToPath } from 'node:url';
 
 /** The repository's wgsl/ folder (override with the MW_WGSL_DIR environment variable). */
 export const WGSL_DIR = resolve(process.env.MW_WGSL_DIR ??
-    join(dirname(fileURLToPath(import.meta.url)), '..', '..', 'wgsl'));
+    join(dirname(fileURLToPath(import.meta.url)), '..', '..', 'marschner_wgpu', 'wgsl'));
 
 const REQUIRES = /^\/\/\s*requires:(.*)$/;
 

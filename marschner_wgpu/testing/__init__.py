@@ -74,8 +74,8 @@ def expect_lavapipe() -> bool:
     AssertionError
         Lavapipe is expected (:func:`lavapipe_expected`) and not in use.
     """
-    from .. import gpu
-    from ..errors import DeviceError
+    from marschner_wgpu import gpu
+    from marschner_wgpu.errors import DeviceError
 
     if gpu.is_lavapipe():
         return True
@@ -136,7 +136,7 @@ def save_png(path: str | os.PathLike[str], image: np.ndarray) -> Path:
     """Write an image (uint8, or float in [0, 1]) as a lossless PNG, atomically."""
     import imageio.v3 as iio
 
-    from .._io import atomic_write
+    from marschner_wgpu.files import atomic_write
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

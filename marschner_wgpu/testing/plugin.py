@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from . import (
+from marschner_wgpu.testing import (
     DEFAULT_MAX_ABS,
     DEFAULT_MAX_FLIP,
     ImageComparison,
@@ -44,7 +44,7 @@ def pytest_configure(config: pytest.Config) -> None:
 
 
 def _require_lavapipe() -> None:
-    from .. import gpu
+    from marschner_wgpu import gpu
 
     if not expect_lavapipe():
         try:

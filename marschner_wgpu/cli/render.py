@@ -86,9 +86,9 @@ def _progress(i: int, n: int) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .cli import UsageError, parse_set
-    from .render import Renderer, plan_for, scene_hair_model
-    from .scene import default_scene_path, load_scene
+    from marschner_wgpu.cli import UsageError, parse_set
+    from marschner_wgpu.render import Renderer, plan_for, scene_hair_model
+    from marschner_wgpu.scene import default_scene_path, load_scene
 
     overrides = dict(parse_set(item) for item in args.set_items)
     source = args.scene if args.scene is not None else default_scene_path()
@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     if args.explain:
         print(plan.explain())
     if args.plan_json is not None:
-        from ._io import write_text_atomic
+        from marschner_wgpu.files import write_text_atomic
 
         write_text_atomic(args.plan_json, plan.to_json() + "\n")
         print(f"wrote {args.plan_json}")
@@ -133,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
 
     import imageio.v3 as iio
 
-    from ._io import atomic_write
+    from marschner_wgpu.files import atomic_write
 
     cam = scene.camera
     frames = []

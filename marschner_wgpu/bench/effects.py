@@ -30,7 +30,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .bench import emit, median_ms
+from marschner_wgpu.bench.bake import emit, median_ms
 
 __all__ = ["FULL", "QUICK", "VARIANTS", "Variant", "add_variant", "bench_effects",
            "format_table", "run_bench_effects"]
@@ -87,7 +87,7 @@ def add_variant(variant: Variant) -> None:
 
 def bundled_scenes() -> list[str]:
     """Names of ``assets/scenes/*.toml``, sorted."""
-    from .scene import assets_dir
+    from marschner_wgpu.scene import assets_dir
 
     return sorted(p.stem for p in (assets_dir() / "scenes").glob("*.toml"))
 
@@ -100,9 +100,9 @@ def bench_effects(scenes: Sequence[str] | None = None, variants: Sequence[Varian
 
     ``overrides`` apply to every scene before :data:`FULL` and the variant's own.
     """
-    from . import bake
-    from .render import Renderer, plan_for
-    from .scene import assets_dir, load_scene
+    from marschner_wgpu import bake
+    from marschner_wgpu.render import Renderer, plan_for
+    from marschner_wgpu.scene import assets_dir, load_scene
 
     if repeats < 5:
         raise ValueError(f"repeats = {repeats!r}: expected ≥ 5 (medians of at least 5)")

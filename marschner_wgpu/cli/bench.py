@@ -15,11 +15,11 @@ import importlib
 
 #: kind → "module:function(argv) -> int"
 BENCHES = {
-    "bake": "marschner_wgpu.bench:run_bench_bake",
-    "render": "marschner_wgpu.bench_render:run_bench_render",
-    "effects": "marschner_wgpu.bench_effects:run_bench_effects",
-    "accuracy": "marschner_wgpu.bench_accuracy:run_bench_accuracy",
-    "shadows": "marschner_wgpu.bench_shadows:run_bench_shadows",
+    "bake": "marschner_wgpu.bench.bake:run_bench_bake",
+    "render": "marschner_wgpu.bench.render:run_bench_render",
+    "effects": "marschner_wgpu.bench.effects:run_bench_effects",
+    "accuracy": "marschner_wgpu.bench.accuracy:run_bench_accuracy",
+    "shadows": "marschner_wgpu.bench.shadows:run_bench_shadows",
 }
 
 

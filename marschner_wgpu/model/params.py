@@ -21,7 +21,7 @@ import math
 from collections.abc import Sequence
 from typing import Any, Literal
 
-from .errors import ParamsError
+from marschner_wgpu.errors import ParamsError
 
 __all__ = [
     "BETA_R_MIN_DEG",

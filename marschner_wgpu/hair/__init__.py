@@ -104,7 +104,7 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from .errors import HairFileError
+from marschner_wgpu.errors import HairFileError
 
 __all__ = [
     "DEFAULT_HAIR",
@@ -868,15 +868,9 @@ def read_hair(source: PathLike | bytes | bytearray | memoryview) -> HairModel:
 
 
 def asset_path(relative: str) -> Path:
-    """Path of a bundled asset (e.g. ``HEAD_MESH``, ``DEFAULT_HAIR``).
-
-    Looks in the installed package (``marschner_wgpu/_assets``, where the wheel puts
-    ``assets/``), then in the source tree's ``assets/`` (editable installs).
-    """
-    installed = Path(str(resources.files("marschner_wgpu"))) / "_assets" / relative
-    if installed.exists():
-        return installed
-    return Path(__file__).resolve().parent.parent / "assets" / relative
+    """Path of a bundled asset (e.g. ``HEAD_MESH``, ``DEFAULT_HAIR``) under
+    ``marschner_wgpu/assets``."""
+    return Path(str(resources.files("marschner_wgpu"))) / "assets" / relative
 
 
 def load_default_hair() -> HairModel:

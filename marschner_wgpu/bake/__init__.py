@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from . import gpu, lut, wgsl
-from .params import MarschnerParams
+from marschner_wgpu import gpu, lut, wgsl
+from marschner_wgpu.model.params import MarschnerParams
 
 __all__ = [
     "CACHE_SIZE",

@@ -79,7 +79,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .errors import SceneError
+from marschner_wgpu.errors import SceneError
 
 __all__ = [
     "DEFAULT_LAYERS",
@@ -375,7 +375,7 @@ class _Resources:
 
     def alpha_buffers(self, renderer: Any, model: Any, opacity: float) -> list[Any]:
         """One float32 alpha vertex buffer per hair chunk (same chunking as the renderer)."""
-        from .render import _plan_chunks
+        from marschner_wgpu.render import _plan_chunks
 
         key = (id(model), float(opacity), renderer.chunk_bytes)
         hit = self.alpha.get(key)
@@ -409,7 +409,7 @@ def hair_bind_group_layout(renderer: Any) -> Any:
 
 
 def _hair_position_buffer() -> dict[str, Any]:
-    from .render import VERTEX_STRIDE
+    from marschner_wgpu.render import VERTEX_STRIDE
 
     return {"array_stride": VERTEX_STRIDE, "step_mode": "vertex", "attributes": [
         {"format": "float32x3", "offset": 0, "shader_location": 0}]}
@@ -425,12 +425,12 @@ _ADD = {"color": {"src_factor": "one", "dst_factor": "one", "operation": "add"},
 
 def _opacity_pipeline(res: _Resources, constants: Mapping[str, Any], hair: bool,
                       targets: int) -> Any:
-    from . import gpu, wgsl
+    from marschner_wgpu import gpu, wgsl
 
     src = wgsl.source("shadow_opacity.wgsl")
     module = gpu.shader_module(src, "shadow_opacity.wgsl")
     consts = {str(k): v for k, v in constants.items()}
-    key = ("shadow_opacity", gpu._source_hash(src), tuple(sorted(consts.items())), hair,
+    key = ("shadow_opacity", gpu.source_hash(src), tuple(sorted(consts.items())), hair,
            targets)
 
     def factory(device: Any) -> Any:
@@ -450,11 +450,11 @@ def _opacity_pipeline(res: _Resources, constants: Mapping[str, Any], hair: bool,
 
 
 def _depth_pipeline(res: _Resources, hair: bool) -> Any:
-    from . import gpu, wgsl
+    from marschner_wgpu import gpu, wgsl
 
     src = wgsl.source("shadow_deep.wgsl")
     module = gpu.shader_module(src, "shadow_deep.wgsl")
-    key = ("shadow_depth", gpu._source_hash(src), hair)
+    key = ("shadow_depth", gpu.source_hash(src), hair)
 
     def factory(device: Any) -> Any:
         layout = device.create_pipeline_layout(label="shadow_depth",
@@ -481,7 +481,7 @@ def encode_shadows(renderer: Any, encoder: Any, plan: Any, scene: Any, model: An
     ``bounds`` the (lo, hi) box of hair and head. Without shadow passes, or with nothing to
     draw, a group of 1×1 dummies (never read: MW_SHADOWS = 0) is returned.
     """
-    from . import gpu
+    from marschner_wgpu import gpu
 
     res = resources(renderer)
     if "shadow_opacity" not in plan.passes or bounds is None:
@@ -495,7 +495,7 @@ def encode_shadows(renderer: Any, encoder: Any, plan: Any, scene: Any, model: An
     lim = gpu.limits()
     if size > lim["max-texture-dimension-2d"] or n * per_light > lim[
             "max-texture-array-layers"]:
-        from .errors import DeviceError
+        from marschner_wgpu.errors import DeviceError
 
         raise DeviceError(f"shadow maps of {size}² × {n * per_light} layers exceed this "
                           "device's texture limits: lower effects.shadow_resolution")
@@ -562,7 +562,7 @@ def _oit_targets(res: _Resources, renderer: Any, width: int, height: int, msaa: 
     t = res.oit_targets.get(key)
     if t is not None:
         return t
-    from . import gpu, wgsl
+    from marschner_wgpu import gpu, wgsl
 
     tu = res.wgpu.TextureUsage
     dev = res.device
@@ -583,7 +583,7 @@ def _oit_targets(res: _Resources, renderer: Any, width: int, height: int, msaa: 
     module = gpu.shader_module(src, "oit_composite.wgsl")
 
     def factory(device: Any) -> Any:
-        from .render import HDR_FORMAT
+        from marschner_wgpu.render import HDR_FORMAT
 
         return device.create_render_pipeline(
             label="oit_composite", layout="auto",
@@ -596,7 +596,7 @@ def _oit_targets(res: _Resources, renderer: Any, width: int, height: int, msaa: 
                     "alpha": {"src_factor": "zero", "dst_factor": "one",
                               "operation": "add"}}}]},
         )
-    pipe = gpu.render_pipeline(("oit_composite", gpu._source_hash(src)), factory)
+    pipe = gpu.render_pipeline(("oit_composite", gpu.source_hash(src)), factory)
     out["composite_pipeline"] = pipe
     out["composite_group"] = dev.create_bind_group(
         label="oit_composite", layout=pipe.get_bind_group_layout(0), entries=[
@@ -608,15 +608,15 @@ def _oit_targets(res: _Resources, renderer: Any, width: int, height: int, msaa: 
 
 def _oit_hair_pipeline(renderer: Any, constants: Mapping[str, Any], msaa: int,
                        lut_filterable: bool) -> Any:
-    from . import gpu, wgsl
-    from .render import DEPTH_FORMAT as CAMERA_DEPTH
-    from .render import VERTEX_STRIDE
+    from marschner_wgpu import gpu, wgsl
+    from marschner_wgpu.render import DEPTH_FORMAT as CAMERA_DEPTH
+    from marschner_wgpu.render import VERTEX_STRIDE
 
     res = resources(renderer)
     src = wgsl.source("hair_oit.wgsl")
     module = gpu.shader_module(src, "hair_oit.wgsl")
     consts = {str(k): v for k, v in constants.items()}
-    key = ("hair_oit", gpu._source_hash(src), tuple(sorted(consts.items())), msaa,
+    key = ("hair_oit", gpu.source_hash(src), tuple(sorted(consts.items())), msaa,
            lut_filterable, VERTEX_STRIDE)
 
     def factory(device: Any) -> Any:
@@ -655,7 +655,7 @@ def encode_oit(renderer: Any, encoder: Any, plan: Any, scene: Any, model: Any,
     """Record the ``hair_oit`` and ``oit_composite`` passes: transparent hair over the
     resolved opaque image in ``targets["resolved"]`` (the camera depth must have been
     stored by the opaque pass). ``bind_groups`` are the hair pass's groups 0, 1 and 2."""
-    from . import gpu
+    from marschner_wgpu import gpu
 
     res = resources(renderer)
     r = scene.render

@@ -61,10 +61,12 @@ from typing import Any
 
 import numpy as np
 
-from . import gpu, shadows, wgsl
-from .errors import DeviceError, MarschnerError
-from .hair import HairModel
-from .reference import LUT_VALUE_MAX
+from marschner_wgpu import gpu, wgsl
+
+from marschner_wgpu.render import shadows as shadows
+from marschner_wgpu.errors import DeviceError, MarschnerError
+from marschner_wgpu.hair import HairModel
+from marschner_wgpu.model.reference import LUT_VALUE_MAX
 
 __all__ = [
     "FRAME_DTYPE",
@@ -161,7 +163,7 @@ class RenderResult:
         """Write :attr:`image` (PNG, or any format imageio picks from the suffix) atomically."""
         import imageio.v3 as iio
 
-        from ._io import atomic_write
+        from marschner_wgpu.files import atomic_write
 
         path = Path(path)
         with atomic_write(path) as tmp:
@@ -172,7 +174,7 @@ class RenderResult:
         """Write :attr:`hdr` as a ``.npy`` file atomically."""
         if self.hdr is None:
             raise RenderError("this result has no HDR image (rendered with hdr=False)")
-        from ._io import atomic_write
+        from marschner_wgpu.files import atomic_write
 
         path = Path(path)
         with atomic_write(path) as tmp, open(tmp, "wb") as fh:
@@ -207,7 +209,7 @@ def hair_vertex_data(model: HairModel) -> np.ndarray:
             bad = int(np.flatnonzero(~finite)[0])
             raise RenderError(f"hair {name}[{bad}] = {arr[bad].tolist()} is not finite: "
                               "expected finite coordinates for every point")
-    from .analytic import vertex_axes
+    from marschner_wgpu.hair.cross_section import vertex_axes
 
     out = np.empty((model.n_points, 12), dtype=np.float32)
     out[:, 0:3] = points
@@ -285,7 +287,7 @@ def _plan_chunks(counts: np.ndarray, chunk_bytes: int, max_total_bytes: int) -> 
 def scene_hair_model(scene: Any) -> HairModel:
     """The hair model of ``scene`` (a ``Scene``), read or generated, uncached and without a
     device (:meth:`Renderer.load_hair` caches it)."""
-    from . import hair as hair_mod
+    from marschner_wgpu import hair as hair_mod
 
     spec = scene.hair
     if spec.from_file:
@@ -321,8 +323,8 @@ def plan_for(scene: Any, hair_model: HairModel | None = None, *,
 def _plan_drawn(scene: Any, model: HairModel, shading: str | None = None) -> Any:
     """The one place the renderer builds a plan (``model`` is already ``drawable()``): what
     the plan learns from the hair model is added here, for render_hair and plan_for alike."""
-    from .plan import build_plan
-    from .shadows import strand_alpha_min
+    from marschner_wgpu.plan import build_plan
+    from marschner_wgpu.render.shadows import strand_alpha_min
 
     return build_plan(scene, hair_bounds=drawn_hair_bounds(model), shading=shading,
                       strand_alpha_min=strand_alpha_min(model))
@@ -340,7 +342,7 @@ def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
     """
     import wgpu
 
-    from .lut import lut_n_axis
+    from marschner_wgpu.lut import lut_n_axis
 
     if format not in ("rgba16float", "rgba32float"):
         raise ValueError(f"format = {format!r}: expected 'rgba16float' or 'rgba32float'")
@@ -459,7 +461,7 @@ class Renderer:
             label="MwLights", size=LIGHT_DTYPE.itemsize * _MAX_LIGHTS, usage=u)
         self._tonemap_buf = self.device.create_buffer(
             label="MwTonemap", size=TONEMAP_DTYPE.itemsize, usage=u)
-        from .bake import MARSCHNER_PARAMS_DTYPE
+        from marschner_wgpu.bake import MARSCHNER_PARAMS_DTYPE
 
         self._material_buf = self.device.create_buffer(
             label="MwMarschnerParams (hair)", size=MARSCHNER_PARAMS_DTYPE.itemsize, usage=u)
@@ -490,7 +492,7 @@ class Renderer:
         if entry is None:
             import wgpu
 
-            from .hair import load_head_mesh, vertex_normals
+            from marschner_wgpu.hair import load_head_mesh, vertex_normals
 
             mesh = load_head_mesh(path)
             v = np.asarray(mesh.vertices, dtype=np.float32)
@@ -617,7 +619,7 @@ class Renderer:
     def _hair_pipeline(self, constants: Mapping[str, Any], msaa: int, filterable: bool) -> Any:
         src, module = _shader("hair_lines.wgsl")
         consts = {str(k): v for k, v in constants.items()}
-        key = ("hair_lines", gpu._source_hash(src), _constants_key(consts), msaa, filterable)
+        key = ("hair_lines", gpu.source_hash(src), _constants_key(consts), msaa, filterable)
 
         def factory(device: Any) -> Any:
             layout = device.create_pipeline_layout(
@@ -648,7 +650,7 @@ class Renderer:
 
     def _head_pipeline(self, msaa: int) -> Any:
         src, module = _shader("head_mesh.wgsl")
-        key = ("head_mesh", gpu._source_hash(src), msaa)
+        key = ("head_mesh", gpu.source_hash(src), msaa)
 
         def factory(device: Any) -> Any:
             layout = device.create_pipeline_layout(label="head",
@@ -670,7 +672,7 @@ class Renderer:
 
     def _tonemap_pipeline(self) -> Any:
         src, module = _shader("tonemap.wgsl")
-        key = ("tonemap", gpu._source_hash(src))
+        key = ("tonemap", gpu.source_hash(src))
 
         def factory(device: Any) -> Any:
             return device.create_render_pipeline(
@@ -719,7 +721,7 @@ class Renderer:
         ``plan`` replaces ``build_plan(scene)`` (benchmarks use ``build_plan(scene,
         shading="flat")``). ``hdr=False`` skips the HDR readback.
         """
-        from .scene import load_scene
+        from marschner_wgpu.scene import load_scene
 
         t0 = time.perf_counter()
         scene = load_scene(scene, overrides=overrides)
@@ -734,7 +736,7 @@ class Renderer:
                     plan: Any = None) -> RenderResult:
         """Render ``hair_model`` (world space) with everything else from ``scene`` (a
         ``Scene``, path or dict): camera, lights, material, head, render settings, effects."""
-        from .scene import load_scene
+        from marschner_wgpu.scene import load_scene
 
         t0 = time.perf_counter()
         if not isinstance(scene, _scene_cls()):
@@ -765,7 +767,7 @@ class Renderer:
         if "bake_m" in plan.passes or "bake_n" in plan.passes:
             luts = self.luts_override
             if luts is None:
-                from .bake import bake_luts
+                from marschner_wgpu.bake import bake_luts
 
                 luts = bake_luts(plan.params, m_size=plan.lut_size, n_size=plan.lut_size,
                                  format=plan.lut_format, supersample=plan.supersample,
@@ -899,7 +901,7 @@ class Renderer:
         q.write_buffer(self._frame_buf, 0, frame.tobytes())
         q.write_buffer(self._lights_buf, 0, lights.tobytes())
         q.write_buffer(self._tonemap_buf, 0, tone.tobytes())
-        from .bake import marschner_params_array
+        from marschner_wgpu.bake import marschner_params_array
 
         q.write_buffer(self._material_buf, 0, marschner_params_array(plan.params).tobytes())
 
@@ -914,7 +916,7 @@ def hair_vertex_data_check(model: HairModel) -> None:
 
 
 def _scene_cls() -> type:
-    from .scene import Scene
+    from marschner_wgpu.scene import Scene
 
     return Scene
 
@@ -934,7 +936,7 @@ def render_scene(scene: Any = None, *, overrides: Mapping[str, Any] | Sequence[s
                  hdr: bool = True) -> RenderResult:
     """Render ``scene`` (path, dict or ``Scene``; None: the bundled default scene) with the
     shared :func:`default_renderer`."""
-    from .scene import default_scene_path
+    from marschner_wgpu.scene import default_scene_path
 
     return default_renderer().render(scene if scene is not None else default_scene_path(),
                                      overrides=overrides, hdr=hdr)

@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from . import reference as ref
-from ._io import atomic_write
-from .errors import LutFormatError
-from .params import MarschnerParams
+from marschner_wgpu.model import reference as ref
+from marschner_wgpu.files import atomic_write
+from marschner_wgpu.errors import LutFormatError
+from marschner_wgpu.model.params import MarschnerParams
 
 __all__ = [
     "FORMAT_VERSION",

@@ -135,8 +135,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParamsError, SceneError
-from .params import MarschnerParams
+from marschner_wgpu.errors import ParamsError, SceneError
+from marschner_wgpu.model.params import MarschnerParams
 
 __all__ = [
     "BUNDLED_PREFIX",
@@ -174,21 +174,9 @@ NEAR_FAR_MIN_RATIO = 1e-3
 
 # ----------------------------------------------------------------------------------------
 # Assets
-def _package_dir() -> Path:
-    return Path(str(importlib.resources.files("marschner_wgpu")))
-
-
 def assets_dir() -> Path:
-    """Folder of the bundled assets (scenes, hair, head).
-
-    The installed wheel maps the top-level ``assets/`` folder to ``marschner_wgpu/_assets``;
-    in the source tree (and in an editable install) it is ``<repo>/assets``.
-    """
-    pkg = _package_dir()
-    installed = pkg / "_assets"
-    if installed.is_dir():
-        return installed
-    return pkg.parent / "assets"
+    """Folder of the bundled assets (scenes, hair, head): ``marschner_wgpu/assets``."""
+    return Path(str(importlib.resources.files("marschner_wgpu") / "assets"))
 
 
 def default_scene_path() -> Path:

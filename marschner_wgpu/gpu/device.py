@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import DeviceError
+from marschner_wgpu.errors import DeviceError
 
 if TYPE_CHECKING:
     import wgpu
@@ -42,6 +42,7 @@ __all__ = [
     "OPTIONAL_FEATURES",
     "GpuStats",
     "adapter_info",
+    "source_hash",
     "compute_pipeline",
     "dispatch",
     "draw",
@@ -255,7 +256,7 @@ def is_lavapipe() -> bool:
 # --- shaders and pipelines ------------------------------------------------------------------
 
 
-def _source_hash(source: str) -> str:
+def source_hash(source: str) -> str:
     return hashlib.sha256(source.encode()).hexdigest()
 
 
@@ -264,7 +265,7 @@ def shader_module(source: str, label: str) -> wgpu.GPUShaderModule:
 
     ``label`` should name the file(s) the source came from: naga's error report uses it.
     """
-    key = _source_hash(source)
+    key = source_hash(source)
     module = _modules.get(key)
     if module is None:
         module = get_device().create_shader_module(label=label, code=source)
@@ -297,7 +298,7 @@ def compute_pipeline(shader_source: str, entry_point: str,
         Explicit layout; ``"auto"`` when omitted.
     """
     constants = dict(constants or {})
-    key = ("compute", _source_hash(shader_source), entry_point, _constants_key(constants),
+    key = ("compute", source_hash(shader_source), entry_point, _constants_key(constants),
            layout)
     pipeline = _pipelines.get(key)
     if pipeline is None:
@@ -317,7 +318,7 @@ def render_pipeline(key: Hashable, factory: Callable[[wgpu.GPUDevice], Any]) -> 
     """A render pipeline made by ``factory(device)`` once per ``key``.
 
     Render pipelines take many descriptors, so the caller builds the key from what defines
-    its pipeline (e.g. ``(_source_hash, entry points, sorted constants, formats, samples)``);
+    its pipeline (e.g. ``(source_hash, entry points, sorted constants, formats, samples)``);
     use :func:`shader_module` inside the factory so modules are shared too.
     """
     full_key = ("render", key)

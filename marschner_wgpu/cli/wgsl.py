@@ -19,8 +19,8 @@ def configure(parser: argparse.ArgumentParser):
     parser.add_argument("-o", "--output", help="write to this file instead of stdout")
 
     def run(args: argparse.Namespace) -> int:
-        from . import wgsl
-        from .cli import UsageError
+        from marschner_wgpu import wgsl
+        from marschner_wgpu.cli import UsageError
 
         if args.list:
             for name in wgsl.list_files():
@@ -35,7 +35,7 @@ def configure(parser: argparse.ArgumentParser):
                              f"{', '.join(wgsl.list_files())}")
         text = wgsl.source(name, with_requirements=not args.no_requirements)
         if args.output:
-            from ._io import write_text_atomic
+            from marschner_wgpu.files import write_text_atomic
 
             write_text_atomic(args.output, text)
             print(f"wrote {args.output}", file=sys.stderr)

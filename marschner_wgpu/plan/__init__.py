@@ -53,8 +53,8 @@ from typing import Any
 
 import numpy as np
 
-from . import reference as ref
-from .params import MarschnerParams
+from marschner_wgpu.model import reference as ref
+from marschner_wgpu.model.params import MarschnerParams
 
 __all__ = [
     "CULL_THRESHOLD_8BIT",
@@ -234,7 +234,7 @@ LUT_BOUND_TRY_BELOW_8BIT = 1.0e6
 
 @functools.lru_cache(maxsize=16)
 def _n_texels(params: MarschnerParams, size: int, n_axis: str) -> dict[str, np.ndarray]:
-    from .lut import bake_n_numpy
+    from marschner_wgpu.lut import bake_n_numpy
 
     return bake_n_numpy(params, size, 1, n_axis)
 
@@ -251,7 +251,7 @@ def lut_lobe_bound(params: MarschnerParams, lobe: str, n_size: int, n_axis: str
     ``LUT_BOUND_REL_SLACK`` and ``LUT_BOUND_ABS_SLACK`` to stand for the GPU's texels. M's
     texels are samples of a Gaussian, so its peak 1/(β_p√(2π)) bounds them.
     """
-    from .lut import texel_centers_unsigned
+    from marschner_wgpu.lut import texel_centers_unsigned
 
     p = LOBES.index(lobe)
     n = _n_texels(params, n_size, n_axis)
@@ -516,7 +516,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     decisions.append(Decision("RGB absorption", rgb, "sigma_a is an RGB triple" if rgb else
                               "sigma_a is a scalar: single-channel N_TT/N_TRT"))
     decisions.append(Decision("MSAA", r.msaa > 1, f"render.msaa = {r.msaa}"))
-    from .shadows import plan_shadows, plan_transparency  # issue 9; lazy: no import cycle
+    from marschner_wgpu.render.shadows import plan_shadows, plan_transparency  # issue 9; lazy: no import cycle
 
     shadow = plan_shadows(scene, shading)
     decisions.append(Decision("shadows", shadow.mode != "none", shadow.reason))

@@ -25,7 +25,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from .errors import MarschnerError, ParamsError
+from marschner_wgpu.errors import MarschnerError, ParamsError
 
 __all__ = ["SUBCOMMANDS", "UsageError", "build_parser", "main", "params_from_args",
            "parse_set"]
@@ -38,11 +38,11 @@ SUBCOMMANDS: list[tuple[str, str, str]] = [
     ("bake", "bake the M and N lookup textures to a .npz (+ preview PNGs)",
      "marschner_wgpu.cli:_bake"),
     ("render", "render a scene to a PNG (or a turntable GIF)",
-     "marschner_wgpu.render_cli:configure"),
+     "marschner_wgpu.cli.render:configure"),
     ("bench", "run a benchmark and print its table (bake, render, effects, shadows, accuracy)",
-     "marschner_wgpu.bench_cli:configure"),
+     "marschner_wgpu.cli.bench:configure"),
     ("wgsl", "print a composed, ready-to-paste WGSL module",
-     "marschner_wgpu.wgsl_cli:configure"),
+     "marschner_wgpu.cli.wgsl:configure"),
 ]
 
 Runner = Callable[[argparse.Namespace], "int | None"]
@@ -59,7 +59,7 @@ def _resolve(target: str) -> Callable[[argparse.ArgumentParser], Runner]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser, every registered subcommand configured."""
-    from . import __version__
+    from marschner_wgpu import __version__
 
     parser = argparse.ArgumentParser(
         prog=PROG, description="Marschner (2003) hair shading on WebGPU (wgpu-py).")
@@ -133,7 +133,7 @@ def add_params_arguments(parser: argparse.ArgumentParser) -> None:
 
 def params_from_args(args: argparse.Namespace) -> Any:
     """The MarschnerParams from ``--params`` then ``--set`` (later ``--set`` wins)."""
-    from .params import MarschnerParams
+    from marschner_wgpu.model.params import MarschnerParams
 
     base = MarschnerParams()
     if args.params is not None:
@@ -170,7 +170,7 @@ def _info(parser: argparse.ArgumentParser) -> Runner:
 
 
 def _run_info(args: argparse.Namespace) -> int:
-    from . import gpu
+    from marschner_wgpu import gpu
 
     info = gpu.adapter_info()
     if args.json:
@@ -223,21 +223,21 @@ def _run_bake(args: argparse.Namespace) -> int:
         if args.format is not None:
             raise UsageError("--format applies to --backend gpu only (the numpy backend "
                              "bakes in float64 and stores what docs/lut-format.md specifies)")
-        from . import lut
+        from marschner_wgpu import lut
 
         arrays = lut.bake_numpy(params, m_size=args.m_size, n_size=args.n_size,
                                 supersample=args.supersample, n_axis=args.n_axis)
         lut.save_luts(out, arrays, params)  # validates, then writes atomically
     else:
         try:
-            from .bake import bake_luts
+            from marschner_wgpu.bake import bake_luts
         except ModuleNotFoundError as e:
             if e.name != "marschner_wgpu.bake":
                 raise
             raise MarschnerError("the GPU baker (marschner_wgpu.bake) is not available in "
                                  "this installation; use --backend numpy") from None
-        from . import gpu, lut
-        from ._io import atomic_write
+        from marschner_wgpu import gpu, lut
+        from marschner_wgpu.files import atomic_write
 
         luts = bake_luts(params, m_size=args.m_size, n_size=args.n_size,
                          format=args.format or "rgba16float", supersample=args.supersample,

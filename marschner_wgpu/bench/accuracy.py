@@ -83,7 +83,7 @@ from typing import Any
 
 import numpy as np
 
-from .bench import median_ms
+from marschner_wgpu.bench.bake import median_ms
 
 __all__ = [
     "BASE",
@@ -285,7 +285,7 @@ def strand_sheet(scene: Any) -> tuple[Any, np.ndarray]:
     and the world y of each row. A 1-pixel line whose screen row passes through the pixel
     centres covers exactly that row, so every covered pixel's world point is the camera ray
     through its centre meeting the plane z = 0."""
-    from .hair import HairModel
+    from marschner_wgpu.hair import HairModel
 
     cam, r = scene.camera, scene.render
     f = 1.0 / math.tan(math.radians(cam.fov_deg) / 2)
@@ -317,7 +317,7 @@ def cpu_strand_image(scene: Any, covered: np.ndarray) -> np.ndarray:
     [CS] fillers as ``mw_hair_shading.wgsl``), S from :func:`reference.scattering`; then
     sRGB(2^EV · L_o). Elsewhere the background colour.
     """
-    from . import reference as ref
+    from marschner_wgpu.model import reference as ref
 
     cam, r, m = scene.camera, scene.render, scene.material
     if len(scene.lights) != 1 or scene.lights[0].type != "directional":
@@ -430,8 +430,8 @@ def lut_errors(gpu_arrays: dict[str, np.ndarray], ref_arrays: dict[str, np.ndarr
     out: dict[str, Any] = {"lut_max_rel_err": mx, "lut_rms_rel_err": rms,
                            "lut_worst_channel": worst}
     if probe_arrays is not None:
-        from . import lut
-        from . import reference as ref
+        from marschner_wgpu import lut
+        from marschner_wgpu.model import reference as ref
 
         p = _channels(probe_arrays, lobes)
         n = next(iter(p.values())).shape[0]
@@ -529,8 +529,8 @@ def _supports_kwarg(fn: Callable[..., Any], name: str) -> bool:
 
 class _Sweep:
     def __init__(self, quick: bool, repeats: int, log: Callable[[str], None]) -> None:
-        from . import bake, lut
-        from .render import Renderer
+        from marschner_wgpu import bake, lut
+        from marschner_wgpu.render import Renderer
 
         self.quick = quick
         self.repeats = repeats
@@ -554,7 +554,7 @@ class _Sweep:
     # -- scenes and renders ------------------------------------------------------------
 
     def scene(self, name: str, cfg: Config) -> tuple[Any, Any]:
-        from .scene import assets_dir, load_scene
+        from marschner_wgpu.scene import assets_dir, load_scene
 
         spec = self.specs[name]
         sc = load_scene(assets_dir() / "scenes" / spec.file,
@@ -591,8 +591,8 @@ class _Sweep:
 
     def probe(self, name: str, cfg: Config) -> None:
         """Raise RenderError (not implemented) or DeviceError when ``cfg`` cannot render."""
-        from .errors import DeviceError
-        from .render import RenderError
+        from marschner_wgpu.errors import DeviceError
+        from marschner_wgpu.render import RenderError
 
         knob = "shading" if cfg.shading == "analytic" else (
             "n_axis" if cfg.n_axis != "cos_phi" else None)
@@ -721,7 +721,7 @@ def bench_accuracy(out_dir: str | Path, *, quick: bool = False, repeats: int | N
 
     ``repeats`` (frames and bakes per median): default 7, or 3 with ``quick``; at least 3.
     """
-    from . import gpu
+    from marschner_wgpu import gpu
 
     repeats = (3 if quick else 7) if repeats is None else int(repeats)
     if repeats < 3:

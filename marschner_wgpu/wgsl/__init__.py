@@ -5,9 +5,8 @@ what must precede it, ``// requires: mw_constants.wgsl, mw_math.wgsl`` (possibly
 module follows those headers: :func:`source` returns a file with everything it needs in front,
 each required file once, dependencies before dependents, in the order the headers list them.
 
-In a wheel the folder is installed as ``marschner_wgpu/_wgsl`` (``pyproject.toml``
-``force-include``) and read with :mod:`importlib.resources`; in a source checkout (editable
-install) the repository's ``wgsl/`` is used.
+The files live in this package folder (``marschner_wgpu/wgsl/``, package data of the wheel)
+and are read with :mod:`importlib.resources`, the same in a checkout and an installed wheel.
 
 Examples
 --------
@@ -23,23 +22,15 @@ import functools
 import importlib.resources
 import re
 from importlib.resources.abc import Traversable
-from pathlib import Path
 
 __all__ = ["direct_requirements", "list_files", "read", "requirements", "source"]
 
 _REQUIRES = re.compile(r"^//\s*requires:(.*)$")
 
 
-@functools.cache
 def _root() -> Traversable:
-    packaged = importlib.resources.files("marschner_wgpu") / "_wgsl"
-    if packaged.is_dir():
-        return packaged
-    repo = Path(__file__).resolve().parent.parent / "wgsl"
-    if repo.is_dir():
-        return repo
-    raise FileNotFoundError(f"the WGSL folder was not found: looked for {packaged} (installed "
-                            f"package) and {repo} (source checkout)")
+    """The package folder that holds the ``.wgsl`` files (this folder; one lookup root)."""
+    return importlib.resources.files(__name__)
 
 
 def list_files() -> list[str]:

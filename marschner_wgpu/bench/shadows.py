@@ -18,7 +18,7 @@ import statistics
 import time
 from typing import Any
 
-from .bench import emit
+from marschner_wgpu.bench.bake import emit
 
 __all__ = ["MODES", "format_table", "run_bench_shadows", "shadow_rows"]
 
@@ -32,8 +32,8 @@ def shadow_rows(quick: bool = False, repeats: int = 5) -> list[dict[str, Any]]:
     ``quick``: 2000 strands at 256² with 256² maps, and 512² with 512² maps, 3 frames each;
     otherwise 2000 and 10 000 strands at 512² with 512² maps (the defaults), 5 frames.
     """
-    from .render import Renderer
-    from .scene import default_scene_path, load_scene
+    from marschner_wgpu.render import Renderer
+    from marschner_wgpu.scene import default_scene_path, load_scene
 
     if repeats < 1:
         raise ValueError(f"repeats = {repeats!r}: expected ≥ 1")

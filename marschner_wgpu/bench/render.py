@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from .bench import emit, median_ms
+from marschner_wgpu.bench.bake import emit, median_ms
 
 __all__ = ["SHADINGS", "bench_render", "format_table", "run_bench_render"]
 
@@ -38,10 +38,10 @@ def bench_render(strands: tuple[int, ...] = (10_000, 50_000), sizes: tuple[int, 
                  msaas: tuple[int, ...] = (1, 4), repeats: int = 5) -> list[dict[str, Any]]:
     """One dict per (strands, size, msaa): ``strands, vertices, size, msaa`` and, per shading
     s, ``<s>_ms`` and ``<s>_ratio`` (to flat)."""
-    from .hair import generate_hair
-    from .plan import build_plan
-    from .render import Renderer
-    from .scene import load_scene
+    from marschner_wgpu.hair import generate_hair
+    from marschner_wgpu.plan import build_plan
+    from marschner_wgpu.render import Renderer
+    from marschner_wgpu.scene import load_scene
 
     if repeats < 1:
         raise ValueError(f"repeats = {repeats!r}: expected ≥ 1")

@@ -34,7 +34,7 @@ def emit(rows: Sequence[dict[str, Any]], as_json: bool,
     if as_json:
         print(json.dumps(list(rows), indent=2))
         return 0
-    from . import gpu
+    from marschner_wgpu import gpu
 
     print(table(rows, f" ({gpu.adapter_info()['name']}{note})"))
     return 0
@@ -51,7 +51,7 @@ def median_ms(fn: Callable[[], Any], repeats: int) -> float:
 
 
 def _params(colour: str, trt: str) -> Any:
-    from .params import MarschnerParams
+    from marschner_wgpu.model.params import MarschnerParams
 
     base = MarschnerParams(trt=trt)  # type: ignore[arg-type]
     return base if colour == "rgb" else base.replace(sigma_a=SINGLE_SIGMA_A)
@@ -67,7 +67,7 @@ def bench_bake(sizes: Sequence[int] = (64, 128, 256, 512), colours: Sequence[str
     workgroup, gpu_ms, gpu_m_ms, gpu_n_ms, gpu_readback_ms, numpy_ms, speedup``
     (``speedup = numpy_ms / gpu_ms``).
     """
-    from . import bake, lut
+    from marschner_wgpu import bake, lut
 
     if repeats < 1:
         raise ValueError(f"repeats = {repeats!r} is invalid: expected ≥ 1")

@@ -1,0 +1,6 @@
+"""The CPU model: Marschner parameters and the float64 reference (no GPU, no wgpu).
+
+- :mod:`.params` — :class:`MarschnerParams`, one frozen, range-checked dataclass.
+- :mod:`.reference` — the float64 NumPy oracle; every function has a WGSL twin ``mw_<name>``
+  with the same guards (also importable as ``marschner_wgpu.reference``).
+"""
