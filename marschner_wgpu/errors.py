@@ -1,19 +1,37 @@
-"""Exception types raised by marschner_wgpu.
+"""The one family of errors marschner_wgpu raises on bad input or a missing device.
 
-Every error a user can provoke with bad input is one of these, so an application can catch
-``MarschnerError`` and show the one-line message; the CLI does exactly that.
-``MarschnerParams`` raises the built-in ``ValueError`` (as the issue contract asks);
-``ParamsError`` is a subclass of both, so either ``except`` works.
+Every error a user can cause (a bad parameter, scene, file, command line or output path, or a
+machine without a usable adapter) is a :class:`MarschnerError`, so an application can catch
+that one class and show the one-line message; the CLI catches exactly ``MarschnerError`` and
+``OSError`` and nothing else, so a genuine bug keeps its traceback. Classes that describe a
+bad *value* also derive from the built-in ``ValueError`` so that existing ``except ValueError``
+code keeps working.
 """
 
 from __future__ import annotations
+
+__all__ = [
+    "ArgumentError",
+    "DeviceError",
+    "HairFileError",
+    "LutFormatError",
+    "MarschnerError",
+    "ParamsError",
+    "RenderError",
+    "SceneError",
+    "UsageError",
+]
 
 
 class MarschnerError(Exception):
     """Base class of every error marschner_wgpu raises on bad input or a missing device."""
 
 
-class ParamsError(MarschnerError, ValueError):
+class ArgumentError(MarschnerError, ValueError):
+    """A function argument is out of range or of the wrong type (the message names it)."""
+
+
+class ParamsError(ArgumentError):
     """A Marschner parameter is out of range, non-finite or of the wrong type."""
 
 
@@ -31,3 +49,11 @@ class SceneError(MarschnerError):
 
 class DeviceError(MarschnerError):
     """No usable wgpu adapter, or the scene exceeds the device's limits."""
+
+
+class RenderError(ArgumentError):
+    """The renderer cannot draw this input (non-finite hair points, an unsupported option)."""
+
+
+class UsageError(MarschnerError):
+    """The command line is inconsistent in a way argparse cannot check."""

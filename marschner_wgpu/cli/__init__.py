@@ -25,7 +25,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from marschner_wgpu.errors import MarschnerError, ParamsError
+from marschner_wgpu.errors import MarschnerError, ParamsError, UsageError
 
 __all__ = ["SUBCOMMANDS", "UsageError", "build_parser", "main", "params_from_args",
            "parse_set"]
@@ -46,10 +46,6 @@ SUBCOMMANDS: list[tuple[str, str, str]] = [
 ]
 
 Runner = Callable[[argparse.Namespace], "int | None"]
-
-
-class UsageError(MarschnerError):
-    """The command line is inconsistent in a way argparse cannot check."""
 
 
 def _resolve(target: str) -> Callable[[argparse.ArgumentParser], Runner]:

@@ -64,7 +64,7 @@ import numpy as np
 from marschner_wgpu import gpu, wgsl
 
 from marschner_wgpu.render import shadows as shadows
-from marschner_wgpu.errors import DeviceError, MarschnerError
+from marschner_wgpu.errors import DeviceError, RenderError
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.model.reference import LUT_VALUE_MAX
 
@@ -122,10 +122,6 @@ TONEMAP_DTYPE = np.dtype({
     "offsets": [0, 4, 8, 12],
     "itemsize": 16,
 })
-
-
-class RenderError(MarschnerError, ValueError):
-    """The renderer cannot draw this input (non-finite hair points, an unsupported option)."""
 
 
 # --------------------------------------------------------------------------------------------
