@@ -21,7 +21,8 @@ from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.plan import build_plan
 from marschner_wgpu.scene import load_scene
-from marschner_wgpu.render.shadows import SHADOW_LIGHT_DTYPE, light_frame, strand_alpha
+from marschner_wgpu.gpu.structs import SHADOW_LIGHT_DTYPE
+from marschner_wgpu.plan.shadows import light_frame, strand_alpha
 
 SIZE = 96
 MAP = 128

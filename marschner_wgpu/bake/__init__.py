@@ -25,15 +25,23 @@ readers); :meth:`Luts.to_numpy` turns it back into the arrays of the npz contrac
 from __future__ import annotations
 
 import collections
-import functools
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from marschner_wgpu import gpu, lut, wgsl
+from marschner_wgpu import gpu, lut
+from marschner_wgpu.gpu.structs import MARSCHNER_PARAMS_DTYPE
+from marschner_wgpu.gpu.uniforms import marschner_params_array
 from marschner_wgpu.model.params import MarschnerParams
+from marschner_wgpu.passes.lut_bake import (
+    BYTES_PER_TEXEL,
+    WORKGROUP_SIZE,
+    BakeRequest,
+    LutBakePass,
+    n_layers,
+)
 
 __all__ = [
     "CACHE_SIZE",
@@ -53,46 +61,9 @@ __all__ = [
 FORMATS = ("rgba16float", "rgba32float")
 #: Lobe names, in channel order.
 LOBES = ("R", "TT", "TRT")
-#: Workgroup size (MW_WG_X, MW_WG_Y) of both bake shaders. On lavapipe 8×8, 16×4, 32×2 and
-#: 64×1 measured within run-to-run noise of each other (``marschner-wgpu bench bake
-#: --workgroup WxH`` compares them); 8×8 keeps neighbouring texels of both axes together.
-WORKGROUP_SIZE = (8, 8)
 #: Number of bakes the result cache keeps (least recently used dropped first).
 CACHE_SIZE = 16
 SUPERSAMPLE_MAX = 8
-
-#: Host layout of ``struct MwMarschnerParams`` (``wgsl/mw_marschner.wgsl``): 16-byte rows,
-#: named padding. One layout for the bake uniform (``bake_common.wgsl``, which ignores
-#: ``eccentricity``) and the hair passes' material uniform (``hair_lines.wgsl``, read by the
-#: analytic path). ``tests/test_uniform_layout.py`` parses the WGSL struct and compares.
-MARSCHNER_PARAMS_DTYPE = np.dtype({
-    "names": ["sigma_a", "eta", "alpha", "glint_scale", "beta", "caustic_width",
-              "caustic_fade", "caustic_limit", "eccentricity", "_pad0"],
-    "formats": [("<f4", (3,)), "<f4", ("<f4", (3,)), "<f4", ("<f4", (3,)), "<f4",
-                "<f4", "<f4", "<f4", "<f4"],
-    "offsets": [0, 12, 16, 28, 32, 44, 48, 52, 56, 60],
-    "itemsize": 64,
-})
-
-_BYTES_PER_TEXEL = {"rgba16float": 8, "rgba32float": 16}
-_COPY_ROW_ALIGN = 256  # bytes_per_row of copy_buffer_to_texture must be a multiple of 256
-
-
-def marschner_params_array(params: MarschnerParams) -> np.ndarray:
-    """The ``MwMarschnerParams`` uniform of ``params`` (shape (1,),
-    :data:`MARSCHNER_PARAMS_DTYPE`): the bake's and the hair passes' uniform."""
-    a = np.zeros(1, dtype=MARSCHNER_PARAMS_DTYPE)
-    a["sigma_a"] = params.sigma_a_rgb
-    a["eta"] = params.eta
-    a["alpha"] = params.alphas_rad
-    a["glint_scale"] = params.glint_scale
-    a["beta"] = params.betas_rad
-    a["caustic_width"] = params.caustic_width_rad
-    a["caustic_fade"] = params.caustic_fade
-    a["caustic_limit"] = params.caustic_limit
-    a["eccentricity"] = params.eccentricity
-    return a
-
 
 @dataclass(eq=False)
 class Luts:
@@ -138,7 +109,7 @@ class Luts:
     @property
     def n_layers(self) -> int:
         """Layers of ``n_texture``: 2 for RGB σ_a with TRT enabled, else 1."""
-        return _n_layers(self.params.rgb, self.lobes)
+        return n_layers(self.params.rgb, self.lobes)
 
     def to_numpy(self) -> dict[str, np.ndarray]:
         """The arrays of the npz contract (``lut.py``), read back once and cached.
@@ -194,10 +165,6 @@ def clear_cache() -> None:
     _cache.clear()
 
 
-def _n_layers(rgb: bool, lobes: tuple[str, ...]) -> int:
-    return 2 if rgb and "TRT" in lobes else 1
-
-
 def _check_lobes(lobes: Iterable[str]) -> tuple[str, ...]:
     if isinstance(lobes, str):
         raise ValueError(f"lobes = {lobes!r} is invalid: expected a sequence of names from "
@@ -225,84 +192,17 @@ def _check_args(params: Any, m_size: Any, n_size: Any, format: Any, supersample:
     return m, n, str(format), int(supersample), _check_lobes(lobes)
 
 
-@functools.cache
-def _source(name: str) -> str:
-    return wgsl.source(name)
-
-
-def _pipeline(name: str, entry: str, constants: dict[str, Any]) -> Any:
-    return gpu.compute_pipeline(_source(name), entry, constants, label=name)
-
-
-def _common_constants(size: int, fmt: str, lobes: tuple[str, ...],
-                      workgroup: tuple[int, int]) -> dict[str, Any]:
-    return {
-        "MW_LUT_WIDTH": size, "MW_LUT_HEIGHT": size,
-        "MW_WG_X": workgroup[0], "MW_WG_Y": workgroup[1],
-        "MW_OUTPUT_F16": fmt == "rgba16float",
-        "MW_LOBE_R": "R" in lobes, "MW_LOBE_TT": "TT" in lobes, "MW_LOBE_TRT": "TRT" in lobes,
-    }
-
-
-def _row_bytes(width: int, fmt: str) -> int:
-    raw = width * _BYTES_PER_TEXEL[fmt]
-    return -(-raw // _COPY_ROW_ALIGN) * _COPY_ROW_ALIGN
-
-
 def _bake(params: MarschnerParams, m_size: int, n_size: int, fmt: str, supersample: int,
           lobes: tuple[str, ...], key: tuple, workgroup: tuple[int, int] = WORKGROUP_SIZE,
           which: str = "MN", n_axis: str = "cos_phi") -> Luts:
-    """Record and submit the bake (no cache). ``which`` ("M", "N" or "MN") exists for the
-    benchmark's per-dispatch profile; a partial bake leaves the other texture uninitialised."""
-    import wgpu
-
-    device = gpu.get_device()
-    layers = _n_layers(params.rgb, lobes)
-    tex_usage = (wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST
-                 | wgpu.TextureUsage.COPY_SRC)
-    m_tex = device.create_texture(label="lut_m", size=(m_size, m_size, 1), format=fmt,
-                                  usage=tex_usage, dimension="2d", mip_level_count=1)
-    n_tex = device.create_texture(label="lut_n", size=(n_size, n_size, layers), format=fmt,
-                                  usage=tex_usage, dimension="2d", mip_level_count=1)
-    uniform = device.create_buffer_with_data(label="MwMarschnerParams (bake)",
-                                             data=marschner_params_array(params).tobytes(),
-                                             usage=wgpu.BufferUsage.UNIFORM)
-    m_const = _common_constants(m_size, fmt, lobes, workgroup)
-    n_const = _common_constants(n_size, fmt, lobes, workgroup)
-    n_const.update(MW_RGB=params.rgb, MW_TRT_CAUSTIC=params.trt == "caustic",
-                   MW_ABSORPTION_PAPER=params.absorption == "paper",
-                   MW_SUPERSAMPLE=supersample, MW_N_AXIS_PHI=n_axis == "phi")
-    jobs = []
-    if "M" in which:
-        jobs.append(("bake_m.wgsl", "mw_bake_m", m_const, m_tex, m_size, 1))
-    if "N" in which:
-        jobs.append(("bake_n.wgsl", "mw_bake_n", n_const, n_tex, n_size, layers))
-
-    encoder = device.create_command_encoder(label="lut bake")
-    staged = []
-    cpass = encoder.begin_compute_pass(label="lut bake")
-    for name, entry, const, tex, size, n_lay in jobs:
-        pipeline = _pipeline(name, entry, const)
-        row = _row_bytes(size, fmt)
-        staging = device.create_buffer(label=f"{name} staging", size=row * size * n_lay,
-                                       usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC)
-        bind = device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=[
-            {"binding": 0, "resource": {"buffer": uniform}},
-            {"binding": 1, "resource": {"buffer": staging}},
-        ])
-        cpass.set_pipeline(pipeline)
-        cpass.set_bind_group(0, bind)
-        gpu.dispatch(cpass, -(-size // workgroup[0]), -(-size // workgroup[1]))
-        staged.append((staging, tex, size, n_lay, row))
-    cpass.end()
-    for staging, tex, size, n_lay, row in staged:
-        encoder.copy_buffer_to_texture(
-            {"buffer": staging, "offset": 0, "bytes_per_row": row, "rows_per_image": size},
-            {"texture": tex, "mip_level": 0, "origin": (0, 0, 0)},
-            (size, size, n_lay))
+    """Record the bake with :class:`LutBakePass` and submit it (no cache)."""
+    req = BakeRequest(params, m_size, n_size, fmt, supersample, lobes, n_axis, workgroup, which)
+    encoder = gpu.get_device().create_command_encoder(label="lut bake")
+    rec = LutBakePass().encode(encoder, req)
     gpu.submit(encoder.finish())
-    # The staging and uniform buffers are released when garbage-collected; wgpu keeps them
-    # alive until the submitted work has finished (only an explicit destroy() is unsafe).
+    # The staging and uniform buffers (rec.buffers) are released when garbage-collected; wgpu
+    # keeps them alive until the submitted work has finished (only destroy() is unsafe).
+    m_tex, n_tex = rec.m_texture, rec.n_texture
     return Luts(params=params, key=key, format=fmt, m_size=m_size, n_size=n_size,
                 supersample=supersample, lobes=lobes, m_texture=m_tex, n_texture=n_tex,
                 m_view=m_tex.create_view(dimension="2d"),
@@ -383,5 +283,5 @@ def _wait(luts: Luts) -> None:
     every earlier submission, so one texel of either texture is enough."""
     gpu.get_device().queue.read_texture(
         {"texture": luts.n_texture, "mip_level": 0, "origin": (0, 0, 0)},
-        {"offset": 0, "bytes_per_row": _BYTES_PER_TEXEL[luts.format], "rows_per_image": 1},
+        {"offset": 0, "bytes_per_row": BYTES_PER_TEXEL[luts.format], "rows_per_image": 1},
         (1, 1, 1))

@@ -50,6 +50,7 @@ __all__ = [
     "features",
     "get_adapter",
     "get_device",
+    "import_wgpu",
     "is_lavapipe",
     "limits",
     "read_buffer",
@@ -116,7 +117,7 @@ _modules: dict[str, Any] = {}
 _pipelines: dict[Hashable, Any] = {}
 
 
-def _wgpu() -> Any:
+def import_wgpu() -> Any:
     """Import wgpu, first giving Mesa an ``XDG_RUNTIME_DIR`` (else it prints an error line)."""
     if not os.environ.get("XDG_RUNTIME_DIR"):
         folder = Path(tempfile.gettempdir()) / f"marschner-wgpu-xdg-{os.getuid()}"
@@ -143,7 +144,7 @@ def get_adapter() -> wgpu.GPUAdapter:
     if os.environ.get("MARSCHNER_WGPU_NO_ADAPTER") == "1":
         raise DeviceError(f"no wgpu adapter found (simulated by MARSCHNER_WGPU_NO_ADAPTER=1): "
                           f"{hint}")
-    wgpu = _wgpu()
+    wgpu = import_wgpu()
     wanted = os.environ.get("MARSCHNER_WGPU_ADAPTER", "").strip().lower()
     try:
         if wanted:
@@ -219,7 +220,7 @@ def limits() -> dict[str, int]:
 
 def adapter_info() -> dict[str, Any]:
     """What ``marschner-wgpu info`` prints: adapter, backend, versions, features, limits used."""
-    wgpu = _wgpu()
+    wgpu = import_wgpu()
     adapter = get_adapter()
     get_device()
     info = adapter.info

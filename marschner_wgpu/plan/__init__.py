@@ -55,6 +55,7 @@ import numpy as np
 
 from marschner_wgpu.model import reference as ref
 from marschner_wgpu.model.params import MarschnerParams
+from marschner_wgpu.plan.shadows import plan_shadows, plan_transparency
 
 __all__ = [
     "CULL_THRESHOLD_8BIT",
@@ -516,7 +517,6 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     decisions.append(Decision("RGB absorption", rgb, "sigma_a is an RGB triple" if rgb else
                               "sigma_a is a scalar: single-channel N_TT/N_TRT"))
     decisions.append(Decision("MSAA", r.msaa > 1, f"render.msaa = {r.msaa}"))
-    from marschner_wgpu.render.shadows import plan_shadows, plan_transparency  # issue 9; lazy: no import cycle
 
     shadow = plan_shadows(scene, shading)
     decisions.append(Decision("shadows", shadow.mode != "none", shadow.reason))

@@ -1063,3 +1063,14 @@ def load_scene(source: str | os.PathLike[str] | Mapping[str, Any] | Scene, *,
     if overrides:
         raw = _apply_overrides(raw, overrides, label)
     return _from_raw(raw, label, base, path)
+
+
+def scene_hair_model(scene: Scene) -> Any:
+    """The hair model ``scene`` draws (a ``HairModel``), read or generated, uncached and
+    without a device (``Renderer.load_hair`` caches it)."""
+    from marschner_wgpu import hair as hair_mod
+
+    spec = scene.hair
+    if spec.from_file:
+        return hair_mod.read_hair(spec.file)
+    return hair_mod.generate_hair(**spec.generator_kwargs(scene.head))

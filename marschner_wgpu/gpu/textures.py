@@ -1,0 +1,99 @@
+"""LUT textures uploaded from host arrays (the npz contract of :mod:`marschner_wgpu.lut`) in
+the layout of ``mw_lut.wgsl``: a fallback to the GPU bake and a way for tests to render
+from reference-baked LUTs."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from marschner_wgpu.errors import ArgumentError
+from marschner_wgpu.gpu import layouts
+from marschner_wgpu.gpu.device import get_device, import_wgpu
+from marschner_wgpu.lut import lut_n_axis
+from marschner_wgpu.model.reference import LUT_VALUE_MAX
+
+__all__ = ["HostLuts", "lut_bind_group", "luts_from_arrays"]
+
+
+@dataclasses.dataclass(eq=False)
+class HostLuts:
+    """LUT textures uploaded from arrays (same attributes the passes read from ``Luts``)."""
+
+    m_texture: Any
+    n_texture: Any
+    m_view: Any
+    n_view: Any
+    format: str
+    rgb: bool
+    n_layers: int
+    n_axis: str = "cos_phi"
+
+
+def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
+                     format: str = "rgba16float") -> HostLuts:
+    """Upload LUT arrays of the npz contract (``lut.bake_numpy``, ``lut.load_luts``) into GPU
+    textures in the layout of ``wgsl/mw_lut.wgsl``.
+
+    Returns an object with ``m_texture``, ``n_texture``, ``m_view`` (2d), ``n_view``
+    (2d-array), ``format``, ``rgb``, ``n_layers`` and ``n_axis`` (the arrays' optional
+    ``n_axis``; a file without one has a cos φ axis).
+    """
+    wgpu = import_wgpu()
+    if format not in ("rgba16float", "rgba32float"):
+        raise ArgumentError(f"format = {format!r}: expected 'rgba16float' or 'rgba32float'")
+    device = device if device is not None else get_device()
+    m = np.asarray(arrays["M"], dtype=np.float64)
+    n_r = np.asarray(arrays["N_R"], dtype=np.float64)
+    n_tt = np.asarray(arrays["N_TT"], dtype=np.float64)
+    n_trt = np.asarray(arrays["N_TRT"], dtype=np.float64)
+    rgb = n_tt.shape[-1] == 3
+    h_n, w_n = n_r.shape
+    if rgb:
+        layers = np.zeros((2, h_n, w_n, 4))
+        layers[0, ..., 0] = n_r
+        layers[0, ..., 1:4] = n_tt
+        layers[1, ..., 0:3] = n_trt
+    else:
+        layers = np.zeros((1, h_n, w_n, 4))
+        layers[0, ..., 0] = n_r
+        layers[0, ..., 1] = n_tt[..., 0]
+        layers[0, ..., 2] = n_trt[..., 0]
+    dtype = np.float16 if format == "rgba16float" else np.float32
+    bpt = 8 if format == "rgba16float" else 16
+    usage = wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST | \
+        wgpu.TextureUsage.COPY_SRC
+
+    def upload(label: str, data: np.ndarray) -> Any:
+        data = np.ascontiguousarray(np.minimum(data, LUT_VALUE_MAX).astype(dtype))
+        nl, h, w, _ = data.shape
+        tex = device.create_texture(label=label, size=(w, h, nl), format=format, usage=usage,
+                                    dimension="2d", mip_level_count=1)
+        device.queue.write_texture({"texture": tex, "mip_level": 0, "origin": (0, 0, 0)},
+                                   data.tobytes(),
+                                   {"offset": 0, "bytes_per_row": w * bpt, "rows_per_image": h},
+                                   (w, h, nl))
+        return tex
+
+    m_tex = upload("lut_m (host)", m[None])
+    n_tex = upload("lut_n (host)", layers)
+    return HostLuts(m_texture=m_tex, n_texture=n_tex, m_view=m_tex.create_view(dimension="2d"),
+                    n_view=n_tex.create_view(dimension="2d-array"), format=format, rgb=rgb,
+                    n_layers=len(layers), n_axis=lut_n_axis(dict(arrays)))
+
+
+def lut_bind_group(luts: Any, lut_filter: str, filterable: bool) -> Any:
+    """Group 1 of the hair passes over ``luts`` with a clamp-to-edge sampler."""
+    device = get_device()
+    mode = "linear" if lut_filter == "linear" else "nearest"
+    sampler = device.create_sampler(
+        label=f"lut sampler ({mode})", address_mode_u="clamp-to-edge",
+        address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge",
+        mag_filter=mode, min_filter=mode, mipmap_filter="nearest")
+    return device.create_bind_group(label="LUTs", layout=layouts.lut_layout(filterable),
+                                    entries=[{"binding": 0, "resource": luts.m_view},
+                                             {"binding": 1, "resource": luts.n_view},
+                                             {"binding": 2, "resource": sampler}])

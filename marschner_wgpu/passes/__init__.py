@@ -1,0 +1,41 @@
+"""Render passes: one class per GPU pass, each owning its pipelines, private layouts and
+per-frame objects, each with one entry, ``encode(encoder, frame)``.
+
+=====================  ==============================  ==========================================
+plan pass name(s)      class                           what it records
+=====================  ==============================  ==========================================
+``bake_m``, ``bake_n`` :class:`.lut_bake.LutBakePass`  the M and N LUT bake (compute; run by
+                                                       ``bake_luts``, cached, before the frame)
+``shadow_depth``,      :class:`.shadow_maps.ShadowMapPass`  per light: deep-map depth pre-passes,
+``shadow_opacity``                                     then the opacity planes
+``head``               :class:`.head.HeadPass`         the opaque head mesh (Lambert + ambient)
+``hair``               :class:`.hair.HairPass`         opaque hair line strips
+``hair_oit``,          :class:`.oit.OitPass`           transparent hair: weighted blended OIT and
+``oit_composite``                                      its composite over the opaque image
+``tonemap``            :class:`.tonemap.TonemapPass`   HDR → sRGB rgba8unorm
+=====================  ==============================  ==========================================
+
+:class:`.frame.Frame` carries one frame's inputs (scene, plan, geometry, LUTs) and its
+per-frame GPU objects (targets, uniform buffers), which come from a pool so that frames
+rendered at the same time never share a buffer that is written between submits.
+"""
+
+from marschner_wgpu.passes.frame import Frame, FrameResources
+from marschner_wgpu.passes.hair import HairPass
+from marschner_wgpu.passes.head import HeadPass
+from marschner_wgpu.passes.lut_bake import LutBakePass
+from marschner_wgpu.passes.oit import OitPass
+from marschner_wgpu.passes.shadow_maps import ShadowMapPass
+from marschner_wgpu.passes.tonemap import TonemapPass
+
+__all__ = ["PASS_CLASSES", "Frame", "FrameResources", "HairPass", "HeadPass", "LutBakePass",
+           "OitPass", "ShadowMapPass", "TonemapPass"]
+
+#: Plan pass name → the class that records it (a class may record several names).
+PASS_CLASSES = {
+    "bake_m": LutBakePass, "bake_n": LutBakePass,
+    "shadow_depth": ShadowMapPass, "shadow_opacity": ShadowMapPass,
+    "head": HeadPass, "hair": HairPass,
+    "hair_oit": OitPass, "oit_composite": OitPass,
+    "tonemap": TonemapPass,
+}

@@ -1,0 +1,48 @@
+"""``head``: the opaque head mesh (``entry_head_mesh.wgsl``: Lambert + ambient), depth write."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from marschner_wgpu import wgsl
+from marschner_wgpu import gpu
+from marschner_wgpu.gpu import layouts
+from marschner_wgpu.gpu.geometry import HEAD_BUFFER
+from marschner_wgpu.passes.frame import DEPTH_FORMAT, HDR_FORMAT, Frame
+
+__all__ = ["HeadPass"]
+
+SHADER = "head_mesh.wgsl"
+
+
+class HeadPass:
+    """Draws ``frame.head`` into the camera targets (no-op without a head)."""
+
+    def pipeline(self, msaa: int) -> Any:
+        src = wgsl.source(SHADER)
+
+        def factory(device: Any) -> Any:
+            module = gpu.shader_module(src, SHADER)
+            layout = device.create_pipeline_layout(label="HeadPass",
+                                                   bind_group_layouts=[layouts.frame_layout()])
+            return device.create_render_pipeline(
+                label="HeadPass (head_mesh)", layout=layout,
+                vertex={"module": module, "entry_point": "vs_head", "buffers": [HEAD_BUFFER]},
+                primitive={"topology": "triangle-list", "cull_mode": "none"},
+                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
+                               "depth_compare": "less"},
+                multisample={"count": msaa},
+                fragment={"module": module, "entry_point": "fs_head",
+                          "targets": [{"format": HDR_FORMAT}]},
+            )
+        return gpu.render_pipeline(("head_mesh", gpu.source_hash(src), msaa), factory)
+
+    def encode(self, encoder: Any, frame: Frame) -> None:
+        head = frame.head
+        if head is None:
+            return
+        rpass = frame.camera_pass(encoder, "HeadPass")
+        rpass.set_pipeline(self.pipeline(frame.msaa))
+        rpass.set_bind_group(0, frame.resources.frame_group)
+        gpu.draw_indexed(rpass, [head.vertices], head.indices, head.index_count)
+        rpass.end()

@@ -1,0 +1,136 @@
+"""``bake_m`` + ``bake_n``: the M and N lookup textures baked by compute shaders
+(``entry_bake_m.wgsl``, ``entry_bake_n.wgsl``; bindings in ``bind_bake.wgsl``).
+
+One compute pass with one dispatch per LUT writes the texel bytes of the LUT format into
+staging buffers (rows padded to 256 bytes), then buffer-to-texture copies fill the textures
+(why a staging buffer rather than a storage texture: ``marschner_wgpu/wgsl/README.md``).
+:func:`marschner_wgpu.bake.bake_luts` caches the result by the parameters' content hash.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from marschner_wgpu import wgsl
+from marschner_wgpu import gpu
+from marschner_wgpu.gpu.uniforms import marschner_params_array
+from marschner_wgpu.model.params import MarschnerParams
+
+__all__ = ["BYTES_PER_TEXEL", "WORKGROUP_SIZE", "BakeRequest", "BakeRecording", "LutBakePass",
+           "n_layers"]
+
+#: Workgroup size (MW_WG_X, MW_WG_Y) of both bake shaders. On lavapipe 8×8, 16×4, 32×2 and
+#: 64×1 measured within run-to-run noise of each other (``marschner-wgpu bench bake
+#: --workgroup WxH`` compares them); 8×8 keeps neighbouring texels of both axes together.
+WORKGROUP_SIZE = (8, 8)
+#: Bytes per texel of each LUT format.
+BYTES_PER_TEXEL = {"rgba16float": 8, "rgba32float": 16}
+#: ``bytes_per_row`` of ``copy_buffer_to_texture`` must be a multiple of this.
+COPY_ROW_ALIGN = 256
+M_SHADER = "bake_m.wgsl"
+N_SHADER = "bake_n.wgsl"
+
+
+def n_layers(rgb: bool, lobes: tuple[str, ...]) -> int:
+    """Layers of ``lut_n``: 2 for RGB σ_a with TRT baked, else 1 (``docs/lut-format.md``)."""
+    return 2 if rgb and "TRT" in lobes else 1
+
+
+@dataclasses.dataclass(frozen=True)
+class BakeRequest:
+    """What to bake (already validated by ``bake_luts``). ``which`` ("M", "N" or "MN")
+    exists for the benchmark's per-dispatch profile; a partial bake leaves the other texture
+    uninitialised."""
+
+    params: MarschnerParams
+    m_size: int
+    n_size: int
+    format: str
+    supersample: int
+    lobes: tuple[str, ...]
+    n_axis: str
+    workgroup: tuple[int, int] = WORKGROUP_SIZE
+    which: str = "MN"
+
+
+@dataclasses.dataclass(eq=False)
+class BakeRecording:
+    """The textures a recorded bake fills, and the buffers it reads until it has run."""
+
+    m_texture: Any
+    n_texture: Any
+    buffers: tuple[Any, ...]
+
+
+def _row_bytes(width: int, fmt: str) -> int:
+    raw = width * BYTES_PER_TEXEL[fmt]
+    return -(-raw // COPY_ROW_ALIGN) * COPY_ROW_ALIGN
+
+
+class LutBakePass:
+    """Records the LUT bake into an encoder."""
+
+    @staticmethod
+    def constants(req: BakeRequest, lut: str) -> dict[str, Any]:
+        """The override constants of ``lut`` ("M" or "N") for ``req``."""
+        size = req.m_size if lut == "M" else req.n_size
+        const: dict[str, Any] = {
+            "MW_LUT_WIDTH": size, "MW_LUT_HEIGHT": size,
+            "MW_WG_X": req.workgroup[0], "MW_WG_Y": req.workgroup[1],
+            "MW_OUTPUT_F16": req.format == "rgba16float",
+            "MW_LOBE_R": "R" in req.lobes, "MW_LOBE_TT": "TT" in req.lobes,
+            "MW_LOBE_TRT": "TRT" in req.lobes,
+        }
+        if lut == "N":
+            p = req.params
+            const.update(MW_RGB=p.rgb, MW_TRT_CAUSTIC=p.trt == "caustic",
+                         MW_ABSORPTION_PAPER=p.absorption == "paper",
+                         MW_SUPERSAMPLE=req.supersample, MW_N_AXIS_PHI=req.n_axis == "phi")
+        return const
+
+    def encode(self, encoder: Any, req: BakeRequest) -> BakeRecording:
+        wgpu = gpu.import_wgpu()
+        device = gpu.get_device()
+        layers = n_layers(req.params.rgb, req.lobes)
+        tex_usage = (wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST
+                     | wgpu.TextureUsage.COPY_SRC)
+        fmt = req.format
+        m_tex = device.create_texture(label="LutBakePass.lut_m", size=(req.m_size, req.m_size, 1),
+                                      format=fmt, usage=tex_usage, dimension="2d",
+                                      mip_level_count=1)
+        n_tex = device.create_texture(label="LutBakePass.lut_n",
+                                      size=(req.n_size, req.n_size, layers), format=fmt,
+                                      usage=tex_usage, dimension="2d", mip_level_count=1)
+        uniform = device.create_buffer_with_data(
+            label="LutBakePass.MwMarschnerParams",
+            data=marschner_params_array(req.params).tobytes(), usage=wgpu.BufferUsage.UNIFORM)
+        jobs = []
+        if "M" in req.which:
+            jobs.append((M_SHADER, "mw_bake_m", self.constants(req, "M"), m_tex, req.m_size, 1))
+        if "N" in req.which:
+            jobs.append((N_SHADER, "mw_bake_n", self.constants(req, "N"), n_tex, req.n_size,
+                         layers))
+        staged = []
+        cpass = encoder.begin_compute_pass(label="LutBakePass")
+        for name, entry, const, tex, size, n_lay in jobs:
+            pipeline = gpu.compute_pipeline(wgsl.source(name), entry, const, label=name)
+            row = _row_bytes(size, fmt)
+            staging = device.create_buffer(
+                label=f"LutBakePass.staging ({name})", size=row * size * n_lay,
+                usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC)
+            bind = device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=[
+                {"binding": 0, "resource": {"buffer": uniform}},
+                {"binding": 1, "resource": {"buffer": staging}},
+            ])
+            cpass.set_pipeline(pipeline)
+            cpass.set_bind_group(0, bind)
+            gpu.dispatch(cpass, -(-size // req.workgroup[0]), -(-size // req.workgroup[1]))
+            staged.append((staging, tex, size, n_lay, row))
+        cpass.end()
+        for staging, tex, size, n_lay, row in staged:
+            encoder.copy_buffer_to_texture(
+                {"buffer": staging, "offset": 0, "bytes_per_row": row, "rows_per_image": size},
+                {"texture": tex, "mip_level": 0, "origin": (0, 0, 0)},
+                (size, size, n_lay))
+        return BakeRecording(m_tex, n_tex, (uniform, *(s[0] for s in staged)))

@@ -1,0 +1,257 @@
+"""``shadow_depth`` + ``shadow_opacity``: opacity shadow maps [KN01, GG2] and deep opacity maps
+[YK08] per directional light (``entry_shadow_deep.wgsl``, ``entry_shadow_opacity.wgsl``).
+
+The plan decides the mode, layers and constants (:mod:`marschner_wgpu.plan.shadows`); the
+method and its artefacts are in ``docs/shadows.md``. The pass leaves the hair passes' group 2
+in ``frame.shadow_group`` (a group of 1×1 dummies, never read, when the plan has no shadows).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from marschner_wgpu import wgsl
+from marschner_wgpu.errors import DeviceError
+from marschner_wgpu import gpu
+from marschner_wgpu.gpu import layouts
+from marschner_wgpu.gpu.geometry import ALPHA_BUFFER, HAIR_POSITION_BUFFER, HEAD_POSITION_BUFFER
+from marschner_wgpu.gpu.structs import MAX_LIGHTS, SHADOW_LIGHT_DTYPE
+from marschner_wgpu.passes.frame import Frame
+from marschner_wgpu.passes.hair import constants_key
+from marschner_wgpu.plan.shadows import light_frame
+
+__all__ = ["DEPTH_FORMAT", "OPACITY_FORMAT", "ShadowMapPass", "shadow_light_records"]
+
+OPACITY_FORMAT = "rgba16float"
+DEPTH_FORMAT = "depth32float"
+OPACITY_SHADER = "shadow_opacity.wgsl"
+DEPTH_SHADER = "shadow_deep.wgsl"
+_ADD = {"color": {"src_factor": "one", "dst_factor": "one", "operation": "add"},
+        "alpha": {"src_factor": "one", "dst_factor": "one", "operation": "add"}}
+
+
+def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any]) -> np.ndarray:
+    """``MwShadowLight`` records of the scene's lights (``SHADOW_LIGHT_DTYPE``, MAX_LIGHTS)."""
+    fx = scene.effects
+    layers = int(plan.constants["shadow_opacity"]["MW_SHADOW_LAYERS"])
+    per_light = (layers + 3) // 4
+    out = np.zeros(MAX_LIGHTS, dtype=SHADOW_LIGHT_DTYPE)
+    for i, light in enumerate(scene.lights):
+        frame = light_frame(light.to_light(), *bounds)
+        if plan.shadows == "deep":
+            spacing = fx.shadow_deep_depth / frame.depth_range / layers
+        else:
+            spacing = 1.0 / layers
+        out[i]["view_proj"] = frame.wgsl_matrix()
+        out[i]["layer_depth"] = spacing
+        out[i]["kappa"] = fx.shadow_kappa
+        out[i]["layer_base"] = i * per_light
+        out[i]["depth_layer"] = 2 * i  # head depth; hair z₀ in 2i + 1
+    return out
+
+
+class _PerFrame:
+    """A frame's shadow objects: uniform buffers (written every frame) and the planes."""
+
+    def __init__(self) -> None:
+        wgpu = gpu.import_wgpu()
+        dev = gpu.get_device()
+        u = wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST
+        self.light_bufs = [dev.create_buffer(label=f"ShadowMapPass.MwShadowLight {i}",
+                                             size=SHADOW_LIGHT_DTYPE.itemsize, usage=u)
+                           for i in range(MAX_LIGHTS)]
+        self.shadows_buf = dev.create_buffer(label="ShadowMapPass.MwShadows",
+                                             size=SHADOW_LIGHT_DTYPE.itemsize * MAX_LIGHTS,
+                                             usage=u)
+        self.config: tuple | None = None
+        self.maps: Any = None
+        self.depth: Any = None
+        self.groups: dict[str, Any] = {}
+
+
+class ShadowMapPass:
+    """Light-space passes of ``effects.shadows`` for every directional light."""
+
+    def __init__(self) -> None:
+        wgpu = gpu.import_wgpu()
+        dev = gpu.get_device()
+        self.pass_layout = dev.create_bind_group_layout(label="ShadowMapPass.opacity", entries=[
+            {"binding": 0, "visibility": wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT,
+             "buffer": {"type": "uniform"}},
+            {"binding": 1, "visibility": wgpu.ShaderStage.FRAGMENT,
+             "texture": {"sample_type": "depth", "view_dimension": "2d-array"}},
+        ])
+        self.depth_layout = dev.create_bind_group_layout(label="ShadowMapPass.depth", entries=[
+            {"binding": 0, "visibility": wgpu.ShaderStage.VERTEX, "buffer": {"type": "uniform"}},
+        ])
+        self.sampler = dev.create_sampler(
+            label="ShadowMapPass.sampler (linear)", address_mode_u="clamp-to-edge",
+            address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge",
+            mag_filter="linear", min_filter="linear", mipmap_filter="nearest")
+        self._dummy: tuple[Any, ...] | None = None
+
+    # ---- GPU objects -------------------------------------------------------------------
+
+    def receiver_group(self, shadows_buf: Any, maps: Any, depth: Any) -> Any:
+        """Group 2 of the hair passes over ``maps`` and ``depth``."""
+        return gpu.get_device().create_bind_group(
+            label="ShadowMapPass.receiver", layout=layouts.shadow_receiver_layout(), entries=[
+                {"binding": 0, "resource": {"buffer": shadows_buf}},
+                {"binding": 1, "resource": maps.create_view(dimension="2d-array")},
+                {"binding": 2, "resource": depth.create_view(dimension="2d-array")},
+                {"binding": 3, "resource": self.sampler}])
+
+    def dummy_group(self) -> Any:
+        """A receiver group of 1×1 dummies (never read: MW_SHADOWS = 0); never written, so
+        shared by every frame."""
+        if self._dummy is None:
+            wgpu = gpu.import_wgpu()
+            dev = gpu.get_device()
+            tu = wgpu.TextureUsage
+            maps = dev.create_texture(label="ShadowMapPass.planes (unused)", size=(1, 1, 1),
+                                      format=OPACITY_FORMAT, usage=tu.TEXTURE_BINDING)
+            depth = dev.create_texture(label="ShadowMapPass.depth (unused)", size=(1, 1, 1),
+                                       format=DEPTH_FORMAT, usage=tu.TEXTURE_BINDING)
+            buf = dev.create_buffer(label="ShadowMapPass.MwShadows (unused)",
+                                    size=SHADOW_LIGHT_DTYPE.itemsize * MAX_LIGHTS,
+                                    usage=wgpu.BufferUsage.UNIFORM)
+            self._dummy = (maps, depth, buf, self.receiver_group(buf, maps, depth))
+        return self._dummy[3]
+
+    def _textures(self, pf: _PerFrame, size: int, layers: int, depth_layers: int) -> None:
+        config = (size, layers, depth_layers)
+        if pf.config == config:
+            return
+        tu = gpu.import_wgpu().TextureUsage
+        dev = gpu.get_device()
+        pf.maps = dev.create_texture(
+            label="ShadowMapPass.opacity_planes", size=(size, size, layers),
+            format=OPACITY_FORMAT, usage=tu.RENDER_ATTACHMENT | tu.TEXTURE_BINDING | tu.COPY_SRC)
+        dsize = size if depth_layers else 1
+        pf.depth = dev.create_texture(
+            label="ShadowMapPass.first_depth", size=(dsize, dsize, max(depth_layers, 1)),
+            format=DEPTH_FORMAT, usage=tu.RENDER_ATTACHMENT | tu.TEXTURE_BINDING)
+        pf.config = config
+        pf.groups = {"receiver": self.receiver_group(pf.shadows_buf, pf.maps, pf.depth)}
+
+    def opacity_pipeline(self, constants: Mapping[str, Any], hair: bool, targets: int) -> Any:
+        src = wgsl.source(OPACITY_SHADER)
+        consts = {str(k): v for k, v in constants.items()}
+
+        def factory(device: Any) -> Any:
+            module = gpu.shader_module(src, OPACITY_SHADER)
+            layout = device.create_pipeline_layout(label="ShadowMapPass.opacity",
+                                                   bind_group_layouts=[self.pass_layout])
+            buffers = [HAIR_POSITION_BUFFER, ALPHA_BUFFER(1)] if hair else [HEAD_POSITION_BUFFER]
+            return device.create_render_pipeline(
+                label=f"ShadowMapPass opacity ({'hair' if hair else 'head'})", layout=layout,
+                vertex={"module": module, "entry_point": "vs_shadow_hair" if hair else
+                        "vs_shadow_head", "constants": consts, "buffers": buffers},
+                primitive={"topology": "line-strip", "strip_index_format": "uint32"} if hair
+                else {"topology": "triangle-list", "cull_mode": "none"},
+                fragment={"module": module, "entry_point": "fs_shadow_opacity",
+                          "constants": consts,
+                          "targets": [{"format": OPACITY_FORMAT, "blend": _ADD}] * targets},
+            )
+        key = ("shadow_opacity", gpu.source_hash(src), constants_key(consts), hair, targets)
+        return gpu.render_pipeline(key, factory)
+
+    def depth_pipeline(self, hair: bool) -> Any:
+        src = wgsl.source(DEPTH_SHADER)
+
+        def factory(device: Any) -> Any:
+            module = gpu.shader_module(src, DEPTH_SHADER)
+            layout = device.create_pipeline_layout(label="ShadowMapPass.depth",
+                                                   bind_group_layouts=[self.depth_layout])
+            return device.create_render_pipeline(
+                label=f"ShadowMapPass depth ({'hair' if hair else 'head'})", layout=layout,
+                vertex={"module": module, "entry_point": "vs_shadow_depth",
+                        "buffers": [HAIR_POSITION_BUFFER if hair else HEAD_POSITION_BUFFER]},
+                primitive={"topology": "line-strip", "strip_index_format": "uint32"} if hair
+                else {"topology": "triangle-list", "cull_mode": "none"},
+                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
+                               "depth_compare": "less"},
+            )
+        return gpu.render_pipeline(("shadow_depth", gpu.source_hash(src), hair), factory)
+
+    # ---- recording ---------------------------------------------------------------------
+
+    def encode(self, encoder: Any, frame: Frame) -> None:
+        plan, scene = frame.plan, frame.scene
+        if "shadow_opacity" not in plan.passes or frame.bounds is None:
+            frame.shadow_group = self.dummy_group()
+            return
+        fx = scene.effects
+        deep = "shadow_depth" in plan.passes
+        layers = int(plan.constants["shadow_opacity"]["MW_SHADOW_LAYERS"])
+        per_light = (layers + 3) // 4
+        n = len(scene.lights)
+        size = fx.shadow_resolution
+        lim = gpu.limits()
+        if size > lim["max-texture-dimension-2d"] or n * per_light > lim[
+                "max-texture-array-layers"]:
+            raise DeviceError(f"shadow maps of {size}² × {n * per_light} layers exceed this "
+                              "device's texture limits: lower effects.shadow_resolution")
+        pf = frame.resources.slot(self, _PerFrame)
+        self._textures(pf, size, n * per_light, 2 * n if deep else 0)
+        records = shadow_light_records(scene, plan, frame.bounds)
+        q = gpu.get_device().queue
+        q.write_buffer(pf.shadows_buf, 0, records.tobytes())
+        hair = frame.hair
+        alpha = hair.alpha(scene.material.opacity) if hair else []
+        head = frame.head
+        consts = plan.constants["shadow_opacity"]
+        for i in range(n):
+            q.write_buffer(pf.light_bufs[i], 0, records[i:i + 1].tobytes())
+            if deep:  # layer 2i: the head's depth; layer 2i + 1: z₀, the first hair depth
+                group = self._group(pf, f"depth {i}", self.depth_layout,
+                                    [{"binding": 0, "resource": {"buffer": pf.light_bufs[i]}}])
+                for layer, is_hair in ((2 * i, False), (2 * i + 1, True)):
+                    dpass = encoder.begin_render_pass(
+                        label=f"ShadowMapPass depth light {i} ({'hair' if is_hair else 'head'})",
+                        color_attachments=[], depth_stencil_attachment={
+                            "view": pf.depth.create_view(dimension="2d", base_array_layer=layer,
+                                                         array_layer_count=1),
+                            "depth_clear_value": 1.0, "depth_load_op": "clear",
+                            "depth_store_op": "store"})
+                    dpass.set_bind_group(0, group)
+                    if not is_hair and head is not None:
+                        dpass.set_pipeline(self.depth_pipeline(hair=False))
+                        gpu.draw_indexed(dpass, [head.vertices], head.indices, head.index_count)
+                    if is_hair and hair:
+                        dpass.set_pipeline(self.depth_pipeline(hair=True))
+                        for vb, ib, count in hair.draws:
+                            gpu.draw_indexed(dpass, [vb], ib, count)
+                    dpass.end()
+            group = self._group(pf, f"opacity {i}", self.pass_layout, [
+                {"binding": 0, "resource": {"buffer": pf.light_bufs[i]}},
+                {"binding": 1, "resource": pf.depth.create_view(dimension="2d-array")}])
+            attachments = [{
+                "view": pf.maps.create_view(dimension="2d", base_array_layer=i * per_light + j,
+                                            array_layer_count=1),
+                "load_op": "clear", "store_op": "store", "clear_value": (0.0, 0.0, 0.0, 0.0)}
+                for j in range(per_light)]
+            opass = encoder.begin_render_pass(label=f"ShadowMapPass opacity light {i}",
+                                              color_attachments=attachments)
+            opass.set_bind_group(0, group)
+            if head is not None and not deep:  # deep: the head is its depth map
+                opass.set_pipeline(self.opacity_pipeline(consts, hair=False, targets=per_light))
+                gpu.draw_indexed(opass, [head.vertices], head.indices, head.index_count)
+            if hair:
+                opass.set_pipeline(self.opacity_pipeline(consts, hair=True, targets=per_light))
+                for (vb, ib, count), ab in zip(hair.draws, alpha, strict=True):
+                    gpu.draw_indexed(opass, [vb, ab], ib, count)
+            opass.end()
+        frame.outputs["shadow_maps"] = (pf.maps, pf.depth)
+        frame.shadow_group = pf.groups["receiver"]
+
+    @staticmethod
+    def _group(pf: _PerFrame, name: str, layout: Any, entries: list[dict[str, Any]]) -> Any:
+        group = pf.groups.get(name)
+        if group is None:
+            group = pf.groups[name] = gpu.get_device().create_bind_group(
+                label=f"ShadowMapPass {name}", layout=layout, entries=entries)
+        return group

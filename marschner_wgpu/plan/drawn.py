@@ -1,0 +1,60 @@
+"""The plan of a scene as it will be drawn: what the plan learns from the hair model (its
+drawn bounds and smallest strand alpha) added to :func:`marschner_wgpu.plan.build_plan`.
+
+The renderer and ``render --explain --dry-run`` both plan through :func:`plan_drawn`, so the
+plan printed without a device is the plan rendered.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from marschner_wgpu.errors import RenderError
+from marschner_wgpu.hair import HairModel
+from marschner_wgpu.plan import EffectPlan, build_plan
+from marschner_wgpu.plan.shadows import strand_alpha_min
+from marschner_wgpu.scene import scene_hair_model
+
+__all__ = ["check_finite_points", "drawn_hair_bounds", "plan_drawn", "plan_for"]
+
+
+def check_finite_points(model: HairModel) -> None:
+    """Raise :class:`RenderError` if a point of ``model`` is not finite (cheap)."""
+    pts = np.asarray(model.points)
+    if pts.size and not np.isfinite(pts).all():
+        bad = int(np.flatnonzero(~np.isfinite(pts).all(axis=1))[0])
+        raise RenderError(f"hair points[{bad}] = {pts[bad].tolist()} is not finite: expected "
+                          "finite coordinates for every point")
+
+
+def drawn_hair_bounds(model: HairModel) -> tuple[np.ndarray, np.ndarray] | None:
+    """float64 ``(lo, hi)`` of ``model`` (already ``drawable()``), None when it has no points."""
+    if not model.n_points:
+        return None
+    lo, hi = model.bounds()
+    return lo.astype(np.float64), hi.astype(np.float64)
+
+
+def plan_drawn(scene: Any, model: HairModel, shading: str | None = None) -> EffectPlan:
+    """The plan of ``scene`` drawing ``model`` (already ``drawable()``).
+
+    ``hair_bounds`` is the box of the drawn strands only, not the head's: the culled lobes
+    shade hair fragments alone, which lie inside that box, so it is the tightest valid box for
+    bounding point-light irradiance (adding the head could only loosen the bound).
+    """
+    return build_plan(scene, hair_bounds=drawn_hair_bounds(model), shading=shading,
+                      strand_alpha_min=strand_alpha_min(model))
+
+
+def plan_for(scene: Any, hair_model: HairModel | None = None, *,
+             shading: str | None = None) -> EffectPlan:
+    """The effect plan :meth:`Renderer.render_hair` builds for ``scene`` (a ``Scene``) and
+    ``hair_model`` (default: the scene's own, :func:`marschner_wgpu.scene.scene_hair_model`);
+    needs no device (``render --explain --dry-run``)."""
+    if hair_model is None:
+        hair_model = scene_hair_model(scene)
+    check_finite_points(hair_model)  # before drawable(): NaN segments look "empty"
+    model, _ = hair_model.drawable()
+    return plan_drawn(scene, model, shading)

@@ -1,0 +1,190 @@
+"""Decisions on self-shadowing and strand transparency, and the light-space frames.
+
+:func:`plan_shadows` and :func:`plan_transparency` are called by
+:func:`marschner_wgpu.plan.build_plan`; the GPU side is
+:mod:`marschner_wgpu.passes.shadow_maps` and :mod:`marschner_wgpu.passes.oit`. The method,
+its parameters and its documented artefacts: ``docs/shadows.md``.
+
+References
+----------
+[KN01] Kim & Neumann, "Opacity Shadow Maps", EGWR 2001.
+[GG2]  Nguyen & Donnelly, GPU Gems 2 ch. 23, "Hair Animation and Rendering in the Nalu Demo".
+[YK08] Yuksel & Keyser, "Deep Opacity Maps", Computer Graphics Forum 27(2), 2008.
+[MB13] McGuire & Bavoil, "Weighted Blended Order-Independent Transparency", JCGT 2(2), 2013.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from marschner_wgpu.errors import SceneError
+
+__all__ = [
+    "DEFAULT_LAYERS",
+    "FRAME_MARGIN",
+    "HEAD_OPACITY",
+    "SHADOW_CODES",
+    "LightFrame",
+    "ShadowPlan",
+    "light_frame",
+    "plan_shadows",
+    "plan_transparency",
+    "strand_alpha",
+    "strand_alpha_min",
+]
+
+#: MW_SHADOWS values of the hair pass.
+SHADOW_CODES = {"none": 0, "opacity": 1, "deep": 2}
+#: Planes per light when ``effects.shadow_layers`` is absent: 16 as in Nalu [GG2]; 4 deep
+#: layers, one RGBA target [YK08].
+DEFAULT_LAYERS = {"opacity": 16, "deep": 4}
+#: MW_SHADOW_HEAD_OPACITY of ``wgsl/mw_shadow.wgsl``: one head fragment counts as this many
+#: opaque strands.
+HEAD_OPACITY = 8192.0
+#: Relative margin added around the bounds in light space.
+FRAME_MARGIN = 0.01
+
+
+class ShadowPlan(NamedTuple):
+    """What :func:`plan_shadows` decided."""
+
+    mode: str
+    reason: str
+    layers: int
+    passes: tuple[str, ...]
+    hair_constants: dict[str, bool | int | float]
+    pass_constants: dict[str, dict[str, bool | int | float]]
+
+
+def plan_shadows(scene: Any, shading: str) -> ShadowPlan:
+    """Decide ``effects.shadows`` for ``scene`` rendered with ``shading``.
+
+    Raises
+    ------
+    SceneError
+        Shadows are requested and a light is a point light (not supported).
+    """
+    fx = scene.effects
+    mode = fx.shadows
+    if mode == "none":
+        return ShadowPlan("none", "effects.shadows = 'none'", 0, (), {}, {})
+    for i, light in enumerate(scene.lights):
+        if light.type != "directional":
+            raise SceneError(
+                f"effects.shadows = {mode!r} supports directional lights only: lights[{i}] is "
+                "a point light (no perspective shadow frame is implemented); use a "
+                "directional light or effects.shadows = 'none'")
+    if not scene.lights:
+        return ShadowPlan("none", f"effects.shadows = {mode!r} but the scene has no lights",
+                          0, (), {}, {})
+    if shading == "flat":
+        return ShadowPlan("none", f"effects.shadows = {mode!r} but flat shading has no "
+                          "lights", 0, (), {}, {})
+    layers = fx.shadow_layers or DEFAULT_LAYERS[mode]
+    n = len(scene.lights)
+    what = ("opacity shadow maps [KN01, GG2]" if mode == "opacity" else
+            f"deep opacity maps [YK08] over {fx.shadow_deep_depth:g} scene units")
+    reason = (f"{what}: {layers} planes per light, {n} directional light(s), "
+              f"{fx.shadow_resolution}² texels, κ = {fx.shadow_kappa:g}")
+    passes = ("shadow_depth", "shadow_opacity") if mode == "deep" else ("shadow_opacity",)
+    pass_constants: dict[str, dict[str, bool | int | float]] = {
+        "shadow_opacity": {"MW_SHADOW_LAYERS": layers, "MW_SHADOW_DEEP": mode == "deep"}}
+    if mode == "deep":
+        pass_constants = {"shadow_depth": {}, **pass_constants}
+    return ShadowPlan(mode, reason, layers, passes,
+                      {"MW_SHADOWS": SHADOW_CODES[mode], "MW_SHADOW_LAYERS": layers},
+                      pass_constants)
+
+
+def plan_transparency(scene: Any, strand_alpha_min: float | None) -> tuple[bool, str]:
+    """(enabled, reason): transparent hair when some strand point's alpha is below 1.
+
+    ``strand_alpha_min`` is the smallest ``1 − transparency`` of the model's points (clamped
+    to [0, 1]); None when the model was not read (then only ``material.opacity`` counts).
+    """
+    opacity = float(scene.material.opacity)
+    file_min = 1.0 if strand_alpha_min is None else min(1.0, max(0.0,
+                                                                 float(strand_alpha_min)))
+    alpha_min = opacity * file_min
+    if alpha_min < 1.0:
+        src = []
+        if opacity < 1.0:
+            src.append(f"material.opacity = {opacity:g}")
+        if file_min < 1.0:
+            src.append(f"the hair's per-point transparency (smallest alpha {file_min:g})")
+        return True, ("weighted blended OIT [MB13]: " + " and ".join(src))
+    if strand_alpha_min is None:
+        return False, ("material.opacity = 1 (per-point transparency not known: the hair "
+                       "model was not given to the plan)")
+    return False, "every strand is opaque (material.opacity = 1, no transparency)"
+
+
+def strand_alpha(model: Any, opacity: float = 1.0) -> np.ndarray:
+    """(N,) float32 alpha of each point: ``opacity·(1 − transparency)`` clamped to [0, 1]."""
+    t = np.clip(np.asarray(model.point_transparency(), dtype=np.float32), 0.0, 1.0)
+    return np.clip(np.float32(opacity) * (np.float32(1.0) - t), 0.0, 1.0).astype(np.float32)
+
+
+def strand_alpha_min(model: Any) -> float | None:
+    """Smallest ``1 − transparency`` of ``model``'s points (clamped), None without points."""
+    if not model.n_points:
+        return None
+    return float(strand_alpha(model).min())
+
+
+@dataclasses.dataclass(frozen=True)
+class LightFrame:
+    """Orthographic light-space frame of one directional light.
+
+    ``view_proj`` (4×4 float64, row-major, column vectors) maps world points to x, y ∈
+    [−1, 1] (texture u = (1 + x)/2, v = (1 − y)/2) and depth z ∈ [0, 1], growing away from
+    the light; ``right``, ``up``, ``forward`` (= −L) are its unit axes; ``depth_range`` is
+    the world length that z = 0 … 1 spans.
+    """
+
+    view_proj: np.ndarray
+    right: np.ndarray
+    up: np.ndarray
+    forward: np.ndarray
+    depth_range: float
+
+    def wgsl_matrix(self) -> np.ndarray:
+        """The 16 float32 of a column-major WGSL ``mat4x4f``."""
+        return np.ascontiguousarray(self.view_proj.T.astype(np.float32)).reshape(16)
+
+    def project(self, points: Any) -> np.ndarray:
+        """(N, 3) light clip coordinates (x, y, z) of world points (float64)."""
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        return p @ self.view_proj[:3, :3].T + self.view_proj[:3, 3]
+
+
+def light_frame(to_light: Any, bounds_lo: Any, bounds_hi: Any) -> LightFrame:
+    """The light-space frame of a directional light (unit vector ``to_light`` = L) that
+    encloses the box ``bounds_lo``–``bounds_hi`` with a relative margin ``FRAME_MARGIN``."""
+    L = np.asarray(to_light, dtype=np.float64)
+    f = -L / np.linalg.norm(L)
+    hint = np.array([0.0, 1.0, 0.0]) if abs(f[1]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    r = np.cross(f, hint)
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    lo, hi = (np.asarray(b, dtype=np.float64) for b in (bounds_lo, bounds_hi))
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                        for z in (lo[2], hi[2])])
+    rows = []
+    for axis in (r, u, f):
+        a = corners @ axis
+        a0, a1 = float(a.min()), float(a.max())
+        pad = FRAME_MARGIN * (a1 - a0) + 1e-6 * max(1.0, abs(a0), abs(a1))
+        rows.append((axis, a0 - pad, a1 + pad))
+    m = np.zeros((4, 4))
+    for i, (axis, a0, a1) in enumerate(rows[:2]):
+        m[i, :3] = 2.0 * axis / (a1 - a0)
+        m[i, 3] = -2.0 * a0 / (a1 - a0) - 1.0
+    axis, a0, a1 = rows[2]
+    m[2, :3] = axis / (a1 - a0)
+    m[2, 3] = -a0 / (a1 - a0)
+    m[3, 3] = 1.0
+    return LightFrame(view_proj=m, right=r, up=u, forward=f, depth_range=a1 - a0)
