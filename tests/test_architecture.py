@@ -109,6 +109,36 @@ def test_no_module_imports_another_modules_underscore_names():
     assert not bad, "\n".join(bad)
 
 
+def _module_aliases(path: Path) -> dict[str, str]:
+    """Local names bound to package modules by the imports of ``path``."""
+    out = {}
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and \
+                node.module.startswith("marschner_wgpu"):
+            for a in node.names:
+                if f"{node.module}.{a.name}" in MODULES:
+                    out[a.asname or a.name] = f"{node.module}.{a.name}"
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name in MODULES and a.asname:
+                    out[a.asname] = a.name
+    return out
+
+
+def test_no_module_reads_another_modules_underscore_attributes():
+    bad = []
+    for m, path in MODULES.items():
+        aliases = _module_aliases(path)
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and \
+                    node.value.id in aliases and node.attr.startswith("_") and \
+                    not node.attr.startswith("__"):
+                bad.append(f"{path.relative_to(PKG.parent)}:{node.lineno}: "
+                           f"{aliases[node.value.id]}.{node.attr}")
+    assert not bad, "\n".join(bad)
+
+
 @pytest.mark.parametrize("module", sorted(MODULES))
 def test_only_the_gpu_layer_imports_wgpu(module):
     layer = module.split(".")[1] if "." in module else ""

@@ -169,7 +169,7 @@ def test_gpu_lobes_match_reference_and_are_bounded(gpu_chain, case):
     u = (th_h - np.array(p.alphas_rad)) ** 2 / (2 * np.array(p.betas_rad) ** 2)
     assert_close(f"{case.name}: mw_longitudinal", m, want_m, 1e-37, 1e-6 * (4 + 4 * u))
     # N: the reference at the GPU's f32 φ and cos θ_d.
-    want_n = ref._azimuthal_cos(theta[:, 2], ang[:, 3], p)
+    want_n = ref.azimuthal_cos(theta[:, 2], ang[:, 3], p)
     ep = ref.bravais_indices(p.eta, ang[:, 3])[:, 0]
     _, phi_c, _, _ = ref.trt_caustic(ep, p)
     near = (ep < 2.0) & (np.abs(theta[:, 2] - phi_c) < CAUSTIC_EXCLUDE)
@@ -194,7 +194,7 @@ def test_gpu_continuity(device, case):
     k = len(c)
     assert_close(f"{case.name}: mw_azimuthal continuity", n[:k], n[k:], GPU_CONTINUITY_ATOL)
     # and both sides agree with the reference at their f32 inputs
-    want = ref._azimuthal_cos(f64(phi), f64(cos_d), case.params)
+    want = ref.azimuthal_cos(f64(phi), f64(cos_d), case.params)
     assert_close(f"{case.name}: mw_azimuthal vs reference", n, want, 1e-6, 1e-4)
 
 

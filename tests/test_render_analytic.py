@@ -268,7 +268,7 @@ def test_numpy_phi_bake_holds_the_reference_at_its_centres():
     np.testing.assert_allclose(a["phi"], phi, rtol=1e-7)
     np.testing.assert_allclose(a["cos_phi"], np.cos(phi), atol=1e-7)
     pb, cb = np.broadcast_arrays(phi[None, :], a["cos_theta_d"].astype(np.float64)[:, None])
-    n = ref._azimuthal_cos(pb, cb, p)
+    n = ref.azimuthal_cos(pb, cb, p)
     np.testing.assert_allclose(a["N_R"], n[..., 0, 0], rtol=1e-6, atol=1e-30)
     np.testing.assert_allclose(a["N_TT"], n[..., 1, :], rtol=1e-6, atol=1e-30)
     np.testing.assert_allclose(a["N_TRT"], n[..., 2, :], rtol=1e-6, atol=1e-30)

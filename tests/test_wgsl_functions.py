@@ -373,7 +373,7 @@ def test_azimuthal_all_lobes_against_reference():
     out = probe(f"let hp = {_hair_params_wgsl(p)};\n"
                 "let n = mw_azimuthal(a.x, a.y, hp, 0u, true);\n"
                 "o[0] = vec4f(n.n_r, n.n_tt);\no[1] = vec4f(n.n_trt, 0.0);", cols(ff, cc), k=2)
-    want = ref._azimuthal_cos(ff, cc, p)
+    want = ref.azimuthal_cos(ff, cc, p)
     ep = ref.bravais_indices(1.55, cc)[..., 0]
     keep = ~_near_caustic(ff, ep)
     got = np.concatenate([out[:, 0, :1], out[:, 0, 1:4], out[:, 1, :3]], -1)

@@ -158,7 +158,7 @@ def bake_n_numpy(params: MarschnerParams, size: int, supersample: int = 1,
     phi = column_phi(0.0)[None, :]
     cdg = cd[:, None]
     phi_b, cd_b = np.broadcast_arrays(phi, cdg)
-    n = ref._azimuthal_cos(phi_b, cd_b, params)  # (H, W, 3 lobes, 3 colours)
+    n = ref.azimuthal_cos(phi_b, cd_b, params)  # (H, W, 3 lobes, 3 colours)
     C = params.channels
     n_r = n[..., 0, 0]
     n_tt = n[..., 1, :C]
@@ -172,7 +172,7 @@ def bake_n_numpy(params: MarschnerParams, size: int, supersample: int = 1,
             for oy in offs:
                 cdd = np.clip(cd + oy * 1.0 / size, 0.0, 1.0)
                 pb, cb = np.broadcast_arrays(column_phi(ox)[None, :], cdd[:, None])
-                ns = ref._azimuthal_cos(pb, cb, params)
+                ns = ref.azimuthal_cos(pb, cb, params)
                 acc_tt += ns[..., 1, :C]
                 acc_trt += ns[..., 2, :C]
         n_tt = acc_tt / (k * k)

@@ -46,6 +46,7 @@ __all__ = [
     "GUARDS",
     "longitudinal",
     "azimuthal",
+    "azimuthal_cos",
     "scattering",
     "hair_angles",
     "half_azimuth",
@@ -513,11 +514,13 @@ def azimuthal(phi, theta_d, params: MarschnerParams, phi_h=None):
     phi = np.asarray(phi, dtype=np.float64)
     cos_d = np.cos(np.asarray(theta_d, dtype=np.float64))
     phi, cos_d = np.broadcast_arrays(phi, cos_d)
-    return _azimuthal_cos(phi, cos_d, params, phi_h)
+    return azimuthal_cos(phi, cos_d, params, phi_h)
 
 
 @_underflow_is_zero
-def _azimuthal_cos(phi, cos_d, params: MarschnerParams, phi_h=None):
+def azimuthal_cos(phi, cos_d, params: MarschnerParams, phi_h=None):
+    """:func:`azimuthal` at cos θ_d instead of θ_d (``phi`` and ``cos_d`` broadcast arrays):
+    the twin of ``mw_azimuthal`` (which takes cos θ_d) and what the N LUT bake evaluates."""
     sigma = _sigma_array(params)
     eta = params.eta
     out = np.empty(phi.shape + (3, 3))

@@ -153,7 +153,7 @@ fn mw_lut_scattering_phi(lut_m: texture_2d<f32>, lut_n: texture_2d_array<f32>, s
 //   (η', η'') = mw_bravais_indices(η, cos θ_d), σ_a′ = mw_sigma_a_prime(σ_a, η, cos θ_d);
 //   N_R = mw_azimuthal_lobe(0, φ), N_TT = mw_azimuthal_lobe(1, φ);
 //   N_TRT = mw_azimuthal_trt(φ) with η replaced by η* = mw_eccentric_eta(η, a, φ_h) in the
-//   Bravais indices and σ_a′ when `eccentric` ([M03 §5.2.3]: TRT only; reference._azimuthal_cos);
+//   Bravais indices and σ_a′ when `eccentric` ([M03 §5.2.3]: TRT only; reference.azimuthal_cos);
 //   S = mw_scattering_from_lobes. A lobe with weight 0 is not evaluated.
 // `absorption`: MW_ABSORB_CHORD or MW_ABSORB_PAPER; `caustic`: the [M03] §4.3 TRT.
 fn mw_analytic_scattering(angles: vec4f, phi_h: f32, hp: MwHairParams, eccentricity: f32,

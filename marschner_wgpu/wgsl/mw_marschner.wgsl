@@ -370,7 +370,7 @@ fn mw_eccentric_eta(eta: f32, eccentricity: f32, phi_h: f32) -> f32 {
 // N_R, N_TT, N_TRT at (φ, cos θ_d) for a round fibre (what a (cos φ, cos θ_d) LUT holds):
 //   (η', η'') = mw_bravais_indices(η, cos θ_d), σ_a′ = mw_sigma_a_prime(σ_a, η, cos θ_d);
 //   N_R = N_P(0) (no absorption), N_TT = N_P(1), N_TRT = mw_azimuthal_trt.
-// Reference twin: reference._azimuthal_cos with phi_h = None.
+// Reference twin: reference.azimuthal_cos with phi_h = None.
 fn mw_azimuthal(phi: f32, cos_theta_d: f32, hp: MwHairParams, absorption: u32,
                 caustic: bool) -> MwAzimuthal {
     let bi = mw_bravais_indices(hp.eta, cos_theta_d);
