@@ -3,8 +3,9 @@
 #
 # 1. .venv with python3 >= 3.11 (created only if missing), package installed editable with the
 #    [test,plot] extras (re-installed only when pyproject.toml changed since the last run).
-# 2. A wgpu adapter: probed; only if none is found, Mesa's lavapipe CPU driver is installed
-#    (apt-get install mesa-vulkan-drivers) and the probe repeated.
+# 2. Rendering: a 16×16 scene is rendered; if that fails (no adapter, or only an OpenGL one,
+#    which the package refuses), Mesa's lavapipe Vulkan CPU driver is installed
+#    (apt-get install mesa-vulkan-drivers) and the render repeated. "ready" only after it works.
 # 3. npm install, only if a package.json exists.
 set -euo pipefail
 
@@ -61,30 +62,46 @@ if [ -z "${XDG_RUNTIME_DIR:-}" ]; then
     mkdir -p -m 700 "$XDG_RUNTIME_DIR"
 fi
 
-probe() {  # prints "device (type, backend)" of the default adapter; fails if there is none
-    .venv/bin/python - <<'EOF' 2>/dev/null
+probe() {  # renders a 16×16 scene; prints "device (type, backend)", or the reason on stderr
+    .venv/bin/python - <<'EOF'
 import sys
-import wgpu
+
+from marschner_wgpu.errors import MarschnerError
+
 try:
-    a = wgpu.gpu.request_adapter_sync(power_preference="high-performance")
-except Exception:
-    a = None
-if a is None:
+    import numpy as np
+
+    from marschner_wgpu import gpu
+    from marschner_wgpu.render import Renderer
+
+    scene = {"render": {"width": 16, "height": 16, "msaa": 1, "lut_size": 16},
+             "hair": {"strands": 20, "segments": 4, "scalp": "sphere"},
+             "head": {"enabled": False}}
+    result = Renderer().render(scene)
+    if not np.isfinite(result.hdr).all():
+        raise MarschnerError("the test render produced non-finite pixels")
+except MarschnerError as e:
+    print(e, file=sys.stderr)
     sys.exit(1)
-i = a.info
+i = gpu.get_adapter().info
 print(f"{i['device']} ({i['adapter_type']}, {i['backend_type']})")
 EOF
 }
 
-if adapter=$(probe); then
-    say "wgpu adapter: $adapter"
+# A Vulkan (or Metal/D3D12) adapter that renders: an OpenGL-only machine (Mesa's GL libraries,
+# no Vulkan driver) has an adapter too, but the package refuses it, so "an adapter exists" is
+# not the test; a tiny render is.
+if adapter=$(probe 2>.venv/.probe-error); then
+    say "rendering works on: $adapter"
 else
-    apt_install "no wgpu adapter was found; lavapipe (Mesa's Vulkan CPU driver) provides one" \
+    say "no adapter can render here: $(cat .venv/.probe-error)"
+    apt_install "lavapipe (Mesa's Vulkan CPU driver) provides a Vulkan adapter" \
         mesa-vulkan-drivers
-    adapter=$(probe) ||
-        die "still no wgpu adapter after installing mesa-vulkan-drivers: check 'vulkaninfo --summary' (package vulkan-tools)"
-    say "wgpu adapter: $adapter"
+    adapter=$(probe 2>.venv/.probe-error) ||
+        die "rendering still fails after installing mesa-vulkan-drivers: $(cat .venv/.probe-error) (check 'vulkaninfo --summary', package vulkan-tools)"
+    say "rendering works on: $adapter"
 fi
+rm -f .venv/.probe-error
 
 # --- Node (later: WGSL validation with Dawn/Tint) ----------------------------------------------
 if [ -f package.json ]; then

@@ -11,8 +11,19 @@ Environment variables
 ``MARSCHNER_WGPU_NO_ADAPTER=1``
     Behave as if no adapter exists (tests of the error path; the message says it is simulated).
 ``MARSCHNER_WGPU_ADAPTER=<substring>``
-    Use the first adapter whose device name contains the substring (case-insensitive), e.g.
-    ``llvmpipe`` to pick lavapipe on a machine that also has a GPU.
+    Use the best-ranked adapter whose device name contains the substring (case-insensitive),
+    e.g. ``llvmpipe`` to pick lavapipe on a machine that also has a GPU.
+``WGPU_BACKEND_TYPE=Vulkan|Metal|D3D12|OpenGL``
+    Consider only adapters of that backend (wgpu's own variable, honoured here too).
+
+Adapter choice
+--------------
+Every adapter is enumerated and ranked (:func:`rank_adapters`): a backend that renders every
+scene (:data:`NATIVE_BACKENDS`: Vulkan, Metal, D3D12) before OpenGL, then discrete, integrated,
+virtual, CPU. The OpenGL backend is refused before any GPU work with one line naming the fix
+(:data:`OPENGL_HINT`): wgpu's GL backend cannot compile the hair pass (``textureLoad`` from a
+depth texture in a vertex stage is not supported in GLSL) and lacks ``float32-filterable``.
+A fresh Debian machine with Mesa's GL libraries but no Vulkan driver has only that adapter.
 
 Notes
 -----
@@ -39,6 +50,8 @@ if TYPE_CHECKING:
     import wgpu
 
 __all__ = [
+    "NATIVE_BACKENDS",
+    "OPENGL_HINT",
     "OPTIONAL_FEATURES",
     "GpuStats",
     "adapter_info",
@@ -51,7 +64,9 @@ __all__ = [
     "get_adapter",
     "get_device",
     "import_wgpu",
+    "is_fallback",
     "is_lavapipe",
+    "rank_adapters",
     "limits",
     "read_buffer",
     "read_texture",
@@ -134,35 +149,81 @@ def _describe(adapter: Any) -> str:
            f"{info.get('backend_type', '?')})"
 
 
+#: Backends that render every default and bundled scene.
+NATIVE_BACKENDS = ("Vulkan", "Metal", "D3D12")
+#: Adapter types, best first.
+ADAPTER_TYPE_RANK = ("DiscreteGPU", "IntegratedGPU", "VirtualGPU", "CPU")
+#: What to do when only an unsupported adapter (or none) is found.
+OPENGL_HINT = ("install lavapipe, Mesa's Vulkan CPU driver (Debian: apt-get install "
+               "mesa-vulkan-drivers, or run scripts/setup.sh), or force a Vulkan adapter with "
+               "WGPU_BACKEND_TYPE=Vulkan")
+NO_ADAPTER_HINT = ("install a Vulkan driver (on Debian: apt-get install mesa-vulkan-drivers, "
+                   "which provides the lavapipe CPU adapter) or run scripts/setup.sh")
+
+
+def rank_adapters(infos: Iterable[Mapping[str, Any]]) -> list[int]:
+    """Indices of adapter ``infos`` (``adapter.info`` dicts), best first: a native backend
+    (Vulkan, Metal, D3D12) before OpenGL and others, then by adapter type (discrete first);
+    ties keep wgpu's order."""
+    infos = list(infos)
+
+    def key(i: int) -> tuple[int, int, int]:
+        info = infos[i]
+        native = str(info.get("backend_type", "")) in NATIVE_BACKENDS
+        kind = str(info.get("adapter_type", ""))
+        rank = ADAPTER_TYPE_RANK.index(kind) if kind in ADAPTER_TYPE_RANK else len(
+            ADAPTER_TYPE_RANK)
+        return (0 if native else 1, rank, i)
+
+    return sorted(range(len(infos)), key=key)
+
+
+def is_fallback(info: Mapping[str, Any]) -> bool:
+    """True for a software (CPU) adapter such as lavapipe: usable, but slow."""
+    return str(info.get("adapter_type", "")) == "CPU"
+
+
 def get_adapter() -> wgpu.GPUAdapter:
-    """The process's adapter (cached); :class:`DeviceError` when there is none."""
+    """The process's adapter (cached): the best-ranked of :func:`rank_adapters`.
+
+    Raises
+    ------
+    DeviceError
+        No adapter, none matches ``MARSCHNER_WGPU_ADAPTER``/``WGPU_BACKEND_TYPE``, or the best
+        one is an OpenGL adapter (refused: see the module docstring), before any GPU work.
+    """
     global _adapter
     if _adapter is not None:
         return _adapter
-    hint = ("install a Vulkan driver (on Debian: apt-get install mesa-vulkan-drivers, which "
-            "provides the lavapipe CPU adapter) or run scripts/setup.sh")
     if os.environ.get("MARSCHNER_WGPU_NO_ADAPTER") == "1":
         raise DeviceError(f"no wgpu adapter found (simulated by MARSCHNER_WGPU_NO_ADAPTER=1): "
-                          f"{hint}")
+                          f"{NO_ADAPTER_HINT}")
     wgpu = import_wgpu()
     wanted = os.environ.get("MARSCHNER_WGPU_ADAPTER", "").strip().lower()
+    backend = os.environ.get("WGPU_BACKEND_TYPE", "").strip().lower()
     try:
-        if wanted:
-            adapters = wgpu.gpu.enumerate_adapters_sync()
-            matches = [a for a in adapters if wanted in a.info.get("device", "").lower()]
-            if not matches:
-                found = ", ".join(_describe(a) for a in adapters) or "none"
-                raise DeviceError(f"no wgpu adapter matches MARSCHNER_WGPU_ADAPTER={wanted!r}: "
-                                  f"found {found}")
-            adapter = matches[0]
-        else:
-            adapter = wgpu.gpu.request_adapter_sync(power_preference="high-performance")
-    except DeviceError:
-        raise
+        adapters = list(wgpu.gpu.enumerate_adapters_sync())
     except Exception as e:  # wgpu-native reports "no adapter" as a RuntimeError
-        raise DeviceError(f"no wgpu adapter found ({' '.join(str(e).split())}): {hint}") from e
-    if adapter is None:
-        raise DeviceError(f"no wgpu adapter found: {hint}")
+        raise DeviceError(f"no wgpu adapter found ({' '.join(str(e).split())}): "
+                          f"{NO_ADAPTER_HINT}") from e
+    found = ", ".join(_describe(a) for a in adapters) or "none"
+    if backend:
+        adapters = [a for a in adapters if str(a.info.get("backend_type", "")).lower() == backend]
+        if not adapters:
+            raise DeviceError(f"no wgpu adapter has the backend WGPU_BACKEND_TYPE={backend!r}: "
+                              f"found {found}")
+    if wanted:
+        adapters = [a for a in adapters if wanted in str(a.info.get("device", "")).lower()]
+        if not adapters:
+            raise DeviceError(f"no wgpu adapter matches MARSCHNER_WGPU_ADAPTER={wanted!r}: "
+                              f"found {found}")
+    if not adapters:
+        raise DeviceError(f"no wgpu adapter found: {NO_ADAPTER_HINT}")
+    adapter = adapters[rank_adapters([a.info for a in adapters])[0]]
+    if str(adapter.info.get("backend_type", "")) not in NATIVE_BACKENDS:
+        raise DeviceError(f"the only usable wgpu adapter is {_describe(adapter)}, and the "
+                          f"{adapter.info.get('backend_type', '?')} backend cannot draw the "
+                          f"hair pass: {OPENGL_HINT}")
     _adapter = adapter
     return adapter
 
@@ -240,18 +301,20 @@ def adapter_info() -> dict[str, Any]:
         "features": sorted(_features),
         "limits": {k: lim[k] for k in LIMITS_USED if k in lim},
         "lavapipe": is_lavapipe(),
+        "fallback": is_fallback(info),
     }
 
 
 def is_lavapipe() -> bool:
-    """True when the process's adapter is Mesa lavapipe (llvmpipe); False for another adapter
-    or when there is no adapter at all."""
+    """True when the process's adapter is Mesa lavapipe, the Vulkan CPU adapter (judged by
+    backend and adapter type, not by name: Mesa's OpenGL llvmpipe has the same name); False
+    for another adapter or when there is none."""
     try:
         info = get_adapter().info
     except DeviceError:
         return False
-    return "llvmpipe" in str(info.get("device", "")).lower() or \
-        "llvmpipe" in str(info.get("vendor", "")).lower()
+    return str(info.get("backend_type", "")) == "Vulkan" and \
+        str(info.get("adapter_type", "")) == "CPU"
 
 
 # --- shaders and pipelines ------------------------------------------------------------------
