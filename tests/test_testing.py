@@ -134,7 +134,7 @@ def test_plugin_golden_fixture_and_regenerate_option(pytester):
     result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
     result.assert_outcomes(failed=1)
     result.stdout.fnmatch_lines(["*--regenerate-goldens*"])
-    golden = Path(pytester.path) / "tests" / "goldens" / "plugin_case.png"
+    golden = Path(pytester.path) / "goldens" / "plugin_case.png"  # next to the test file
     assert not golden.exists()
 
     result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--regenerate-goldens")
@@ -148,4 +148,76 @@ def test_plugin_golden_fixture_and_regenerate_option(pytester):
     result = pytester.runpytest_subprocess("-p", "no:cacheprovider")
     result.assert_outcomes(failed=1)
     result.stdout.fnmatch_lines(["*plugin_case-diff.png*"])
-    assert (Path(pytester.path) / "tests" / "golden-failures" / "plugin_case-diff.png").is_file()
+    assert (Path(pytester.path) / "golden-failures" / "plugin_case-diff.png").is_file()
+
+
+def _outside_env(**extra):
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k not in ("CI", "MARSCHNER_EXPECT_LAVAPIPE")}
+    env.update(extra)
+    return env
+
+
+def test_goldens_are_found_next_to_the_test_file_from_any_folder(pytester, monkeypatch):
+    """An outside project run from its parent folder still finds its goldens."""
+    sub = pytester.mkdir("project")
+    (sub / "test_case.py").write_text(PLUGIN_TEST.format(blue=0.5))
+    r = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--regenerate-goldens",
+                                      str(sub))
+    r.assert_outcomes(passed=1)
+    assert (sub / "goldens" / "plugin_case.png").is_file()
+    monkeypatch.chdir(pytester.path.parent)  # run from further up: same goldens
+    r = pytester.runpytest_subprocess("-p", "no:cacheprovider", str(sub / "test_case.py"))
+    r.assert_outcomes(passed=1)
+
+
+def test_goldens_folder_from_ini_option_and_command_line(pytester):
+    pytester.makepyfile(test_plugin_case=PLUGIN_TEST.format(blue=0.5))
+    pytester.makeini("[pytest]\nmarschner_goldens = shared/golden\n")
+    r = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--regenerate-goldens")
+    r.assert_outcomes(passed=1)
+    assert (Path(pytester.path) / "shared" / "golden" / "plugin_case.png").is_file()
+    elsewhere = Path(pytester.path) / "cli-goldens"
+    r = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--goldens-dir", str(elsewhere))
+    r.assert_outcomes(failed=1)  # the command line wins, and that folder is empty
+    r.stdout.fnmatch_lines([f"*{elsewhere}*"])
+
+
+RENDERER_TEST = """
+import pytest
+
+@pytest.fixture(scope="module")
+def image(renderer):
+    return renderer.render({"render": {"width": 16, "height": 16, "msaa": 1}}).image
+
+def test_uses_renderer(image):
+    assert image.shape == (16, 16, 4)
+"""
+
+
+def test_renderer_fixture_skips_without_an_adapter(pytester, monkeypatch):
+    pytester.makepyfile(test_r=RENDERER_TEST)
+    for k, v in _outside_env(MARSCHNER_WGPU_NO_ADAPTER="1").items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.delenv("MARSCHNER_EXPECT_LAVAPIPE", raising=False)
+    r = pytester.runpytest_subprocess("-p", "no:cacheprovider", "-rs")
+    r.assert_outcomes(skipped=1)
+    r.stdout.fnmatch_lines(["*no usable wgpu adapter*mesa-vulkan-drivers*"])
+
+
+def test_renderer_fixture_fails_where_an_adapter_is_expected(pytester, monkeypatch):
+    pytester.makepyfile(test_r=RENDERER_TEST)
+    monkeypatch.setenv("MARSCHNER_WGPU_NO_ADAPTER", "1")
+    monkeypatch.setenv("MARSCHNER_EXPECT_LAVAPIPE", "1")
+    r = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    r.assert_outcomes(errors=1)
+    r.stdout.fnmatch_lines(["*a wgpu adapter is expected*"])
+
+
+@pytest.mark.gpu
+def test_renderer_fixture_renders(pytester):
+    pytester.makepyfile(test_r=RENDERER_TEST)
+    r = pytester.runpytest_subprocess("-p", "no:cacheprovider")
+    r.assert_outcomes(passed=1)

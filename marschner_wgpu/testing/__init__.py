@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from marschner_wgpu.extras import require
+
 __all__ = [
     "DEFAULT_MAX_ABS",
     "DEFAULT_MAX_FLIP",
@@ -174,11 +176,7 @@ class ImageComparison:
 
 
 def _flip(ref: np.ndarray, test: np.ndarray) -> tuple[float, np.ndarray]:
-    try:
-        import flip_evaluator
-    except ImportError as e:
-        raise ImportError("compare_images needs the FLIP evaluator: pip install "
-                          "flip-evaluator (it is in marschner-wgpu's [test] extra)") from e
+    flip_evaluator = require("flip_evaluator", "compare_images (golden images)")
     # flip_evaluator returns 0.0 for uint8 input without complaint: always pass floats.
     error_map, mean, _ = flip_evaluator.evaluate(_rgb(ref), _rgb(test), "LDR",
                                                  applyMagma=False)

@@ -1,13 +1,29 @@
-"""pytest plugin (loaded automatically through the ``pytest11`` entry point).
+"""pytest plugin (loaded automatically through the ``pytest11`` entry point once
+``marschner-wgpu[testing]`` is installed).
 
-- ``--regenerate-goldens``: the ``golden`` fixture writes images as new goldens instead of
-  comparing; the terminal summary lists every file written, to be reviewed before committing.
-- ``golden``: ``golden(name, image, max_abs=..., max_flip=...)`` compares ``image`` with
-  ``<rootdir>/tests/goldens/<name>.png``, writing expected/actual/diff PNGs to
-  ``<rootdir>/tests/golden-failures/`` on a mismatch. Comparisons run on lavapipe only: on
-  another adapter the test is skipped with the adapter named, and it fails instead when
-  lavapipe is expected (``CI=true`` or ``MARSCHNER_EXPECT_LAVAPIPE=1``).
-- ``lavapipe``: a fixture that does the same check for tests that compare images themselves.
+Fixtures
+--------
+``renderer``
+    A session-wide :class:`marschner_wgpu.Renderer` (so fixtures of any scope can use it).
+    With no usable adapter it skips the test with the reason and the fix; it fails instead
+    when an adapter is expected (``CI=true`` or ``MARSCHNER_EXPECT_LAVAPIPE=1``).
+``golden``
+    ``golden(name, image, max_abs=..., max_flip=...)`` compares ``image`` with
+    ``<goldens>/<name>.png`` and writes expected/actual/diff PNGs to
+    ``<goldens>/../golden-failures/`` on a mismatch. Comparisons run on lavapipe only: on
+    another adapter the test is skipped with the adapter named, and it fails instead when
+    lavapipe is expected.
+``lavapipe``
+    The same lavapipe check, for tests that compare images themselves.
+
+Where goldens live (first that applies)
+---------------------------------------
+1. ``--goldens-dir DIR`` on the command line (relative to the current folder);
+2. the ini option ``marschner_goldens = DIR`` (relative to the ini file's folder);
+3. ``goldens/`` next to the test file that asks.
+
+``--regenerate-goldens`` writes images as new goldens instead of comparing; the terminal
+summary lists every file written, to be reviewed before committing. A missing golden fails.
 
 Importing this module is cheap: wgpu is imported only when a fixture needs the adapter.
 """
@@ -27,6 +43,7 @@ from marschner_wgpu.testing import (
     ImageComparison,
     assert_image_matches_golden,
     expect_lavapipe,
+    lavapipe_expected,
 )
 
 _REGENERATED = pytest.StashKey[list[Path]]()
@@ -35,12 +52,29 @@ _REGENERATED = pytest.StashKey[list[Path]]()
 def pytest_addoption(parser: pytest.Parser) -> None:
     group = parser.getgroup("marschner-wgpu")
     group.addoption("--regenerate-goldens", action="store_true", default=False,
-                    help="write images as new golden PNGs (tests/goldens/) instead of "
-                         "comparing; review them before committing")
+                    help="write images as new golden PNGs instead of comparing; review them "
+                         "before committing")
+    group.addoption("--goldens-dir", default=None, metavar="DIR",
+                    help="folder of the golden PNGs (default: ini marschner_goldens, else "
+                         "goldens/ next to each test file)")
+    parser.addini("marschner_goldens", "folder of the golden PNGs, relative to the ini file "
+                  "(default: goldens/ next to each test file)", default="")
 
 
 def pytest_configure(config: pytest.Config) -> None:
     config.stash[_REGENERATED] = []
+
+
+def goldens_dir(config: pytest.Config, test_path: Path) -> Path:
+    """The golden folder for a test in ``test_path`` (see the module docstring)."""
+    cli = config.getoption("--goldens-dir")
+    if cli:
+        return Path(cli).resolve()
+    ini = str(config.getini("marschner_goldens") or "")
+    if ini:
+        base = Path(config.inipath).parent if config.inipath else Path(config.rootpath)
+        return (base / ini).resolve()
+    return test_path.resolve().parent / "goldens"
 
 
 def _require_lavapipe() -> None:
@@ -55,6 +89,21 @@ def _require_lavapipe() -> None:
                     "(set MARSCHNER_EXPECT_LAVAPIPE=1 to make this a failure)")
 
 
+@pytest.fixture(scope="session")
+def renderer() -> Any:
+    """A shared ``Renderer``; skips (or fails where an adapter is expected) without one."""
+    from marschner_wgpu.errors import DeviceError
+    from marschner_wgpu.render import Renderer
+
+    try:
+        return Renderer()
+    except DeviceError as e:
+        if lavapipe_expected():
+            pytest.fail(f"a wgpu adapter is expected (CI=true or MARSCHNER_EXPECT_LAVAPIPE=1) "
+                        f"but none can render: {e}", pytrace=False)
+        pytest.skip(f"no usable wgpu adapter, so nothing can be rendered: {e}")
+
+
 @pytest.fixture
 def lavapipe() -> None:
     """Skip unless the adapter is lavapipe; fail when lavapipe is expected and missing."""
@@ -65,7 +114,7 @@ def lavapipe() -> None:
 def golden(request: pytest.FixtureRequest) -> Callable[..., ImageComparison | None]:
     """``golden(name, image, *, max_abs, max_flip, require_lavapipe=True)``."""
     config = request.config
-    root = Path(config.rootpath)
+    folder = goldens_dir(config, Path(str(request.path)))
     regenerate = bool(config.getoption("--regenerate-goldens"))
 
     def check(name: str, image: np.ndarray, *, max_abs: float = DEFAULT_MAX_ABS,
@@ -73,10 +122,10 @@ def golden(request: pytest.FixtureRequest) -> Callable[..., ImageComparison | No
               require_lavapipe: bool = True) -> ImageComparison | None:
         if require_lavapipe:
             _require_lavapipe()
-        path = root / "tests" / "goldens" / f"{name}.png"
+        path = folder / f"{name}.png"
         result = assert_image_matches_golden(
             image, path, max_abs=max_abs, max_flip=max_flip,
-            failure_dir=root / "tests" / "golden-failures", regenerate=regenerate)
+            failure_dir=folder.parent / "golden-failures", regenerate=regenerate)
         if regenerate:
             config.stash[_REGENERATED].append(path)
         return result

@@ -1,0 +1,45 @@
+"""``examples/consumer``: an outside project's pytest suite using the plugin exactly as the
+README's testing section says, in a fresh virtual environment that installs the built wheel
+with the ``[testing]`` extra from the package index (nothing from this checkout is importable
+there), run from the repository root (not the example's folder)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "examples" / "consumer"
+
+
+@pytest.mark.gpu
+def test_consumer_example_in_a_fresh_environment(tmp_path):
+    dist = tmp_path / "dist"
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
+                        "--no-index", "--disable-pip-version-check", "-q", "-w", str(dist),
+                        str(ROOT)], capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0, f"pip wheel failed:\n{r.stdout}{r.stderr}"
+    (wheel,) = dist.glob("marschner_wgpu-*.whl")
+    env_dir = tmp_path / "venv"
+    venv.create(env_dir, with_pip=True)
+    py = env_dir / "bin" / "python"
+    r = subprocess.run([str(py), "-m", "pip", "install", "-q", "--disable-pip-version-check",
+                        f"marschner-wgpu[testing] @ {wheel.as_uri()}"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, f"pip install of the wheel with [testing] failed:\n{r.stderr}"
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env["CI"] = "true"  # a missing adapter must fail, not skip
+    r = subprocess.run([str(py), "-m", "pytest", "-p", "no:cacheprovider", "-q",
+                        str(EXAMPLE.relative_to(ROOT))], cwd=ROOT, env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, f"the consumer example failed:\n{r.stdout}{r.stderr}"
+    assert "2 passed" in r.stdout, r.stdout
+    # the package came from the wheel, not from this checkout
+    r = subprocess.run([str(py), "-c", "import marschner_wgpu; print(marschner_wgpu.__file__)"],
+                       cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    assert str(env_dir) in r.stdout, r.stdout
