@@ -1,4 +1,7 @@
-"""Tests of marschner_wgpu.scene: defaults, validation messages, paths, overrides, camera math.
+"""Tests of marschner_wgpu.scene as a whole: defaults, bundled scenes, paths, the ``Scene``
+object (construction, ``to_dict``/``to_toml`` round trips, ``hair_model``), its public names
+and module imports, and a fuzz of every key. Validation messages, overrides and camera maths
+have their own files: test_scene_validation.py, test_scene_overrides.py, test_scene_camera.py.
 
 Most tests point ``assets_dir()`` at a temporary copy of the bundled scenes with a placeholder
 head mesh (``fake_assets``), so they test this module and not the presence of the assets. The
@@ -9,7 +12,7 @@ head mesh (``fake_assets``), so they test this module and not the presence of th
 from __future__ import annotations
 
 import dataclasses
-import math
+import importlib
 import shutil
 import tomllib
 from pathlib import Path
@@ -18,9 +21,11 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from import_graph import import_order, package_imports
+from scene_files import NO_FILES, error_of, write
 
 from marschner_wgpu import scene as S
-from marschner_wgpu.errors import SceneError
+from marschner_wgpu.errors import HairFileError, SceneError
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.scene import (
     Camera,
@@ -33,11 +38,11 @@ from marschner_wgpu.scene import (
     default_scene_path,
     load_scene,
 )
+from marschner_wgpu.scene import assets as scene_assets
+from marschner_wgpu.scene.tables import SECTIONS
 
 REPO_ASSETS = Path(__file__).resolve().parents[1] / "marschner_wgpu" / "assets"
 BUNDLED_SCENES = sorted(p.name for p in (REPO_ASSETS / "scenes").glob("*.toml"))
-# A scene that needs no files at all.
-NO_FILES = {"head": {"enabled": False}, "hair": {"scalp": "sphere"}}
 
 
 @pytest.fixture(autouse=True)
@@ -55,21 +60,8 @@ def fake_assets(tmp_path, monkeypatch):
     (root / "head" / "head.obj").write_text("v 0 0 0\n")
     (root / "hair").mkdir()
     (root / "hair" / "wavy_2k.hair").write_bytes(b"HAIR")
-    monkeypatch.setattr(S, "assets_dir", lambda: root)
+    monkeypatch.setattr(scene_assets, "assets_dir", lambda: root)
     return root
-
-
-def write(tmp_path: Path, text: str, name: str = "scene.toml") -> Path:
-    path = tmp_path / name
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text, encoding="utf-8")
-    return path
-
-
-def error_of(source, **kw) -> str:
-    with pytest.raises(SceneError) as info:
-        load_scene(source, **kw)
-    return str(info.value)
 
 
 # ----------------------------------------------------------------------------------------
@@ -160,176 +152,6 @@ def test_bundled_scene_properties(fake_assets):
 
 
 # ----------------------------------------------------------------------------------------
-# Validation: unknown keys, wrong types, ranges, non-finite values
-@pytest.mark.parametrize(("text", "key"), [
-    ("[camera]\neyes = [0, 0, 1]", "camera.eyes"),
-    ("[render]\nmsac = 4", "render.msac"),
-    ("[effects]\nbloom = true", "effects.bloom"),
-    ("[hair]\ncolour = 1", "hair.colour"),
-    ("[head]\nmeshes = 'x'", "head.meshes"),
-    ("[material]\nior = 1.5", "material.ior"),
-    ("[[lights]]\nradius = 1.0", "lights[0].radius"),
-    ("[[lights]]\n[[lights]]\nkind = 'point'", "lights[1].kind"),
-    ("[post]\nbloom = 1", "post"),
-    ("width = 512", "width"),
-])
-def test_unknown_key_names_key_and_file(tmp_path, text, key):
-    path = write(tmp_path, text)
-    msg = error_of(path)
-    assert msg.startswith(f"{path}: {key}: unknown")
-    assert "expected one of" in msg
-
-
-@pytest.mark.parametrize(("table", "key", "value", "found"), [
-    ("render", "msaa", "4", "'4' (string)"),
-    ("render", "width", 512.0, "512.0 (float)"),
-    ("render", "width", True, "True (boolean)"),
-    ("render", "supersample", False, "False (boolean)"),
-    ("camera", "fov_deg", "35", "'35' (string)"),
-    ("camera", "fov_deg", True, "True (boolean)"),
-    ("camera", "eye", [0, 1], "[0, 1] (array)"),
-    ("camera", "eye", "0,1,2", "'0,1,2' (string)"),
-    ("camera", "eye", [0, True, 1], "[0, True, 1] (array)"),
-    ("effects", "diffuse", 1, "1 (integer)"),
-    ("effects", "lobes", "R", "'R' (string)"),
-    ("head", "enabled", "yes", "'yes' (string)"),
-    ("head", "mesh", 3, "3 (integer)"),
-    ("hair", "strands", 2.5, "2.5 (float)"),
-    ("hair", "seed", True, "True (boolean)"),
-    ("material", "eta", "1.55", "'1.55' (string)"),
-    ("material", "sigma_a", [1, 2], "[1, 2] (array)"),
-    ("material", "sigma_a", True, "True (boolean)"),
-    ("material", "trt", 1, "1 (integer)"),
-    ("material", "diffuse_strength", True, "True (boolean)"),
-])
-def test_wrong_type(table, key, value, found):
-    msg = error_of({**NO_FILES, table: {**NO_FILES.get(table, {}), key: value}})
-    assert msg.startswith(f"<dict>: {table}.{key}: expected ")
-    assert msg.endswith(f"found {found}")
-
-
-def test_table_of_wrong_type(tmp_path):
-    assert error_of({"render": 3}) == "<dict>: render: expected a table, found 3 (integer)"
-    msg = error_of({"lights": {"type": "point"}})
-    assert msg.startswith("<dict>: lights: expected an array of tables")
-    assert error_of({"lights": [1]}).startswith("<dict>: lights[0]: expected a table")
-
-
-@pytest.mark.parametrize(("table", "key", "value"), [
-    ("render", "width", 8), ("render", "width", 5000), ("render", "height", 15),
-    ("render", "msaa", 2), ("render", "msaa", 8), ("render", "lut_size", 4096),
-    ("render", "supersample", 0), ("render", "supersample", 9),
-    ("render", "exposure", 21), ("render", "background", [0, -0.1, 0]),
-    ("render", "lut_format", "rgba8unorm"), ("render", "shading", "phong"),
-    ("render", "shading_rate", "pixel"), ("render", "lut_filter", "cubic"),
-    ("render", "n_axis", "theta"),
-    ("camera", "fov_deg", 170), ("camera", "fov_deg", 1), ("camera", "eye", [0, 0, 1e7]),
-    ("head", "color", [1.5, 0, 0]),
-    ("material", "diffuse_color", [0.2, 1.2, 0.1]), ("material", "diffuse_strength", -1),
-    ("material", "ambient_color", [-1, 0, 0]),
-    ("effects", "shadows", "soft"), ("effects", "lobes", ["R", "R"]),
-    ("effects", "lobes", ["R", "X"]),
-    ("hair", "generator", "braided"), ("hair", "strands", 0), ("hair", "scalp", "mesh"),
-    ("hair", "length", 0.0), ("hair", "jitter", -0.1), ("hair", "seed", -1),
-])
-def test_out_of_range(table, key, value):
-    msg = error_of({**NO_FILES, table: {**NO_FILES.get(table, {}), key: value}})
-    assert msg.startswith(f"<dict>: {table}.{key}: expected ")
-    assert f"found {value!r}" in msg
-
-
-@pytest.mark.parametrize(("text", "key"), [
-    ("[camera]\neye = [nan, 0, 1]", "camera.eye"),
-    ("[camera]\nfov_deg = inf", "camera.fov_deg"),
-    ("[[lights]]\nintensity = nan", "lights[0].intensity"),
-    ("[[lights]]\ncolor = [1, -inf, 1]", "lights[0].color"),
-    ("[render]\nexposure = -inf", "render.exposure"),
-    ("[material]\neta = nan", "material.eta"),
-    ("[material]\nsigma_a = [0.1, inf, 0.2]", "material.sigma_a"),
-])
-def test_non_finite_rejected(tmp_path, text, key):
-    path = write(tmp_path, "[head]\nenabled = false\n[hair]\nscalp = 'sphere'\n" + text)
-    assert error_of(path).startswith(f"{path}: {key}: ")
-
-
-def test_ints_accepted_where_floats_expected():
-    s = load_scene({**NO_FILES, "camera": {"fov_deg": 40, "eye": [0, 1, 5]},
-                    "material": {"eta": 2, "sigma_a": 1}, "render": {"exposure": -1}})
-    assert s.camera.fov_deg == 40.0 and type(s.camera.fov_deg) is float
-    assert s.camera.eye == (0.0, 1.0, 5.0) and all(type(c) is float for c in s.camera.eye)
-    assert s.material.params.eta == 2.0 and s.material.params.sigma_a == 1.0
-    assert s.render.exposure == -1.0
-
-
-def test_camera_geometry_errors():
-    msg = error_of({**NO_FILES, "camera": {"eye": [0, 0, 1], "target": [0, 0, 1]}})
-    assert msg.startswith("<dict>: camera.target: expected a point at least")
-    msg = error_of({**NO_FILES, "camera": {"eye": [0, 0, 4], "target": [0, 0, 0],
-                                           "up": [0, 0, -2]}})
-    assert msg.startswith("<dict>: camera.up: expected a vector not parallel")
-    assert error_of({**NO_FILES, "camera": {"up": [0, 0, 0]}}).startswith(
-        "<dict>: camera.up: expected ")
-    # a slightly tilted up vector is fine
-    load_scene({**NO_FILES, "camera": {"eye": [0, 0, 4], "target": [0, 0, 0],
-                                       "up": [0.1, 0, 1]}})
-
-
-def test_light_rules():
-    def lights(*ls):
-        return {**NO_FILES, "lights": list(ls)}
-
-    assert error_of(lights({"direction": [0, 0, 0]})).startswith(
-        "<dict>: lights[0].direction: expected ")
-    assert error_of(lights({}, {"type": "point"})) == (
-        "<dict>: lights[1].position: expected a position for a point light, found none")
-    assert error_of(lights({"position": [0, 1, 0]})).startswith(
-        "<dict>: lights[0].position: expected no position for a directional light")
-    assert error_of(lights({"type": "point", "position": [0, 1, 0],
-                            "direction": [1, 0, 0]})).startswith(
-        "<dict>: lights[0].direction: expected no direction for a point light")
-    assert error_of(lights({"type": "spot"})).startswith("<dict>: lights[0].type: expected one of")
-    assert error_of(lights(*[{}] * (S.MAX_LIGHTS + 1))) == (
-        f"<dict>: lights: expected at most {S.MAX_LIGHTS} lights, found {S.MAX_LIGHTS + 1}")
-
-    s = load_scene(lights({"type": "point", "position": [0, 2, 0], "intensity": 5}))
-    (p,) = s.lights
-    assert p.direction is None and p.position == (0.0, 2.0, 0.0)
-    np.testing.assert_allclose(p.to_light((0, 0, 0)), [0, 1, 0])
-    assert load_scene(lights()).lights == ()  # lights = [] means no direct light
-
-
-def test_directional_direction_points_toward_the_light():
-    light = Light(direction=(0, 0, 2))
-    np.testing.assert_allclose(light.to_light((5, 5, 5)), [0, 0, 1])
-
-
-# ----------------------------------------------------------------------------------------
-# Material: MarschnerParams is the source of truth
-@pytest.mark.parametrize(("key", "value"), [
-    ("eta", 0.9), ("eta", 3.5), ("sigma_a", -1.0), ("sigma_a", [0.1, -0.2, 0.3]),
-    ("caustic_fade", 5.0), ("beta_r_deg", 0.1), ("trt", "glint"), ("absorption", "exact"),
-])
-def test_params_error_surfaces_as_scene_error(tmp_path, key, value):
-    other = "" if key == "eta" else "eta = 1.6\n"  # a valid neighbour must not be blamed
-    path = write(tmp_path, "[head]\nenabled = false\n[hair]\nscalp = 'sphere'\n[material]\n"
-                 + other + f"{key} = {S._toml_value(value)}\n")
-    with pytest.raises(SceneError) as info:
-        load_scene(path)
-    msg = str(info.value)
-    assert msg.startswith(f"{path}: material.{key}: MarschnerParams.{key} = ")
-    assert "expected" in msg
-
-
-def test_material_fields_pass_through():
-    s = load_scene({**NO_FILES, "material": {
-        "eta": 1.6, "sigma_a": [0.1, 0.2, 0.3], "trt": "plain", "absorption": "paper",
-        "alpha_r_deg": -5, "diffuse_color": [0.1, 0.1, 0.1], "diffuse_strength": 0.5}})
-    assert s.material.params == MarschnerParams(eta=1.6, sigma_a=(0.1, 0.2, 0.3), trt="plain",
-                                                absorption="paper", alpha_r_deg=-5.0)
-    assert s.material.diffuse_strength == 0.5
-
-
-# ----------------------------------------------------------------------------------------
 # Paths
 def test_relative_paths_resolve_against_scene_folder(tmp_path, monkeypatch):
     (tmp_path / "data").mkdir()
@@ -400,67 +222,6 @@ def test_scene_file_errors(tmp_path):
     assert error_of(42).startswith("load_scene: expected a path, dict or Scene")
 
 
-# ----------------------------------------------------------------------------------------
-# Overrides
-def test_overrides_parse_toml_values_with_string_fallback(tmp_path, monkeypatch):
-    (tmp_path / "x.hair").write_bytes(b"x")
-    path = write(tmp_path, "[head]\nenabled = false\n[hair]\nscalp = 'sphere'\n",
-                 name="scenes/s.toml")
-    monkeypatch.chdir(tmp_path)
-    s = load_scene(path, overrides=[
-        "render.width=256", "render.shading=analytic", "render.exposure = -1.5",
-        "effects.lobes=['R', 'TT']", "camera.eye=[0, 1, 3]", "lights[0].intensity=2",
-        'render.lut_format="rgba32float"', "material.sigma_a=0.5"])
-    assert s.render.width == 256 and s.render.shading == "analytic"
-    assert s.render.exposure == -1.5 and s.render.lut_format == "rgba32float"
-    assert s.effects.lobes == ("R", "TT") and s.effects.lobe_mask == 0b011
-    assert s.camera.eye == (0.0, 1.0, 3.0) and s.lights[0].intensity == 2.0
-    assert s.material.params.sigma_a == 0.5
-    # hair.file=x.hair is a bare string; override paths resolve against the working directory
-    s2 = s.with_overrides(["hair.file=x.hair"])
-    assert s2.hair.file == tmp_path / "x.hair" and s2.source == path
-    assert s2.hair.generator is None  # the file replaced the generator keys
-    assert s.with_overrides(["hair={file='x.hair'}"]).hair == s2.hair
-    # and a generator key switches back from the file to the generator
-    s3 = s2.with_overrides(["hair.generator=curly", "hair.scalp=sphere"])
-    assert s3.hair.file is None and s3.hair.generator == "curly" and s3.hair.strands == 6000
-
-
-def test_override_errors(tmp_path):
-    base = {**NO_FILES}
-    assert error_of(base, overrides=["post.bloom=1"]).startswith(
-        "<dict>: override 'post.bloom=1': post: unknown table; expected one of camera")
-    assert error_of(base, overrides=["render.bogus=1"]).startswith(
-        "<dict>: render.bogus: unknown key")
-    assert error_of(base, overrides=["render.width"]) == (
-        "<dict>: override 'render.width': expected section.key=value")
-    assert error_of(base, overrides=["lights[3].intensity=1"]).startswith(
-        "<dict>: override 'lights[3].intensity=1': expected a light index below 1")
-    assert error_of(base, overrides=["lights.intensity=1"]).startswith(
-        "<dict>: override 'lights.intensity=1': expected lights[N].key=value")
-    # the string fallback still gets type-checked
-    assert error_of(base, overrides=["render.width=abc"]) == (
-        "<dict>: render.width: expected an integer in [16, 4096], found 'abc' (string)")
-    path = write(tmp_path, "[head]\nenabled = false\n[hair]\nscalp = 'sphere'\n")
-    assert error_of(path, overrides=["render.msaa=2"]).startswith(f"{path}: render.msaa: ")
-
-
-def test_dict_overrides():
-    s = load_scene(NO_FILES, overrides={"render.width": 300, "camera": {"fov_deg": 50},
-                                        "lights[0].color": [1, 0, 0]})
-    assert s.render.width == 300 and s.camera.fov_deg == 50.0
-    assert s.lights[0].color == (1.0, 0.0, 0.0)
-    s2 = load_scene(s, overrides={"render.height": 200})
-    assert (s2.render.width, s2.render.height) == (300, 200)
-    assert load_scene(s) is s
-
-
-def test_tiny_components_do_not_raise():
-    # under np.seterr(all="raise") a harmless underflow must not escape the camera maths
-    cam = Camera(eye=(0.0, 5e-324, 0.0), target=(1.0, 0.0, 1e-300), up=(1e-200, 1.0, 0.0))
-    assert np.all(np.isfinite(cam.view_proj(64, 64, bounds=((-1, -1, -1), (1, 1, 1)))))
-
-
 def test_python_construction_is_validated():
     with pytest.raises(SceneError, match=r"^RenderSettings\.msaa: expected one of 1, 4, found 2"):
         RenderSettings(msaa=2)
@@ -491,91 +252,124 @@ def test_to_dict_round_trip(fake_assets, overrides):
 
 
 # ----------------------------------------------------------------------------------------
-# Camera math
-def ndc(m: np.ndarray, p) -> np.ndarray:
-    c = m.astype(np.float64) @ np.append(np.asarray(p, dtype=np.float64), 1.0)
-    return c[:3] / c[3]
+# Scene.hair_model: the model the renderer draws
+def _hair_scenes() -> list[Scene]:
+    return [
+        load_scene({**NO_FILES, "hair": {"scalp": "sphere", "strands": 40, "generator": "wavy",
+                                         "seed": 3}}),
+        load_scene({"head": {"enabled": False},
+                    "hair": {"file": str(REPO_ASSETS / "hair" / "curly_1k.hair")}}),
+        load_scene({"hair": {"strands": 30, "segments": 7}}),  # roots on the bundled head
+    ]
 
 
-def test_view_matrix_is_right_handed_looking_down_minus_z():
-    cam = Camera(eye=(1, 2, 5), target=(1, 2, 0))
-    v = cam.view_matrix()
-    np.testing.assert_allclose(v @ [1, 2, 5, 1], [0, 0, 0, 1], atol=1e-12)
-    np.testing.assert_allclose(v @ [1, 2, 0, 1], [0, 0, -5, 1], atol=1e-12)
-    np.testing.assert_allclose(v[:3, :3] @ v[:3, :3].T, np.eye(3), atol=1e-12)
-    assert np.linalg.det(v[:3, :3]) == pytest.approx(1.0)
+def _assert_same_hair(a, b) -> None:
+    np.testing.assert_array_equal(a.points, b.points)
+    np.testing.assert_array_equal(a.counts, b.counts)
+    np.testing.assert_array_equal(a.point_thickness(), b.point_thickness())
 
 
-def test_projection_maps_target_to_centre_and_near_far_to_0_1():
-    cam = Camera(eye=(0.5, 1.0, 4.0), target=(0.0, 0.2, 0.0), up=(0, 1, 0), fov_deg=35)
-    near, far = 0.5, 20.0
-    m = cam.view_proj(640, 480, near=near, far=far)
-    assert m.dtype == np.float32 and m.shape == (4, 4)
-    np.testing.assert_allclose(ndc(m, cam.target)[:2], [0, 0], atol=1e-6)
-    eye, f = np.asarray(cam.eye), cam.forward
-    assert ndc(m, eye + near * f)[2] == pytest.approx(0.0, abs=1e-5)
-    assert ndc(m, eye + far * f)[2] == pytest.approx(1.0, abs=1e-5)
-    # screen orientation: up is +y, the camera's right is +x
-    right = np.cross(f, [0, 1, 0])
-    assert ndc(m, np.asarray(cam.target) + 0.1 * np.array([0, 1, 0]))[1] > 0
-    assert ndc(m, np.asarray(cam.target) + 0.1 * right)[0] > 0
-    # the vertical field of view reaches the top edge; aspect scales x
-    top = eye + 3.0 * (f * math.cos(math.radians(17.5)) +
-                       np.cross(right / np.linalg.norm(right), f) * math.sin(math.radians(17.5)))
-    assert ndc(m, top)[1] == pytest.approx(1.0, abs=1e-5)
+def test_hair_model_is_the_renderers_scene_hair_model():
+    from marschner_wgpu.render import scene_hair_model as render_scene_hair_model
+
+    for scene in _hair_scenes():
+        model = scene.hair_model()
+        _assert_same_hair(model, render_scene_hair_model(scene))
+        _assert_same_hair(model, S.scene_hair_model(scene))
+        again = scene.hair_model()
+        assert again is not model  # uncached: read or generated on every call
+        _assert_same_hair(model, again)
 
 
-def test_view_proj_for_wgsl_is_column_major():
-    cam = Camera()
-    m = cam.view_proj(512, 256, near=0.1, far=10.0)
-    w = cam.view_proj_for_wgsl(512, 256, near=0.1, far=10.0)
-    assert w.dtype == np.float32 and w.flags.c_contiguous and w.nbytes == 64
-    cols = np.frombuffer(w.tobytes(), dtype=np.float32).reshape(4, 4)  # row i = column i
-    np.testing.assert_array_equal(cols.T, m)
+def test_hair_model_is_what_the_renderer_loads(renderer):
+    for scene in _hair_scenes():
+        _assert_same_hair(scene.hair_model(), renderer.load_hair(scene))
 
 
-def test_near_far_encloses_bounds():
-    cam = Camera()
-    lo, hi = np.array([-1.0, -1.2, -1.0]), np.array([1.0, 1.5, 1.0])
-    near, far = cam.near_far(lo, hi)
-    assert 0 < near < far
-    m = cam.view_proj(512, 512, bounds=(lo, hi))
-    for x in (lo[0], hi[0]):
-        for y in (lo[1], hi[1]):
-            for z in (lo[2], hi[2]):
-                assert 0.0 < ndc(m, (x, y, z))[2] < 1.0
-    # eye inside the box: near is floored, not ≤ 0
-    n2, f2 = cam.near_far([-10, -10, -10], [10, 10, 10])
-    assert n2 == pytest.approx(f2 * S.NEAR_FAR_MIN_RATIO)
-    # box behind the eye: nothing visible, the defaults come back
-    assert cam.near_far([-1, -1, 10], [1, 1, 11]) == (S.DEFAULT_NEAR, S.DEFAULT_FAR)
-    with pytest.raises(SceneError, match="bounds_min ≤ bounds_max"):
-        cam.near_far(hi, lo)
-    with pytest.raises(SceneError, match="finite 3-vectors"):
-        cam.near_far([0, 0, math.nan], hi)
+def test_hair_model_of_a_damaged_file_is_a_hair_file_error(tmp_path):
+    (tmp_path / "a.hair").write_bytes(b"HAIR")
+    scene = load_scene({"head": {"enabled": False}, "hair": {"file": str(tmp_path / "a.hair")}})
+    with pytest.raises(HairFileError, match="truncated header"):
+        scene.hair_model()
 
 
-_coord = st.integers(-500, 500).map(lambda i: i / 10)  # a grid: no subnormal noise
+# ----------------------------------------------------------------------------------------
+# docs/scene-format.md: every key of every table, with the dataclasses' defaults
+SCENE_FORMAT = Path(__file__).resolve().parents[1] / "docs" / "scene-format.md"
 
 
-@settings(max_examples=60, deadline=None)
-@given(eye=st.tuples(_coord, _coord, _coord), target=st.tuples(_coord, _coord, _coord),
-       fov=st.floats(5, 150), t=st.floats(0, 1))
-def test_projection_depth_is_monotone_in_0_1(eye, target, fov, t):
-    d = np.subtract(target, eye)
-    if np.linalg.norm(d) < 1e-3 or np.linalg.norm(np.cross(d / np.linalg.norm(d),
-                                                           [0, 1, 0])) < 1e-2:
-        return
-    cam = Camera(eye=eye, target=target, fov_deg=fov)
-    near, far = 0.1, 100.0
-    m = cam.view_proj(300, 200, near=near, far=far)
-    depth = near + t * (far - near)
-    z = ndc(m, np.asarray(eye) + depth * cam.forward)[2]
-    # float32 matrix: the eye translation (|eye| ≤ 87) rounds at ~5e-6 absolute, which
-    # the near plane (0.1) magnifies in z_ndc = f(1 − near/d)/(f − near): allow 1e-4
-    assert -1e-4 <= z <= 1 + 1e-4
-    z2 = ndc(m, np.asarray(eye) + min(far, depth * 1.01 + 1e-3) * cam.forward)[2]
-    assert z2 >= z - 1e-4
+def _documented_tables() -> dict[str, dict[str, str]]:
+    """``{table: {key: default cell}}`` from the key tables of docs/scene-format.md."""
+    tables: dict[str, dict[str, str]] = {}
+    current = None
+    for line in SCENE_FORMAT.read_text(encoding="utf-8").splitlines():
+        if line.startswith("## "):
+            heading = line[3:].strip().strip("`")
+            current = heading.strip("[]") if heading.startswith("[") else None
+            if current is not None:
+                tables[current] = {}
+        elif current is not None and line.startswith("| `"):
+            cells = [c.strip() for c in line.strip("|").split(" | ")]
+            tables[current][cells[0].strip("`")] = cells[2]
+    return tables
+
+
+def test_scene_format_doc_lists_every_key_with_its_default():
+    defaults = {
+        "camera": [Camera()], "lights": [Light()], "hair": [HairSpec()],
+        "head": [S.HeadSpec()], "material": [MarschnerParams(), S.Material()],
+        "render": [RenderSettings()], "effects": [Effects()],
+    }
+    tables = _documented_tables()
+    assert set(tables) == set(defaults)
+    for table, objs in defaults.items():
+        fields = {f.name: getattr(o, f.name) for o in objs for f in dataclasses.fields(o)
+                  if f.name != "params"}
+        assert set(tables[table]) == set(fields), table
+        for key, cell in tables[table].items():
+            where = f"[{table}] {key}: documented default {cell}"
+            if cell == "absent":
+                assert fields[key] is None, where
+                continue
+            assert cell.startswith("`") and cell.endswith("`"), where
+            value = tomllib.loads(f"v = {cell.strip('`')}")["v"]
+            if key == "mesh":
+                value = scene_assets.resolve_path(value, Path.cwd())
+            expected = fields[key]
+            expected = list(expected) if isinstance(expected, tuple) else expected
+            assert value == expected, where
+            assert isinstance(value, bool) == isinstance(expected, bool), where
+
+
+# ----------------------------------------------------------------------------------------
+# The package: public names and module imports
+#: Every public name importable from marschner_wgpu.scene before it was split into modules,
+#: and the module that now owns it.
+PUBLIC = {
+    "assets": ["BUNDLED_PREFIX", "assets_dir", "default_scene_path"],
+    "camera": ["DEFAULT_FAR", "DEFAULT_NEAR", "MIN_EYE_TARGET", "NEAR_FAR_MIN_RATIO", "Camera"],
+    "fields": ["COORD_MAX"],
+    "load": ["load_scene"],
+    "scene": ["MAX_LIGHTS", "Scene", "scene_hair_model"],
+    "sections": ["LOBES", "Effects", "HairSpec", "HeadSpec", "Light", "Material",
+                 "RenderSettings"],
+}
+
+
+@pytest.mark.parametrize("module", sorted(PUBLIC))
+def test_package_reexports_every_public_name(module):
+    mod = importlib.import_module(f"marschner_wgpu.scene.{module}")
+    for name in PUBLIC[module]:
+        assert getattr(S, name) is getattr(mod, name), name
+        assert name in mod.__all__ and name in S.__all__, name
+    assert set(S.__all__) == {n for names in PUBLIC.values() for n in names}
+
+
+def test_modules_import_in_order_without_circles_or_private_names():
+    graph, private = package_imports("marschner_wgpu.scene")
+    assert private == []
+    order = import_order(graph)  # raises graphlib.CycleError on a circle
+    assert order[-1] == "marschner_wgpu.scene"
 
 
 # ----------------------------------------------------------------------------------------
@@ -587,8 +381,8 @@ _values = st.one_of(
              max_size=4),
 )
 _keys = st.sampled_from(sorted(
-    (sec, f.name) for sec, cls in S._SECTIONS.items() for f in dataclasses.fields(cls)
-    if f.name != "params") + [("material", name) for name in S._PARAM_FIELDS]
+    (sec, f.name) for sec, cls in SECTIONS.items() for f in dataclasses.fields(cls)
+    if f.name != "params") + [("material", f.name) for f in dataclasses.fields(MarschnerParams)]
     + [("lights[0]", f.name) for f in dataclasses.fields(Light)])
 
 

@@ -47,7 +47,7 @@ import math
 
 import numpy as np
 
-from marschner_wgpu.hair import HairModel
+from marschner_wgpu.hair.model import HairModel
 
 __all__ = ["GOLDEN_FRACTION", "strand_angles", "vertex_axes"]
 

@@ -1,0 +1,71 @@
+"""Tests of marschner_wgpu.scene.overrides: ``section.key=value`` strings and dicts, their
+errors, and how the hair source follows the last override."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scene_files import NO_FILES, error_of, write
+
+from marschner_wgpu.scene import load_scene
+
+
+@pytest.fixture(autouse=True)
+def _raise_on_fp_errors():
+    with np.errstate(all="raise"):
+        yield
+
+
+# ----------------------------------------------------------------------------------------
+# Overrides
+def test_overrides_parse_toml_values_with_string_fallback(tmp_path, monkeypatch):
+    (tmp_path / "x.hair").write_bytes(b"x")
+    path = write(tmp_path, "[head]\nenabled = false\n[hair]\nscalp = 'sphere'\n",
+                 name="scenes/s.toml")
+    monkeypatch.chdir(tmp_path)
+    s = load_scene(path, overrides=[
+        "render.width=256", "render.shading=analytic", "render.exposure = -1.5",
+        "effects.lobes=['R', 'TT']", "camera.eye=[0, 1, 3]", "lights[0].intensity=2",
+        'render.lut_format="rgba32float"', "material.sigma_a=0.5"])
+    assert s.render.width == 256 and s.render.shading == "analytic"
+    assert s.render.exposure == -1.5 and s.render.lut_format == "rgba32float"
+    assert s.effects.lobes == ("R", "TT") and s.effects.lobe_mask == 0b011
+    assert s.camera.eye == (0.0, 1.0, 3.0) and s.lights[0].intensity == 2.0
+    assert s.material.params.sigma_a == 0.5
+    # hair.file=x.hair is a bare string; override paths resolve against the working directory
+    s2 = s.with_overrides(["hair.file=x.hair"])
+    assert s2.hair.file == tmp_path / "x.hair" and s2.source == path
+    assert s2.hair.generator is None  # the file replaced the generator keys
+    assert s.with_overrides(["hair={file='x.hair'}"]).hair == s2.hair
+    # and a generator key switches back from the file to the generator
+    s3 = s2.with_overrides(["hair.generator=curly", "hair.scalp=sphere"])
+    assert s3.hair.file is None and s3.hair.generator == "curly" and s3.hair.strands == 6000
+
+
+def test_override_errors(tmp_path):
+    base = {**NO_FILES}
+    assert error_of(base, overrides=["post.bloom=1"]).startswith(
+        "<dict>: override 'post.bloom=1': post: unknown table; expected one of camera")
+    assert error_of(base, overrides=["render.bogus=1"]).startswith(
+        "<dict>: render.bogus: unknown key")
+    assert error_of(base, overrides=["render.width"]) == (
+        "<dict>: override 'render.width': expected section.key=value")
+    assert error_of(base, overrides=["lights[3].intensity=1"]).startswith(
+        "<dict>: override 'lights[3].intensity=1': expected a light index below 1")
+    assert error_of(base, overrides=["lights.intensity=1"]).startswith(
+        "<dict>: override 'lights.intensity=1': expected lights[N].key=value")
+    # the string fallback still gets type-checked
+    assert error_of(base, overrides=["render.width=abc"]) == (
+        "<dict>: render.width: expected an integer in [16, 4096], found 'abc' (string)")
+    path = write(tmp_path, "[head]\nenabled = false\n[hair]\nscalp = 'sphere'\n")
+    assert error_of(path, overrides=["render.msaa=2"]).startswith(f"{path}: render.msaa: ")
+
+
+def test_dict_overrides():
+    s = load_scene(NO_FILES, overrides={"render.width": 300, "camera": {"fov_deg": 50},
+                                        "lights[0].color": [1, 0, 0]})
+    assert s.render.width == 300 and s.camera.fov_deg == 50.0
+    assert s.lights[0].color == (1.0, 0.0, 0.0)
+    s2 = load_scene(s, overrides={"render.height": 200})
+    assert (s2.render.width, s2.render.height) == (300, 200)
+    assert load_scene(s) is s
