@@ -1,8 +1,17 @@
-"""Probe shaders: evaluate WGSL library functions on the GPU, one row of inputs per invocation.
+"""Probes of the GPU against the float64 reference, shared by the test modules (which import
+nothing from each other):
 
-Shared by ``test_wgsl_functions.py`` (function-by-function parity with ``reference.py``) and
-``test_hard_cases.py`` / ``test_properties.py`` (the MODEL-SPEC §12 hard cases and property
-tests). A probe is a compute shader made of the WGSL library files a test names plus a small
+- probe shaders: evaluate WGSL library functions on the GPU, one row of inputs per invocation
+  (``test_wgsl_functions.py``: function-by-function parity with ``reference.py``;
+  ``test_hard_cases.py`` / ``test_properties.py``: the MODEL-SPEC §12 hard cases and property
+  tests; ``test_render_analytic.py``);
+- baked LUTs channel by channel: :data:`PARAM_SETS`, :func:`channels`, :func:`check_channel`
+  (``test_bake.py``, ``test_render_analytic.py``);
+- the physics strand, a one-strand render whose every pixel's angles are known:
+  :func:`physics_setup`, :func:`physics_pixels`, and :data:`HARD_STRANDS`
+  (``test_render.py``, ``test_render_analytic.py``).
+
+A probe is a compute shader made of the WGSL library files a test names plus a small
 entry point whose body reads ``m`` vec4f inputs per row (``a``, ``b``, ``c``, … ``h``)
 and writes ``k`` vec4f outputs ``o[0..k)``. The result comes back as float64 and is checked on
 the host with ``np.isfinite`` (WGPU-NOTES: ``x != x`` is no NaN test on lavapipe).
@@ -10,11 +19,13 @@ the host with ``np.isfinite`` (WGPU-NOTES: ``x != x`` is no NaN test on lavapipe
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
-from marschner_wgpu import MarschnerParams, gpu, wgsl
+from marschner_wgpu import MarschnerParams, gpu, lut, wgsl
+from marschner_wgpu.hair import HairModel
 
 F32_EPS = float(np.finfo(np.float32).eps)  # 1.19e-7
 
@@ -225,3 +236,114 @@ def azimuthal_gpu(phi, cos_theta_d, params: MarschnerParams) -> np.ndarray:
                 cols(phi, cd), k=2)
     return np.stack([np.repeat(out[:, 0, :1], 3, axis=1), out[:, 0, 1:4], out[:, 1, :3]],
                     axis=1)
+
+
+# --- baked LUTs, channel by channel ------------------------------------------------------------
+
+#: Parameter sets across and at both ends of [M03] Table 1, every mode.
+PARAM_SETS = {
+    "default-rgb-caustic-chord": MarschnerParams(),
+    "single-plain-paper": MarschnerParams(sigma_a=0.2, trt="plain", absorption="paper"),
+    "single-caustic-sigma0": MarschnerParams(sigma_a=0.0),
+    "rgb-plain-chord-black": MarschnerParams.from_melanin(8.0, trt="plain"),
+    "single-huge-sigma": MarschnerParams(sigma_a=1e4, absorption="paper"),
+    "beta5-alpha-10-rgb-paper": MarschnerParams(beta_r_deg=5.0, alpha_r_deg=-10.0,
+                                                absorption="paper"),
+    "beta10-alpha-5-single": MarschnerParams(sigma_a=0.9, beta_r_deg=10.0, alpha_r_deg=-5.0),
+    "beta-floor-0.5": MarschnerParams(beta_r_deg=0.5),
+    "caustic-table1-ends": MarschnerParams(glint_scale=5.0, caustic_width_deg=10.0,
+                                           caustic_fade=0.2, caustic_limit=0.2),
+}
+
+
+def channels(arrays: dict, params: MarschnerParams) -> dict[str, np.ndarray]:
+    """Every stored channel by name: M_R, M_TT, M_TRT, cos_theta_d, N_R, N_TT[.r/g/b], ..."""
+    out = {name: arrays["M"][..., i] for i, name in enumerate(lut.M_CHANNELS)}
+    out["N_R"] = arrays["N_R"]
+    for k in ("N_TT", "N_TRT"):
+        for c in range(params.channels):
+            out[f"{k}.{'rgb'[c]}" if params.rgb else k] = arrays[k][..., c]
+    return out
+
+
+def check_channel(name, got, want, fmt):
+    """rgba32float: relative 1e-3 where the value exceeds 1e-3 × the channel's max, absolute
+    1e-3 × max below (f32 evaluation of the same formulas; tests/test_wgsl_functions.py shows
+    the functions agree to ≈ 3e-5). rgba16float additionally rounds each value to 11 bits:
+    2^-11 relative, plus half of f16's smallest subnormal (2^-25) absolute."""
+    want = want.astype(np.float64)
+    top = float(np.max(np.abs(want)))
+    big = np.abs(want) > 1e-3 * top
+    with np.errstate(under="ignore"):  # products of underflowed tails are 0, as intended
+        tol = np.where(big, 1e-3 * np.abs(want), 1e-3 * top)
+        if fmt == "rgba16float":
+            tol = tol + 2.0**-11 * np.abs(want) + 2.0**-25
+    err = np.abs(got.astype(np.float64) - want)
+    bad = err > tol
+    if bad.any():
+        j, i = np.unravel_index(int(np.argmax(err - tol)), err.shape)
+        raise AssertionError(f"{name} ({fmt}): {int(bad.sum())} of {bad.size} texels out of "
+                             f"tolerance; worst texel (x={i}, y={j}): GPU {got[j, i]!r}, "
+                             f"NumPy {want[j, i]!r}, tol {tol[j, i]:.3g}")
+    return float(np.max(np.where(big, err / np.maximum(np.abs(want), 1e-30), 0.0)))
+
+
+# --- the physics strand -----------------------------------------------------------------------
+
+
+def bundled_scene(name: str, *overrides: str):
+    """The bundled scene ``assets/scenes/<name>.toml`` with ``overrides``."""
+    from marschner_wgpu.scene import assets_dir, load_scene
+
+    return load_scene(assets_dir() / "scenes" / f"{name}.toml", overrides=list(overrides))
+
+
+PHYS_W = PHYS_H = 128
+PHYS_FOV = 30.0
+PHYS_EYE = 3.0
+PHYS_L = np.array([0.3, 1.0, -0.5]) / math.sqrt(0.09 + 1.0 + 0.25)
+PHYS_E = 2.0
+PHYS_ROW = 64
+
+
+def physics_setup(lut_size: int = 256, diffuse: bool = True):
+    """The physics strand: (model, scene, y0, f) — one straight strand along +x through the
+    centre of row PHYS_ROW (world y0), the physics_strand scene at PHYS_W × PHYS_H with the
+    light PHYS_L, PHYS_E, LUT shading; f = 1/tan(fov/2). ``diffuse`` turns both fillers on."""
+    f = 1.0 / math.tan(math.radians(PHYS_FOV) / 2)
+    ndc_y = 1.0 - 2.0 * (PHYS_ROW + 0.5) / PHYS_H
+    y0 = ndc_y * PHYS_EYE / f  # world y whose projection is row PHYS_ROW's centre
+    x = np.linspace(-0.7, 0.7, 29)
+    pts = np.stack([x, np.full_like(x, y0), np.zeros_like(x)], axis=1)
+    model = HairModel(points=pts, counts=[len(x)])
+    fill = "true" if diffuse else "false"
+    scene = bundled_scene(
+        "physics_strand", f"render.width={PHYS_W}", f"render.height={PHYS_H}",
+        "render.shading=lut", f"render.lut_size={lut_size}", "effects.auto_cull=false",
+        f"effects.diffuse={fill}", f"effects.ambient={fill}", "material.diffuse_strength=0.3",
+        "material.ambient_color=[0.02, 0.03, 0.04]",
+        f"lights[0].direction=[{PHYS_L[0]}, {PHYS_L[1]}, {PHYS_L[2]}]",
+        f"lights[0].intensity={PHYS_E}")
+    return model, scene, y0, f
+
+
+def physics_pixels(result, y0, f):
+    """Columns covered by the strand in row PHYS_ROW, and the world point at each centre."""
+    row = result.hdr[PHYS_ROW, :, :3]
+    cols = np.flatnonzero(row.max(axis=1) > 0)
+    ndc_x = 2.0 * (cols + 0.5) / PHYS_W - 1.0
+    xw = ndc_x * PHYS_EYE / f  # aspect 1
+    p = np.stack([xw, np.full_like(xw, y0), np.zeros_like(xw)], axis=1)
+    return cols, row[cols], p
+
+
+#: Hard geometry (test_render, test_render_analytic): seen from +z, light along +y.
+HARD_STRANDS = [
+    np.array([[0.0, 0.0, -0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.5]]),  # along the view
+    np.array([[0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.4, 0.4, 0.0]]),
+    np.array([[0.3, -0.3, 0.0]]),  # one point
+    np.array([[-0.3, 0.3, 0.0], [-0.3, 0.3, 0.0]]),  # all identical
+    np.array([[-0.5, -0.5, 0.0], [-0.5, 0.0, 0.0], [-0.5, -0.5, 0.0]]),  # hairpin
+    np.array([[0.5, -0.2, 0.0], [0.5, 0.0, 0.0], [0.5, 0.2, 0.0]]),  # ∥ light (+y)
+    np.array([[-0.2, -0.6, 0.0], [-0.2, -0.4, 0.0], [0.0, -0.4, 0.0]]),  # 90° turn
+]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from probe import PARAM_SETS, channels, check_channel
 
 from marschner_wgpu import MarschnerParams, bake, gpu, lut, wgsl
 
@@ -12,56 +13,9 @@ pytestmark = pytest.mark.gpu
 
 SIZE = 64
 
-#: Parameter sets across and at both ends of [M03] Table 1, every mode.
-PARAM_SETS = {
-    "default-rgb-caustic-chord": MarschnerParams(),
-    "single-plain-paper": MarschnerParams(sigma_a=0.2, trt="plain", absorption="paper"),
-    "single-caustic-sigma0": MarschnerParams(sigma_a=0.0),
-    "rgb-plain-chord-black": MarschnerParams.from_melanin(8.0, trt="plain"),
-    "single-huge-sigma": MarschnerParams(sigma_a=1e4, absorption="paper"),
-    "beta5-alpha-10-rgb-paper": MarschnerParams(beta_r_deg=5.0, alpha_r_deg=-10.0,
-                                                absorption="paper"),
-    "beta10-alpha-5-single": MarschnerParams(sigma_a=0.9, beta_r_deg=10.0, alpha_r_deg=-5.0),
-    "beta-floor-0.5": MarschnerParams(beta_r_deg=0.5),
-    "caustic-table1-ends": MarschnerParams(glint_scale=5.0, caustic_width_deg=10.0,
-                                           caustic_fade=0.2, caustic_limit=0.2),
-}
-
-
-def channels(arrays: dict, params: MarschnerParams) -> dict[str, np.ndarray]:
-    """Every stored channel by name: M_R, M_TT, M_TRT, cos_theta_d, N_R, N_TT[.r/g/b], ..."""
-    out = {name: arrays["M"][..., i] for i, name in enumerate(lut.M_CHANNELS)}
-    out["N_R"] = arrays["N_R"]
-    for k in ("N_TT", "N_TRT"):
-        for c in range(params.channels):
-            out[f"{k}.{'rgb'[c]}" if params.rgb else k] = arrays[k][..., c]
-    return out
-
 
 def channel_names(params):
     return list(channels(lut.bake_numpy(params, 16, 16), params))
-
-
-def check_channel(name, got, want, fmt):
-    """rgba32float: relative 1e-3 where the value exceeds 1e-3 × the channel's max, absolute
-    1e-3 × max below (f32 evaluation of the same formulas; tests/test_wgsl_functions.py shows
-    the functions agree to ≈ 3e-5). rgba16float additionally rounds each value to 11 bits:
-    2^-11 relative, plus half of f16's smallest subnormal (2^-25) absolute."""
-    want = want.astype(np.float64)
-    top = float(np.max(np.abs(want)))
-    big = np.abs(want) > 1e-3 * top
-    with np.errstate(under="ignore"):  # products of underflowed tails are 0, as intended
-        tol = np.where(big, 1e-3 * np.abs(want), 1e-3 * top)
-        if fmt == "rgba16float":
-            tol = tol + 2.0**-11 * np.abs(want) + 2.0**-25
-    err = np.abs(got.astype(np.float64) - want)
-    bad = err > tol
-    if bad.any():
-        j, i = np.unravel_index(int(np.argmax(err - tol)), err.shape)
-        raise AssertionError(f"{name} ({fmt}): {int(bad.sum())} of {bad.size} texels out of "
-                             f"tolerance; worst texel (x={i}, y={j}): GPU {got[j, i]!r}, "
-                             f"NumPy {want[j, i]!r}, tol {tol[j, i]:.3g}")
-    return float(np.max(np.where(big, err / np.maximum(np.abs(want), 1e-30), 0.0)))
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""The accuracy benchmark (marschner_wgpu.bench_accuracy): the ``--quick`` sweep runs in-process
+"""The accuracy benchmark (marschner_wgpu.bench.accuracy): the ``--quick`` sweep runs in-process
 and writes a complete CSV, and its data have the properties numerics guarantee.
 
 One module-scoped quick sweep (64² images, LUTs ≤ 128², medians of 3) feeds every test.
@@ -47,8 +47,8 @@ def test_files_written(sweep):
     assert sweep.files["csv"].is_file()
     md = sweep.files["md"].read_text(encoding="utf-8")
     assert "| config |" in md and "Knee of the measured front" in md
-    for knob in sweep.unavailable:  # an unavailable knob is named in the notes
-        assert f"`{knob}`" in md
+    for scene, cfg, _ in sweep.skipped:  # a row the device cannot render is named in the notes
+        assert f"scene `{scene}`, `{cfg.label()}`" in md
     if "png" in sweep.files:
         assert sweep.files["png"].read_bytes().startswith(b"\x89PNG")
 
@@ -71,15 +71,14 @@ def test_csv_has_every_column_and_finite_numbers(csv_rows):
 
 
 def test_one_row_per_quick_combination(sweep, csv_rows):
-    """Every combination of the quick grid is either a row or skipped with a reason that
-    names an unavailable knob; none twice."""
+    """Every combination of the quick grid is either a row or skipped with a reason (only
+    rgba32float with linear filtering on a device without float32-filterable); none twice."""
     _, rows = csv_rows
     planned = {(scene, c) for scene, cs in ba.quick_grid().items() for c in cs}
     assert sum(len(cs) for cs in ba.quick_grid().values()) == len(planned)
     skipped = {(s, c) for s, c, _ in sweep.skipped}
     for _, c, why in sweep.skipped:
-        knob = "shading" if c.shading == "analytic" else "n_axis"
-        assert knob in sweep.unavailable and why
+        assert (c.format, c.filter) == ("rgba32float", "linear") and "float32-filterable" in why
     keys = [(r["scene"], r["label"]) for r in rows]
     assert len(keys) == len(set(keys))
     assert len(rows) + len(skipped) == len(planned)
@@ -132,12 +131,20 @@ def test_nearest_reconstructs_the_lut_worse_than_linear(sweep):
         by_filter["linear"]["lut_interp_rms_rel_err"]
 
 
+def test_main_scenes_are_measured_against_the_analytic_path(sweep):
+    """The reference image of the non-strand scenes is the analytic path of the same TRT mode,
+    and its own row is marked as the reference (FLIP 0)."""
+    for r in sweep.rows:
+        if r["scene"] != "strand":
+            assert r["reference"] == "analytic", r["label"]
+            assert r["is_reference"] == (r["shading"] == "analytic"
+                                         and r["shading_rate"] == "fragment"), r["label"]
+    refs = [r for r in sweep.rows if r["is_reference"]]
+    assert refs and all(r["image_flip"] == 0.0 for r in refs)
+
+
 def test_analytic_matches_float64_shading(sweep):
-    rows = _rows(sweep, "strand", shading="analytic", shading_rate="fragment")
-    if "shading" in sweep.unavailable:
-        assert not rows
-        pytest.skip(f"analytic shading unavailable: {sweep.unavailable['shading']}")
-    (row,) = rows
+    (row,) = _rows(sweep, "strand", shading="analytic", shading_rate="fragment")
     assert row["reference"] == "float64 CPU shading"
     assert row["image_flip"] < ANALYTIC_FLIP_MAX
 
@@ -182,13 +189,16 @@ def test_lut_errors_definition():
     assert e["lut_rms_rel_err"] == pytest.approx(0.01)
 
 
-def test_sampler_emulation_hits_texel_centres():
-    t = np.arange(12.0).reshape(3, 4)
-    u = (np.arange(4) + 0.5) / 4
-    v = (np.arange(3) + 0.5) / 3
-    for filt in ("nearest", "linear"):
-        np.testing.assert_allclose(ba._sample(t, u, v, filt), t)
+def test_lut_interp_errors_equal_texel_errors_at_the_probe_size():
+    """At N = P and supersample 1 the probe points are the LUT's own texel centres, where
+    both filters read the texel itself: the reconstruction errors equal the texel errors."""
+    from marschner_wgpu import MarschnerParams, lut
 
-
-def test_srgb_encode_endpoints():
-    np.testing.assert_allclose(ba.srgb_encode(np.array([0.0, 1.0, 2.0])), [0.0, 1.0, 1.0])
+    params = MarschnerParams()
+    ref = {k: v.astype(np.float64) if v.dtype.kind == "f" else v
+           for k, v in lut.bake_numpy(params, 16, 16).items()}
+    test = {k: (v * 1.001 if k in ("M", "N_R", "N_TT", "N_TRT") else v) for k, v in ref.items()}
+    for filt in ("linear", "nearest"):
+        e = ba.lut_errors(test, ref, ("R", "TT", "TRT"), ref, filt)
+        assert e["lut_interp_max_rel_err"] == pytest.approx(e["lut_max_rel_err"], rel=1e-9)
+        assert e["lut_interp_rms_rel_err"] == pytest.approx(e["lut_rms_rel_err"], rel=1e-9)

@@ -6,8 +6,8 @@ import importlib
 
 import pytest
 
-from marschner_wgpu.cli.bench import BENCHES
 from marschner_wgpu.cli import main
+from marschner_wgpu.cli.bench import BENCHES
 
 
 def test_every_documented_kind_is_registered():

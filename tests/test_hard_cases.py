@@ -11,8 +11,7 @@ Level 3, the baked LUTs (``bake_luts``, 16², both formats) of each case's param
 non-negative, ≤ ``LUT_VALUE_MAX``.
 Level 4, the render paths: one straight strand along T, one directional light along L, a far
 narrow camera along V (so every fragment sees the case's directions to within ≈ 0.5°); HDR
-finite, non-negative, ≤ S_MAX·E + diffuse + ambient. The LUT path always; the analytic path
-skips (only) while the renderer raises its "analytic is not implemented" error.
+finite, non-negative, ≤ S_MAX·E + diffuse + ambient, on the LUT and the analytic path.
 §12.10 (degenerate strands) and §12.11 (tangent sign along a folding strand) are geometry
 cases: they are checked on ``HairModel`` and in the render.
 """
@@ -226,7 +225,6 @@ def test_baked_luts_finite_nonnegative_bounded(device, name, params, fmt):
 # --- level 4: the render paths ------------------------------------------------------------
 
 SHADINGS = ["lut", "analytic"]
-NOT_IMPLEMENTED = "analytic shading not implemented"
 RENDER_E = 2.0
 K_D = 0.3
 AMBIENT = (0.02, 0.03, 0.04)
@@ -262,16 +260,9 @@ def _base_scene(shading: str, *extra: str, size: int = 32):
         *extra])
 
 
-def render_or_skip(renderer, model, scene):
-    """``render_hair``, skipping only on the renderer's 'analytic is not implemented' error."""
-    from marschner_wgpu.render import RenderError
-
-    try:
-        result = renderer.render_hair(model, scene)
-    except RenderError as e:
-        if scene.render.shading == "analytic" and "'analytic' is not implemented" in str(e):
-            pytest.skip(NOT_IMPLEMENTED)
-        raise
+def render_path(renderer, model, scene):
+    """``render_hair`` on the scene's own shading path."""
+    result = renderer.render_hair(model, scene)
     assert result.plan.shading == scene.render.shading  # no silent fallback to another path
     return result
 
@@ -312,7 +303,7 @@ def test_render_case_directions_finite_nonnegative_bounded(renderer, case, shadi
     L, V, T = case.arrays()
     for i in range(len(L)):
         model, scene = triple_scene(L[i], V[i], T[i], case.params, shading)
-        hdr = render_or_skip(renderer, model, scene).hdr[..., :3].astype(np.float64)
+        hdr = render_path(renderer, model, scene).hdr[..., :3].astype(np.float64)
         where = f"{case.name} triple {i} ({shading})"
         assert np.isfinite(hdr).all(), f"{where}: non-finite HDR"
         assert (hdr >= 0).all(), f"{where}: negative HDR {hdr.min()}"
@@ -329,7 +320,7 @@ def test_render_huge_irradiance_clamps_in_the_f16_target(renderer, shading):
     L, V, T = case.arrays()
     model, scene = triple_scene(L[1], V[1], T[1], case.params, shading, intensity=1e6)
     assert reference_radiance(case)[1][1].max() * 1e6 > 10 * 65504.0
-    result = render_or_skip(renderer, model, scene)
+    result = render_path(renderer, model, scene)
     hdr = result.hdr[..., :3].astype(np.float64)
     assert np.isfinite(hdr).all() and (hdr >= 0).all() and (hdr <= 65504.0).all()
     assert hdr.max() == 65504.0
@@ -396,7 +387,7 @@ def test_degenerate_strands_render_finite(renderer, shading):
     model = _degenerate_model()
     scene = _base_scene(shading, "lights[0].direction=[0.0, 1.0, 0.3]",
                         f"lights[0].intensity={RENDER_E}", size=64)
-    hdr = render_or_skip(renderer, model, scene).hdr[..., :3].astype(np.float64)
+    hdr = render_path(renderer, model, scene).hdr[..., :3].astype(np.float64)
     assert np.isfinite(hdr).all() and (hdr >= 0).all() and (hdr <= hdr_bound(RENDER_E)).all()
     assert (hdr.max(axis=-1) > 0).sum() > 20
     # A corrupt model (a HairModel validates, so simulate one) is refused, not drawn as NaN.

@@ -6,16 +6,26 @@ Renders are small (≤ 256², a few thousand strands): lavapipe has 2 CPU cores.
 
 from __future__ import annotations
 
-import math
 import re
 
 import numpy as np
 import pytest
+from probe import (
+    HARD_STRANDS,
+    PHYS_E,
+    PHYS_EYE,
+    PHYS_L,
+    PHYS_W,
+    physics_pixels,
+    physics_setup,
+)
+from probe import bundled_scene as _scene
 
 from marschner_wgpu import gpu, lut, wgsl
 from marschner_wgpu import reference as ref
 from marschner_wgpu.errors import DeviceError
 from marschner_wgpu.hair import HairModel
+from marschner_wgpu.lut import sampling
 from marschner_wgpu.render import (
     FRAME_DTYPE,
     LIGHT_DTYPE,
@@ -24,15 +34,8 @@ from marschner_wgpu.render import (
     RenderError,
     luts_from_arrays,
 )
-from marschner_wgpu.scene import load_scene
 
 SCENES = "marschner_wgpu/assets/scenes"
-
-
-def _scene(name: str, *overrides: str):
-    from marschner_wgpu.scene import assets_dir
-
-    return load_scene(assets_dir() / "scenes" / f"{name}.toml", overrides=list(overrides))
 
 
 # --- uniform layouts: the WGSL struct is the source of truth ---------------------------------
@@ -117,71 +120,6 @@ def test_single_channel_and_rgb_luts_differ(renderer):
 
 # --- physics: one straight strand against the float64 reference ------------------------------
 
-PHYS_W = PHYS_H = 128
-PHYS_FOV = 30.0
-PHYS_EYE = 3.0
-PHYS_L = np.array([0.3, 1.0, -0.5]) / math.sqrt(0.09 + 1.0 + 0.25)
-PHYS_E = 2.0
-PHYS_ROW = 64
-
-
-def _physics_setup(lut_size: int = 256, diffuse: bool = True):
-    f = 1.0 / math.tan(math.radians(PHYS_FOV) / 2)
-    ndc_y = 1.0 - 2.0 * (PHYS_ROW + 0.5) / PHYS_H
-    y0 = ndc_y * PHYS_EYE / f  # world y whose projection is row PHYS_ROW's centre
-    x = np.linspace(-0.7, 0.7, 29)
-    pts = np.stack([x, np.full_like(x, y0), np.zeros_like(x)], axis=1)
-    model = HairModel(points=pts, counts=[len(x)])
-    scene = _scene("physics_strand",
-                   f"render.width={PHYS_W}", f"render.height={PHYS_H}", "render.shading=lut",
-                   f"render.lut_size={lut_size}", "effects.auto_cull=false",
-                   f"effects.diffuse={'true' if diffuse else 'false'}",
-                   f"effects.ambient={'true' if diffuse else 'false'}",
-                   "material.diffuse_strength=0.3", "material.ambient_color=[0.02, 0.03, 0.04]",
-                   f"lights[0].direction=[{PHYS_L[0]}, {PHYS_L[1]}, {PHYS_L[2]}]",
-                   f"lights[0].intensity={PHYS_E}")
-    return model, scene, y0, f
-
-
-def _physics_pixels(result, y0, f):
-    """Columns covered by the strand in row PHYS_ROW, and the world point at each centre."""
-    row = result.hdr[PHYS_ROW, :, :3]
-    cols = np.flatnonzero(row.max(axis=1) > 0)
-    ndc_x = 2.0 * (cols + 0.5) / PHYS_W - 1.0
-    xw = ndc_x * PHYS_EYE / f  # aspect 1
-    p = np.stack([xw, np.full_like(xw, y0), np.zeros_like(xw)], axis=1)
-    return cols, row[cols], p
-
-
-def lut_bilinear(table, u, v):
-    """Clamp-to-edge bilinear read at texture coordinates (u, v) ∈ [0, 1] (as the sampler)."""
-    t = np.asarray(table, np.float64)
-    t = t if t.ndim == 3 else t[..., None]
-    h, w = t.shape[:2]
-    x = np.clip(u * w - 0.5, 0, w - 1)
-    y = np.clip(v * h - 0.5, 0, h - 1)
-    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
-    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
-    fx, fy = (x - x0)[..., None], (y - y0)[..., None]
-    return ((t[y0, x0] * (1 - fx) + t[y0, x1] * fx) * (1 - fy)
-            + (t[y1, x0] * (1 - fx) + t[y1, x1] * fx) * fy)
-
-
-def host_lut_scattering(arrays, n_axis="cos_phi"):
-    """S as the LUT path computes it from host LUT arrays (float64 bilinear), as a function
-    of the angles (sin θ_i, sin θ_r, cos φ, cos θ_d) (and an unused point argument)."""
-    def s(ang, p=None):
-        m = lut_bilinear(arrays["M"], (ang[:, 0] + 1) / 2, (ang[:, 1] + 1) / 2)
-        un = np.arccos(ang[:, 2]) / math.pi if n_axis == "phi" else (ang[:, 2] + 1) / 2
-        vn = ang[:, 3]
-        n_r = lut_bilinear(arrays["N_R"], un, vn)
-        n_tt = lut_bilinear(arrays["N_TT"], un, vn)
-        n_trt = lut_bilinear(arrays["N_TRT"], un, vn)
-        tot = m[:, 0:1] * n_r + m[:, 1:2] * n_tt + m[:, 2:3] * n_trt
-        return np.minimum(tot / np.maximum(ang[:, 3:4] ** 2, ref.COS2_THETA_D_MIN), ref.S_MAX)
-    return s
-
-
 def _expected(p, scene, s_fn, fill: bool = True):
     """S·E·cos θ_i (+ diffuse and ambient when ``fill``) at world points p (white hair)."""
     m = scene.material
@@ -205,9 +143,9 @@ def test_physics_strand_matches_reference(renderer):
     interpolates a 256² rgba16float table bilinearly, real GPUs filter with ≈8-bit weights
     (≈4e-3 relative, WGPU-NOTES) and the HDR target is f16 (≈5e-4). Measured on lavapipe:
     1.2e-3 relative (7.9e-4 absolute) at radiances 0.09–0.65."""
-    model, scene, y0, f = _physics_setup(256)
+    model, scene, y0, f = physics_setup(256)
     result = renderer.render_hair(model, scene)
-    cols, got, p = _physics_pixels(result, y0, f)
+    cols, got, p = physics_pixels(result, y0, f)
     assert len(cols) > 0.5 * PHYS_W  # the strand spans most of the row
     params = scene.material.params
 
@@ -228,34 +166,22 @@ def test_physics_strand_matches_lut_interpolation(renderer):
     luts_from_arrays as rgba32float) interpolated bilinearly in NumPy at the same texel
     centres: isolates the renderer's plumbing (angles, mapping, sum, cos θ_i, E) from LUT
     resolution. Tolerance 0.4 % relative + 1e-3: the f16 HDR target (≈5e-4) and f32 angles."""
-    model, scene, y0, f = _physics_setup(64, diffuse=False)
+    model, scene, y0, f = physics_setup(64, diffuse=False)
     scene = scene.with_overrides(["render.n_axis='cos_phi'"])  # the bilinear model below
     params = scene.material.params
     arrays = lut.bake_numpy(params, 64, 64)
     host = Renderer(luts=luts_from_arrays(arrays, format="rgba32float"))
     result = host.render_hair(model, scene)
-    cols, got, p = _physics_pixels(result, y0, f)
+    cols, got, p = physics_pixels(result, y0, f)
     assert len(cols) > 0.5 * PHYS_W
 
     assert not result.plan.diffuse and not result.plan.ambient
-    want = _expected(p, scene, host_lut_scattering(arrays), fill=False)
+    want = _expected(p, scene, lambda ang: sampling.lut_scattering(arrays, ang), fill=False)
     err = np.abs(got - want) / (np.abs(want) + 1e-3 / 0.004)
     assert err.max() < 0.004, f"max relative error {err.max():.5f}"
 
 
 # --- robustness --------------------------------------------------------------------------------
-
-
-#: Hard geometry (shared with test_render_analytic): seen from +z, light along +y.
-HARD_STRANDS = [
-    np.array([[0.0, 0.0, -0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.5]]),  # along the view
-    np.array([[0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.2, 0.2, 0.0], [0.4, 0.4, 0.0]]),
-    np.array([[0.3, -0.3, 0.0]]),  # one point
-    np.array([[-0.3, 0.3, 0.0], [-0.3, 0.3, 0.0]]),  # all identical
-    np.array([[-0.5, -0.5, 0.0], [-0.5, 0.0, 0.0], [-0.5, -0.5, 0.0]]),  # hairpin
-    np.array([[0.5, -0.2, 0.0], [0.5, 0.0, 0.0], [0.5, 0.2, 0.0]]),  # ∥ light (+y)
-    np.array([[-0.2, -0.6, 0.0], [-0.2, -0.4, 0.0], [0.0, -0.4, 0.0]]),  # 90° turn
-]
 
 
 def test_hard_geometry_is_finite(renderer):

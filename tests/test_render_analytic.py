@@ -16,23 +16,24 @@ import re
 
 import numpy as np
 import pytest
-from test_bake import PARAM_SETS, channels, check_channel
-from test_render import (
+from probe import (
     HARD_STRANDS,
+    PARAM_SETS,
     PHYS_EYE,
     PHYS_W,
-    _physics_pixels,
-    _physics_setup,
-    _scene,
-    host_lut_scattering,
+    bundled_scene,
+    channels,
+    check_channel,
+    physics_pixels,
+    physics_setup,
 )
 
 from marschner_wgpu import MarschnerParams, bake, gpu, lut, wgsl
-
-from marschner_wgpu.hair import cross_section as analytic
 from marschner_wgpu import reference as ref
 from marschner_wgpu.errors import LutFormatError
 from marschner_wgpu.hair import HairModel
+from marschner_wgpu.hair import cross_section as analytic
+from marschner_wgpu.lut import sampling
 from marschner_wgpu.render import Renderer, RenderError, luts_from_arrays
 
 pytestmark = pytest.mark.gpu
@@ -73,6 +74,13 @@ def _exact(params, phi_h_fn=None):
     return s
 
 
+def host_lut_scattering(arrays, n_axis="cos_phi"):
+    """S(angles, p) as the LUT path reads host LUT arrays (``lut.sampling``: float64 bilinear,
+    clamp to edge), for :func:`_spec`."""
+    fn = sampling.lut_scattering_phi if n_axis == "phi" else sampling.lut_scattering
+    return lambda ang, p=None: fn(arrays, ang)
+
+
 def _rel(got, want, floor):
     return np.abs(got - want) / (np.abs(want) + floor)
 
@@ -82,11 +90,11 @@ FLOOR = 0.02
 
 
 def _phys(renderer, *overrides, lut_size=256, model_scene=None):
-    model, scene, y0, f = model_scene or _physics_setup(lut_size, diffuse=False)
+    model, scene, y0, f = model_scene or physics_setup(lut_size, diffuse=False)
     light = f"lights[0].direction=[{L_TEST[0]}, {L_TEST[1]}, {L_TEST[2]}]"
     scene = scene.with_overrides([light, f"lights[0].intensity={E_TEST}", *overrides])
     result = renderer.render_hair(model, scene)
-    cols, got, p = _physics_pixels(result, y0, f)
+    cols, got, p = physics_pixels(result, y0, f)
     assert len(cols) > 0.5 * PHYS_W
     return result, cols, got.astype(np.float64), p, model, scene
 
@@ -143,7 +151,7 @@ def test_mw_half_azimuth_matches_reference(device):
     T, axis not ⊥ T), compared through cos 2φ_h (all that η* uses; φ_h itself is defined
     mod π): atol 4e-5 for atan2 of f32 products (lavapipe's atan2 is 2e-5 relative near 0,
     WGPU-NOTES); the degenerate points must give exactly 0."""
-    from test_wgsl_functions import cols, f64, probe
+    from probe import cols, f64, probe
 
     rng = np.random.default_rng(5)
     n = 512
@@ -231,7 +239,7 @@ def test_eccentricity_changes_only_trt_and_only_in_analytic_mode(renderer):
     assert np.array_equal(hdr(), hdr(ecc)), "the LUT path must ignore eccentricity"
     from marschner_wgpu.plan import build_plan
 
-    plan = build_plan(_scene("physics_strand", ecc, "render.shading=lut"))
+    plan = build_plan(bundled_scene("physics_strand", ecc, "render.shading=lut"))
     assert plan.constants["hair"]["MW_ECCENTRIC"] is False
     assert any(d.effect == "eccentricity" and not d.enabled for d in plan.decisions)
 
@@ -241,7 +249,7 @@ def test_eccentricity_changes_only_trt_and_only_in_analytic_mode(renderer):
 @pytest.mark.parametrize("rate", ["fragment", "vertex"])
 def test_hard_geometry_is_finite_with_analytic_shading(renderer, rate):
     model = HairModel(points=np.concatenate(HARD_STRANDS), counts=[len(s) for s in HARD_STRANDS])
-    scene = _scene("physics_strand", "render.width=64", "render.height=64",
+    scene = bundled_scene("physics_strand", "render.width=64", "render.height=64",
                    "render.shading=analytic", "material.eccentricity=0.85",
                    "lights[0].direction=[0, 1, 0]", "camera.eye=[0.0, 0.0, 3.0]",
                    f"render.shading_rate={rate}")
@@ -405,7 +413,7 @@ def test_phi_and_cos_axis_renders_agree_within_the_lut_errors(renderer):
 
 
 def test_lut_axis_must_match_the_plan(device):
-    model, scene, _, _ = _physics_setup(64, diffuse=False)
+    model, scene, _, _ = physics_setup(64, diffuse=False)
     host = Renderer(luts=luts_from_arrays(lut.bake_numpy(scene.material.params, 64, 64),
                                           format="rgba32float"))
     with pytest.raises(RenderError, match="n_axis"):
@@ -459,7 +467,7 @@ VERTEX_MAX_8BIT = 64
 
 
 def test_vertex_rate_on_the_default_scene_is_finite_and_bounded(renderer):
-    scene = _scene("default", "render.width=96", "render.height=96", "render.msaa=1")
+    scene = bundled_scene("default", "render.width=96", "render.height=96", "render.msaa=1")
     frag = renderer.render(scene)
     vert = renderer.render(scene.with_overrides(["render.shading_rate=vertex"]))
     assert np.isfinite(vert.hdr).all()

@@ -19,7 +19,8 @@ Scenes
 ``strand``   a sheet of straight horizontal strands, one per pixel row, on the camera of
              ``physics_strand.toml`` (no head, 1× MSAA, diffuse and ambient on), so that
              every covered pixel's world point and tangent are known exactly and a float64
-             CPU shading of the same fragments (:func:`cpu_strand_image`) is the reference.
+             CPU shading of the same fragments
+             (:func:`marschner_wgpu.model.strand_image.cpu_strand_image`) is the reference.
 
 Columns (``results.csv``)
 -------------------------
@@ -46,8 +47,9 @@ Columns (``results.csv``)
     does not see resolution.
 ``lut_interp_max_rel_err``, ``lut_interp_rms_rel_err``
     The same summary, but of the LUT *as the shader reads it*: the stored texels
-    reconstructed with the row's filter (NumPy emulation of a clamp-to-edge sampler: nearest,
-    or bilinear at full precision as lavapipe filters) at the texel centres of a fixed probe
+    reconstructed with the row's filter (:func:`marschner_wgpu.lut.sampling.sample`, the host
+    emulation of a clamp-to-edge sampler: nearest, or bilinear at full precision as lavapipe
+    filters) at the texel centres of a fixed probe
     grid of P × P points (P = the largest LUT size of the grid), against the float64 point
     values ``lut.bake_numpy(params, P, P)`` there. This one includes resolution, filtering
     and supersampling blur; at N = P and k = 1 it equals the first.
@@ -55,14 +57,12 @@ Columns (``results.csv``)
     Mean FLIP (``flip_evaluator.evaluate(ref, test, "LDR")`` on float sRGB images in [0, 1])
     and PSNR (dB, RGB, MSE floored at 1e-10 so an identical image reads 100 dB) of the 8-bit
     output against the row's ``reference``: the analytic path's image of the same scene and
-    TRT mode when the renderer implements ``shading = "analytic"``, else the most accurate
-    LUT configuration of the grid (:data:`REFERENCE_LUT`: 512², rgba32float, linear,
-    supersample 4; smaller in ``--quick``); for the ``strand`` scene always the float64 CPU
-    shading. ``is_reference`` marks the row that *is* its scene's reference image.
+    TRT mode; for the ``strand`` scene the float64 CPU shading. ``is_reference`` marks the
+    row that *is* its scene's reference image.
 
-Knobs that the renderer does not implement yet (it raises its "not implemented"
-``RenderError``) are detected at run time: their rows are left out and ``results.md`` says
-which knob was unavailable.
+On a device without the ``float32-filterable`` feature, rgba32float rows with linear
+filtering cannot render (the renderer raises ``DeviceError``): they are left out, and
+``results.md`` says so.
 
 Timings on lavapipe (a CPU adapter, 2 cores) vary ±40 % run to run: compare within one run.
 """
@@ -72,7 +72,6 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
-import inspect
 import math
 import statistics
 import sys
@@ -83,7 +82,9 @@ from typing import Any
 
 import numpy as np
 
-from marschner_wgpu.bench.bake import median_ms
+from marschner_wgpu.bench.common import median_ms
+from marschner_wgpu.lut import sampling
+from marschner_wgpu.model.strand_image import STRAND_E, STRAND_L, cpu_strand_image, strand_sheet
 
 __all__ = [
     "BASE",
@@ -92,13 +93,11 @@ __all__ = [
     "AccuracyRun",
     "Config",
     "bench_accuracy",
-    "cpu_strand_image",
     "full_grid",
     "lut_errors",
     "pareto_front",
     "quick_grid",
     "run_bench_accuracy",
-    "srgb_encode",
 ]
 
 #: Required CSV columns, in order; more follow them.
@@ -168,10 +167,10 @@ class Config:
 
 #: The defaults of ``scene.RenderSettings`` and ``MarschnerParams`` (what every row varies).
 BASE = Config()
-#: The most accurate LUT configuration of the grid: the reference image when the renderer has
-#: no analytic path.
+#: The most accurate LUT configuration of the full grid.
 REFERENCE_LUT = Config(lut_size=512, format="rgba32float", filter="linear", supersample=4)
-#: ``--quick``'s reference (a 512² supersample-4 float64 bake alone takes ~20 s here).
+#: The most accurate LUT configuration of ``--quick`` (a 512² supersample-4 float64 bake alone
+#: takes ~20 s here).
 QUICK_REFERENCE_LUT = Config(lut_size=128, format="rgba32float", filter="linear",
                              supersample=2)
 
@@ -271,89 +270,6 @@ def _scene_specs(quick: bool) -> dict[str, _SceneSpec]:
     }
 
 
-#: Light of the strand scene (toward the light: above, a little behind and to the side — R,
-#: TT and TRT all reach the camera) and its irradiance.
-STRAND_L = (0.3 / math.sqrt(1.34), 1.0 / math.sqrt(1.34), -0.5 / math.sqrt(1.34))
-STRAND_E = 2.0
-#: Strands of the strand scene span x ∈ [−STRAND_HALF, STRAND_HALF] at z = 0.
-STRAND_HALF = 0.7
-
-
-def strand_sheet(scene: Any) -> tuple[Any, np.ndarray]:
-    """Straight strands along +x at z = 0, one through the centre of each pixel row of
-    ``scene``'s camera (eye on +z looking at the origin, no roll): returns the ``HairModel``
-    and the world y of each row. A 1-pixel line whose screen row passes through the pixel
-    centres covers exactly that row, so every covered pixel's world point is the camera ray
-    through its centre meeting the plane z = 0."""
-    from marschner_wgpu.hair import HairModel
-
-    cam, r = scene.camera, scene.render
-    f = 1.0 / math.tan(math.radians(cam.fov_deg) / 2)
-    dist = float(np.linalg.norm(np.asarray(cam.eye) - np.asarray(cam.target)))
-    rows = np.arange(r.height)
-    ys = (1.0 - 2.0 * (rows + 0.5) / r.height) * dist / f
-    x = np.linspace(-STRAND_HALF, STRAND_HALF, 29)
-    pts = np.concatenate([np.stack([x, np.full_like(x, y), np.zeros_like(x)], axis=1)
-                          for y in ys])
-    return HairModel(points=pts, counts=np.full(len(ys), len(x))), ys
-
-
-def srgb_encode(x: np.ndarray) -> np.ndarray:
-    """sRGB OETF of linear values clipped to [0, 1] (``tonemap.wgsl``)."""
-    x = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)
-    lo = 12.92 * x
-    hi = 1.055 * np.power(np.maximum(x, 0.0031308), 1.0 / 2.4) - 0.055
-    return np.where(x <= 0.0031308, lo, hi)
-
-
-def cpu_strand_image(scene: Any, covered: np.ndarray) -> np.ndarray:
-    """float64 CPU shading of the strand scene: (H, W, 3) sRGB in [0, 1], quantised to 8 bits
-    as the tonemap pass does.
-
-    At each ``covered`` pixel: world point p = the ray through the pixel centre at z = 0,
-    T = +x, V = (eye − p)/|eye − p|, L and E from the scene's single directional light,
-    (sin θ_i, sin θ_r, cos φ, cos θ_d) from :func:`reference.hair_angles`,
-    L_o = S(θ_i, θ_r, φ)·E·cos θ_i + k_d·cos θ_i·diffuse_color·E + ambient_color (white hair,
-    [CS] fillers as ``mw_hair_shading.wgsl``), S from :func:`reference.scattering`; then
-    sRGB(2^EV · L_o). Elsewhere the background colour.
-    """
-    from marschner_wgpu.model import reference as ref
-
-    cam, r, m = scene.camera, scene.render, scene.material
-    if len(scene.lights) != 1 or scene.lights[0].type != "directional":
-        raise ValueError("cpu_strand_image expects one directional light")
-    light = scene.lights[0]
-    h, w = covered.shape
-    f = 1.0 / math.tan(math.radians(cam.fov_deg) / 2)
-    eye = np.asarray(cam.eye, dtype=np.float64)
-    dist = float(np.linalg.norm(eye - np.asarray(cam.target)))
-    rr, cc = np.nonzero(covered)
-    xw = (2.0 * (cc + 0.5) / w - 1.0) * dist / f * (w / h)
-    yw = (1.0 - 2.0 * (rr + 0.5) / h) * dist / f
-    p = np.stack([xw, yw, np.zeros_like(xw)], axis=1)
-    V = eye - p
-    V /= np.linalg.norm(V, axis=1, keepdims=True)
-    L = np.broadcast_to(np.asarray(light.to_light(), dtype=np.float64), V.shape)
-    T = np.broadcast_to(np.array([1.0, 0.0, 0.0]), V.shape)
-    E = np.asarray(light.color, dtype=np.float64) * light.intensity
-    ang = ref.hair_angles(L, V, T)
-    cos_i = ref.safe_sqrt(1.0 - ang[:, 0] ** 2)
-    out = np.zeros((len(p), 3))
-    fx = scene.effects
-    if fx.lobes:
-        s = ref.scattering(ref.safe_asin(ang[:, 0]), ref.safe_asin(ang[:, 1]),
-                           ref.safe_acos(ang[:, 2]), m.params)
-        out += s * E * cos_i[:, None]
-    if fx.diffuse:
-        out += m.diffuse_strength * cos_i[:, None] * np.asarray(m.diffuse_color) * E
-    if fx.ambient:
-        out += np.asarray(m.ambient_color)
-    img = np.empty((h, w, 3))
-    img[...] = np.asarray(r.background, dtype=np.float64)
-    img[rr, cc] = out
-    return np.round(srgb_encode(img * r.exposure_scale) * 255.0) / 255.0
-
-
 # --------------------------------------------------------------------------------------------
 # Metrics
 
@@ -393,26 +309,6 @@ def _summarise(test: dict[str, np.ndarray], want: dict[str, np.ndarray]
     return worst_max, worst_rms, worst
 
 
-def _sample(table: np.ndarray, u: np.ndarray, v: np.ndarray, filt: str) -> np.ndarray:
-    """Clamp-to-edge sampler emulation of an (H, W) table at (u along W, v along H), both
-    1-D: returns (len(v), len(u))."""
-    h, w = table.shape
-    if filt == "nearest":
-        xi = np.clip(np.floor(u * w).astype(int), 0, w - 1)
-        yi = np.clip(np.floor(v * h).astype(int), 0, h - 1)
-        return table[np.ix_(yi, xi)]
-    x = np.clip(u * w - 0.5, 0.0, w - 1.0)
-    y = np.clip(v * h - 0.5, 0.0, h - 1.0)
-    x0 = np.floor(x).astype(int)
-    y0 = np.floor(y).astype(int)
-    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
-    fx = (x - x0)[None, :]
-    fy = (y - y0)[:, None]
-    t00, t01 = table[np.ix_(y0, x0)], table[np.ix_(y0, x1)]
-    t10, t11 = table[np.ix_(y1, x0)], table[np.ix_(y1, x1)]
-    return (t00 * (1 - fx) + t01 * fx) * (1 - fy) + (t10 * (1 - fx) + t11 * fx) * fy
-
-
 def lut_errors(gpu_arrays: dict[str, np.ndarray], ref_arrays: dict[str, np.ndarray],
                lobes: Sequence[str], probe_arrays: dict[str, np.ndarray] | None = None,
                filt: str = "linear", n_axis: str = "cos_phi") -> dict[str, Any]:
@@ -438,8 +334,9 @@ def lut_errors(gpu_arrays: dict[str, np.ndarray], ref_arrays: dict[str, np.ndarr
         u = (np.arange(n) + 0.5) / n
         # N columns of a φ-axis LUT: the probe's cos φ = 2u − 1 read at u' = φ/π.
         u_n = u if n_axis == "cos_phi" else lut.phi_to_u(ref.safe_acos(lut.u_to_signed(u)))
-        recon = {k: _sample(v, u_n if k.startswith("N_") else u, u, filt)
-                 for k, v in g.items()}
+        # Texel centres on both axes: u along the columns, u[:, None] down the rows.
+        recon = {k: sampling.sample(v, (u_n if k.startswith("N_") else u)[None, :],
+                                    u[:, None], filt) for k, v in g.items()}
         imx, irms, _ = _summarise(recon, p)
         out["lut_interp_max_rel_err"] = imx
         out["lut_interp_rms_rel_err"] = irms
@@ -510,26 +407,14 @@ class AccuracyRun:
     rows: list[dict[str, Any]]
     planned: dict[str, list[Config]]
     skipped: list[tuple[str, Config, str]]
-    unavailable: dict[str, str]
     notes: list[str]
     files: dict[str, Path]
     knees: dict[str, dict[str, Any] | None]
 
 
-def _is_not_implemented(err: Exception) -> bool:
-    return "not implemented" in str(err)
-
-
-def _supports_kwarg(fn: Callable[..., Any], name: str) -> bool:
-    try:
-        return name in inspect.signature(fn).parameters
-    except (TypeError, ValueError):
-        return False
-
-
 class _Sweep:
     def __init__(self, quick: bool, repeats: int, log: Callable[[str], None]) -> None:
-        from marschner_wgpu import bake, lut
+        from marschner_wgpu import bake, gpu, lut
         from marschner_wgpu.render import Renderer
 
         self.quick = quick
@@ -540,14 +425,12 @@ class _Sweep:
         self.renderer = Renderer()
         self.specs = _scene_specs(quick)
         self.grid = quick_grid() if quick else full_grid()
-        self.ref_lut = QUICK_REFERENCE_LUT if quick else REFERENCE_LUT
         sizes = [c.lut_size for cs in self.grid.values() for c in cs if c.uses_lut]
         self.probe_size = max(sizes + [256])
         self._np_cache: dict[tuple, dict[str, np.ndarray]] = {}
         self._ref_cache: dict[tuple, tuple[np.ndarray, str]] = {}
-        self._bake_cache: dict[tuple, float] = {}
         self._err_cache: dict[tuple, dict[str, Any]] = {}
-        self.unavailable: dict[str, str] = {}
+        self.float32_filterable = "float32-filterable" in gpu.features()
         self.skipped: list[tuple[str, Config, str]] = []
         self.frame_jobs: list[tuple[Any, Any]] = []
 
@@ -579,53 +462,29 @@ class _Sweep:
             covered = res.hdr[..., :3].max(axis=2) > 0
             sc, _ = self.scene(name, Config(trt=trt))
             out = (cpu_strand_image(sc, covered), "float64 CPU shading")
-        elif "shading" not in self.unavailable:
+        else:
             out = (_to_float(self.render(name, Config(shading="analytic", trt=trt)).image),
                    "analytic")
-        else:
-            c = dataclasses.replace(self.ref_lut, trt=trt)
-            out = (_to_float(self.render(name, c).image),
-                   f"lut {c.lut_size}² {c.format} {c.filter} ss{c.supersample}")
         self._ref_cache[key] = out
         return out
 
-    def probe(self, name: str, cfg: Config) -> None:
-        """Raise RenderError (not implemented) or DeviceError when ``cfg`` cannot render."""
-        from marschner_wgpu.errors import DeviceError
-        from marschner_wgpu.render import RenderError
-
-        knob = "shading" if cfg.shading == "analytic" else (
-            "n_axis" if cfg.n_axis != "cos_phi" else None)
-        if knob is not None and knob in self.unavailable:
-            raise _Unavailable(self.unavailable[knob])
-        if cfg.uses_lut and cfg.n_axis != "cos_phi" and not _supports_kwarg(
-                self.bake.bake_luts, "n_axis"):
-            msg = (f"render.n_axis = {cfg.n_axis!r}: bake.bake_luts has no n_axis argument "
-                   "yet")
-            self.unavailable["n_axis"] = msg
-            raise _Unavailable(msg)
-        try:
-            self.render(name, cfg)
-        except RenderError as e:
-            if not _is_not_implemented(e):
-                raise
-            if knob is not None:
-                self.unavailable[knob] = str(e)
-            raise _Unavailable(str(e)) from None
-        except DeviceError as e:
-            raise _Unavailable(str(e)) from None
+    def unavailable(self, cfg: Config) -> str | None:
+        """Why this device cannot render ``cfg``, or None: linear filtering of an rgba32float
+        LUT needs the ``float32-filterable`` feature (WGPU-NOTES)."""
+        if (cfg.uses_lut and cfg.format == "rgba32float" and cfg.filter == "linear"
+                and not self.float32_filterable):
+            return ("rgba32float with linear filtering needs the device feature "
+                    "float32-filterable, which this adapter lacks")
+        return None
 
     # -- LUT side ----------------------------------------------------------------------
-
-    def _bake_kwargs(self, cfg: Config) -> dict[str, Any]:
-        return {"n_axis": cfg.n_axis} if cfg.n_axis != "cos_phi" else {}
 
     def numpy_luts(self, params: Any, size: int, k: int, n_axis: str) -> dict[str, np.ndarray]:
         key = (params.content_hash, size, k, n_axis)
         if key not in self._np_cache:
-            kw = {"n_axis": n_axis} if n_axis != "cos_phi" else {}
             t0 = time.perf_counter()
-            self._np_cache[key] = self.lut.bake_numpy(params, size, size, supersample=k, **kw)
+            self._np_cache[key] = self.lut.bake_numpy(params, size, size, supersample=k,
+                                                      n_axis=n_axis)
             self.log(f"    numpy bake {size}² ss{k} {n_axis}: "
                      f"{time.perf_counter() - t0:.1f} s")
         return self._np_cache[key]
@@ -638,18 +497,20 @@ class _Sweep:
                cfg.supersample, lobes)
         if key in self._err_cache:
             return self._err_cache[key]
-        bake, kw = self.bake, self._bake_kwargs(cfg)
+        bake = self.bake
 
         def once() -> Any:
             luts = bake.bake_luts(params, cfg.lut_size, cfg.lut_size, cfg.format,
-                                  cfg.supersample, lobes=lobes, cache=False, **kw)
+                                  cfg.supersample, lobes=lobes, cache=False,
+                                  n_axis=cfg.n_axis)
             bake._wait(luts)
             return luts
 
         once()  # warm-up: pipeline creation and lavapipe's first-use compile
         bake_ms = median_ms(once, self.repeats)
         gpu_arrays = bake.bake_luts(params, cfg.lut_size, cfg.lut_size, cfg.format,
-                                    cfg.supersample, lobes=lobes, **kw).to_numpy()
+                                    cfg.supersample, lobes=lobes,
+                                    n_axis=cfg.n_axis).to_numpy()
         ref = self.numpy_luts(params, cfg.lut_size, cfg.supersample, cfg.n_axis)
         probe = self.numpy_luts(params, self.probe_size, 1, "cos_phi")
         errs = lut_errors(gpu_arrays, ref, lobes, probe, cfg.filter, cfg.n_axis)
@@ -674,9 +535,7 @@ class _Sweep:
                        lut_interp_rms_rel_err="")
         ref_img, ref_desc = self.reference(name, cfg.trt)
         flip, psnr = image_metrics(ref_img, _to_float(res.image))
-        is_ref = (ref_desc == "analytic" and cfg == Config(shading="analytic", trt=cfg.trt)) \
-            or (ref_desc.startswith("lut") and cfg == dataclasses.replace(self.ref_lut,
-                                                                          trt=cfg.trt))
+        is_ref = ref_desc == "analytic" and cfg == Config(shading="analytic", trt=cfg.trt)
         row.update(image_flip=flip, image_psnr=psnr, reference=ref_desc,
                    is_reference=bool(is_ref) and not self.specs[name].strand,
                    repeats=self.repeats, label=cfg.label())
@@ -710,10 +569,6 @@ class _Sweep:
         self.frame_jobs = []
 
 
-class _Unavailable(Exception):
-    pass
-
-
 def bench_accuracy(out_dir: str | Path, *, quick: bool = False, repeats: int | None = None,
                    log: Callable[[str], None] | None = None) -> AccuracyRun:
     """Run the sweep and write ``results.csv``, ``results.md`` and ``pareto.png`` (when
@@ -731,12 +586,6 @@ def bench_accuracy(out_dir: str | Path, *, quick: bool = False, repeats: int | N
     out.mkdir(parents=True, exist_ok=True)
     sw = _Sweep(quick, repeats, log)
     t_start = time.perf_counter()
-    # Find which knobs the renderer implements before the reference images are chosen.
-    for knob, cfg in (("shading", Config(shading="analytic")), ("n_axis", Config(n_axis="phi"))):
-        try:
-            sw.probe(next(iter(sw.grid)), cfg)
-        except _Unavailable:
-            log(f"  unavailable: {knob}: {sw.unavailable.get(knob, '')}")
     rows: list[dict[str, Any]] = []
     # Every configuration's LUTs stay cached through its scene's interleaved frame timing (a
     # timed frame must be a cache hit); the module's limit is restored afterwards.
@@ -746,10 +595,10 @@ def bench_accuracy(out_dir: str | Path, *, quick: bool = False, repeats: int | N
         for name, configs in sw.grid.items():
             scene_rows = []
             for cfg in configs:
-                try:
-                    sw.probe(name, cfg)
-                except _Unavailable as e:
-                    sw.skipped.append((name, cfg, str(e)))
+                why = sw.unavailable(cfg)
+                if why is not None:
+                    sw.skipped.append((name, cfg, why))
+                    log(f"  {name:8s} {cfg.label():28s} left out: {why}")
                     continue
                 t0 = time.perf_counter()
                 row = sw.row(name, cfg)
@@ -775,8 +624,8 @@ def bench_accuracy(out_dir: str | Path, *, quick: bool = False, repeats: int | N
         notes.append("matplotlib is not installed: pareto.png was not written "
                      "(pip install matplotlib).")
     files["md"].write_text(format_markdown(rows, notes, knees), encoding="utf-8")
-    return AccuracyRun(rows=rows, planned=sw.grid, skipped=sw.skipped,
-                       unavailable=dict(sw.unavailable), notes=notes, files=files, knees=knees)
+    return AccuracyRun(rows=rows, planned=sw.grid, skipped=sw.skipped, notes=notes, files=files,
+                       knees=knees)
 
 
 def _front_candidates(rows: Sequence[dict[str, Any]], scene: str) -> list[int]:
@@ -815,19 +664,11 @@ def _notes(sw: _Sweep, rows: Sequence[dict[str, Any]], quick: bool, repeats: int
         f"of {repeats} runs (warm, same process).",
         f"LUT reconstruction errors (lut_interp_*) use a {sw.probe_size}² probe grid.",
     ]
-    for knob, msg in sorted(sw.unavailable.items()):
-        notes.append(f"Unavailable knob `{knob}`: the renderer said “{msg}”; its rows are "
-                     "left out.")
+    for scene, cfg, why in sw.skipped:
+        notes.append(f"Left out: scene `{scene}`, `{cfg.label()}`: {why}.")
     refs = sorted({(r["scene"], r["reference"]) for r in rows})
     for scene, desc in refs:
         notes.append(f"Reference image of scene `{scene}`: {desc}.")
-    if "shading" in sw.unavailable:
-        c = sw.ref_lut
-        notes.append(f"Analytic shading is unavailable, so the main scenes' reference is the "
-                     f"most accurate LUT configuration ({c.lut_size}², {c.format}, {c.filter},"
-                     f" supersample {c.supersample}); its own row reads FLIP 0 and is left "
-                     "off the front. The `strand` scene measures that configuration against "
-                     "the float64 CPU shading.")
     return notes
 
 

@@ -1,5 +1,5 @@
-"""Benchmarks. The bake benchmark (``marschner-wgpu bench bake``): GPU LUT bake vs the NumPy
-float64 bake :func:`marschner_wgpu.lut.bake_numpy` of the same LUTs.
+"""The bake benchmark (``marschner-wgpu bench bake``): GPU LUT bake vs the NumPy float64
+bake :func:`marschner_wgpu.lut.bake_numpy` of the same LUTs.
 
 Method: the GPU figure is wall clock from recording and submitting one bake to the end of a
 blocking one-texel readback of each texture (``queue.on_submitted_work_done_sync`` is broken
@@ -15,39 +15,15 @@ compare the ratio, which is measured interleaved in one process.
 from __future__ import annotations
 
 import argparse
-import json
-import statistics
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["bench_bake", "emit", "format_table", "median_ms", "run_bench_bake"]
+from marschner_wgpu.bench.common import emit, int_list, median_ms
+
+__all__ = ["SINGLE_SIGMA_A", "bench_bake", "format_table", "run_bench_bake"]
 
 #: Single-channel σ_a of the benchmark (Table 1's range; medium absorption).
 SINGLE_SIGMA_A = 0.9
-
-
-def emit(rows: Sequence[dict[str, Any]], as_json: bool,
-         table: Callable[[Any, str], str], note: str = "") -> int:
-    """Print a benchmark's rows: JSON, or ``table(rows, title)`` whose title names the adapter
-    (and ``note``). Returns the exit status 0."""
-    if as_json:
-        print(json.dumps(list(rows), indent=2))
-        return 0
-    from marschner_wgpu import gpu
-
-    print(table(rows, f" ({gpu.adapter_info()['name']}{note})"))
-    return 0
-
-
-def median_ms(fn: Callable[[], Any], repeats: int) -> float:
-    """Median wall-clock time of ``repeats`` calls of ``fn``, in ms (warm up before)."""
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times) * 1e3
 
 
 def _params(colour: str, trt: str) -> Any:
@@ -121,14 +97,6 @@ def format_table(rows: Sequence[dict[str, Any]], device: str = "") -> str:
     return "\n".join(lines)
 
 
-def _sizes(text: str) -> list[int]:
-    try:
-        return [int(s) for s in text.split(",") if s.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}"
-                                         ) from None
-
-
 def _workgroup(text: str) -> tuple[int, int]:
     try:
         x, y = (int(v) for v in text.lower().split("x"))
@@ -142,7 +110,7 @@ def run_bench_bake(argv: list[str]) -> int:
     [--supersample K] [--workgroup 8x8] [--json]``: print the table (or JSON rows)."""
     parser = argparse.ArgumentParser(prog="marschner-wgpu bench bake",
                                      description="GPU LUT bake vs the NumPy reference bake")
-    parser.add_argument("--sizes", type=_sizes, default=[64, 128, 256, 512],
+    parser.add_argument("--sizes", type=int_list, default=(64, 128, 256, 512),
                         help="comma-separated LUT sizes (default 64,128,256,512)")
     parser.add_argument("--repeats", type=int, default=5, help="runs per figure (median)")
     parser.add_argument("--format", choices=("rgba16float", "rgba32float"),

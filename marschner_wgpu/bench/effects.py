@@ -30,7 +30,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from marschner_wgpu.bench.bake import emit, median_ms
+from marschner_wgpu.bench.common import emit, median_ms
 
 __all__ = ["FULL", "QUICK", "VARIANTS", "Variant", "add_variant", "bench_effects",
            "format_table", "run_bench_effects"]
@@ -73,11 +73,6 @@ QUICK = {"scenes": ("default", "backlit"),
                        "hair.strands=500"),
          "repeats": 5}
 
-#: Scenes whose own settings the renderer cannot draw yet, and the override that makes them
-#: drawable (recorded in the table's scene column).
-SCENE_FIXUPS = {"physics_strand": ("render.shading='lut'",)}
-
-
 def add_variant(variant: Variant) -> None:
     """Append a row (e.g. a shadow mode); a name already present is an error."""
     if any(v.name == variant.name for v in VARIANTS):
@@ -114,11 +109,9 @@ def bench_effects(scenes: Sequence[str] | None = None, variants: Sequence[Varian
     rows: list[dict[str, Any]] = []
     for name in scenes if scenes is not None else bundled_scenes():
         path = Path(assets_dir() / "scenes" / f"{name}.toml")
-        fix = SCENE_FIXUPS.get(name, ())
-        label = name + (f" ({', '.join(fix)})" if fix else "")
         base = None
         for v in variants:
-            scene = load_scene(path, overrides=[*fix, *overrides, *FULL, *v.overrides])
+            scene = load_scene(path, overrides=[*overrides, *FULL, *v.overrides])
             model = renderer.load_hair(scene)
             plan = plan_for(scene, model)
             bake_ms = None
@@ -139,7 +132,7 @@ def bench_effects(scenes: Sequence[str] | None = None, variants: Sequence[Varian
             for _ in range(2):
                 frame()
             row: dict[str, Any] = {
-                "scene": label, "variant": v.name, "note": v.note, "lobes": list(plan.lobes),
+                "scene": name, "variant": v.name, "note": v.note, "lobes": list(plan.lobes),
                 "culled": [c.effect for c in plan.culled], "passes": list(plan.passes),
                 "frame_ms": median_ms(frame, repeats), "bake_ms": bake_ms}
             if base is None:
@@ -174,8 +167,6 @@ def format_table(rows: list[dict[str, Any]], title: str = "") -> str:
 
 def run_bench_effects(argv: list[str]) -> int:
     """``marschner-wgpu bench effects [--quick] [--scenes a,b] [--variants x,y] [--set ..]``."""
-
-
     p = argparse.ArgumentParser(prog="marschner-wgpu bench effects",
                                 description="frame and bake time of each effect plan against "
                                             "the full plan, on the bundled scenes")

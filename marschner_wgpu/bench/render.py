@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from marschner_wgpu.bench.bake import emit, median_ms
+from marschner_wgpu.bench.common import emit, int_list, median_ms
 
 __all__ = ["SHADINGS", "bench_render", "format_table", "run_bench_render"]
 
@@ -91,14 +91,6 @@ def format_table(rows: list[dict[str, Any]], device: str = "") -> str:
     return "\n".join(lines)
 
 
-def _ints(text: str) -> tuple[int, ...]:
-    try:
-        return tuple(int(x) for x in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}"
-                                         ) from None
-
-
 def run_bench_render(argv: list[str]) -> int:
     """``marschner-wgpu bench render [--quick] [--strands ..] [--sizes ..] [--msaa ..]``."""
     p = argparse.ArgumentParser(prog="marschner-wgpu bench render",
@@ -106,9 +98,9 @@ def run_bench_render(argv: list[str]) -> int:
                                             "(fragment and vertex rate) and analytic shading")
     p.add_argument("--quick", action="store_true",
                    help="10k strands at 256² and 512², MSAA 1 and 4, 5 frames each")
-    p.add_argument("--strands", type=_ints, default=(10_000, 50_000))
-    p.add_argument("--sizes", type=_ints, default=(512, 1024))
-    p.add_argument("--msaa", type=_ints, default=(1, 4))
+    p.add_argument("--strands", type=int_list, default=(10_000, 50_000))
+    p.add_argument("--sizes", type=int_list, default=(512, 1024))
+    p.add_argument("--msaa", type=int_list, default=(1, 4))
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
     a = p.parse_args(argv)

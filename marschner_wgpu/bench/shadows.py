@@ -14,11 +14,9 @@ adapter timings vary ±40 % between runs: compare ratios within one run.
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 from typing import Any
 
-from marschner_wgpu.bench.bake import emit
+from marschner_wgpu.bench.common import emit, median_ms
 
 __all__ = ["MODES", "format_table", "run_bench_shadows", "shadow_rows"]
 
@@ -52,14 +50,13 @@ def shadow_rows(quick: bool = False, repeats: int = 5) -> list[dict[str, Any]]:
                                "shadow_resolution": res}
         for mode in MODES:
             scene = base.with_overrides([f"effects.shadows={mode}"])
+
+            def frame(scene: Any = scene, model: Any = model) -> None:
+                renderer.render_hair(model, scene, hdr=False)
+
             for _ in range(2):
-                renderer.render_hair(model, scene, hdr=False)
-            times = []
-            for _ in range(repeats):
-                t0 = time.perf_counter()
-                renderer.render_hair(model, scene, hdr=False)
-                times.append(time.perf_counter() - t0)
-            row[f"{mode}_ms"] = statistics.median(times) * 1e3
+                frame()
+            row[f"{mode}_ms"] = median_ms(frame, repeats)
         for mode in MODES:
             row[f"{mode}_ratio"] = row[f"{mode}_ms"] / row["none_ms"]
         rows.append(row)
