@@ -10,6 +10,7 @@ process anyway.
 
 from __future__ import annotations
 
+import errno
 import os
 import subprocess
 import sys
@@ -19,6 +20,7 @@ import pytest
 
 from marschner_wgpu import MarschnerParams, cli
 from marschner_wgpu.errors import (
+    ArgumentError,
     DeviceError,
     HairFileError,
     LutFormatError,
@@ -240,7 +242,7 @@ def test_failure_while_writing_the_png_keeps_the_old_file(device, monkeypatch, c
     def broken_write(path, *args, **kwargs):
         with open(path, "wb") as fh:
             fh.write(b"half a png")
-        raise ValueError("disk full (simulated)")
+        raise OSError(errno.ENOSPC, "disk full (simulated)")
 
     monkeypatch.setattr(iio, "imwrite", broken_write)
     code, _, err = run_main(capsys, "render", *SMALL, "-o", str(files["out"]))
@@ -289,10 +291,14 @@ def test_api_raises_documented_types(device, files):
         read_hair(files["nan_hair"])
     with pytest.raises(HairFileError, match="cannot read"):
         read_hair(files["dir"] / "nope.hair")
-    with pytest.raises(ValueError):
-        bake_luts(MarschnerParams(), m_size=8)
-    with pytest.raises(ValueError):
-        bake_luts(MarschnerParams(), format="rgba8unorm")
+    for kwargs in ({"m_size": 8}, {"format": "rgba8unorm"}, {"supersample": 0},
+                   {"lobes": ("R", "XX")}, {"lobes": 3}, {"n_axis": "theta"}):
+        with pytest.raises(ArgumentError):  # a MarschnerError and a ValueError
+            bake_luts(MarschnerParams(), **kwargs)
+    with pytest.raises(ArgumentError, match="params must be a MarschnerParams"):
+        bake_luts({"eta": 1.55})
+    with pytest.raises(ParamsError, match="no field 'etta'"):
+        MarschnerParams().replace(etta=1.6)
     with pytest.raises(LutFormatError):
         lut.load_luts(files["npz"])  # not an npz
     with pytest.raises(LutFormatError):

@@ -221,3 +221,112 @@ def test_bake_n_axis_phi_on_both_backends_agree(tmp_path, device):
         # rgba16float: 2^-11 relative rounding plus f16 subnormal spacing
         with np.errstate(under="ignore"):  # rtol·|b| of tiny texels
             np.testing.assert_allclose(a, b, rtol=2.0**-10, atol=1e-7, err_msg=key)
+
+
+# --- one error family: user errors are one line, bugs keep their traceback ----------------------
+
+
+@pytest.mark.parametrize(("argv", "needle"), [
+    (["bake", "--backend", "numpy", "--m-size", "8", "-o", "{tmp}/a.npz"], "m_size = 8"),
+    (["bake", "--backend", "numpy", "--supersample", "9", "-o", "{tmp}/a.npz"], "supersample"),
+    (["bake", "--backend", "numpy", "-o", "{tmp}/a.txt"], "-o must name a .npz"),
+    (["render", "--dry-run", "--set", "render.widht=64", "-o", "{tmp}/a.png"], "render.widht"),
+    (["render", "--dry-run", "-o", "{tmp}/no/such/dir/a.png"], "does not exist"),
+    (["bench", "bake", "--sizes", "8"], "m_size = 8"),
+    (["wgsl", "no_such_file"], "no file 'no_such_file.wgsl'"),
+])
+def test_user_error_in_each_command_is_one_line_exit_2(tmp_path, capsys, argv, needle):
+    """Each is a MarschnerError (ArgumentError, SceneError, UsageError) raised before any GPU
+    work; the CLI prints one line and returns 2."""
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("marschner-wgpu: error: "), err
+    assert needle in err, err
+
+
+def test_info_device_error_is_one_line_exit_2(monkeypatch, capsys):
+    from marschner_wgpu import gpu
+    from marschner_wgpu.errors import DeviceError
+
+    def no_adapter():
+        raise DeviceError("no wgpu adapter (simulated)")
+
+    monkeypatch.setattr(gpu, "adapter_info", no_adapter)
+    assert cli.main(["info"]) == 2
+    assert capsys.readouterr().err == "marschner-wgpu: error: no wgpu adapter (simulated)\n"
+
+
+@pytest.mark.parametrize("bug", [ValueError("boom"), ZeroDivisionError("boom"),
+                                 TypeError("boom")])
+def test_internal_bug_in_info_propagates(monkeypatch, capsys, bug):
+    """Not a MarschnerError or OSError: a bug, so main lets it through with its traceback."""
+    from marschner_wgpu import gpu
+
+    def broken():
+        raise bug
+
+    monkeypatch.setattr(gpu, "adapter_info", broken)
+    with pytest.raises(type(bug), match="boom"):
+        cli.main(["info"])
+    assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("bug", [ValueError("boom"), ZeroDivisionError("boom")])
+def test_internal_bug_in_bake_propagates(tmp_path, monkeypatch, bug):
+    from marschner_wgpu import lut
+
+    def broken(*args, **kwargs):
+        raise bug
+
+    monkeypatch.setattr(lut, "bake_numpy", broken)
+    with pytest.raises(type(bug), match="boom"):
+        cli.main(["bake", "--backend", "numpy", "-o", str(tmp_path / "a.npz")])
+    assert not (tmp_path / "a.npz").exists()
+
+
+def test_keyboard_interrupt_exits_130(monkeypatch, capsys):
+    from marschner_wgpu import gpu
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(gpu, "adapter_info", interrupted)
+    assert cli.main(["info"]) == 130
+    assert capsys.readouterr().err == "marschner-wgpu: interrupted\n"
+
+
+# --- one n_axis default ----------------------------------------------------------------------
+
+
+def test_bake_cli_defaults_are_the_vocabulary_defaults():
+    from marschner_wgpu import vocabulary
+
+    sub = next(a for a in cli.build_parser()._actions
+               if isinstance(a, argparse._SubParsersAction))
+    args = sub.choices["bake"].parse_args([])
+    assert args.n_axis == vocabulary.DEFAULT_N_AXIS == "phi"
+    assert args.m_size == args.n_size == vocabulary.DEFAULT_LUT_SIZE
+    assert args.format is None  # gpu backend: vocabulary.DEFAULT_LUT_FORMAT
+
+
+@pytest.mark.gpu
+def test_luts_baked_with_cli_defaults_render_the_default_scene(tmp_path, device):
+    """``marschner-wgpu bake -o x.npz`` with every default, loaded and handed to a Renderer,
+    draws the default scene: the bake's N axis is the scene's (no n_axis refusal)."""
+    import numpy as np
+
+    from marschner_wgpu import load_luts
+    from marschner_wgpu.render import Renderer, luts_from_arrays
+    from marschner_wgpu.scene import default_scene_path
+
+    out = tmp_path / "x.npz"
+    assert cli.main(["bake", "-o", str(out)]) == 0
+    arrays = load_luts(out)
+    assert str(arrays["n_axis"]) == "phi"
+    result = Renderer(luts=luts_from_arrays(arrays)).render(
+        default_scene_path(),
+        overrides=["render.width=64", "render.height=64", "render.msaa=1", "hair.strands=50"])
+    assert result.plan.n_axis == "phi" and result.plan.shading == "lut"
+    assert result.image.shape[:2] == (64, 64)
+    assert np.isfinite(result.hdr).all() and result.image[..., :3].any()

@@ -11,7 +11,7 @@ from marschner_wgpu import reference as ref
 
 @pytest.fixture(scope="module")
 def small():
-    return lut.bake_numpy(MarschnerParams(), 32, 24)
+    return lut.bake_numpy(MarschnerParams(), 32, 24, n_axis="cos_phi")
 
 
 @pytest.mark.parametrize("n", [16, 17, 256, 2048])
@@ -152,3 +152,52 @@ def test_previews_written_with_scale_in_name(tmp_path, small):
     assert any(n.startswith("luts_M_R_x") and n.endswith(".png") for n in names)
     assert any(n.startswith("luts_N_TRT_x") for n in names)
     assert (tmp_path / "luts_previews.json").exists()
+
+
+def test_load_corrupt_zip_is_a_format_error(tmp_path, small):
+    """A truncated or damaged npz (the zip reader's BadZipFile, not a ValueError) is still a
+    LutFormatError naming the file."""
+    good = lut.save_luts(tmp_path / "good.npz", small).read_bytes()
+    cut = tmp_path / "cut.npz"
+    cut.write_bytes(good[: len(good) // 2])
+    damaged = tmp_path / "damaged.npz"
+    damaged.write_bytes(good[:200] + bytes(64) + good[264:])
+    for p in (cut, damaged):
+        with pytest.raises(LutFormatError, match="not a readable .npz") as ei:
+            lut.load_luts(p)
+        assert str(p) in str(ei.value)
+
+
+def test_new_bakes_default_to_phi_but_an_unmarked_file_is_cos_phi(tmp_path, small):
+    """``vocabulary.DEFAULT_N_AXIS`` ("phi") is the default of every new bake; a file without
+    the ``n_axis`` key (written by v0.1) is a cos φ file: the format's contract, unchanged."""
+    from marschner_wgpu import vocabulary
+
+    a = lut.bake_numpy(MarschnerParams(sigma_a=0.3), 16, 16)
+    assert str(a["n_axis"]) == vocabulary.DEFAULT_N_AXIS == "phi" and "phi" in a
+    assert "phi" in lut.bake_n_numpy(MarschnerParams(sigma_a=0.3), 16)
+    v01 = {k: v for k, v in small.items() if k != "n_axis"}  # cos φ centres, no key
+    back = lut.load_luts(lut.save_luts(tmp_path / "v01.npz", v01))
+    assert "n_axis" not in back and lut.lut_n_axis(back) == "cos_phi" == lut.N_AXIS_UNMARKED
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"m_size": 8}, "m_size = 8 is invalid"), ({"n_size": np.int64(4096)}, "n_size"),
+    ({"supersample": 9}, "supersample = 9 is invalid"), ({"supersample": 2.0}, "supersample"),
+    ({"n_axis": "theta"}, "n_axis = 'theta' is invalid"), ({"n_axis": None}, "n_axis"),
+])
+def test_bad_bake_arguments_are_argument_errors(kwargs, match):
+    from marschner_wgpu.errors import ArgumentError
+
+    with pytest.raises(ArgumentError, match=match):
+        lut.bake_numpy(MarschnerParams(), **{"m_size": 16, "n_size": 16, **kwargs})
+    with pytest.raises(ArgumentError, match="params must be a MarschnerParams"):
+        lut.bake_numpy({"eta": 1.55}, 16, 16)
+
+
+def test_load_a_npy_file_is_a_format_error(tmp_path):
+    p = tmp_path / "one.npz"
+    with open(p, "wb") as fh:
+        np.save(fh, np.zeros(3, np.float32))
+    with pytest.raises(LutFormatError, match="a single .npy array"):
+        lut.load_luts(p)

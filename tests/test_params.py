@@ -160,3 +160,30 @@ def test_from_json_errors():
         MarschnerParams.from_json('{"colour": 1}')
     with pytest.raises(ValueError, match="MarschnerParams.eta"):
         MarschnerParams.from_json('{"eta": 0.9}')
+
+
+def test_input_mistakes_are_params_errors_not_type_errors():
+    """Every way to hand MarschnerParams bad input is a ParamsError (a MarschnerError)."""
+    from marschner_wgpu.errors import MarschnerError, ParamsError
+
+    p = MarschnerParams()
+    with pytest.raises(ParamsError, match="no field 'etta'"):
+        p.replace(etta=1.6)
+    with pytest.raises(ParamsError, match="must be a str, got int"):
+        MarschnerParams.from_json(3)
+    with pytest.raises(ParamsError, match="must be a mapping, got list"):
+        MarschnerParams.from_dict([("eta", 1.6)])
+    with pytest.raises(ParamsError, match="not valid JSON"):
+        MarschnerParams.from_json(b"\xff")
+    with pytest.raises(ParamsError, match=r"MarschnerParams.trt = 'glossy' is invalid: "
+                                          r"expected one of \('caustic', 'plain'\)"):
+        p.replace(trt="glossy")
+    assert issubclass(ParamsError, MarschnerError)
+
+
+def test_modes_come_from_the_vocabulary():
+    from marschner_wgpu import vocabulary
+    from marschner_wgpu.model import params
+
+    assert params.TRT_MODES is vocabulary.TRT_MODES
+    assert params.ABSORPTION_MODES is vocabulary.ABSORPTION_MODES

@@ -184,3 +184,15 @@ def test_front_light_culls_tt_by_light_direction_with_hair_bounds():
     assert "TT" in build_plan(scene).lobes
     back = scene.with_overrides(["lights[0].direction=[0.3, 0.5, -1.0]"])
     assert "TT" in plan_for(back).lobes
+
+
+def test_bad_arguments_are_argument_errors():
+    from marschner_wgpu.errors import ArgumentError
+
+    with pytest.raises(ArgumentError, match="shading = 'toon' is invalid: expected one of"):
+        plan_of({}, shading="toon")
+    with pytest.raises(ArgumentError, match="lobe = 'TTT' is invalid"):
+        lobe_radiance_bound(MarschnerParams(), "TTT")
+    with pytest.raises(ArgumentError, match="lobe"):
+        planmod.lut_lobe_bound(MarschnerParams(), "X", 16, "phi")
+    assert build_plan(load_scene({}), shading="flat").shading == "flat"  # the bench baseline

@@ -32,7 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from marschner_wgpu import gpu, lut, wgsl
+from marschner_wgpu import gpu, lut, vocabulary, wgsl
+from marschner_wgpu.errors import ArgumentError
 from marschner_wgpu.model.params import MarschnerParams
 
 __all__ = [
@@ -48,18 +49,19 @@ __all__ = [
     "warm_up",
 ]
 
-#: LUT texture formats. rgba16float is filterable in core WebGPU; rgba32float needs the
-#: ``float32-filterable`` feature for linear filtering.
-FORMATS = ("rgba16float", "rgba32float")
-#: Lobe names, in channel order.
-LOBES = ("R", "TT", "TRT")
+#: LUT texture formats (``vocabulary.LUT_FORMATS``). rgba16float is filterable in core
+#: WebGPU; rgba32float needs the ``float32-filterable`` feature for linear filtering.
+FORMATS = vocabulary.LUT_FORMATS
+#: Lobe names, in channel order (``vocabulary.LOBES``).
+LOBES = vocabulary.LOBES
 #: Workgroup size (MW_WG_X, MW_WG_Y) of both bake shaders. On lavapipe 8×8, 16×4, 32×2 and
 #: 64×1 measured within run-to-run noise of each other (``marschner-wgpu bench bake
 #: --workgroup WxH`` compares them); 8×8 keeps neighbouring texels of both axes together.
 WORKGROUP_SIZE = (8, 8)
 #: Number of bakes the result cache keeps (least recently used dropped first).
 CACHE_SIZE = 16
-SUPERSAMPLE_MAX = 8
+#: Largest supersampling factor k (``vocabulary.SUPERSAMPLE_MAX``).
+SUPERSAMPLE_MAX = vocabulary.SUPERSAMPLE_MAX
 
 #: Host layout of ``struct MwMarschnerParams`` (``wgsl/mw_marschner.wgsl``): 16-byte rows,
 #: named padding. One layout for the bake uniform (``bake_common.wgsl``, which ignores
@@ -112,8 +114,9 @@ class Luts:
     format : str
         ``"rgba16float"`` or ``"rgba32float"``.
     n_axis : str
-        First axis of ``lut_n``: ``"cos_phi"`` (cos φ = −1 + (2i + 1)/W_n) or ``"phi"``
-        (φ = π(i + ½)/W_n; sample with ``mw_sample_n_phi``).
+        First axis of ``lut_n``: ``"phi"`` (φ = π(i + ½)/W_n; sample with
+        ``mw_sample_n_phi``; the default, ``vocabulary.DEFAULT_N_AXIS``) or ``"cos_phi"``
+        (cos φ = −1 + (2i + 1)/W_n).
     """
 
     params: MarschnerParams
@@ -127,7 +130,7 @@ class Luts:
     n_texture: Any
     m_view: Any
     n_view: Any
-    n_axis: str = "cos_phi"
+    n_axis: str = vocabulary.DEFAULT_N_AXIS
     _arrays: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
     @property
@@ -198,31 +201,19 @@ def _n_layers(rgb: bool, lobes: tuple[str, ...]) -> int:
     return 2 if rgb and "TRT" in lobes else 1
 
 
-def _check_lobes(lobes: Iterable[str]) -> tuple[str, ...]:
-    if isinstance(lobes, str):
-        raise ValueError(f"lobes = {lobes!r} is invalid: expected a sequence of names from "
-                         f"{LOBES}, e.g. ('R', 'TT')")
-    given = list(lobes)
-    bad = [x for x in given if x not in LOBES]
-    if bad or len(set(given)) != len(given):
-        raise ValueError(f"lobes = {tuple(given)!r} is invalid: expected distinct names from "
-                         f"{LOBES}")
-    return tuple(x for x in LOBES if x in given)
+_check_lobes = vocabulary.check_lobes  # distinct names from LOBES, in canonical order
 
 
 def _check_args(params: Any, m_size: Any, n_size: Any, format: Any, supersample: Any,
                 lobes: Any) -> tuple[int, int, str, int, tuple[str, ...]]:
+    """The bake's arguments, validated and normalised; ``ArgumentError`` names a bad one."""
     if not isinstance(params, MarschnerParams):
-        raise ValueError(f"params must be a MarschnerParams, got {type(params).__name__}")
-    m = lut.check_size("m_size", m_size)
-    n = lut.check_size("n_size", n_size)
-    if format not in FORMATS:
-        raise ValueError(f"format = {format!r} is invalid: expected one of {FORMATS}")
-    if isinstance(supersample, bool) or not isinstance(supersample, (int, np.integer)) or \
-            not 1 <= int(supersample) <= SUPERSAMPLE_MAX:
-        raise ValueError(f"supersample = {supersample!r} is invalid: expected an integer 1 … "
-                         f"{SUPERSAMPLE_MAX}")
-    return m, n, str(format), int(supersample), _check_lobes(lobes)
+        raise ArgumentError(f"params must be a MarschnerParams, got {type(params).__name__}")
+    m = vocabulary.check_lut_size("m_size", m_size)
+    n = vocabulary.check_lut_size("n_size", n_size)
+    fmt = vocabulary.check_lut_format(format)
+    k = vocabulary.check_supersample(supersample)
+    return m, n, fmt, k, _check_lobes(lobes)
 
 
 @functools.cache
@@ -309,10 +300,11 @@ def _bake(params: MarschnerParams, m_size: int, n_size: int, fmt: str, supersamp
                 n_view=n_tex.create_view(dimension="2d-array"), n_axis=n_axis)
 
 
-def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
-              format: str = "rgba16float", supersample: int = 1, device: Any = None,
-              lobes: Iterable[str] = LOBES, *, cache: bool = True,
-              n_axis: str = "cos_phi") -> Luts:
+def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE,
+              n_size: int = vocabulary.DEFAULT_LUT_SIZE,
+              format: str = vocabulary.DEFAULT_LUT_FORMAT, supersample: int = 1,
+              device: Any = None, lobes: Iterable[str] = LOBES, *, cache: bool = True,
+              n_axis: str = vocabulary.DEFAULT_N_AXIS) -> Luts:
     """Bake (or fetch from the cache) the M and N LUTs of ``params`` on the GPU.
 
     Parameters
@@ -333,9 +325,10 @@ def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
     cache : bool
         False bakes again even when an identical bake is cached (benchmarks); the result
         still replaces the cache entry.
-    n_axis : {"cos_phi", "phi"}
-        First axis of ``lut_n``: cos φ (default) or φ/π (texel centres φ_i = π(i + ½)/W_n),
-        as :func:`lut.bake_n_numpy`; part of the cache key.
+    n_axis : {"phi", "cos_phi"}
+        First axis of ``lut_n``: φ/π (texel centres φ_i = π(i + ½)/W_n; the default, as for
+        scenes' ``render.n_axis``) or cos φ, as :func:`lut.bake_n_numpy`; part of the cache
+        key.
 
     Returns
     -------
@@ -344,8 +337,9 @@ def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
 
     Raises
     ------
-    ValueError
-        A size, format, supersample, lobe name or N axis out of range, or a foreign device.
+    ArgumentError
+        A size, format, supersample, lobe name or N axis out of range, or a foreign device
+        (``ArgumentError`` is a ``MarschnerError`` and a ``ValueError``).
     """
     m, n, fmt, k, lob = _check_args(params, m_size, n_size, format, supersample, lobes)
     axis = lut.check_n_axis(n_axis)
@@ -364,9 +358,11 @@ def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
     return result
 
 
-def warm_up(params: MarschnerParams | None = None, m_size: int = 256, n_size: int = 256,
-            format: str = "rgba16float", supersample: int = 1,
-            lobes: Iterable[str] = LOBES, n_axis: str = "cos_phi") -> None:
+def warm_up(params: MarschnerParams | None = None,
+            m_size: int = vocabulary.DEFAULT_LUT_SIZE,
+            n_size: int = vocabulary.DEFAULT_LUT_SIZE,
+            format: str = vocabulary.DEFAULT_LUT_FORMAT, supersample: int = 1,
+            lobes: Iterable[str] = LOBES, n_axis: str = vocabulary.DEFAULT_N_AXIS) -> None:
     """Create the pipelines of this configuration and run one bake to completion, so that
     lavapipe's first-use shader compile is not part of a later timing. The result is not
     cached."""

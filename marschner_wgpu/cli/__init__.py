@@ -7,10 +7,12 @@ is one line here plus a module of its own; that module must be cheap to import (
 NumPy-heavy code and the like inside ``run``), because every registration is configured on
 every invocation.
 
-Every :class:`~marschner_wgpu.errors.MarschnerError`, ``ValueError`` (bad parameters) and
-``OSError`` (an output that cannot be written: a folder in its place, no permission, a full
-disk) is printed as one line ``marschner-wgpu: error: <message>`` on stderr with exit status 2
-and no traceback. Set ``MARSCHNER_WGPU_TRACEBACK=1`` to get the traceback instead.
+Every :class:`~marschner_wgpu.errors.MarschnerError` (bad input: parameters, scenes, files,
+the command line; no usable device) and ``OSError`` (an output that cannot be written: a folder
+in its place, no permission, a full disk) is printed as one line
+``marschner-wgpu: error: <message>`` on stderr with exit status 2 and no traceback. Nothing
+else is caught: any other exception is a bug and keeps its traceback. Set
+``MARSCHNER_WGPU_TRACEBACK=1`` to get the traceback of a user error too.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from marschner_wgpu import vocabulary
 from marschner_wgpu.errors import MarschnerError, ParamsError, UsageError
 
 __all__ = ["SUBCOMMANDS", "UsageError", "build_parser", "main", "params_from_args",
@@ -75,11 +78,15 @@ def _one_line(err: BaseException) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; return the exit status (0 ok, 2 user error)."""
+    """Run the CLI; return the exit status (0 ok, 2 user error, 130 interrupted).
+
+    Only user errors (``MarschnerError``, ``OSError``) become the one-line message; any other
+    exception propagates with its traceback.
+    """
     args = build_parser().parse_args(argv)
     try:
         status = args._run(args)
-    except (MarschnerError, ValueError, OSError) as e:
+    except (MarschnerError, OSError) as e:
         if os.environ.get("MARSCHNER_WGPU_TRACEBACK") == "1":
             raise
         print(f"{PROG}: error: {_one_line(e)}", file=sys.stderr)
@@ -191,16 +198,20 @@ def _run_info(args: argparse.Namespace) -> int:
 def _bake(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("--backend", choices=("gpu", "numpy"), default="gpu",
                         help="gpu: WGSL compute bake (default); numpy: float64 reference bake")
-    parser.add_argument("--m-size", type=_positive_int, default=256,
-                        help="texels per axis of the M LUT (default 256)")
-    parser.add_argument("--n-size", type=_positive_int, default=256,
-                        help="texels per axis of the N LUT (default 256)")
-    parser.add_argument("--format", choices=("rgba16float", "rgba32float"), default=None,
-                        help="GPU texture format (gpu backend only; default rgba16float)")
+    size = vocabulary.DEFAULT_LUT_SIZE
+    parser.add_argument("--m-size", type=_positive_int, default=size,
+                        help=f"texels per axis of the M LUT (default {size})")
+    parser.add_argument("--n-size", type=_positive_int, default=size,
+                        help=f"texels per axis of the N LUT (default {size})")
+    parser.add_argument("--format", choices=vocabulary.LUT_FORMATS, default=None,
+                        help="GPU texture format (gpu backend only; default "
+                             f"{vocabulary.DEFAULT_LUT_FORMAT})")
     parser.add_argument("--supersample", type=_positive_int, default=1,
                         help="samples per texel axis (default 1: the texel centre)")
-    parser.add_argument("--n-axis", choices=("cos_phi", "phi"), default="cos_phi",
-                        help="N LUT column axis (default cos_phi; docs/lut-format.md)")
+    parser.add_argument("--n-axis", choices=vocabulary.N_AXES,
+                        default=vocabulary.DEFAULT_N_AXIS,
+                        help=f"N LUT column axis (default {vocabulary.DEFAULT_N_AXIS}, as "
+                             "scenes' render.n_axis; docs/lut-format.md)")
     add_params_arguments(parser)
     parser.add_argument("-o", "--output", type=Path, default=Path("luts.npz"),
                         help="output .npz (default luts.npz); previews are written beside it")
@@ -236,7 +247,8 @@ def _run_bake(args: argparse.Namespace) -> int:
         from marschner_wgpu.files import atomic_write
 
         luts = bake_luts(params, m_size=args.m_size, n_size=args.n_size,
-                         format=args.format or "rgba16float", supersample=args.supersample,
+                         format=args.format or vocabulary.DEFAULT_LUT_FORMAT,
+                         supersample=args.supersample,
                          device=gpu.get_device(), n_axis=args.n_axis)
         with atomic_write(out) as tmp:  # whatever Luts.save does, `out` is never half-written
             luts.save(tmp)

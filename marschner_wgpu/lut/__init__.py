@@ -12,24 +12,28 @@ channels [M_R, M_TT, M_TRT, cos_theta_d]; ``cos_phi`` (W_n,), ``cos_theta_d`` (H
 ``N_R`` (H_n, W_n), ``N_TT`` and ``N_TRT`` (H_n, W_n, C); ``params_json``, ``format_version``.
 Rows index the second axis, columns the first.
 
-The N columns are indexed by cos φ (``n_axis = "cos_phi"``, the default) or by φ/π
-(``n_axis = "phi"``: centres φ_i = π(i + ½)/W, maps ``phi_to_u(φ) = φ/π``,
-``u_to_phi(u) = πu``); a φ-axis file also holds ``phi`` (W_n,) and the optional key
-``n_axis`` says which (absent: cos_phi). ``cos_phi`` always holds cos φ of each column.
+The N columns are indexed by φ/π (``n_axis = "phi"``, the default of new bakes: centres
+φ_i = π(i + ½)/W, maps ``phi_to_u(φ) = φ/π``, ``u_to_phi(u) = πu``) or by cos φ
+(``n_axis = "cos_phi"``); a φ-axis file also holds ``phi`` (W_n,). The key ``n_axis`` says
+which; a file without it was written by v0.1 and is a cos φ file (the file contract,
+:data:`N_AXIS_UNMARKED`). ``cos_phi`` always holds cos φ of each column.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from marschner_wgpu.model import reference as ref
+from marschner_wgpu import vocabulary as vocab
+from marschner_wgpu.errors import ArgumentError, LutFormatError, ParamsError
 from marschner_wgpu.files import atomic_write
-from marschner_wgpu.errors import LutFormatError
+from marschner_wgpu.model import reference as ref
 from marschner_wgpu.model.params import MarschnerParams
 
 __all__ = [
@@ -46,6 +50,8 @@ __all__ = [
     "phi_to_u",
     "u_to_phi",
     "N_AXES",
+    "N_AXIS_UNMARKED",
+    "check_n_axis",
     "bake_numpy",
     "save_luts",
     "load_luts",
@@ -54,23 +60,22 @@ __all__ = [
 ]
 
 FORMAT_VERSION = 1
-LUT_SIZE_MIN = 16
-LUT_SIZE_MAX = 2048
+#: Texels per axis, inclusive (``vocabulary``; kept here for importers).
+LUT_SIZE_MIN = vocab.LUT_SIZE_MIN
+LUT_SIZE_MAX = vocab.LUT_SIZE_MAX
 M_CHANNELS = ("M_R", "M_TT", "M_TRT", "cos_theta_d")
-#: First axis of the N LUT: cos φ ∈ [−1, 1] (default) or φ/π ∈ [0, 1].
-N_AXES = ("cos_phi", "phi")
+#: First axis of the N LUT: cos φ ∈ [−1, 1] or φ/π ∈ [0, 1] (``vocabulary``).
+N_AXES = vocab.N_AXES
+#: N axis of a file without the ``n_axis`` key (v0.1 files): cos φ. The file contract.
+N_AXIS_UNMARKED = vocab.N_AXIS_UNMARKED
 
 _EXPECTED_KEYS = ("sin_theta_i", "sin_theta_r", "M", "cos_phi", "cos_theta_d", "N_R", "N_TT",
                   "N_TRT", "params_json", "format_version")
 
 
 def check_size(name: str, n: Any) -> int:
-    """Validate one LUT axis size (16 … 2048)."""
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not (
-            LUT_SIZE_MIN <= int(n) <= LUT_SIZE_MAX):
-        raise ValueError(f"{name} = {n!r} is invalid: expected an integer from {LUT_SIZE_MIN} "
-                         f"to {LUT_SIZE_MAX}")
-    return int(n)
+    """Validate one LUT axis size (16 … 2048); ``ArgumentError`` otherwise."""
+    return vocab.check_lut_size(name, n)
 
 
 # ---- axis maps (WGSL twins: mw_signed_to_u, mw_u_to_signed, ... in mw_lut.wgsl) ----------
@@ -114,11 +119,7 @@ def u_to_phi(u):
     return np.asarray(u) * np.pi
 
 
-def check_n_axis(n_axis: Any) -> str:
-    """Validate an N-axis name (``N_AXES``)."""
-    if not isinstance(n_axis, str) or n_axis not in N_AXES:
-        raise ValueError(f"n_axis = {n_axis!r} is invalid: expected one of {N_AXES}")
-    return n_axis
+check_n_axis = vocab.check_n_axis  # an N-axis name (``N_AXES``); ``ArgumentError`` otherwise
 
 
 # ---- NumPy reference bake ----------------------------------------------------------------
@@ -137,7 +138,7 @@ def bake_m_numpy(params: MarschnerParams, size: int) -> dict[str, np.ndarray]:
 
 
 def bake_n_numpy(params: MarschnerParams, size: int, supersample: int = 1,
-                 n_axis: str = "cos_phi") -> dict[str, np.ndarray]:
+                 n_axis: str = vocab.DEFAULT_N_AXIS) -> dict[str, np.ndarray]:
     """N LUTs at texel centres; N_TT and N_TRT averaged over k×k sub-texel samples when
     ``supersample`` = k > 1 (the lobes with a support edge or a caustic). N_R is smooth and
     always point-sampled at the centre. ``n_axis``: columns at cos φ_i = −1 + (2i + 1)/W
@@ -183,15 +184,19 @@ def bake_n_numpy(params: MarschnerParams, size: int, supersample: int = 1,
     return out
 
 
-def bake_numpy(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
-               supersample: int = 1, n_axis: str = "cos_phi") -> dict[str, np.ndarray]:
+def bake_numpy(params: MarschnerParams, m_size: int = vocab.DEFAULT_LUT_SIZE,
+               n_size: int = vocab.DEFAULT_LUT_SIZE, supersample: int = 1,
+               n_axis: str = vocab.DEFAULT_N_AXIS) -> dict[str, np.ndarray]:
     """The whole LUT set of the npz contract, computed by the float64 reference and stored as
-    float32 (values clamped to ``LUT_VALUE_MAX``); ``n_axis`` as :func:`bake_n_numpy`."""
+    float32 (values clamped to ``LUT_VALUE_MAX``); ``n_axis`` as :func:`bake_n_numpy`.
+
+    Raises ``ArgumentError`` for a size, supersample or N axis out of range."""
+    if not isinstance(params, MarschnerParams):
+        raise ArgumentError(f"params must be a MarschnerParams, got {type(params).__name__}")
     m_size = check_size("m_size", m_size)
     n_size = check_size("n_size", n_size)
-    if isinstance(supersample, bool) or not isinstance(supersample, (int, np.integer)) or not (
-            1 <= supersample <= 8):
-        raise ValueError(f"supersample = {supersample!r} is invalid: expected an integer 1 … 8")
+    supersample = vocab.check_supersample(supersample)
+    n_axis = check_n_axis(n_axis)
     out: dict[str, Any] = {}
     out.update(bake_m_numpy(params, m_size))
     out.update(bake_n_numpy(params, n_size, supersample, n_axis))
@@ -239,7 +244,7 @@ def validate_luts(arrays: dict[str, np.ndarray], source: str = "<arrays>") -> Ma
         raise fail(f"unknown format_version {fv.tolist()!r} (expected {FORMAT_VERSION})")
     try:
         params = MarschnerParams.from_json(str(np.asarray(arrays["params_json"])[()]))
-    except ValueError as e:
+    except ParamsError as e:
         raise fail(f"params_json is not valid MarschnerParams JSON: {e}") from None
     for k in _EXPECTED_KEYS[:8]:
         a = np.asarray(arrays[k])
@@ -298,9 +303,11 @@ def validate_luts(arrays: dict[str, np.ndarray], source: str = "<arrays>") -> Ma
 
 
 def lut_n_axis(arrays: dict[str, Any], source: str = "<arrays>") -> str:
-    """The N axis of LUT arrays: the optional 0-d string ``n_axis`` (absent: "cos_phi")."""
+    """The N axis of LUT arrays: the optional 0-d string ``n_axis``. Absent, the arrays are
+    a v0.1 file's, whose axis is cos φ (:data:`N_AXIS_UNMARKED`: the file contract, not the
+    default of new bakes, which is ``vocabulary.DEFAULT_N_AXIS``)."""
     if "n_axis" not in arrays:
-        return "cos_phi"
+        return N_AXIS_UNMARKED
     v = np.asarray(arrays["n_axis"])
     value = str(v[()]) if v.shape == () and v.dtype.kind in "US" else None
     if value not in N_AXES:
@@ -319,9 +326,15 @@ def load_luts(path: str | os.PathLike) -> dict[str, Any]:
     if not path.is_file():
         raise LutFormatError(f"{path}: no such file")
     try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError) as e:
+        with open(path, "rb") as fh:  # closed here even when np.load fails half-way
+            z = np.load(fh, allow_pickle=False)
+            if not isinstance(z, np.lib.npyio.NpzFile):  # a .npy array
+                raise LutFormatError(f"{path}: not a readable .npz file (a single .npy "
+                                     "array, expected an npz archive of named arrays)")
+            with z:
+                arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as e:
+        # what np.load and the zip reader raise for a file that is not an intact npz
         raise LutFormatError(f"{path}: not a readable .npz file ({e})") from None
     params = validate_luts(arrays, source=str(path))
     arrays["params"] = params

@@ -18,9 +18,10 @@ import dataclasses
 import hashlib
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any, Literal
 
+from marschner_wgpu import vocabulary
 from marschner_wgpu.errors import ParamsError
 
 __all__ = [
@@ -49,8 +50,9 @@ SIGMA_A_MAX = 1.0e4
 #: below ≈ 1e-10 η*² overflows f32 (the shaders return NaN) and at a ≲ 1e-154 the float64
 #: reference divides by zero. Measured hair lies at 0.85 to 1 [M03 Table 1].
 ECCENTRICITY_MIN = 1.0e-3
-TRT_MODES = ("caustic", "plain")
-ABSORPTION_MODES = ("chord", "paper")
+#: ``trt`` and ``absorption`` values (defined in ``vocabulary``; kept here for importers).
+TRT_MODES = vocabulary.TRT_MODES
+ABSORPTION_MODES = vocabulary.ABSORPTION_MODES
 
 #: [C16] per-unit-radius absorption of eumelanin and pheomelanin (r, g, b), pbrt-v4 values.
 EUMELANIN_SIGMA_A = (0.419, 0.697, 1.37)
@@ -235,6 +237,7 @@ class MarschnerParams:
 
     def replace(self, **changes: Any) -> MarschnerParams:
         """A copy with some fields changed (validated again)."""
+        _check_names(changes)
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
@@ -251,11 +254,10 @@ class MarschnerParams:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> MarschnerParams:
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(d) - names)
-        if unknown:
-            raise ParamsError(f"MarschnerParams has no field {unknown[0]!r}: expected one of "
-                              f"{sorted(names)}")
+        if not isinstance(d, Mapping):
+            raise ParamsError("MarschnerParams fields must be a mapping, "
+                              f"got {type(d).__name__}")
+        _check_names(d)
         d = dict(d)
         if isinstance(d.get("sigma_a"), list):
             d["sigma_a"] = tuple(d["sigma_a"])
@@ -263,9 +265,11 @@ class MarschnerParams:
 
     @classmethod
     def from_json(cls, text: str) -> MarschnerParams:
+        if not isinstance(text, (str, bytes, bytearray)):
+            raise ParamsError(f"MarschnerParams JSON must be a str, got {type(text).__name__}")
         try:
             d = json.loads(text)
-        except json.JSONDecodeError as e:
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
             raise ParamsError(f"MarschnerParams JSON is not valid JSON: {e}") from None
         if not isinstance(d, dict):
             raise ParamsError("MarschnerParams JSON must be an object of fields, "
@@ -276,3 +280,12 @@ class MarschnerParams:
     def content_hash(self) -> str:
         """SHA-256 (hex, 16 chars) of ``to_json()``: the LUT cache key."""
         return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
+
+
+def _check_names(fields: Mapping[str, Any]) -> None:
+    """Refuse a key that is not a field (``ParamsError``, not ``TypeError``: it is input)."""
+    names = {f.name for f in dataclasses.fields(MarschnerParams)}
+    unknown = sorted(str(k) for k in set(fields) - names)
+    if unknown:
+        raise ParamsError(f"MarschnerParams has no field {unknown[0]!r}: expected one of "
+                          f"{sorted(names)}")

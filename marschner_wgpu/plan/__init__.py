@@ -53,6 +53,7 @@ from typing import Any
 
 import numpy as np
 
+from marschner_wgpu import vocabulary
 from marschner_wgpu.model import reference as ref
 from marschner_wgpu.model.params import MarschnerParams
 
@@ -74,9 +75,10 @@ CULL_THRESHOLD_8BIT = 0.5
 CULLED_MAX_8BIT_DIFF = 1
 #: Largest slope of the sRGB encoding (the linear segment below 0.0031308).
 SRGB_MAX_SLOPE = 12.92
-LOBES = ("R", "TT", "TRT")
-#: MW_SHADING override values of the hair pass.
-SHADING_CODES = {"flat": 0, "kajiya-kay": 1, "lut": 2, "analytic": 3}
+#: Lobe names in channel order (``vocabulary.LOBES``).
+LOBES = vocabulary.LOBES
+#: MW_SHADING override values of the hair pass (``vocabulary.SHADING_CODES``).
+SHADING_CODES = vocabulary.SHADING_CODES
 
 
 @dataclasses.dataclass(frozen=True)
@@ -193,7 +195,7 @@ def _transmittance_bound(sigma: np.ndarray, eta: float, absorption: str) -> np.n
 def lobe_radiance_bound(params: MarschnerParams, lobe: str) -> np.ndarray:
     """Upper bound of S_p over every direction, per colour channel (r, g, b): see the module
     docstring for the derivation. Multiply by Σ E_l·colour_l for radiance."""
-    p = LOBES.index(lobe)
+    p = LOBES.index(vocabulary.check_choice("lobe", lobe, LOBES))
     sigma = np.asarray(params.sigma_a_rgb, dtype=np.float64)
     m_max = 1.0 / (params.betas_rad[p] * math.sqrt(2.0 * math.pi))
     eta = params.eta
@@ -253,7 +255,7 @@ def lut_lobe_bound(params: MarschnerParams, lobe: str, n_size: int, n_axis: str
     """
     from marschner_wgpu.lut import texel_centers_unsigned
 
-    p = LOBES.index(lobe)
+    p = LOBES.index(vocabulary.check_choice("lobe", lobe, LOBES))
     n = _n_texels(params, n_size, n_axis)
     key = ("N_R", "N_TT", "N_TRT")[p]
     tex = np.asarray(n[key], dtype=np.float64)
@@ -445,8 +447,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     r = scene.render
     fx = scene.effects
     shading = shading or r.shading
-    if shading not in SHADING_CODES:
-        raise ValueError(f"shading = {shading!r}: expected one of {sorted(SHADING_CODES)}")
+    shading = vocabulary.check_choice("shading", shading, tuple(SHADING_CODES))
     decisions: list[Decision] = []
     culled: list[Culled] = []
     n_lights = len(scene.lights)
@@ -516,7 +517,8 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     decisions.append(Decision("RGB absorption", rgb, "sigma_a is an RGB triple" if rgb else
                               "sigma_a is a scalar: single-channel N_TT/N_TRT"))
     decisions.append(Decision("MSAA", r.msaa > 1, f"render.msaa = {r.msaa}"))
-    from marschner_wgpu.render.shadows import plan_shadows, plan_transparency  # issue 9; lazy: no import cycle
+    # issue 9; lazy: no import cycle
+    from marschner_wgpu.render.shadows import plan_shadows, plan_transparency
 
     shadow = plan_shadows(scene, shading)
     decisions.append(Decision("shadows", shadow.mode != "none", shadow.reason))
