@@ -344,8 +344,10 @@ def test_bake_matches_numpy_at_256(device, pset, fmt):
     exceeds 1e-3 relative without it). No exclusion was needed at the TT support edge or the
     plain-TRT caustic."""
     params = PARAM_SETS[pset]
-    got = channels(bake.bake_luts(params, 256, 256, format=fmt).to_numpy(), params)
-    want = channels(lut.bake_numpy(params, 256, 256), params)
+    # the cos φ axis: critical_angle_mask and the measured counts are for its columns
+    got = channels(bake.bake_luts(params, 256, 256, format=fmt, n_axis="cos_phi").to_numpy(),
+                   params)
+    want = channels(lut.bake_numpy(params, 256, 256, n_axis="cos_phi"), params)
     edge = critical_angle_mask(params, 256)
     assert edge.sum() < 0.005 * edge.size, f"{edge.sum()} texels excluded"  # 97 at 256²
     for name in want:

@@ -137,7 +137,7 @@ def test_lut_texel_bound_covers_the_gpu_texels(lobe, fmt):
     """The bound's CPU texels, widened by the stated slack, are ≥ every texel the GPU bake
     wrote, row by row: the premise that makes the LUT texel bound honest."""
     params = load_scene({"material": {"sigma_a": [3.352, 5.576, 10.96]}}).material.params
-    luts = bake.bake_luts(params, m_size=32, n_size=64, format=fmt)
+    luts = bake.bake_luts(params, m_size=32, n_size=64, format=fmt, n_axis="cos_phi")
     gpu_n = np.asarray(luts.to_numpy()[f"N_{lobe}"], dtype=np.float64)
     cpu_n = np.asarray(planmod._n_texels(params, 64, "cos_phi")[f"N_{lobe}"], np.float64)
     chan_max = cpu_n.max(axis=(0, 1))

@@ -231,7 +231,7 @@ def test_physics_strand_matches_lut_interpolation(renderer):
     model, scene, y0, f = _physics_setup(64, diffuse=False)
     scene = scene.with_overrides(["render.n_axis='cos_phi'"])  # the bilinear model below
     params = scene.material.params
-    arrays = lut.bake_numpy(params, 64, 64)
+    arrays = lut.bake_numpy(params, 64, 64, n_axis="cos_phi")
     host = Renderer(luts=luts_from_arrays(arrays, format="rgba32float"))
     result = host.render_hair(model, scene)
     cols, got, p = _physics_pixels(result, y0, f)

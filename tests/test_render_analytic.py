@@ -210,7 +210,7 @@ def test_analytic_and_lut_agree_within_the_measured_lut_error(renderer):
     assert np.array_equal(cols, l_cols)
     params = scene.material.params
     exact = _spec(p, _exact(params))
-    host = host_lut_scattering(lut.bake_numpy(params, 256, 256))
+    host = host_lut_scattering(lut.bake_numpy(params, 256, 256, n_axis="cos_phi"))
     lut_err = _rel(_spec(p, host), exact, FLOOR).max()
     diff = _rel(a_got, l_got, FLOOR).max()
     bound = lut_err + F16_LUT + 2 * F16_TARGET
@@ -301,7 +301,7 @@ def test_phi_axis_supersampled_bake_matches_numpy(device):
 
 def test_n_axis_is_part_of_the_cache_key_and_validated(device):
     p = MarschnerParams(eta=1.58)
-    a = bake.bake_luts(p, 16, 16)
+    a = bake.bake_luts(p, 16, 16, n_axis="cos_phi")
     b = bake.bake_luts(p, 16, 16, n_axis="phi")
     assert a is not b and a.n_axis == "cos_phi" and b.n_axis == "phi"
     assert bake.bake_luts(p, 16, 16, n_axis="phi") is b
@@ -369,7 +369,7 @@ def test_phi_axis_npz_round_trip_and_validation(tmp_path):
     a = lut.bake_numpy(p, 16, 16, n_axis="phi")
     back = lut.load_luts(lut.save_luts(tmp_path / "phi.npz", a))
     assert str(back["n_axis"]) == "phi" and np.array_equal(back["phi"], a["phi"])
-    cos = lut.bake_numpy(p, 16, 16)
+    cos = lut.bake_numpy(p, 16, 16, n_axis="cos_phi")
     assert lut.lut_n_axis(cos) == "cos_phi" and lut.lut_n_axis({}) == "cos_phi"
     bad = [({**a, "n_axis": np.array("theta")}, "n_axis"),
            ({k: v for k, v in a.items() if k != "phi"}, "'phi'"),
@@ -393,7 +393,8 @@ def test_phi_and_cos_axis_renders_agree_within_the_lut_errors(renderer):
     assert f_res.plan.constants["bake_n"]["MW_N_AXIS_PHI"] is True
     params = scene.material.params
     exact = _spec(p, _exact(params))
-    e_cos = _rel(_spec(p, host_lut_scattering(lut.bake_numpy(params, 64, 64))), exact, FLOOR).max()
+    e_cos = _rel(_spec(p, host_lut_scattering(lut.bake_numpy(params, 64, 64, n_axis="cos_phi"))),
+                 exact, FLOOR).max()
     e_phi = _rel(_spec(p, host_lut_scattering(lut.bake_numpy(params, 64, 64, n_axis="phi"), "phi")),
                  exact, FLOOR).max()
     diff = _rel(f_got, c_got, FLOOR).max()
@@ -406,7 +407,8 @@ def test_phi_and_cos_axis_renders_agree_within_the_lut_errors(renderer):
 
 def test_lut_axis_must_match_the_plan(device):
     model, scene, _, _ = _physics_setup(64, diffuse=False)
-    host = Renderer(luts=luts_from_arrays(lut.bake_numpy(scene.material.params, 64, 64),
+    host = Renderer(luts=luts_from_arrays(lut.bake_numpy(scene.material.params, 64, 64,
+                                                         n_axis="cos_phi"),
                                           format="rgba32float"))
     with pytest.raises(RenderError, match="n_axis"):
         host.render_hair(model, scene.with_overrides(["render.n_axis=phi"]))
@@ -442,8 +444,8 @@ def test_vertex_rate_differs_from_fragment_rate_by_the_interpolation_error(rende
     interp = _rel(_vertex_lerp(p, model, _exact(params)), exact, FLOOR).max()
     lut_err = 0.0
     if shading == "lut":
-        lut_err = _rel(_spec(p, host_lut_scattering(lut.bake_numpy(params, 256, 256))), exact,
-                       FLOOR).max() + F16_LUT
+        lut_err = _rel(_spec(p, host_lut_scattering(
+            lut.bake_numpy(params, 256, 256, n_axis="cos_phi"))), exact, FLOOR).max() + F16_LUT
     diff = _rel(vert, frag, FLOOR).max()
     assert 0 < diff <= interp + 2 * lut_err + 2 * F16_TARGET + 1e-3, (
         f"|vertex − fragment| {diff:.2e}, interpolation bound {interp:.2e}")

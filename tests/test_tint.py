@@ -153,7 +153,7 @@ def test_dawn_bake_matches_wgpu(device, tmp_path, case_name):
     params = MarschnerParams(**case["params"])
     dawn = _dawn_bake(tmp_path, case, params)
     ours = bake_luts(params, case["m"], case["n"], case["format"], case["supersample"],
-                     lobes=case["lobes"]).to_numpy()
+                     lobes=case["lobes"], n_axis="cos_phi").to_numpy()
     assert dawn["meta"]["adapter"]["backend"] == "opengl"
     rtol, atol = TOLERANCE[case["format"]]
     channels = [("M", i, f"M[..., {i}] ({c})")
