@@ -618,14 +618,14 @@ class _Sweep:
     # -- LUT side ----------------------------------------------------------------------
 
     def _bake_kwargs(self, cfg: Config) -> dict[str, Any]:
-        return {"n_axis": cfg.n_axis} if cfg.n_axis != "cos_phi" else {}
+        return {"n_axis": cfg.n_axis}  # always explicit: the bake default is not cos_phi
 
     def numpy_luts(self, params: Any, size: int, k: int, n_axis: str) -> dict[str, np.ndarray]:
         key = (params.content_hash, size, k, n_axis)
         if key not in self._np_cache:
-            kw = {"n_axis": n_axis} if n_axis != "cos_phi" else {}
             t0 = time.perf_counter()
-            self._np_cache[key] = self.lut.bake_numpy(params, size, size, supersample=k, **kw)
+            self._np_cache[key] = self.lut.bake_numpy(params, size, size, supersample=k,
+                                                      n_axis=n_axis)
             self.log(f"    numpy bake {size}² ss{k} {n_axis}: "
                      f"{time.perf_counter() - t0:.1f} s")
         return self._np_cache[key]
