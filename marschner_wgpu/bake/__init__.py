@@ -31,7 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from marschner_wgpu import gpu, lut
+from marschner_wgpu import gpu, lut, vocabulary
+from marschner_wgpu.errors import ArgumentError
 from marschner_wgpu.gpu.structs import MARSCHNER_PARAMS_DTYPE
 from marschner_wgpu.gpu.uniforms import marschner_params_array
 from marschner_wgpu.model.params import MarschnerParams
@@ -51,19 +52,23 @@ __all__ = [
     "WORKGROUP_SIZE",
     "Luts",
     "bake_luts",
+    "bake_uncached",
+    "check_args",
     "clear_cache",
     "marschner_params_array",
+    "wait_until_baked",
     "warm_up",
 ]
 
-#: LUT texture formats. rgba16float is filterable in core WebGPU; rgba32float needs the
-#: ``float32-filterable`` feature for linear filtering.
-FORMATS = ("rgba16float", "rgba32float")
-#: Lobe names, in channel order.
-LOBES = ("R", "TT", "TRT")
+#: LUT texture formats (``vocabulary.LUT_FORMATS``). rgba16float is filterable in core
+#: WebGPU; rgba32float needs the ``float32-filterable`` feature for linear filtering.
+FORMATS = vocabulary.LUT_FORMATS
+#: Lobe names, in channel order (``vocabulary.LOBES``).
+LOBES = vocabulary.LOBES
 #: Number of bakes the result cache keeps (least recently used dropped first).
 CACHE_SIZE = 16
-SUPERSAMPLE_MAX = 8
+#: Largest supersampling factor k (``vocabulary.SUPERSAMPLE_MAX``).
+SUPERSAMPLE_MAX = vocabulary.SUPERSAMPLE_MAX
 
 @dataclass(eq=False)
 class Luts:
@@ -83,8 +88,9 @@ class Luts:
     format : str
         ``"rgba16float"`` or ``"rgba32float"``.
     n_axis : str
-        First axis of ``lut_n``: ``"cos_phi"`` (cos φ = −1 + (2i + 1)/W_n) or ``"phi"``
-        (φ = π(i + ½)/W_n; sample with ``mw_sample_n_phi``).
+        First axis of ``lut_n``: ``"phi"`` (φ = π(i + ½)/W_n; sample with
+        ``mw_sample_n_phi``; the default, ``vocabulary.DEFAULT_N_AXIS``) or ``"cos_phi"``
+        (cos φ = −1 + (2i + 1)/W_n).
     """
 
     params: MarschnerParams
@@ -98,7 +104,7 @@ class Luts:
     n_texture: Any
     m_view: Any
     n_view: Any
-    n_axis: str = "cos_phi"
+    n_axis: str = vocabulary.DEFAULT_N_AXIS
     _arrays: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
     @property
@@ -165,37 +171,28 @@ def clear_cache() -> None:
     _cache.clear()
 
 
-def _check_lobes(lobes: Iterable[str]) -> tuple[str, ...]:
-    if isinstance(lobes, str):
-        raise ValueError(f"lobes = {lobes!r} is invalid: expected a sequence of names from "
-                         f"{LOBES}, e.g. ('R', 'TT')")
-    given = list(lobes)
-    bad = [x for x in given if x not in LOBES]
-    if bad or len(set(given)) != len(given):
-        raise ValueError(f"lobes = {tuple(given)!r} is invalid: expected distinct names from "
-                         f"{LOBES}")
-    return tuple(x for x in LOBES if x in given)
+_check_lobes = vocabulary.check_lobes  # distinct names from LOBES, in canonical order
 
 
-def _check_args(params: Any, m_size: Any, n_size: Any, format: Any, supersample: Any,
+def check_args(params: Any, m_size: Any, n_size: Any, format: Any, supersample: Any,
                 lobes: Any) -> tuple[int, int, str, int, tuple[str, ...]]:
+    """The bake's arguments, validated and normalised; ``ArgumentError`` names a bad one."""
     if not isinstance(params, MarschnerParams):
-        raise ValueError(f"params must be a MarschnerParams, got {type(params).__name__}")
-    m = lut.check_size("m_size", m_size)
-    n = lut.check_size("n_size", n_size)
-    if format not in FORMATS:
-        raise ValueError(f"format = {format!r} is invalid: expected one of {FORMATS}")
-    if isinstance(supersample, bool) or not isinstance(supersample, (int, np.integer)) or \
-            not 1 <= int(supersample) <= SUPERSAMPLE_MAX:
-        raise ValueError(f"supersample = {supersample!r} is invalid: expected an integer 1 … "
-                         f"{SUPERSAMPLE_MAX}")
-    return m, n, str(format), int(supersample), _check_lobes(lobes)
+        raise ArgumentError(f"params must be a MarschnerParams, got {type(params).__name__}")
+    m = vocabulary.check_lut_size("m_size", m_size)
+    n = vocabulary.check_lut_size("n_size", n_size)
+    fmt = vocabulary.check_lut_format(format)
+    k = vocabulary.check_supersample(supersample)
+    return m, n, fmt, k, _check_lobes(lobes)
 
 
-def _bake(params: MarschnerParams, m_size: int, n_size: int, fmt: str, supersample: int,
-          lobes: tuple[str, ...], key: tuple, workgroup: tuple[int, int] = WORKGROUP_SIZE,
-          which: str = "MN", n_axis: str = "cos_phi") -> Luts:
-    """Record the bake with :class:`LutBakePass` and submit it (no cache)."""
+def bake_uncached(params: MarschnerParams, m_size: int, n_size: int, fmt: str,
+                  supersample: int, lobes: tuple[str, ...], key: tuple,
+                  workgroup: tuple[int, int] = WORKGROUP_SIZE,
+                  which: str = "MN", n_axis: str = vocabulary.DEFAULT_N_AXIS) -> Luts:
+    """Record the bake with :class:`LutBakePass` and submit it, bypassing the cache; arguments
+    already checked by :func:`check_args` (benchmarks: ``which`` = "M" or "N" bakes one LUT,
+    leaving the other texture uninitialised)."""
     req = BakeRequest(params, m_size, n_size, fmt, supersample, lobes, n_axis, workgroup, which)
     encoder = gpu.get_device().create_command_encoder(label="lut bake")
     rec = LutBakePass().encode(encoder, req)
@@ -209,10 +206,11 @@ def _bake(params: MarschnerParams, m_size: int, n_size: int, fmt: str, supersamp
                 n_view=n_tex.create_view(dimension="2d-array"), n_axis=n_axis)
 
 
-def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
-              format: str = "rgba16float", supersample: int = 1, device: Any = None,
-              lobes: Iterable[str] = LOBES, *, cache: bool = True,
-              n_axis: str = "cos_phi") -> Luts:
+def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE,
+              n_size: int = vocabulary.DEFAULT_LUT_SIZE,
+              format: str = vocabulary.DEFAULT_LUT_FORMAT, supersample: int = 1,
+              device: Any = None, lobes: Iterable[str] = LOBES, *, cache: bool = True,
+              n_axis: str = vocabulary.DEFAULT_N_AXIS) -> Luts:
     """Bake (or fetch from the cache) the M and N LUTs of ``params`` on the GPU.
 
     Parameters
@@ -233,9 +231,10 @@ def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
     cache : bool
         False bakes again even when an identical bake is cached (benchmarks); the result
         still replaces the cache entry.
-    n_axis : {"cos_phi", "phi"}
-        First axis of ``lut_n``: cos φ (default) or φ/π (texel centres φ_i = π(i + ½)/W_n),
-        as :func:`lut.bake_n_numpy`; part of the cache key.
+    n_axis : {"phi", "cos_phi"}
+        First axis of ``lut_n``: φ/π (texel centres φ_i = π(i + ½)/W_n; the default, as for
+        scenes' ``render.n_axis``) or cos φ, as :func:`lut.bake_n_numpy`; part of the cache
+        key.
 
     Returns
     -------
@@ -244,19 +243,20 @@ def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
 
     Raises
     ------
-    ValueError
-        A size, format, supersample, lobe name or N axis out of range, or a foreign device.
+    ArgumentError
+        A size, format, supersample, lobe name or N axis out of range, or a foreign device
+        (``ArgumentError`` is a ``MarschnerError`` and a ``ValueError``).
     """
-    m, n, fmt, k, lob = _check_args(params, m_size, n_size, format, supersample, lobes)
+    m, n, fmt, k, lob = check_args(params, m_size, n_size, format, supersample, lobes)
     axis = lut.check_n_axis(n_axis)
     if device is not None and device is not gpu.get_device():
-        raise ValueError("device must be marschner_wgpu.gpu.get_device() (one device per "
+        raise ArgumentError("device must be marschner_wgpu.gpu.get_device() (one device per "
                          "process; pipelines and textures live on it), got another device")
     key = (params.content_hash, m, n, fmt, k, lob, axis)
     if cache and key in _cache:
         _cache.move_to_end(key)
         return _cache[key]
-    result = _bake(params, m, n, fmt, k, lob, key, n_axis=axis)
+    result = bake_uncached(params, m, n, fmt, k, lob, key, n_axis=axis)
     _cache[key] = result
     _cache.move_to_end(key)
     while len(_cache) > CACHE_SIZE:
@@ -264,20 +264,22 @@ def bake_luts(params: MarschnerParams, m_size: int = 256, n_size: int = 256,
     return result
 
 
-def warm_up(params: MarschnerParams | None = None, m_size: int = 256, n_size: int = 256,
-            format: str = "rgba16float", supersample: int = 1,
-            lobes: Iterable[str] = LOBES, n_axis: str = "cos_phi") -> None:
+def warm_up(params: MarschnerParams | None = None,
+            m_size: int = vocabulary.DEFAULT_LUT_SIZE,
+            n_size: int = vocabulary.DEFAULT_LUT_SIZE,
+            format: str = vocabulary.DEFAULT_LUT_FORMAT, supersample: int = 1,
+            lobes: Iterable[str] = LOBES, n_axis: str = vocabulary.DEFAULT_N_AXIS) -> None:
     """Create the pipelines of this configuration and run one bake to completion, so that
     lavapipe's first-use shader compile is not part of a later timing. The result is not
     cached."""
     params = params if params is not None else MarschnerParams()
-    m, n, fmt, k, lob = _check_args(params, m_size, n_size, format, supersample, lobes)
+    m, n, fmt, k, lob = check_args(params, m_size, n_size, format, supersample, lobes)
     axis = lut.check_n_axis(n_axis)
-    luts = _bake(params, m, n, fmt, k, lob, key=("warm-up",), n_axis=axis)
-    _wait(luts)
+    luts = bake_uncached(params, m, n, fmt, k, lob, key=("warm-up",), n_axis=axis)
+    wait_until_baked(luts)
 
 
-def _wait(luts: Luts) -> None:
+def wait_until_baked(luts: Luts) -> None:
     """Block until the GPU has finished ``luts``: a one-texel readback of ``n_texture``.
     Both copies were recorded in one command buffer, and a readback completes only after
     every earlier submission, so one texel of either texture is enough."""

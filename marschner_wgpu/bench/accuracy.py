@@ -28,7 +28,7 @@ Columns (``results.csv``)
     The configuration (LUT columns are empty for ``shading = analytic``).
 ``bake_ms``
     Median wall clock of ``bake_luts(..., cache=False)`` to the end of a blocking one-texel
-    readback (``bake._wait``, as ``bench bake``), after a warm-up bake of the same
+    readback (``bake.wait_until_baked``, as ``bench bake``), after a warm-up bake of the same
     configuration. 0 for analytic rows (nothing is baked).
 ``frame_ms``
     Median wall clock of ``Renderer.render_hair(model, scene, hdr=False)`` with the LUTs
@@ -503,7 +503,7 @@ class _Sweep:
             luts = bake.bake_luts(params, cfg.lut_size, cfg.lut_size, cfg.format,
                                   cfg.supersample, lobes=lobes, cache=False,
                                   n_axis=cfg.n_axis)
-            bake._wait(luts)
+            bake.wait_until_baked(luts)
             return luts
 
         once()  # warm-up: pipeline creation and lavapipe's first-use compile

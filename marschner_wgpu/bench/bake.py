@@ -53,17 +53,17 @@ def bench_bake(sizes: Sequence[int] = (64, 128, 256, 512), colours: Sequence[str
         for colour in colours:
             for trt in trts:
                 params = _params(colour, trt)
-                m, n, fmt, k, lobes = bake._check_args(params, size, size, format,
+                m, n, fmt, k, lobes = bake.check_args(params, size, size, format,
                                                        supersample, bake.LOBES)
 
                 def run(which: str, readback: bool = False, params: Any = params,
                         m: int = m, n: int = n, fmt: str = fmt, k: int = k,
                         lobes: tuple[str, ...] = lobes) -> None:
-                    luts = bake._bake(params, m, n, fmt, k, lobes, ("bench",), wg, which)
+                    luts = bake.bake_uncached(params, m, n, fmt, k, lobes, ("bench",), wg, which)
                     if readback:
                         luts.to_numpy()
                     else:
-                        bake._wait(luts)
+                        bake.wait_until_baked(luts)
 
                 for which in ("MN", "M", "N"):
                     run(which)  # warm-up: pipeline creation and lavapipe's compile

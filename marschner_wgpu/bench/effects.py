@@ -10,7 +10,7 @@ would build) and handed to one warm :class:`~marschner_wgpu.render.Renderer`.
   already baked (a cache hit), median of ``repeats`` frames after two warm-up frames
   (pipeline creation and lavapipe's first-use compile).
 - *bake*: wall clock of ``bake_luts(..., lobes=plan.bake_lobes, cache=False)`` to the end of
-  a blocking one-texel readback (``bake._wait``, as ``bench bake``), median of ``repeats``
+  a blocking one-texel readback (``bake.wait_until_baked``, as ``bench bake``), median of ``repeats``
   after one warm-up bake; "—" when the plan bakes nothing.
 - *× full*: the frame (bake) time over the ``full`` variant's of the same scene. ``full``
   is the scene with every effect forced on (all lobes, diffuse, ambient, ``auto_cull =
@@ -121,7 +121,7 @@ def bench_effects(scenes: Sequence[str] | None = None, variants: Sequence[Varian
                     luts = bake.bake_luts(plan.params, m_size=r.lut_size, n_size=r.lut_size,
                                           format=r.lut_format, supersample=r.supersample,
                                           lobes=plan.bake_lobes, cache=False)
-                    bake._wait(luts)
+                    bake.wait_until_baked(luts)
 
                 run_bake()  # warm-up: pipeline creation and compile
                 bake_ms = median_ms(run_bake, repeats)
