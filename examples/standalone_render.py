@@ -2,13 +2,14 @@
 
 This is what another wgpu app does to reuse the shaders: it needs only
 
-- the plain ``.wgsl`` files (``wgsl/`` in the repository, ``marschner_wgpu/_wgsl`` in a wheel),
+- the plain ``.wgsl`` files (``marschner_wgpu/wgsl/`` in the repository and in a wheel),
   composed by following their ``// requires:`` headers (:func:`compose`, 20 lines below);
 - a LUT file written by ``marschner-wgpu bake -o luts.npz`` (format: ``docs/lut-format.md``);
 - ``wgpu`` and ``numpy``.
 
-Passes: ``hair_lines.wgsl`` (line strips, LUT Marschner + ambient, into an rgba16float HDR
-target with a depth buffer), then ``tonemap.wgsl`` (exposure, sRGB encode into rgba8unorm).
+Passes: ``entry_hair_lines.wgsl`` (line strips, LUT Marschner + ambient, into an rgba16float
+HDR target with a depth buffer), then ``entry_tonemap.wgsl`` (exposure, sRGB encode into
+rgba8unorm).
 The uniform buffers are laid out from the WGSL structs themselves (:func:`struct_layout`), so
 the script follows the shaders if a field is added. The PNG is written with zlib (no imaging
 library). The script exits with status 1 if the HDR image holds a non-finite value.
@@ -95,11 +96,22 @@ def _type_layout(code: str, t: str) -> tuple[int, int]:
         return _VEC[int(v.group(1))]
     if t in ("mat4x4f", "mat4x4<f32>"):
         return 16, 64
-    if (a := re.fullmatch(r"array<(\w+),(\d+)u?>", t)) is not None:
+    if (a := re.fullmatch(r"array<(\w+),(\w+)>", t)) is not None:
         align, size = _type_layout(code, a.group(1))
-        return align, int(a.group(2)) * (-(-size // align) * align)
+        return align, _array_count(code, a.group(2)) * (-(-size // align) * align)
     _, align, size = struct_layout(code, t)
     return align, size
+
+
+def _array_count(code: str, n: str) -> int:
+    """An array size: an integer literal (``8``, ``8u``) or a ``const`` name
+    (``MW_MAX_LIGHTS``, declared ``const MW_MAX_LIGHTS: u32 = 8u;``)."""
+    if (lit := re.fullmatch(r"(\d+)[ui]?", n)) is not None:
+        return int(lit.group(1))
+    c = re.search(rf"\bconst\s+{n}\s*(?::\s*\w+\s*)?=\s*(\d+)[ui]?\s*;", code)
+    if c is None:
+        raise ValueError(f"array size {n}: no 'const {n} = <integer>;' in the WGSL")
+    return int(c.group(1))
 
 
 def pack_struct(code: str, name: str, values: dict) -> bytes:
@@ -116,7 +128,7 @@ def pack_struct(code: str, name: str, values: dict) -> bytes:
             continue
         v = values[fname]
         t = ftype.replace(" ", "")
-        if (a := re.fullmatch(r"array<(\w+),(\d+)u?>", t)) is not None:
+        if (a := re.fullmatch(r"array<(\w+),(\w+)>", t)) is not None:
             align, esize = _type_layout(code, a.group(1))
             stride = -(-esize // align) * align
             for i, item in enumerate(v):
@@ -140,7 +152,7 @@ def pack_struct(code: str, name: str, values: dict) -> bytes:
 def make_strands(count: int = 24, points: int = 32) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (position, tangent, colour, cross-section axis: float32 × 12) and uint32 strip
     indices with primitive restart: strands hanging from a row of roots, curving in a
-    deterministic wave. The axis (hair_lines.wgsl @location(3)) is read only by the eccentric
+    deterministic wave. The axis (bind_hair.wgsl @location(3)) is read only by the eccentric
     analytic path; any vector will do for LUT shading (here: T × z, ⊥ the tangent)."""
     verts, idx = [], []
     for s in range(count):
@@ -221,7 +233,7 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
 
     adapter = wgpu.gpu.request_adapter_sync(power_preference="high-performance")
     device = adapter.request_device_sync()
-    hair_code, tone_code = compose("hair_lines.wgsl"), compose("tonemap.wgsl")
+    hair_code, tone_code = compose("entry_hair_lines.wgsl"), compose("entry_tonemap.wgsl")
     m_view, n_view, rgb = lut_textures(device, wgpu, npz)
     sampler = device.create_sampler(label="lut sampler", mag_filter="linear",
                                     min_filter="linear", address_mode_u="clamp-to-edge",
@@ -249,7 +261,7 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
         label="MwTonemap", data=pack_struct(tone_code, "MwTonemap", {"exposure_scale": 1.0}),
         usage=usage.UNIFORM)
 
-    hair_mod = device.create_shader_module(label="hair_lines.wgsl", code=hair_code)
+    hair_mod = device.create_shader_module(label="entry_hair_lines.wgsl", code=hair_code)
     f4x3 = "float32x3"
     hair = device.create_render_pipeline(
         label="hair", layout="auto",
@@ -264,7 +276,7 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
                        "depth_compare": "less"},
         fragment={"module": hair_mod, "entry_point": "fs_hair", "constants": {"MW_RGB": rgb},
                   "targets": [{"format": "rgba16float"}]})
-    tone_mod = device.create_shader_module(label="tonemap.wgsl", code=tone_code)
+    tone_mod = device.create_shader_module(label="entry_tonemap.wgsl", code=tone_code)
     tonemap = device.create_render_pipeline(
         label="tonemap", layout="auto",
         vertex={"module": tone_mod, "entry_point": "vs_fullscreen"},

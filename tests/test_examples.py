@@ -90,7 +90,7 @@ def test_standalone_uniform_layouts_match_the_package():
         sys.path.remove(str(SCRIPT.parent))
     from marschner_wgpu import bake, render, wgsl
 
-    code = wgsl.source("hair_lines.wgsl") + wgsl.source("bake_m.wgsl")
+    code = wgsl.source("entry_hair_lines.wgsl") + wgsl.source("entry_bake_m.wgsl")
     for name, dtype in (("MwFrame", render.FRAME_DTYPE), ("MwLight", render.LIGHT_DTYPE),
                         ("MwMarschnerParams", bake.MARSCHNER_PARAMS_DTYPE)):
         fields, _, size = sr.struct_layout(code, name)

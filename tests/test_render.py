@@ -60,7 +60,7 @@ def _wgsl_struct_layout(source: str, name: str) -> tuple[list[tuple[str, int]], 
 @pytest.mark.parametrize(("file", "struct", "dtype"), [
     ("mw_hair_shading.wgsl", "MwFrame", FRAME_DTYPE),
     ("mw_hair_shading.wgsl", "MwLight", LIGHT_DTYPE),
-    ("tonemap.wgsl", "MwTonemap", TONEMAP_DTYPE),
+    ("entry_tonemap.wgsl", "MwTonemap", TONEMAP_DTYPE),
 ])
 def test_uniform_layout_matches_wgsl(file, struct, dtype):
     fields, size = _wgsl_struct_layout(wgsl.read(file), struct)

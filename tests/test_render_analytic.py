@@ -97,9 +97,9 @@ def test_hair_material_is_the_bake_uniform():
     """The hair passes and the bake bind one struct (its layout: test_uniform_layout.py), so
     one MarschnerParams fills both; only the analytic path reads the eccentricity."""
     assert re.search(r"var<uniform>\s+hair_material\s*:\s*MwMarschnerParams\s*;",
-                     wgsl.read("hair_lines.wgsl"))
+                     wgsl.read("bind_hair.wgsl"))
     assert re.search(r"var<uniform>\s+mw_bake_params\s*:\s*MwMarschnerParams\s*;",
-                     wgsl.read("bake_common.wgsl"))
+                     wgsl.read("bind_bake.wgsl"))
     p = MarschnerParams(eccentricity=0.9, sigma_a=(0.1, 0.2, 0.3))
     a = bake.marschner_params_array(p)
     assert a.dtype == bake.MARSCHNER_PARAMS_DTYPE and a["eccentricity"] == np.float32(0.9)

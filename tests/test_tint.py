@@ -61,8 +61,8 @@ def test_every_wgsl_file_is_valid_for_tint():
         assert any(ln.startswith(f"ok   {name}  ") for ln in lines), (
             f"validate.mjs printed no 'ok' line for {name}:\n{r.stdout}")
     # The compute entry files also went through pipeline creation (override-dependent checks).
-    assert any(ln.startswith("ok   bake_m.wgsl ") and "mw_bake_m" in ln for ln in lines)
-    assert any(ln.startswith("ok   bake_n.wgsl ") and "mw_bake_n" in ln for ln in lines)
+    assert any(ln.startswith("ok   entry_bake_m.wgsl ") and "mw_bake_m" in ln for ln in lines)
+    assert any(ln.startswith("ok   entry_bake_n.wgsl ") and "mw_bake_n" in ln for ln in lines)
 
 
 def test_validator_reports_a_tint_only_error_with_its_position(tmp_path):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from marschner_wgpu import wgsl
 from marschner_wgpu.cli import main
 
@@ -22,10 +24,20 @@ def test_wgsl_without_requirements_and_list(capsys, tmp_path):
     assert (tmp_path / "a.wgsl").read_text() == wgsl.source("mw_angles.wgsl",
                                                              with_requirements=False)
     assert main(["wgsl", "--list"]) == 0
-    assert "bake_n.wgsl: mw_constants.wgsl" in capsys.readouterr().out
+    assert "entry_bake_n.wgsl: mw_constants.wgsl" in capsys.readouterr().out
 
 
 def test_wgsl_unknown_file_is_one_line_error(capsys):
     assert main(["wgsl", "nope.wgsl"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no file 'nope.wgsl'" in err[0] and "mw_math.wgsl" in err[0]
+
+
+@pytest.mark.xfail(strict=True, reason="cli/wgsl.py checks the name against list_files() "
+                   "before wgsl.source(); it needs `name = wgsl.canonical_name(name)` first "
+                   "(outside helper-a's files). Remove this mark with that line.")
+def test_wgsl_old_file_name_prints_the_renamed_file(capsys):
+    """Scripts may name a file by its name before the kind prefixes (wgsl.RENAMED)."""
+    assert wgsl.source("hair_lines.wgsl") == wgsl.source("entry_hair_lines.wgsl")
+    assert main(["wgsl", "hair_lines.wgsl"]) == 0
+    assert capsys.readouterr().out == wgsl.source("entry_hair_lines.wgsl")

@@ -1,5 +1,6 @@
 """Every WGSL file compiles (naga, through wgpu) composed with the files it requires and only
-those; headers, prefixes and the library/entry split follow wgsl/README.md."""
+those; headers, prefixes and the three kinds of file (library mw_*, bindings bind_*, entry
+entry_*) follow wgsl/README.md."""
 
 from __future__ import annotations
 
@@ -11,9 +12,16 @@ from marschner_wgpu import gpu, wgsl
 
 FILES = wgsl.list_files()
 LIBRARY = [f for f in FILES if f.startswith("mw_")]
-ENTRY = ["bake_m.wgsl", "bake_n.wgsl"]
+BINDINGS = [f for f in FILES if f.startswith("bind_")]
+ENTRY = [f for f in FILES if f.startswith("entry_")]
+BAKE_ENTRY = ["entry_bake_m.wgsl", "entry_bake_n.wgsl"]
 BAKE_FILES = ["mw_constants.wgsl", "mw_math.wgsl", "mw_angles.wgsl", "mw_marschner.wgsl",
-              "mw_lut.wgsl", "bake_common.wgsl", *ENTRY]
+              "mw_lut.wgsl", "bind_bake.wgsl", *BAKE_ENTRY]
+#: A file may require files of its own kind or a lower one; entry files no other entry file.
+MAY_REQUIRE = {"library": {"library"}, "bindings": {"library", "bindings"},
+               "entry": {"library", "bindings"}}
+BINDING = re.compile(r"@group\s*\(|@binding\s*\(")
+ENTRY_POINT = re.compile(r"@(?:compute|vertex|fragment)\b")
 
 
 def _strip_comments(text: str) -> str:
@@ -21,8 +29,69 @@ def _strip_comments(text: str) -> str:
 
 
 def test_the_expected_files_exist():
-    for name in BAKE_FILES:
+    for name in [*BAKE_FILES, "bind_hair.wgsl", "entry_hair_lines.wgsl", "entry_hair_oit.wgsl"]:
         assert name in FILES
+
+
+def test_every_file_is_of_one_kind_by_its_name():
+    unprefixed = set(FILES) - {*LIBRARY, *BINDINGS, *ENTRY}
+    assert not unprefixed, f"files without a kind prefix (mw_, bind_, entry_): {unprefixed}"
+    assert {wgsl.kind(f) for f in LIBRARY} == {"library"}
+    assert {wgsl.kind(f) for f in BINDINGS} == {"bindings"}
+    assert {wgsl.kind(f) for f in ENTRY} == {"entry"}
+    with pytest.raises(ValueError, match="starts with one of mw_, bind_, entry_"):
+        wgsl.kind("hair.wgsl")
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_requires_only_files_of_a_lower_kind(name):
+    """entry → bindings/library, bindings → library/bindings, library → library."""
+    allowed = MAY_REQUIRE[wgsl.kind(name)]
+    bad = [r for r in wgsl.direct_requirements(name) if wgsl.kind(r) not in allowed]
+    assert not bad, f"{name} ({wgsl.kind(name)}) requires {bad}: allowed kinds {sorted(allowed)}"
+
+
+@pytest.mark.parametrize("name", BINDINGS)
+def test_bind_files_have_bindings_and_no_entry_points(name):
+    code = _strip_comments(wgsl.read(name))
+    assert BINDING.search(code), f"{name} (bindings) declares no @group/@binding"
+    assert not ENTRY_POINT.search(code), f"{name} (bindings) declares an entry point"
+
+
+@pytest.mark.parametrize("name", ENTRY)
+def test_entry_files_have_entry_points(name):
+    assert ENTRY_POINT.search(_strip_comments(wgsl.read(name))), f"{name}: no entry point"
+
+
+def test_entry_points_and_bindings_kept_their_names_and_numbers():
+    """The file split (bind_hair.wgsl) and renames changed no entry point and no binding: the
+    Python side only changed file names."""
+    def points(names):
+        code = "".join(_strip_comments(wgsl.read(n)) for n in names)
+        return set(re.findall(r"@(?:compute|vertex|fragment)[^{]*?\bfn\s+(\w+)", code))
+
+    def bindings(name):
+        return set(re.findall(r"@group\((\d)\)\s*@binding\((\d)\)\s*var(?:<[\w, ]+>)?\s+(\w+)",
+                              _strip_comments(wgsl.source(name))))
+
+    assert points(["entry_hair_lines.wgsl"]) == {"vs_hair", "fs_hair"}
+    assert points(["entry_hair_oit.wgsl"]) == {"vs_hair_oit", "fs_hair_oit"}
+    hair = {("0", "0", "frame"), ("0", "1", "lights"), ("0", "2", "hair_material"),
+            ("1", "0", "lut_m"), ("1", "1", "lut_n"), ("1", "2", "lut_sampler"),
+            ("2", "0", "shadow_frames"), ("2", "1", "shadow_maps"),
+            ("2", "2", "shadow_first_depth"), ("2", "3", "shadow_sampler")}
+    assert bindings("entry_hair_lines.wgsl") == bindings("entry_hair_oit.wgsl") == hair
+    assert bindings("entry_bake_m.wgsl") == bindings("entry_bake_n.wgsl") == {
+        ("0", "0", "mw_bake_params"), ("0", "1", "mw_bake_out")}
+
+
+def test_old_file_names_still_work():
+    for old, new in wgsl.RENAMED.items():
+        assert old not in FILES and new in FILES
+        assert wgsl.read(old) == wgsl.read(new)
+        assert wgsl.source(old) == wgsl.source(new)
+        assert wgsl.requirements(old) == wgsl.requirements(new)
+        assert wgsl.kind(old) == wgsl.kind(new)
 
 
 @pytest.mark.gpu
@@ -71,9 +140,9 @@ def test_library_files_have_no_bindings_or_entry_points_and_prefix_everything(na
 
 
 def test_requirements_are_transitive_and_ordered():
-    req = wgsl.requirements("bake_n.wgsl")
+    req = wgsl.requirements("entry_bake_n.wgsl")
     assert req.index("mw_constants.wgsl") < req.index("mw_math.wgsl") < \
-        req.index("mw_marschner.wgsl") < req.index("bake_common.wgsl")
+        req.index("mw_marschner.wgsl") < req.index("bind_bake.wgsl")
     assert len(req) == len(set(req))
     assert wgsl.requirements("mw_constants.wgsl") == []
     assert wgsl.source("mw_math.wgsl", with_requirements=False) == \

@@ -26,7 +26,7 @@ print(json.dumps({
     "package": marschner_wgpu.__file__,
     "wgsl_root": str(wgsl._root()),
     "files": wgsl.list_files(),
-    "bake_m": wgsl.source("bake_m.wgsl"),
+    "bake_m": wgsl.source("entry_bake_m.wgsl"),
     "assets": str(scene.assets_dir()),
     "default_scene": str(scene.default_scene_path()),
     "default_scene_exists": scene.default_scene_path().is_file(),
@@ -64,5 +64,6 @@ def test_wheel_finds_its_wgsl_and_assets(tmp_path):
     assert got["default_scene_exists"] and got["head_exists"]
     assert got["files"] == sorted(p.name for p in (ROOT / "marschner_wgpu" / "wgsl").glob("*.wgsl"))
     # The composed source from the wheel is the one the repository's files give.
-    assert got["bake_m"].endswith((ROOT / "marschner_wgpu" / "wgsl" / "bake_m.wgsl").read_text(encoding="utf-8"))
+    entry = ROOT / "marschner_wgpu" / "wgsl" / "entry_bake_m.wgsl"
+    assert got["bake_m"].endswith(entry.read_text(encoding="utf-8"))
     assert "// ---- mw_constants.wgsl ----" in got["bake_m"]

@@ -1,10 +1,10 @@
-// bake.mjs — bake marschner_wgpu's Marschner LUTs with Dawn (npm `webgpu`), using only the plain
-// WGSL files: bake_m.wgsl / bake_n.wgsl composed from their `// requires:` headers, their
-// override constants, and the uniform struct MwMarschnerParams (mw_marschner.wgsl, bound by
-// bake_common.wgsl) whose byte layout is computed here from the WGSL text itself (the struct is
-// the source of truth).
+// bake.mjs — bake marschner_wgpu's Marschner LUTs with Dawn (npm `webgpu`), using only the
+// plain WGSL files: entry_bake_m.wgsl / entry_bake_n.wgsl composed from their `// requires:`
+// headers, their override constants, and the uniform struct MwMarschnerParams
+// (mw_marschner.wgsl, bound by bind_bake.wgsl) whose byte layout is computed here from the WGSL
+// text itself (the struct is the source of truth).
 //
-// What it does (the same as marschner_wgpu/bake.py, minus the copy into textures):
+// What it does (the same as marschner_wgpu/bake/__init__.py, minus the copy into textures):
 //   binding 0  uniform MwMarschnerParams, filled field by field at the offsets parsed from the
 //              WGSL
 //   binding 1  storage array<u32>: the staging buffer, rows padded to 256 bytes
@@ -174,8 +174,8 @@ const device = await adapter.requestDevice();
 const errors = [];
 device.addEventListener?.('uncapturederror', (ev) => errors.push(ev.error.message));
 
-const mCode = compose('bake_m.wgsl').code;
-const nCode = compose('bake_n.wgsl').code;
+const mCode = compose('entry_bake_m.wgsl').code;
+const nCode = compose('entry_bake_n.wgsl').code;
 const layout = structLayout(mCode, 'MwMarschnerParams');
 const uniformBytes = packUniform(layout, uniformValues);
 const uniform = device.createBuffer({ label: 'MwMarschnerParams', size: layout.size,
@@ -190,9 +190,9 @@ const common = (size) => ({
 });
 const nLayers = rgb && lobes.includes('TRT') ? 2 : 1;
 const jobs = [
-  { name: 'bake_m.wgsl', entry: 'mw_bake_m', code: mCode, size: mSize, layers: 1,
+  { name: 'entry_bake_m.wgsl', entry: 'mw_bake_m', code: mCode, size: mSize, layers: 1,
     constants: common(mSize) },
-  { name: 'bake_n.wgsl', entry: 'mw_bake_n', code: nCode, size: nSize, layers: nLayers,
+  { name: 'entry_bake_n.wgsl', entry: 'mw_bake_n', code: nCode, size: nSize, layers: nLayers,
     constants: { ...common(nSize), MW_RGB: rgb ? 1 : 0, MW_TRT_CAUSTIC: opt.trt === 'caustic' ? 1 : 0,
                  MW_ABSORPTION_PAPER: opt.absorption === 'paper' ? 1 : 0, MW_SUPERSAMPLE: k } },
 ];
@@ -242,7 +242,7 @@ for (const job of jobs) {
     }
   }
   job.readback.unmap();
-  writeFileSync(join(opt.out, job.name === 'bake_m.wgsl' ? 'lut_m.f32' : 'lut_n.f32'),
+  writeFileSync(join(opt.out, job.name === 'entry_bake_m.wgsl' ? 'lut_m.f32' : 'lut_n.f32'),
                 Buffer.from(out.buffer));
 }
 if (errors.length) die(`Dawn reported: ${errors.join('; ')}`, 1);

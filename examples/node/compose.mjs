@@ -1,16 +1,16 @@
 // compose.mjs — compose marschner_wgpu's plain WGSL files by following their `// requires:`
-// headers, independently of the Python package (marschner_wgpu/wgsl.py does the same).
+// headers, independently of the Python package (marschner_wgpu.wgsl.source does the same).
 //
 // Every file under wgsl/ starts with `// requires: a.wgsl, b.wgsl` (possibly empty). Composing a
 // file = its requirements, recursively, each once, dependencies first, in header order, then the
-// file itself. Each part is preceded by a `// ---- name ----` banner line, exactly as wgsl.py
-// writes it, so line numbers in error messages can be mapped back with `locate()`.
+// file itself. Each part is preceded by a `// ---- name ----` banner line, exactly as the
+// Python package writes it, so line numbers in error messages can be mapped back with `locate()`.
 //
 // Usage as a module:
 //   import { compose, locate, listFiles } from './compose.mjs';
-//   const { code, parts } = compose('bake_m.wgsl');
+//   const { code, parts } = compose('entry_bake_m.wgsl');
 // Usage from the command line (prints the composed source):
-//   node examples/node/compose.mjs bake_m.wgsl > bake_m.composed.wgsl
+//   node examples/node/compose.mjs entry_bake_m.wgsl > entry_bake_m.composed.wgsl
 
 import { readFileSync, readdirSync } from 'node:fs';
 import { dirname, join, resolve } from 'node:path';

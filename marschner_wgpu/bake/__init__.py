@@ -274,9 +274,9 @@ def _bake(params: MarschnerParams, m_size: int, n_size: int, fmt: str, supersamp
                    MW_SUPERSAMPLE=supersample, MW_N_AXIS_PHI=n_axis == "phi")
     jobs = []
     if "M" in which:
-        jobs.append(("bake_m.wgsl", "mw_bake_m", m_const, m_tex, m_size, 1))
+        jobs.append(("entry_bake_m.wgsl", "mw_bake_m", m_const, m_tex, m_size, 1))
     if "N" in which:
-        jobs.append(("bake_n.wgsl", "mw_bake_n", n_const, n_tex, n_size, layers))
+        jobs.append(("entry_bake_n.wgsl", "mw_bake_n", n_const, n_tex, n_size, layers))
 
     encoder = device.create_command_encoder(label="lut bake")
     staged = []

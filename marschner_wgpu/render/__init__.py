@@ -613,7 +613,7 @@ class Renderer:
         return self._layouts[key]
 
     def _hair_pipeline(self, constants: Mapping[str, Any], msaa: int, filterable: bool) -> Any:
-        src, module = _shader("hair_lines.wgsl")
+        src, module = _shader("entry_hair_lines.wgsl")
         consts = {str(k): v for k, v in constants.items()}
         key = ("hair_lines", gpu.source_hash(src), _constants_key(consts), msaa, filterable)
 
@@ -645,7 +645,7 @@ class Renderer:
         return gpu.render_pipeline(key, factory)
 
     def _head_pipeline(self, msaa: int) -> Any:
-        src, module = _shader("head_mesh.wgsl")
+        src, module = _shader("entry_head_mesh.wgsl")
         key = ("head_mesh", gpu.source_hash(src), msaa)
 
         def factory(device: Any) -> Any:
@@ -667,7 +667,7 @@ class Renderer:
         return gpu.render_pipeline(key, factory)
 
     def _tonemap_pipeline(self) -> Any:
-        src, module = _shader("tonemap.wgsl")
+        src, module = _shader("entry_tonemap.wgsl")
         key = ("tonemap", gpu.source_hash(src))
 
         def factory(device: Any) -> Any:

@@ -427,8 +427,8 @@ def _opacity_pipeline(res: _Resources, constants: Mapping[str, Any], hair: bool,
                       targets: int) -> Any:
     from marschner_wgpu import gpu, wgsl
 
-    src = wgsl.source("shadow_opacity.wgsl")
-    module = gpu.shader_module(src, "shadow_opacity.wgsl")
+    src = wgsl.source("entry_shadow_opacity.wgsl")
+    module = gpu.shader_module(src, "entry_shadow_opacity.wgsl")
     consts = {str(k): v for k, v in constants.items()}
     key = ("shadow_opacity", gpu.source_hash(src), tuple(sorted(consts.items())), hair,
            targets)
@@ -452,8 +452,8 @@ def _opacity_pipeline(res: _Resources, constants: Mapping[str, Any], hair: bool,
 def _depth_pipeline(res: _Resources, hair: bool) -> Any:
     from marschner_wgpu import gpu, wgsl
 
-    src = wgsl.source("shadow_deep.wgsl")
-    module = gpu.shader_module(src, "shadow_deep.wgsl")
+    src = wgsl.source("entry_shadow_deep.wgsl")
+    module = gpu.shader_module(src, "entry_shadow_deep.wgsl")
     key = ("shadow_depth", gpu.source_hash(src), hair)
 
     def factory(device: Any) -> Any:
@@ -579,8 +579,8 @@ def _oit_targets(res: _Resources, renderer: Any, width: int, height: int, msaa: 
             out[f"{name}_resolve_view"] = resolved.create_view()
         else:
             out[f"{name}_view"] = resolved.create_view()
-    src = wgsl.source("oit_composite.wgsl")
-    module = gpu.shader_module(src, "oit_composite.wgsl")
+    src = wgsl.source("entry_oit_composite.wgsl")
+    module = gpu.shader_module(src, "entry_oit_composite.wgsl")
 
     def factory(device: Any) -> Any:
         from marschner_wgpu.render import HDR_FORMAT
@@ -613,8 +613,8 @@ def _oit_hair_pipeline(renderer: Any, constants: Mapping[str, Any], msaa: int,
     from marschner_wgpu.render import VERTEX_STRIDE
 
     res = resources(renderer)
-    src = wgsl.source("hair_oit.wgsl")
-    module = gpu.shader_module(src, "hair_oit.wgsl")
+    src = wgsl.source("entry_hair_oit.wgsl")
+    module = gpu.shader_module(src, "entry_hair_oit.wgsl")
     consts = {str(k): v for k, v in constants.items()}
     key = ("hair_oit", gpu.source_hash(src), tuple(sorted(consts.items())), msaa,
            lut_filterable, VERTEX_STRIDE)

@@ -15,6 +15,8 @@
 //   MW_ABSORB_CHORD     absorption mode 0: T = exp(−2σ_a′ cos γ_t)         [Z07]
 //   MW_ABSORB_PAPER     absorption mode 1: T = exp(−2σ_a′ (1 + cos 2γ_t))  [M03]
 //   MW_<GUARD>              see reference.py for the reason behind each value.
+//   MW_MAX_LIGHTS           lights a scene may have: the size of the light arrays of
+//                           mw_hair_shading.wgsl (MwLights) and mw_shadow.wgsl (MwShadows)
 
 const MW_PI: f32 = 3.14159265358979;
 const MW_TAU: f32 = 6.28318530717959;
@@ -23,6 +25,11 @@ const MW_INV_SQRT_TAU: f32 = 0.398942280401433;
 
 const MW_ABSORB_CHORD: u32 = 0u;
 const MW_ABSORB_PAPER: u32 = 1u;
+
+// Lights a scene may have; the size of MwLights.lights and MwShadows.lights, so the hair pass
+// indexes both with one light index. Declared once, here; Python reads it with
+// marschner_wgpu.wgsl.layout.const_value("MW_MAX_LIGHTS", ...) (gpu.structs.MAX_LIGHTS).
+const MW_MAX_LIGHTS: u32 = 8u;
 
 // ---- numerical guards (reference.GUARDS) ---------------------------------------------------
 // Floor on cos θ_d inside the Bravais indices (η' ≤ ≈1.2e3, c ≥ 8e-4).

@@ -1,8 +1,8 @@
 // requires:
 //
-// mw_fullscreen.wgsl — the fullscreen triangle of the image passes (tonemap.wgsl,
-// oit_composite.wgsl): one triangle covering the viewport, drawn with 3 vertices and no vertex
-// buffer, so that every pixel runs its fragment shader exactly once (no diagonal seam).
+// mw_fullscreen.wgsl — the fullscreen triangle of the image passes (entry_tonemap.wgsl,
+// entry_oit_composite.wgsl): one triangle covering the viewport, drawn with 3 vertices and no
+// vertex buffer, so that every pixel runs its fragment shader exactly once (no diagonal seam).
 //
 // References: none (the standard fullscreen-triangle construction).
 //

@@ -59,10 +59,9 @@ const MW_POINT_LIGHT_D2_MIN: f32 = 1.0e-8;
 // MwLight.kind values.
 const MW_LIGHT_DIRECTIONAL: u32 = 0u;
 const MW_LIGHT_POINT: u32 = 1u;
-// Size of MwLights.lights (marschner_wgpu.scene.MAX_LIGHTS).
-const MW_MAX_LIGHTS: u32 = 8u;
 
-// One light, host-shared (uniform). Layout checked against render.LIGHT_DTYPE by a test.
+// One light, host-shared (uniform; host layout gpu.structs.LIGHT_DTYPE, generated from this
+// struct by marschner_wgpu.wgsl.layout).
 struct MwLight {
     vector: vec3f,      // directional: unit vector toward the light; point: world position
     kind: u32,          // MW_LIGHT_DIRECTIONAL or MW_LIGHT_POINT
@@ -72,11 +71,11 @@ struct MwLight {
 
 // Every light of the scene (uniform); entries at and above the light count are unused.
 struct MwLights {
-    lights: array<MwLight, 8>,  // MW_MAX_LIGHTS entries
+    lights: array<MwLight, MW_MAX_LIGHTS>,  // MW_MAX_LIGHTS of mw_constants.wgsl
 }
 
-// The renderer's per-frame values, host-shared (uniform; render.FRAME_DTYPE, checked by a
-// test). Matrices are column-major (scene.Camera.view_proj_for_wgsl).
+// The renderer's per-frame values, host-shared (uniform; host layout gpu.structs.FRAME_DTYPE,
+// generated from this struct). Matrices are column-major (scene.Camera.view_proj_for_wgsl).
 struct MwFrame {
     view_proj: mat4x4f,     // world → clip (WebGPU depth [0, 1])
     model: mat4x4f,         // object → world: points with w = 1, tangents and normals w = 0

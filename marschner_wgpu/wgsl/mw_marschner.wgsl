@@ -45,10 +45,10 @@ struct MwHairParams {
 }
 
 // The model's parameters as a host-shared uniform, the one layout of both uses (16-byte rows,
-// named padding): the LUT bake's `mw_bake_params` (bake_common.wgsl), which ignores
+// named padding): the LUT bake's `mw_bake_params` (bind_bake.wgsl), which ignores
 // `eccentricity` (the LUTs are of a round fibre), and the hair passes' `hair_material`
-// (hair_lines.wgsl), read by the analytic path. Host layout: marschner_wgpu.bake
-// .MARSCHNER_PARAMS_DTYPE, checked against this struct by tests/test_uniform_layout.py.
+// (bind_hair.wgsl), read by the analytic path. Host layout: marschner_wgpu.gpu.structs
+// .MARSCHNER_PARAMS_DTYPE, generated from this struct by marschner_wgpu.wgsl.layout.
 struct MwMarschnerParams {
     sigma_a: vec3f,         // σ_a per unit radius, RGB (three equal values when single)
     eta: f32,               // η

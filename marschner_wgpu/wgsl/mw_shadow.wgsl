@@ -1,4 +1,4 @@
-// requires:
+// requires: mw_constants.wgsl
 //
 // mw_shadow.wgsl — hair self-shadowing from opacity shadow maps [KN01, GG2] and deep opacity
 // maps [YK08], per directional light: light-space mapping, the plane mask that the
@@ -31,13 +31,12 @@
 //   T      = exp(−κ·O(z − Δ)): the transmittance applied to the light's direct terms.
 //          n strand fragments of opacity α in front give T = exp(−κ·n·α).
 
-// Lights with shadow maps (= MW_MAX_LIGHTS of mw_hair_shading.wgsl).
-const MW_SHADOW_MAX_LIGHTS: u32 = 8u;
 // Opacity of one head fragment, in strand units: κ ≥ 0.01 gives T ≤ exp(−81.9) < 1e-35.
 // Two to four head fragments per texel stay below f16's 65504.
 const MW_SHADOW_HEAD_OPACITY: f32 = 8192.0;
 
-// One light's shadow frame (uniform; host layout shadows.SHADOW_LIGHT_DTYPE, test-checked).
+// One light's shadow frame (uniform; host layout gpu.structs.SHADOW_LIGHT_DTYPE, generated
+// from this struct).
 struct MwShadowLight {
     view_proj: mat4x4f,  // world → light clip: x, y ∈ [−1, 1], z ∈ [0, 1] (orthographic)
     layer_depth: f32,    // Δ, plane spacing in light clip z
@@ -48,7 +47,7 @@ struct MwShadowLight {
 
 // Every light's shadow frame (uniform); entries at and above the light count are unused.
 struct MwShadows {
-    lights: array<MwShadowLight, 8>,  // MW_SHADOW_MAX_LIGHTS entries
+    lights: array<MwShadowLight, MW_MAX_LIGHTS>,  // indexed like MwLights.lights
 }
 
 // Light-space position of world point p: (u, v) texture coordinates in [0, 1] (v down, as

@@ -1,9 +1,10 @@
 // requires: mw_hair_shading.wgsl, mw_shadow.wgsl
 //
-// hair_lines.wgsl — entry file of the hair pass: strands drawn as 1-pixel line strips
-// (topology line-strip, uint32 indices, primitive restart 0xFFFFFFFF between strands), shaded
-// per fragment (or per vertex) with mw_hair_shading.wgsl, written to an rgba16float HDR
-// target with a depth test against the head.
+// bind_hair.wgsl — bindings, override constants and the shared vertex and shading helpers of
+// the two hair passes: entry_hair_lines.wgsl (opaque, vs_hair / fs_hair) and
+// entry_hair_oit.wgsl (transparent, vs_hair_oit / fs_hair_oit). Not a library file: it
+// declares bindings. An entry point cannot be called from another, so the stages' bodies live
+// here as hair_vertex and hair_fragment_radiance, each entry file wrapping them.
 //
 // References: [M03], [GG2], [CS], [SPEC] — see mw_hair_shading.wgsl.
 //
@@ -24,7 +25,7 @@
 // ⊥ tangent; marschner_wgpu.analytic.vertex_axes; read by MW_SHADING = 3 with MW_ECCENTRIC
 // only, any value otherwise) — float32x3 each, object space.
 //
-// Override constants (set by marschner_wgpu.plan.build_plan, key "hair"):
+// Override constants (set by marschner_wgpu.plan.build_plan, keys "hair" and "hair_oit"):
 //   MW_SHADING      0 flat colour (diffuse_color·c), 1 Kajiya–Kay (diffuse + ambient only),
 //                   2 LUT Marschner (+ diffuse + ambient),
 //                   3 analytic Marschner, no LUT (+ diffuse + ambient)
@@ -132,8 +133,8 @@ fn hair_radiance(p: vec3f, t: vec3f, c: vec3f, axis: vec3f) -> vec3f {
     return min(out, vec3f(MW_HDR_MAX));
 }
 
-// The vertex stage of the hair (vs_hair here, vs_hair_oit of hair_oit.wgsl: an entry point
-// cannot be called): object → world → clip, and with MW_PER_VERTEX the shaded radiance in
+// The vertex stage of the hair (vs_hair of entry_hair_lines.wgsl, vs_hair_oit of
+// entry_hair_oit.wgsl): object → world → clip, and with MW_PER_VERTEX the shaded radiance in
 // place of the colour.
 fn hair_vertex(v: HairVertexIn) -> HairVertexOut {
     let world = (frame.model * vec4f(v.position, 1.0)).xyz;
@@ -150,21 +151,12 @@ fn hair_vertex(v: HairVertexIn) -> HairVertexOut {
     return out;
 }
 
-// The fragment's radiance (fs_hair here, fs_hair_oit of hair_oit.wgsl): the interpolated
-// per-vertex radiance with MW_PER_VERTEX, else hair_radiance of the interpolated values.
+// The fragment's radiance (fs_hair of entry_hair_lines.wgsl, fs_hair_oit of
+// entry_hair_oit.wgsl): the interpolated per-vertex radiance with MW_PER_VERTEX, else
+// hair_radiance of the interpolated values.
 fn hair_fragment_radiance(f: HairVertexOut) -> vec3f {
     if (MW_PER_VERTEX) {
         return f.color;
     }
     return hair_radiance(f.world, f.tangent, f.color, f.axis);
-}
-
-@vertex
-fn vs_hair(v: HairVertexIn) -> HairVertexOut {
-    return hair_vertex(v);
-}
-
-@fragment
-fn fs_hair(f: HairVertexOut) -> @location(0) vec4f {
-    return vec4f(hair_fragment_radiance(f), 1.0);
 }

@@ -1,13 +1,13 @@
-// requires: mw_constants.wgsl, mw_math.wgsl, mw_angles.wgsl, mw_marschner.wgsl, mw_lut.wgsl, bake_common.wgsl
+// requires: mw_constants.wgsl, mw_math.wgsl, mw_angles.wgsl, mw_marschner.wgsl, mw_lut.wgsl, bind_bake.wgsl
 //
-// bake_m.wgsl — compute entry point that bakes the longitudinal LUT lut_m.
+// entry_bake_m.wgsl — compute entry point that bakes the longitudinal LUT lut_m.
 //
 // References: [M03] §4.1 (M_p), [GG2] (the M texture), docs/lut-format.md.
 //
 // Axes (texel centres): x = i ↔ sin θ_i = −1 + (2i + 1)/W_m, y = j ↔ sin θ_r = −1 + (2j + 1)/H_m.
 // Texel: (M_R, M_TT, M_TRT, cos θ_d), M_p = g(β_p; (θ_i + θ_r)/2 − α_p) per radian,
 // θ = asin(sin θ) via atan2, cos θ_d = mw_cos_theta_d_from_sines. Disabled lobes hold 0.
-// Bindings and pipeline constants: bake_common.wgsl. Entry point: mw_bake_m, one invocation
+// Bindings and pipeline constants: bind_bake.wgsl. Entry point: mw_bake_m, one invocation
 // per texel; dispatch ⌈W_m/MW_WG_X⌉ × ⌈H_m/MW_WG_Y⌉.
 
 @compute @workgroup_size(MW_WG_X, MW_WG_Y)

@@ -1,6 +1,6 @@
 // requires: mw_fullscreen.wgsl
 //
-// oit_composite.wgsl — entry file of the weighted-blended OIT composite [MB13]: a fullscreen
+// entry_oit_composite.wgsl — entry file of the weighted-blended OIT composite [MB13]: a fullscreen
 // triangle over the resolved opaque HDR image (head and background), blended with
 // (src one, dst src-alpha) so that
 //   out = (accum.rgb / max(accum.a, MW_OIT_EPS))·(1 − r) + opaque·r,   r = Π(1 − α).

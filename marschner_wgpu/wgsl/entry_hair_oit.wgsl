@@ -1,10 +1,10 @@
-// requires: hair_lines.wgsl
+// requires: bind_hair.wgsl
 //
-// hair_oit.wgsl — entry points of the transparent hair pass: the hair of hair_lines.wgsl
-// (same bindings and overrides; its hair_vertex and hair_fragment_radiance) drawn with
-// weighted blended order-independent transparency [MB13] into two targets, depth-tested
-// against the opaque head (no depth write);
-// oit_composite.wgsl then blends the result over the opaque image.
+// entry_hair_oit.wgsl — entry points of the transparent hair pass: the hair of
+// entry_hair_lines.wgsl (the same bindings, overrides, hair_vertex and hair_fragment_radiance,
+// all in bind_hair.wgsl) drawn with weighted blended order-independent transparency [MB13]
+// into two targets, depth-tested against the opaque head (no depth write);
+// entry_oit_composite.wgsl then blends the result over the opaque image.
 //
 // References: [MB13] McGuire & Bavoil, "Weighted Blended Order-Independent Transparency",
 //             JCGT 2(2), 2013 (eqs. 6–10).
@@ -15,7 +15,7 @@
 //   fragment's window depth ∈ [0, 1] (the camera's near/far are fitted to the scene bounds):
 //   [MB13] eq. 10 with its range compressed from [1e-2, 3e3] to [1e-2, 8], so that
 //   Σ C·α·w stays inside f16 (65504) for up to 32 fragments of radiance ≤ MW_OIT_RADIANCE_MAX.
-// Bindings: as hair_lines.wgsl. Vertex buffers: buffer 0 as hair_lines.wgsl; buffer 1 stride 4,
+// Bindings: bind_hair.wgsl. Vertex buffers: buffer 0 as in bind_hair.wgsl; buffer 1 stride 4,
 // @location(7) α float32 (strand-point alpha, shadows.strand_alpha).
 
 // Radiance clamp of a transparent fragment (keeps the weighted sums finite in f16).
@@ -45,7 +45,7 @@ fn mw_oit_weight(depth: f32) -> f32 {
 
 @vertex
 fn vs_hair_oit(v: HairVertexIn, @location(7) alpha: f32) -> HairOitVertexOut {
-    // vs_hair of hair_lines.wgsl, plus α.
+    // vs_hair of entry_hair_lines.wgsl, plus α.
     let h = hair_vertex(v);
     return HairOitVertexOut(h.clip, h.world, h.tangent, h.color, h.axis, clamp(alpha, 0.0, 1.0));
 }

@@ -1,6 +1,6 @@
-// requires: mw_constants.wgsl, mw_math.wgsl, mw_marschner.wgsl, mw_lut.wgsl, bake_common.wgsl
+// requires: mw_constants.wgsl, mw_math.wgsl, mw_marschner.wgsl, mw_lut.wgsl, bind_bake.wgsl
 //
-// bake_n.wgsl — compute entry point that bakes the azimuthal LUT lut_n.
+// entry_bake_n.wgsl — compute entry point that bakes the azimuthal LUT lut_n.
 //
 // References: [M03] §4.2–4.3 (N_p, the TRT caustic), [CS] (the (cos φ, cos θ_d) layout),
 //             docs/lut-format.md.
@@ -15,7 +15,7 @@
 // over MW_SUPERSAMPLE² sub-texel samples at offsets (a + ½)/k − ½ texels on both axes (a
 // texel is 2/W_n in cos φ or π/W_n in φ), coordinates clamped to the axis range
 // (lut.bake_n_numpy does exactly the same).
-// Bindings and shared pipeline constants: bake_common.wgsl. Entry point: mw_bake_n, one
+// Bindings and shared pipeline constants: bind_bake.wgsl. Entry point: mw_bake_n, one
 // invocation per texel (all layers); dispatch ⌈W_n/MW_WG_X⌉ × ⌈H_n/MW_WG_Y⌉.
 //
 // Pipeline constants (override) of this file:

@@ -1,10 +1,10 @@
 // requires: mw_shadow.wgsl
 //
-// shadow_deep.wgsl — entry file of the deep-opacity-map depth pre-pass [YK08] (one depth-only
+// entry_shadow_deep.wgsl — entry file of the deep-opacity-map depth pre-pass [YK08] (one depth-only
 // render pass per shadowed light and kind): the head's triangles into array layer
 // depth_layer (its depth map: opaque), the hair's line strips into layer depth_layer + 1,
 // depth test "less", so each texel keeps z₀, the first hair depth seen from the light;
-// shadow_opacity.wgsl then starts its planes there. No fragment stage.
+// entry_shadow_opacity.wgsl then starts its planes there. No fragment stage.
 //
 // Bindings
 //   @group(0) @binding(0) shadow_light  uniform MwShadowLight (this pass's light)

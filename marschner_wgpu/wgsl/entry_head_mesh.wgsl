@@ -1,7 +1,7 @@
 // requires: mw_hair_shading.wgsl
 //
-// head_mesh.wgsl — entry file of the opaque head pass, drawn before the hair into the same HDR
-// colour and depth targets so that the head occludes the hair behind it.
+// entry_head_mesh.wgsl — entry file of the opaque head pass, drawn before the hair into the
+// same HDR colour and depth targets so that the head occludes the hair behind it.
 //
 // Shading (not physics, a backdrop): Lambert plus ambient,
 //   L_o = (albedo/π)·Σ_l E_l·max(N·L_l, 0) + head_ambient·ambient_color·albedo,

@@ -1,10 +1,10 @@
 // requires: mw_shadow.wgsl
 //
-// shadow_opacity.wgsl — entry file of the light-space opacity pass (one render pass per
+// entry_shadow_opacity.wgsl — entry file of the light-space opacity pass (one render pass per
 // shadowed light): hair line strips and the head's triangles, no depth test, additive
 // blending (one, one) into up to four rgba16float targets = K ≤ 16 cumulative opacity planes
 // O_k (mw_shadow.wgsl). Opacity maps [KN01, GG2]: z₀ = 0; deep opacity maps [YK08]: z₀ is
-// read from the first-hair-depth map written by shadow_deep.wgsl, and the head is not drawn
+// read from the first-hair-depth map written by entry_shadow_deep.wgsl, and the head is not drawn
 // (it has its own depth map).
 //
 // Bindings

@@ -1,6 +1,6 @@
 // requires: mw_fullscreen.wgsl
 //
-// tonemap.wgsl — entry file of the last pass: the resolved rgba16float HDR image (linear
+// entry_tonemap.wgsl — entry file of the last pass: the resolved rgba16float HDR image (linear
 // radiance) scaled by the exposure and encoded to sRGB into an rgba8unorm target.
 // A fullscreen triangle; each fragment reads its own HDR texel (textureLoad, no filtering).
 //
@@ -13,7 +13,7 @@
 //   @group(0) @binding(0) hdr     texture_2d<f32>  (the resolved HDR colour target)
 //   @group(0) @binding(1) params  uniform MwTonemap
 
-// Host-shared (uniform; render.TONEMAP_DTYPE, checked by a test).
+// Host-shared (uniform; host layout gpu.structs.TONEMAP_DTYPE, generated from this struct).
 struct MwTonemap {
     exposure_scale: f32,  // 2^exposure (scene.render.exposure in EV stops)
     _pad0: f32,           // padding to a 16-byte row

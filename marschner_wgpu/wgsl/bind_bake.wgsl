@@ -1,16 +1,17 @@
 // requires: mw_constants.wgsl, mw_math.wgsl, mw_marschner.wgsl
 //
-// bake_common.wgsl — bindings, pipeline constants and the texel store shared by the two LUT
-// bake entry files (bake_m.wgsl, bake_n.wgsl). Not a library file: it declares bindings.
+// bind_bake.wgsl — bindings, pipeline constants and the texel store shared by the two LUT
+// bake entry files (entry_bake_m.wgsl, entry_bake_n.wgsl). Not a library file: it declares
+// bindings.
 //
 // References: docs/lut-format.md (the GPU texture layout and the staging-buffer layout below).
 //
 // Bindings (group 0)
 //   0  uniform MwMarschnerParams     per-bake material parameters (struct in mw_marschner.wgsl;
 //                                    eccentricity is ignored: the LUTs are of a round fibre;
-//                                    marschner_wgpu.bake fills it through a NumPy structured
-//                                    dtype with the same offsets; tests/test_uniform_layout.py
-//                                    checks them); mw_hair_params(mw_bake_params) unpacks it
+//                                    marschner_wgpu.bake fills it through the NumPy structured
+//                                    dtype generated from the struct, gpu.structs
+//                                    .MARSCHNER_PARAMS_DTYPE); mw_hair_params unpacks it
 //   1  storage array<u32>, rw        staging buffer, copied by copy_buffer_to_texture into the
 //                                    LUT texture (rgba16float or rgba32float) after the dispatch
 //
