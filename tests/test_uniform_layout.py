@@ -364,20 +364,3 @@ fn probe_echo() {{
     bad = [(e, int(g), int(w)) for (e, _, _), g, w in zip(leaves, got, want, strict=True) if g != w]
     assert not bad, f"{struct}: WGSL read other bytes than NumPy wrote at {bad[:4]}"
     assert len(leaves) * 4 == dt.itemsize  # every byte of the uniform was a member's
-
-
-# TEMPORARY cross-check (removed in the next commit, before the hand-typed dtypes go): the
-# generated dtypes are identical to the ones typed by hand in bake/, render/ and shadows.py.
-@pytest.mark.parametrize(("name", "module", "attr"), [
-    ("MARSCHNER_PARAMS_DTYPE", "marschner_wgpu.bake", "MARSCHNER_PARAMS_DTYPE"),
-    ("FRAME_DTYPE", "marschner_wgpu.render", "FRAME_DTYPE"),
-    ("LIGHT_DTYPE", "marschner_wgpu.render", "LIGHT_DTYPE"),
-    ("TONEMAP_DTYPE", "marschner_wgpu.render", "TONEMAP_DTYPE"),
-    ("SHADOW_LIGHT_DTYPE", "marschner_wgpu.render.shadows", "SHADOW_LIGHT_DTYPE"),
-])
-def test_generated_dtypes_equal_the_hand_typed_ones(name, module, attr):
-    import importlib
-
-    hand = getattr(importlib.import_module(module), attr)
-    assert_same_layout(getattr(structs, name), hand)
-    assert getattr(structs, name) == hand
