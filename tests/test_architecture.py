@@ -45,14 +45,12 @@ def _imports(path: Path) -> list[tuple[str, list[str], int]]:
 
 
 def _internal_targets(mod: str, names: list[str]) -> list[str]:
-    """Package modules an import statement loads (a name may itself be a submodule)."""
-    targets = []
-    if mod in MODULES:
-        targets.append(mod)
-    for n in names:
-        if f"{mod}.{n}" in MODULES:
-            targets.append(f"{mod}.{n}")
-    return targets
+    """Package modules an import statement depends on: ``from pkg import sub`` depends on
+    ``pkg.sub`` (the package ``__init__`` runs first for every import, which is no edge of
+    its own); ``from pkg import name`` on ``pkg`` itself when ``name`` is not a submodule."""
+    subs = [f"{mod}.{n}" for n in names if f"{mod}.{n}" in MODULES]
+    attrs = [n for n in names if f"{mod}.{n}" not in MODULES]
+    return subs + ([mod] if mod in MODULES and (attrs or not names) else [])
 
 
 def _graph() -> dict[str, set[str]]:
@@ -95,7 +93,7 @@ def test_no_import_circle():
 
 def test_no_module_imports_another_modules_underscore_names():
     bad = []
-    for m, path in MODULES.items():
+    for path in MODULES.values():
         for mod, names, line in _imports(path):
             if not mod.startswith("marschner_wgpu"):
                 continue
@@ -128,7 +126,7 @@ def _module_aliases(path: Path) -> dict[str, str]:
 
 def test_no_module_reads_another_modules_underscore_attributes():
     bad = []
-    for m, path in MODULES.items():
+    for path in MODULES.values():
         aliases = _module_aliases(path)
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
             if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and \
@@ -151,11 +149,12 @@ def test_only_the_gpu_layer_imports_wgpu(module):
 
 
 def test_top_level_holds_only_the_foundation():
-    """Everything but the foundation (errors, shared vocabulary, file output, the documented
-    ``reference`` alias) lives in a subpackage whose name says what it holds."""
+    """Everything but the foundation (errors, optional extras, shared vocabulary, file
+    output, the documented ``reference`` alias) lives in a subpackage that says what it
+    holds."""
     files = sorted(p.name for p in PKG.glob("*.py"))
-    allowed = {"__init__.py", "__main__.py", "errors.py", "files.py", "reference.py",
-               "vocabulary.py"}
+    allowed = {"__init__.py", "__main__.py", "errors.py", "extras.py", "files.py",
+               "reference.py", "vocabulary.py"}
     assert set(files) <= allowed, sorted(set(files) - allowed)
     folders = sorted(p.name for p in PKG.iterdir() if p.is_dir() and p.name != "__pycache__")
     assert folders == ["assets", "bake", "bench", "cli", "gpu", "hair", "lut", "model",

@@ -89,13 +89,14 @@ def test_standalone_uniform_layouts_match_the_package():
     finally:
         sys.path.remove(str(SCRIPT.parent))
     from marschner_wgpu import bake, render, wgsl
+    from marschner_wgpu.gpu.structs import MAX_LIGHTS
 
-    code = wgsl.source("hair_lines.wgsl") + wgsl.source("bake_m.wgsl")
+    code = wgsl.source("entry_hair_lines.wgsl") + wgsl.source("entry_bake_m.wgsl")
     for name, dtype in (("MwFrame", render.FRAME_DTYPE), ("MwLight", render.LIGHT_DTYPE),
                         ("MwMarschnerParams", bake.MARSCHNER_PARAMS_DTYPE)):
         fields, _, size = sr.struct_layout(code, name)
         assert [(f[0], f[1]) for f in fields] == [(n, dtype.fields[n][1]) for n in dtype.names]
         assert size == dtype.itemsize, name
-    assert sr.struct_layout(code, "MwLights")[2] == 8 * render.LIGHT_DTYPE.itemsize
+    assert sr.struct_layout(code, "MwLights")[2] == MAX_LIGHTS * render.LIGHT_DTYPE.itemsize
     for name in wgsl.list_files():
         assert sr.compose(name) == wgsl.source(name), name

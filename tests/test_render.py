@@ -6,8 +6,6 @@ Renders are small (≤ 256², a few thousand strands): lavapipe has 2 CPU cores.
 
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import pytest
 from probe import (
@@ -21,15 +19,12 @@ from probe import (
 )
 from probe import bundled_scene as _scene
 
-from marschner_wgpu import gpu, lut, wgsl
+from marschner_wgpu import gpu, lut
 from marschner_wgpu import reference as ref
 from marschner_wgpu.errors import DeviceError
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.lut import sampling
 from marschner_wgpu.render import (
-    FRAME_DTYPE,
-    LIGHT_DTYPE,
-    TONEMAP_DTYPE,
     Renderer,
     RenderError,
     luts_from_arrays,
@@ -38,46 +33,8 @@ from marschner_wgpu.render import (
 SCENES = "marschner_wgpu/assets/scenes"
 
 
-# --- uniform layouts: the WGSL struct is the source of truth ---------------------------------
-
-_WGSL_TYPES = {"f32": (4, 4), "u32": (4, 4), "vec3f": (12, 16), "vec4f": (16, 16),
-               "mat4x4f": (64, 16)}
-
-
-def _wgsl_struct_layout(source: str, name: str) -> tuple[list[tuple[str, int]], int]:
-    body = re.search(r"struct\s+" + name + r"\s*\{(.*?)\n\}", source, re.S).group(1)
-    fields, offset, align_max = [], 0, 4
-    for line in body.splitlines():
-        line = line.split("//")[0].strip().rstrip(",")
-        if not line:
-            continue
-        fname, ftype = (x.strip() for x in line.split(":"))
-        size, align = _WGSL_TYPES[ftype]
-        offset = -(-offset // align) * align
-        fields.append((fname, offset))
-        offset += size
-        align_max = max(align_max, align)
-    return fields, -(-offset // align_max) * align_max
-
-
-@pytest.mark.parametrize(("file", "struct", "dtype"), [
-    ("mw_hair_shading.wgsl", "MwFrame", FRAME_DTYPE),
-    ("mw_hair_shading.wgsl", "MwLight", LIGHT_DTYPE),
-    ("tonemap.wgsl", "MwTonemap", TONEMAP_DTYPE),
-])
-def test_uniform_layout_matches_wgsl(file, struct, dtype):
-    fields, size = _wgsl_struct_layout(wgsl.read(file), struct)
-    assert [f for f, _ in fields] == list(dtype.names)
-    assert [o for _, o in fields] == [dtype.fields[n][1] for n in dtype.names]
-    assert size == dtype.itemsize
-
-
-def test_light_array_matches_max_lights():
-    from marschner_wgpu.scene import MAX_LIGHTS
-
-    src = wgsl.read("mw_hair_shading.wgsl")
-    assert f"array<MwLight, {MAX_LIGHTS}>" in src
-    assert f"const MW_MAX_LIGHTS: u32 = {MAX_LIGHTS}u;" in src
+# Uniform layouts come from the WGSL structs (marschner_wgpu.gpu.structs, checked in
+# tests/test_uniform_layout.py).
 
 
 # --- goldens -----------------------------------------------------------------------------------

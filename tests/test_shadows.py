@@ -17,12 +17,11 @@ import math
 import numpy as np
 import pytest
 
-from marschner_wgpu import gpu, wgsl
+from marschner_wgpu import gpu
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.plan import build_plan
-from marschner_wgpu.scene import load_scene
-from marschner_wgpu.gpu.structs import SHADOW_LIGHT_DTYPE
 from marschner_wgpu.plan.shadows import light_frame, strand_alpha
+from marschner_wgpu.scene import load_scene
 
 SIZE = 96
 MAP = 128
@@ -200,16 +199,6 @@ def test_point_light_with_shadows_is_refused():
     with pytest.raises(SceneError, match="directional lights only"):
         build_plan(_scene("effects.shadows=deep", "lights=[{type='point', "
                           "position=[0, 2, 2]}]"))
-
-
-def test_shadow_light_layout_matches_wgsl():
-    from test_render import _wgsl_struct_layout
-
-    fields, size = _wgsl_struct_layout(wgsl.read("mw_shadow.wgsl"), "MwShadowLight")
-    assert [f for f, _ in fields] == list(SHADOW_LIGHT_DTYPE.names)
-    assert [o for _, o in fields] == [SHADOW_LIGHT_DTYPE.fields[n][1]
-                                      for n in SHADOW_LIGHT_DTYPE.names]
-    assert size == SHADOW_LIGHT_DTYPE.itemsize
 
 
 def test_light_frame_encloses_bounds():

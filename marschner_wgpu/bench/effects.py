@@ -10,8 +10,8 @@ would build) and handed to one warm :class:`~marschner_wgpu.render.Renderer`.
   already baked (a cache hit), median of ``repeats`` frames after two warm-up frames
   (pipeline creation and lavapipe's first-use compile).
 - *bake*: wall clock of ``bake_luts(..., lobes=plan.bake_lobes, cache=False)`` to the end of
-  a blocking one-texel readback (``bake.wait_until_baked``, as ``bench bake``), median of ``repeats``
-  after one warm-up bake; "—" when the plan bakes nothing.
+  a blocking one-texel readback (``bake.wait_until_baked``, as ``bench bake``), median of
+  ``repeats`` after one warm-up bake; "—" when the plan bakes nothing.
 - *× full*: the frame (bake) time over the ``full`` variant's of the same scene. ``full``
   is the scene with every effect forced on (all lobes, diffuse, ambient, ``auto_cull =
   false``); the scene's own head, lights and shading stay as they are.

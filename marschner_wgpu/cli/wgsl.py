@@ -10,6 +10,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from marschner_wgpu import wgsl
+from marschner_wgpu.errors import UsageError
+
 
 def configure(parser: argparse.ArgumentParser):
     parser.add_argument("name", nargs="?", help="a file of wgsl/, e.g. mw_marschner.wgsl")
@@ -19,8 +22,6 @@ def configure(parser: argparse.ArgumentParser):
     parser.add_argument("-o", "--output", help="write to this file instead of stdout")
 
     def run(args: argparse.Namespace) -> int:
-        from marschner_wgpu import wgsl
-        from marschner_wgpu.cli import UsageError
 
         if args.list:
             for name in wgsl.list_files():
@@ -30,6 +31,7 @@ def configure(parser: argparse.ArgumentParser):
         if not args.name:
             raise UsageError("wgsl: give a file name (see `marschner-wgpu wgsl --list`)")
         name = args.name if args.name.endswith(".wgsl") else args.name + ".wgsl"
+        name = wgsl.canonical_name(name)  # a file's name before the entry_/bind_ renames
         if name not in wgsl.list_files():
             raise UsageError(f"wgsl: no file {name!r}: expected one of "
                              f"{', '.join(wgsl.list_files())}")

@@ -8,6 +8,6 @@ Everything in :mod:`.device` is re-exported here, so ``from marschner_wgpu impor
 ``gpu.get_device()`` is the usual spelling.
 """
 
+from marschner_wgpu.errors import DeviceError  # noqa: E402,F401  (the error this layer raises)
 from marschner_wgpu.gpu.device import *  # noqa: F403
 from marschner_wgpu.gpu.device import __all__  # noqa: F401
-from marschner_wgpu.errors import DeviceError  # noqa: E402,F401  (the error this layer raises)

@@ -1,46 +1,58 @@
-"""Host layouts of the WGSL structs shared with the GPU (placeholder: replaced by layouts
-generated from the WGSL structs in the merge of the layout work)."""
+"""Host layouts of the uniforms the passes bind, generated from the WGSL structs.
+
+Each dtype here is :func:`marschner_wgpu.wgsl.layout.struct_dtype` of the struct that the
+shaders declare, so the WGSL stays the one source of truth and a field added there appears
+here (names, order, offsets and size as WGSL lays them out, padding fields included). Fill a
+buffer with ``a = np.zeros(1, DTYPE)``, set fields by name, upload ``a.tobytes()``.
+
+========================== ======================== ======================= ==========
+dtype                      WGSL struct              file                    bytes
+========================== ======================== ======================= ==========
+MARSCHNER_PARAMS_DTYPE     ``MwMarschnerParams``    ``mw_marschner.wgsl``   64
+FRAME_DTYPE                ``MwFrame``              ``mw_hair_shading.wgsl`` 192
+LIGHT_DTYPE                ``MwLight``              ``mw_hair_shading.wgsl`` 32
+LIGHTS_DTYPE               ``MwLights``             ``mw_hair_shading.wgsl`` 32·MAX_LIGHTS
+TONEMAP_DTYPE              ``MwTonemap``            ``entry_tonemap.wgsl``  16
+SHADOW_LIGHT_DTYPE         ``MwShadowLight``        ``mw_shadow.wgsl``      80
+SHADOWS_DTYPE              ``MwShadows``            ``mw_shadow.wgsl``      80·MAX_LIGHTS
+========================== ======================== ======================= ==========
+
+``MAX_LIGHTS`` is ``MW_MAX_LIGHTS`` of ``mw_constants.wgsl``, the size of both light arrays.
+The transparency passes (``entry_hair_oit.wgsl``, ``entry_oit_composite.wgsl``) have no
+uniform of their own. No wgpu import: this module is NumPy only.
+"""
 
 from __future__ import annotations
 
-import numpy as np
+from marschner_wgpu.wgsl.layout import const_value, struct_dtype
 
-__all__ = ["FRAME_DTYPE", "LIGHT_DTYPE", "MARSCHNER_PARAMS_DTYPE", "MAX_LIGHTS",
-           "SHADOW_LIGHT_DTYPE", "TONEMAP_DTYPE"]
+__all__ = [
+    "FRAME_DTYPE",
+    "LIGHTS_DTYPE",
+    "LIGHT_DTYPE",
+    "MARSCHNER_PARAMS_DTYPE",
+    "MAX_LIGHTS",
+    "SHADOWS_DTYPE",
+    "SHADOW_LIGHT_DTYPE",
+    "TONEMAP_DTYPE",
+]
 
-MAX_LIGHTS = 8
+#: Lights a scene may have: the length of ``MwLights.lights`` and ``MwShadows.lights``.
+MAX_LIGHTS: int = int(const_value("MW_MAX_LIGHTS", "mw_constants.wgsl"))
 
-MARSCHNER_PARAMS_DTYPE = np.dtype({
-    "names": ["sigma_a", "eta", "alpha", "glint_scale", "beta", "caustic_width",
-              "caustic_fade", "caustic_limit", "eccentricity", "_pad0"],
-    "formats": [("<f4", (3,)), "<f4", ("<f4", (3,)), "<f4", ("<f4", (3,)), "<f4",
-                "<f4", "<f4", "<f4", "<f4"],
-    "offsets": [0, 12, 16, 28, 32, 44, 48, 52, 56, 60],
-    "itemsize": 64,
-})
-LIGHT_DTYPE = np.dtype({
-    "names": ["vector", "kind", "radiance", "_pad0"],
-    "formats": [("<f4", (3,)), "<u4", ("<f4", (3,)), "<f4"],
-    "offsets": [0, 12, 16, 28],
-    "itemsize": 32,
-})
-FRAME_DTYPE = np.dtype({
-    "names": ["view_proj", "model", "eye", "light_count", "diffuse_color", "diffuse_strength",
-              "ambient_color", "head_ambient", "head_color", "_pad0"],
-    "formats": [("<f4", (16,)), ("<f4", (16,)), ("<f4", (3,)), "<u4", ("<f4", (3,)), "<f4",
-                ("<f4", (3,)), "<f4", ("<f4", (3,)), "<f4"],
-    "offsets": [0, 64, 128, 140, 144, 156, 160, 172, 176, 188],
-    "itemsize": 192,
-})
-TONEMAP_DTYPE = np.dtype({
-    "names": ["exposure_scale", "_pad0", "_pad1", "_pad2"],
-    "formats": ["<f4", "<f4", "<f4", "<f4"],
-    "offsets": [0, 4, 8, 12],
-    "itemsize": 16,
-})
-SHADOW_LIGHT_DTYPE = np.dtype({
-    "names": ["view_proj", "layer_depth", "kappa", "layer_base", "depth_layer"],
-    "formats": [("<f4", (16,)), "<f4", "<f4", "<u4", "<u4"],
-    "offsets": [0, 64, 68, 72, 76],
-    "itemsize": 80,
-})
+#: ``struct MwMarschnerParams``: the model's parameters, the bake's uniform
+#: (``bind_bake.wgsl`` binding (0, 0)) and the hair passes' material (``bind_hair.wgsl`` (0, 2)).
+MARSCHNER_PARAMS_DTYPE = struct_dtype("MwMarschnerParams", "mw_marschner.wgsl")
+#: ``struct MwFrame``: per-frame camera, model matrix and filler colours (binding (0, 0) of the
+#: hair and head passes). Matrices are 16 floats, column-major.
+FRAME_DTYPE = struct_dtype("MwFrame", "mw_hair_shading.wgsl")
+#: ``struct MwLight``: one light.
+LIGHT_DTYPE = struct_dtype("MwLight", "mw_hair_shading.wgsl")
+#: ``struct MwLights``: every light (binding (0, 1)); field ``lights`` of MAX_LIGHTS entries.
+LIGHTS_DTYPE = struct_dtype("MwLights", "mw_hair_shading.wgsl")
+#: ``struct MwTonemap``: the tone-mapping pass's uniform.
+TONEMAP_DTYPE = struct_dtype("MwTonemap", "entry_tonemap.wgsl")
+#: ``struct MwShadowLight``: one light's shadow frame (binding (0, 0) of the shadow passes).
+SHADOW_LIGHT_DTYPE = struct_dtype("MwShadowLight", "mw_shadow.wgsl")
+#: ``struct MwShadows``: every light's shadow frame (the hair passes' binding (2, 0)).
+SHADOWS_DTYPE = struct_dtype("MwShadows", "mw_shadow.wgsl")

@@ -14,8 +14,8 @@ import dataclasses
 from collections.abc import Callable
 from typing import Any
 
-from marschner_wgpu.errors import DeviceError
 from marschner_wgpu import gpu
+from marschner_wgpu.errors import DeviceError
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.structs import (
     FRAME_DTYPE,

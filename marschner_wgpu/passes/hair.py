@@ -7,15 +7,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from marschner_wgpu import wgsl
-from marschner_wgpu import gpu
+from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.geometry import HAIR_BUFFER
 from marschner_wgpu.passes.frame import DEPTH_FORMAT, HDR_FORMAT, Frame
 
 __all__ = ["HairPass", "constants_key"]
 
-SHADER = "hair_lines.wgsl"
+SHADER = "entry_hair_lines.wgsl"
 
 
 def constants_key(constants: Mapping[str, Any]) -> tuple:

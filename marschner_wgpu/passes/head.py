@@ -4,15 +4,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from marschner_wgpu import wgsl
-from marschner_wgpu import gpu
+from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.geometry import HEAD_BUFFER
 from marschner_wgpu.passes.frame import DEPTH_FORMAT, HDR_FORMAT, Frame
 
 __all__ = ["HeadPass"]
 
-SHADER = "head_mesh.wgsl"
+SHADER = "entry_head_mesh.wgsl"
 
 
 class HeadPass:

@@ -12,8 +12,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from marschner_wgpu import wgsl
-from marschner_wgpu import gpu
+from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.gpu.uniforms import marschner_params_array
 from marschner_wgpu.model.params import MarschnerParams
 
@@ -28,8 +27,8 @@ WORKGROUP_SIZE = (8, 8)
 BYTES_PER_TEXEL = {"rgba16float": 8, "rgba32float": 16}
 #: ``bytes_per_row`` of ``copy_buffer_to_texture`` must be a multiple of this.
 COPY_ROW_ALIGN = 256
-M_SHADER = "bake_m.wgsl"
-N_SHADER = "bake_n.wgsl"
+M_SHADER = "entry_bake_m.wgsl"
+N_SHADER = "entry_bake_n.wgsl"
 
 
 def n_layers(rgb: bool, lobes: tuple[str, ...]) -> int:

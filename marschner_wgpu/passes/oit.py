@@ -7,8 +7,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from marschner_wgpu import wgsl
-from marschner_wgpu import gpu
+from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.geometry import ALPHA_BUFFER, HAIR_BUFFER
 from marschner_wgpu.passes.frame import DEPTH_FORMAT, HDR_FORMAT, Frame
@@ -18,8 +17,8 @@ __all__ = ["ACCUM_FORMAT", "REVEAL_FORMAT", "OitPass"]
 
 ACCUM_FORMAT = "rgba16float"
 REVEAL_FORMAT = "r16float"
-HAIR_SHADER = "hair_oit.wgsl"
-COMPOSITE_SHADER = "oit_composite.wgsl"
+HAIR_SHADER = "entry_hair_oit.wgsl"
+COMPOSITE_SHADER = "entry_oit_composite.wgsl"
 _ADD = {"color": {"src_factor": "one", "dst_factor": "one", "operation": "add"},
         "alpha": {"src_factor": "one", "dst_factor": "one", "operation": "add"}}
 _REVEAL = {"color": {"src_factor": "zero", "dst_factor": "one-minus-src", "operation": "add"},

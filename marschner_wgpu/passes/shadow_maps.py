@@ -13,9 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from marschner_wgpu import wgsl
+from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.errors import DeviceError
-from marschner_wgpu import gpu
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.geometry import ALPHA_BUFFER, HAIR_POSITION_BUFFER, HEAD_POSITION_BUFFER
 from marschner_wgpu.gpu.structs import MAX_LIGHTS, SHADOW_LIGHT_DTYPE
@@ -27,8 +26,8 @@ __all__ = ["DEPTH_FORMAT", "OPACITY_FORMAT", "ShadowMapPass", "shadow_light_reco
 
 OPACITY_FORMAT = "rgba16float"
 DEPTH_FORMAT = "depth32float"
-OPACITY_SHADER = "shadow_opacity.wgsl"
-DEPTH_SHADER = "shadow_deep.wgsl"
+OPACITY_SHADER = "entry_shadow_opacity.wgsl"
+DEPTH_SHADER = "entry_shadow_deep.wgsl"
 _ADD = {"color": {"src_factor": "one", "dst_factor": "one", "operation": "add"},
         "alpha": {"src_factor": "one", "dst_factor": "one", "operation": "add"}}
 

@@ -5,15 +5,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from marschner_wgpu import wgsl
-from marschner_wgpu import gpu
+from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.gpu.structs import TONEMAP_DTYPE
 from marschner_wgpu.gpu.uniforms import tonemap_record
 from marschner_wgpu.passes.frame import LDR_FORMAT, Frame
 
 __all__ = ["TonemapPass"]
 
-SHADER = "tonemap.wgsl"
+SHADER = "entry_tonemap.wgsl"
 
 
 class TonemapPass:

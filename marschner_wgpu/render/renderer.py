@@ -36,9 +36,9 @@ from typing import Any
 
 import numpy as np
 
+from marschner_wgpu import gpu
 from marschner_wgpu.bake import bake_luts
 from marschner_wgpu.errors import ArgumentError, DeviceError, RenderError
-from marschner_wgpu import gpu
 from marschner_wgpu.gpu.geometry import VERTEX_STRIDE, HairGeometry, HeadGeometry
 from marschner_wgpu.gpu.structs import MAX_LIGHTS
 from marschner_wgpu.gpu.textures import lut_bind_group, luts_from_arrays

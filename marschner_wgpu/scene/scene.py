@@ -29,11 +29,13 @@ from marschner_wgpu.scene.sections import (
     default_lights,
 )
 from marschner_wgpu.scene.tables import SECTION_ORDER, SECTIONS, as_table, toml_value
+from marschner_wgpu.wgsl.layout import const_value
 
 __all__ = ["MAX_LIGHTS", "Scene", "scene_from_tables", "scene_hair_model"]
 
-#: Most lights a scene may hold: the renderer's light uniform is a fixed-size array.
-MAX_LIGHTS = 8
+#: Lights a scene may have: ``MW_MAX_LIGHTS`` of ``mw_constants.wgsl`` (the WGSL is the one
+#: source of the fact; the light arrays of the shaders have this length).
+MAX_LIGHTS: int = int(const_value("MW_MAX_LIGHTS", "mw_constants.wgsl"))
 
 
 @dataclasses.dataclass(frozen=True)
