@@ -16,7 +16,7 @@ from marschner_wgpu import cli
 from marschner_wgpu.files import atomic_write, write_text_atomic
 from marschner_wgpu.model.params import MarschnerParams
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 HAVE_LUT = importlib.util.find_spec("marschner_wgpu.lut") is not None
 
 

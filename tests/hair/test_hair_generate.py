@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
-from hair_models import assert_valid
+from support.hair_models import assert_valid
 
 from marschner_wgpu.hair import encode_hair, generate_hair, grow_strands, sample_scalp
 

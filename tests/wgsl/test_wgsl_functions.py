@@ -15,8 +15,8 @@ import re
 
 import numpy as np
 import pytest
-from probe import F32_EPS, assert_close, cols, f64, probe
-from probe import hair_params_wgsl as _hair_params_wgsl
+from support.probe import F32_EPS, assert_close, cols, f64, probe
+from support.probe import hair_params_wgsl as _hair_params_wgsl
 
 from marschner_wgpu import MarschnerParams, wgsl
 from marschner_wgpu import reference as ref

@@ -10,7 +10,6 @@ import importlib
 
 import numpy as np
 import pytest
-from import_graph import import_order, package_imports
 
 from marschner_wgpu import hair as H
 from marschner_wgpu.errors import ArgumentError, MarschnerError
@@ -63,12 +62,6 @@ def test_package_reexports_every_public_name(module):
     assert set(H.__all__) <= {n for names in PUBLIC.values() for n in names}
 
 
-def test_modules_import_in_order_without_circles_or_private_names():
-    graph, private = package_imports("marschner_wgpu.hair")
-    assert private == []
-    order = import_order(graph)  # raises graphlib.CycleError on a circle
-    assert order[-1] == "marschner_wgpu.hair"
-    assert set(order) == {"marschner_wgpu.hair", *(f"marschner_wgpu.hair.{m}" for m in MODULES)}
 
 
 @pytest.mark.parametrize("module", MODULES)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from probe import (
+from support.probe import (
     HARD_STRANDS,
     PHYS_E,
     PHYS_EYE,
@@ -17,7 +17,7 @@ from probe import (
     physics_pixels,
     physics_setup,
 )
-from probe import bundled_scene as _scene
+from support.probe import bundled_scene as _scene
 
 from marschner_wgpu import gpu, lut
 from marschner_wgpu import reference as ref

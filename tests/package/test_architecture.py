@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-PKG = Path(__file__).resolve().parents[1] / "marschner_wgpu"
+PKG = Path(__file__).resolve().parents[2] / "marschner_wgpu"
 #: Folders that may import wgpu: the device layer and the render passes.
 GPU_LAYER = ("gpu", "passes")
 
@@ -159,3 +159,16 @@ def test_top_level_holds_only_the_foundation():
     folders = sorted(p.name for p in PKG.iterdir() if p.is_dir() and p.name != "__pycache__")
     assert folders == ["assets", "bake", "bench", "cli", "gpu", "hair", "lut", "model",
                        "passes", "plan", "render", "scene", "testing", "wgsl"], folders
+
+
+def test_tests_mirror_the_package_and_share_helpers_through_support_only():
+    tests = PKG.parent / "tests"
+    folders = {p.parent.name for p in tests.rglob("test_*.py")}
+    subpackages = {p.name for p in PKG.iterdir() if (p / "__init__.py").is_file()}
+    assert folders <= subpackages | {"package"}, sorted(folders - subpackages)
+    bad = []
+    for path in tests.rglob("*.py"):
+        for mod, _, line in _imports(path):
+            if mod.split(".")[0].startswith("test_"):
+                bad.append(f"{path.relative_to(tests)}:{line} imports {mod}")
+    assert not bad, "\n".join(bad)

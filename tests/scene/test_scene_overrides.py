@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scene_files import NO_FILES, error_of, write
+from support.scene_files import NO_FILES, error_of, write
 
 from marschner_wgpu.scene import load_scene
 

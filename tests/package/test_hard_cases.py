@@ -22,8 +22,8 @@ import math
 
 import numpy as np
 import pytest
-from hard_cases import CASES, m_peak, n_bound
-from probe import assert_close, azimuthal_gpu, f64, marschner_chain
+from support.hard_cases import CASES, m_peak, n_bound
+from support.probe import assert_close, azimuthal_gpu, f64, marschner_chain
 
 from marschner_wgpu import MarschnerParams
 from marschner_wgpu import reference as ref

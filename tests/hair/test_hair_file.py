@@ -9,7 +9,7 @@ import tracemalloc
 
 import numpy as np
 import pytest
-from hair_models import assert_same, assert_valid, hair_header, random_model
+from support.hair_models import assert_same, assert_valid, hair_header, random_model
 
 from marschner_wgpu.errors import HairFileError, MarschnerError
 from marschner_wgpu.hair import (

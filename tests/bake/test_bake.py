@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from probe import PARAM_SETS, channels, check_channel
+from support.probe import PARAM_SETS, channels, check_channel
 
 from marschner_wgpu import MarschnerParams, bake, gpu, lut, wgsl
 

@@ -16,7 +16,7 @@ import re
 
 import numpy as np
 import pytest
-from probe import (
+from support.probe import (
     HARD_STRANDS,
     PARAM_SETS,
     PHYS_EYE,
@@ -151,7 +151,7 @@ def test_mw_half_azimuth_matches_reference(device):
     T, axis not ⊥ T), compared through cos 2φ_h (all that η* uses; φ_h itself is defined
     mod π): atol 4e-5 for atan2 of f32 products (lavapipe's atan2 is 2e-5 relative near 0,
     WGPU-NOTES); the degenerate points must give exactly 0."""
-    from probe import cols, f64, probe
+    from support.probe import cols, f64, probe
 
     rng = np.random.default_rng(5)
     n = 512

@@ -28,7 +28,7 @@ import pytest
 from marschner_wgpu import wgsl
 from marschner_wgpu.testing import lavapipe_expected
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 NODE_DIR = ROOT / "examples" / "node"
 TIMEOUT_S = 60
 

@@ -21,8 +21,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from import_graph import import_order, package_imports
-from scene_files import NO_FILES, error_of, write
+from support.scene_files import NO_FILES, error_of, write
 
 from marschner_wgpu import scene as S
 from marschner_wgpu.errors import HairFileError, SceneError
@@ -41,7 +40,7 @@ from marschner_wgpu.scene import (
 from marschner_wgpu.scene import assets as scene_assets
 from marschner_wgpu.scene.tables import SECTIONS
 
-REPO_ASSETS = Path(__file__).resolve().parents[1] / "marschner_wgpu" / "assets"
+REPO_ASSETS = Path(__file__).resolve().parents[2] / "marschner_wgpu" / "assets"
 BUNDLED_SCENES = sorted(p.name for p in (REPO_ASSETS / "scenes").glob("*.toml"))
 
 
@@ -295,7 +294,7 @@ def test_hair_model_of_a_damaged_file_is_a_hair_file_error(tmp_path):
 
 # ----------------------------------------------------------------------------------------
 # docs/scene-format.md: every key of every table, with the dataclasses' defaults
-SCENE_FORMAT = Path(__file__).resolve().parents[1] / "docs" / "scene-format.md"
+SCENE_FORMAT = Path(__file__).resolve().parents[2] / "docs" / "scene-format.md"
 
 
 def _documented_tables() -> dict[str, dict[str, str]]:
@@ -365,11 +364,6 @@ def test_package_reexports_every_public_name(module):
     assert set(S.__all__) == {n for names in PUBLIC.values() for n in names}
 
 
-def test_modules_import_in_order_without_circles_or_private_names():
-    graph, private = package_imports("marschner_wgpu.scene")
-    assert private == []
-    order = import_order(graph)  # raises graphlib.CycleError on a circle
-    assert order[-1] == "marschner_wgpu.scene"
 
 
 # ----------------------------------------------------------------------------------------

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hard_cases import m_peak, n_bound
+from support.hard_cases import m_peak, n_bound
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -119,7 +119,7 @@ def test_reference_is_finite_nonnegative_bounded(params, seed):
 @SETTINGS
 @given(params=PARAMS, seed=st.integers(0, 2**32 - 1))
 def test_wgsl_chain_is_finite_nonnegative_bounded(params, seed):
-    from probe import marschner_chain
+    from support.probe import marschner_chain
 
     L, V, T = triples(seed)
     out = marschner_chain(L, V, T, params, phi_h=np.linspace(-np.pi, np.pi, N_TRIPLES))

@@ -13,7 +13,7 @@ import pytest
 
 from marschner_wgpu import gpu
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 #: The environment of a machine whose only wgpu adapter is Mesa's OpenGL llvmpipe.
 OPENGL_ONLY = {"VK_ICD_FILENAMES": "/nonexistent.json"}
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hair_models import random_model
+from support.hair_models import random_model
 
 from marschner_wgpu.hair import FALLBACK_TANGENT, PRIMITIVE_RESTART, HairModel
 
