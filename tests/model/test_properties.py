@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from support.hard_cases import m_peak, n_bound
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from support.hard_cases import m_peak, n_bound
 
 from marschner_wgpu import MarschnerParams
 from marschner_wgpu import reference as ref
