@@ -19,6 +19,15 @@ and transparency) and tone-maps it to sRGB; ``RenderResult.image`` is a NumPy ar
 
 The heavier entry points (``bake_luts``, ``Renderer``, ...) are imported on first use, so
 ``import marschner_wgpu`` stays cheap (no wgpu import until a GPU is needed).
+
+Subpackages, from the bottom floor up (each imports only floors below it; wgpu only in
+``gpu`` and ``passes``): ``errors``, ``vocabulary``, ``extras``, ``files`` (foundation);
+``model`` (parameters, float64 reference, CPU strand image); ``lut`` (LUT file contract, NumPy
+bake, host sampling); ``hair`` (HairModel, HAIR files, generators, head mesh); ``scene``
+(TOML scenes); ``plan`` (the effect plan: lobes, shadows, transparency); ``wgsl`` (the
+shaders and their struct layouts); ``gpu`` (device, layouts, geometry, uniforms); ``passes``
+(one class per GPU pass); ``bake`` (``bake_luts`` and its cache); ``render`` (``Renderer``,
+``RenderResult``); ``cli``, ``bench``, ``testing`` (the command, benchmarks, pytest plugin).
 """
 
 from __future__ import annotations
@@ -27,12 +36,15 @@ import importlib
 from typing import Any
 
 from marschner_wgpu.errors import (
+    ArgumentError,
     DeviceError,
     HairFileError,
     LutFormatError,
     MarschnerError,
     ParamsError,
+    RenderError,
     SceneError,
+    UsageError,
 )
 from marschner_wgpu.model.params import MarschnerParams
 
@@ -55,6 +67,8 @@ _LAZY = {
     "read_hair": "hair",
     "write_hair": "hair",
     "generate_hair": "hair",
+    "scene_hair_model": "scene",
+    "luts_from_arrays": "render",
 }
 
 
@@ -72,13 +86,16 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
+    "ArgumentError",
     "DeviceError",
     "HairFileError",
     "LutFormatError",
     "MarschnerError",
     "MarschnerParams",
     "ParamsError",
+    "RenderError",
     "SceneError",
+    "UsageError",
     "__version__",
     *_LAZY,
 ]

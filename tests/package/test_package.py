@@ -96,3 +96,35 @@ def test_check_helpers():
     for bad in ("R", ("R", "R"), ("R", "XX"), 3, [["R"]]):
         with pytest.raises(ArgumentError, match="lobes = "):
             v.check_lobes(bad)
+
+
+def test_documented_import_paths_keep_working():
+    """The paths users' code imports (README, issue 12 "must stay the same")."""
+    import importlib
+
+    import marschner_wgpu as mw
+
+    for path in ("marschner_wgpu.reference", "marschner_wgpu.lut", "marschner_wgpu.hair",
+                 "marschner_wgpu.scene", "marschner_wgpu.testing", "marschner_wgpu.wgsl",
+                 "marschner_wgpu.render", "marschner_wgpu.bake", "marschner_wgpu.plan",
+                 "marschner_wgpu.gpu"):
+        importlib.import_module(path)
+    from marschner_wgpu import reference
+    from marschner_wgpu.model import reference as model_reference
+    from marschner_wgpu.wgsl import source
+
+    assert reference is model_reference and callable(source)
+    for name in ("MarschnerParams", "bake_luts", "load_luts", "Renderer", "RenderResult",
+                 "load_scene", "HairModel", "read_hair", "write_hair", "scene_hair_model"):
+        assert name in mw.__all__ and getattr(mw, name) is not None
+
+
+def test_the_exact_hair_model_a_scene_draws_is_public():
+    import numpy as np
+
+    import marschner_wgpu as mw
+
+    scene = mw.load_scene({"hair": {"strands": 30, "segments": 4, "scalp": "sphere"}})
+    a, b = scene.hair_model(), mw.scene_hair_model(scene)
+    assert isinstance(a, mw.HairModel)
+    np.testing.assert_array_equal(a.points, b.points)
