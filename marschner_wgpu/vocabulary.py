@@ -93,12 +93,12 @@ SUPERSAMPLE_MAX = 8
 
 #: Scene ``render.shading`` values (scene, render, CLI help).
 SHADING_MODES = ("lut", "analytic", "kajiya-kay")
-#: ``MW_SHADING`` override value of the hair pass per shading mode (``hair_lines.wgsl``);
+#: ``MW_SHADING`` override value of the hair pass per shading mode (``bind_hair.wgsl``);
 #: "flat" is a plan-only baseline for the benchmarks (plan, bench).
 SHADING_CODES = {"flat": 0, "kajiya-kay": 1, "lut": 2, "analytic": 3}
 #: Scene ``render.shading_rate`` values (scene, plan, render).
 SHADING_RATES = ("fragment", "vertex")
-#: Scene ``effects.shadows`` values (scene, plan, render.shadows).
+#: Scene ``effects.shadows`` values (scene, plan, passes.shadow_maps).
 SHADOW_MODES = ("none", "opacity", "deep")
 
 

@@ -1,12 +1,12 @@
-"""GPU bake of the Marschner lookup textures (WGSL compute, ``wgsl/bake_m.wgsl`` and
-``wgsl/bake_n.wgsl``), matching the float64 NumPy bake :func:`marschner_wgpu.lut.bake_numpy`.
+"""GPU bake of the Marschner lookup textures (WGSL compute, ``entry_bake_m.wgsl`` and
+``entry_bake_n.wgsl``, recorded by :class:`marschner_wgpu.passes.lut_bake.LutBakePass`), matching the float64 NumPy bake :func:`marschner_wgpu.lut.bake_numpy`.
 
 One call of :func:`bake_luts` records two dispatches (M, then N) into one compute pass, two
 buffer-to-texture copies and one submit; nothing waits for the GPU until a readback
 (:meth:`Luts.to_numpy`). The shaders write texel bytes of the requested format (rgba16float via
 ``pack2x16float`` or rgba32float) into a staging buffer that is copied into the LUT texture:
 a storage texture's format is fixed by its WGSL type, and this keeps one plain WGSL file per
-LUT (see ``wgsl/bake_common.wgsl`` and ``docs/lut-format.md``).
+LUT (see ``wgsl/bind_bake.wgsl`` and ``docs/lut-format.md``).
 
 Caches
 ------
@@ -118,7 +118,7 @@ class Luts:
         return n_layers(self.params.rgb, self.lobes)
 
     def to_numpy(self) -> dict[str, np.ndarray]:
-        """The arrays of the npz contract (``lut.py``), read back once and cached.
+        """The arrays of the npz contract (:mod:`marschner_wgpu.lut`), read back once and cached.
 
         N arrays are reassembled from the texture layout; a disabled lobe's arrays hold 0.
         Returns the same dict on every call: copy it before modifying.

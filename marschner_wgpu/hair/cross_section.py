@@ -12,7 +12,7 @@ section, from which φ_h = (φ_i + φ_r)/2 is measured.
 The cross-section frame
 -----------------------
 The major axis of the cross section is a unit vector ⊥ T stored per vertex
-(:func:`vertex_axes`, vertex attribute 3 of ``hair_lines.wgsl``), chosen so that it is
+(:func:`vertex_axes`, vertex attribute 3 of ``bind_hair.wgsl``), chosen so that it is
 deterministic (a function of the model alone: the same strands give the same frame on every
 frame and every machine) and stable along the strand (it never jumps or spins):
 

@@ -220,7 +220,7 @@ def lobe_radiance_bound(params: MarschnerParams, lobe: str) -> np.ndarray:
 
 
 #: Relative slack on the CPU texel values when they stand for the GPU LUT's: the bake matches
-#: the float64 bake to 1e-3 relative (rgba32float; tests/test_bake.py, 1.5e-3 at a few
+#: the float64 bake to 1e-3 relative (rgba32float; tests/bake/test_bake.py, 1.5e-3 at a few
 #: total-reflection texels) and f16 storage adds 2^-11; 4e-3 covers both.
 LUT_BOUND_REL_SLACK = 4.0e-3
 #: Absolute slack: the tests' absolute tolerance below 1e-3 of a channel's maximum (times that

@@ -302,7 +302,7 @@ class Effects:
     shadows: str = dataclasses.field(
         default="none", metadata=check_with(choice("none", "opacity", "deep"))
     )
-    #: Side of each light's square shadow maps, texels (marschner_wgpu.render.shadows).
+    #: Side of each light's square shadow maps, texels (marschner_wgpu.passes.shadow_maps).
     shadow_resolution: int = dataclasses.field(default=512, metadata=check_with(integer(16, 4096)))
     #: Opacity planes per light: 4, 8, 12 or 16; absent: 16 ("opacity") or 4 ("deep").
     shadow_layers: int | None = dataclasses.field(

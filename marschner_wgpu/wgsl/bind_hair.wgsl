@@ -22,7 +22,7 @@
 //   @group(2) @binding(3) shadow_sampler sampler (linear, clamp-to-edge)
 // Vertex buffer 0 (stride 48 bytes): @location(0) position, @location(1) tangent (unit,
 // root → tip), @location(2) colour, @location(3) axis (unit major axis of the cross section,
-// ⊥ tangent; marschner_wgpu.analytic.vertex_axes; read by MW_SHADING = 3 with MW_ECCENTRIC
+// ⊥ tangent; marschner_wgpu.hair.cross_section.vertex_axes; read by MW_SHADING = 3 with MW_ECCENTRIC
 // only, any value otherwise) — float32x3 each, object space.
 //
 // Override constants (set by marschner_wgpu.plan.build_plan, keys "hair" and "hair_oit"):

@@ -11,7 +11,7 @@
 //   φ = φ_r − φ_i, the azimuth in the normal plane: φ = 0 back-scatter, φ = π forward.
 //   θ_d = (θ_r − θ_i)/2; only cos θ_d is needed.
 //   φ_h = (φ_i + φ_r)/2, the half azimuth in the fibre's cross-section frame (eccentricity,
-//   [M03 §5.2.3]); the frame's major axis comes from the caller (marschner_wgpu.analytic).
+//   [M03 §5.2.3]); the frame's major axis comes from the caller (marschner_wgpu.hair.cross_section).
 // Twins in marschner_wgpu/reference.py: hair_angles, cos_theta_d_from_sines, half_azimuth.
 
 // cos θ_d = cos((θ_r − θ_i)/2) = √((1 + cos θ_i cos θ_r + sin θ_i sin θ_r)/2),
