@@ -1,5 +1,6 @@
 """GPU bake of the Marschner lookup textures (WGSL compute, ``entry_bake_m.wgsl`` and
-``entry_bake_n.wgsl``, recorded by :class:`marschner_wgpu.passes.lut_bake.LutBakePass`), matching the float64 NumPy bake :func:`marschner_wgpu.lut.bake_numpy`.
+``entry_bake_n.wgsl``, recorded by :class:`marschner_wgpu.passes.lut_bake.LutBakePass`),
+matching the float64 NumPy bake :func:`marschner_wgpu.lut.bake_numpy`.
 
 One call of :func:`bake_luts` records two dispatches (M, then N) into one compute pass, two
 buffer-to-texture copies and one submit; nothing waits for the GPU until a readback
