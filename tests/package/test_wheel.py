@@ -15,6 +15,8 @@ import sys
 import zipfile
 from pathlib import Path
 
+from support.wheel import build_wheel
+
 ROOT = Path(__file__).resolve().parents[2]
 
 _CHILD = r"""
@@ -37,12 +39,7 @@ print(json.dumps({
 
 
 def test_wheel_finds_its_wgsl_and_assets(tmp_path):
-    dist = tmp_path / "dist"
-    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                        "--no-index", "--disable-pip-version-check", "-q", "-w", str(dist),
-                        str(ROOT)], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, f"pip wheel failed:\n{r.stdout}{r.stderr}"
-    (wheel,) = dist.glob("marschner_wgpu-*.whl")
+    wheel = build_wheel(tmp_path / "dist")
     site = tmp_path / "site"
     with zipfile.ZipFile(wheel) as z:
         z.extractall(site)

@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 import venv
 from pathlib import Path
 
 import pytest
+from support.wheel import build_wheel
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "consumer"
@@ -19,12 +19,7 @@ EXAMPLE = ROOT / "examples" / "consumer"
 
 @pytest.mark.gpu
 def test_consumer_example_in_a_fresh_environment(tmp_path):
-    dist = tmp_path / "dist"
-    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                        "--no-index", "--disable-pip-version-check", "-q", "-w", str(dist),
-                        str(ROOT)], capture_output=True, text=True, timeout=180)
-    assert r.returncode == 0, f"pip wheel failed:\n{r.stdout}{r.stderr}"
-    (wheel,) = dist.glob("marschner_wgpu-*.whl")
+    wheel = build_wheel(tmp_path / "dist")
     env_dir = tmp_path / "venv"
     venv.create(env_dir, with_pip=True)
     py = env_dir / "bin" / "python"
