@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from marschner_wgpu import vocabulary as V
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.hair.head import HEAD_MESH
 from marschner_wgpu.model.params import MarschnerParams
@@ -50,7 +51,7 @@ __all__ = [
 ]
 
 #: The Marschner lobes, in canonical order (p = 0, 1, 2).
-LOBES = ("R", "TT", "TRT")
+LOBES = V.LOBES
 
 
 @dataclasses.dataclass(frozen=True)
@@ -246,9 +247,11 @@ class RenderSettings:
     width: int = dataclasses.field(default=512, metadata=check_with(integer(16, 4096)))
     height: int = dataclasses.field(default=512, metadata=check_with(integer(16, 4096)))
     msaa: int = dataclasses.field(default=4, metadata=check_with(choice(1, 4)))
-    lut_size: int = dataclasses.field(default=256, metadata=check_with(integer(16, 2048)))
+    lut_size: int = dataclasses.field(
+        default=V.DEFAULT_LUT_SIZE, metadata=check_with(integer(V.LUT_SIZE_MIN, V.LUT_SIZE_MAX))
+    )
     lut_format: str = dataclasses.field(
-        default="rgba16float", metadata=check_with(choice("rgba16float", "rgba32float"))
+        default=V.DEFAULT_LUT_FORMAT, metadata=check_with(choice(*V.LUT_FORMATS))
     )
     #: Linear RGB.
     background: tuple[float, float, float] = dataclasses.field(
@@ -257,16 +260,20 @@ class RenderSettings:
     #: EV stops: pixel values are scaled by 2**exposure.
     exposure: float = dataclasses.field(default=0.0, metadata=check_with(real(-20.0, 20.0)))
     shading: str = dataclasses.field(
-        default="lut", metadata=check_with(choice("lut", "analytic", "kajiya-kay"))
+        default="lut", metadata=check_with(choice(*V.SHADING_MODES))
     )
     shading_rate: str = dataclasses.field(
-        default="fragment", metadata=check_with(choice("fragment", "vertex"))
+        default="fragment", metadata=check_with(choice(*V.SHADING_RATES))
     )
     lut_filter: str = dataclasses.field(
-        default="linear", metadata=check_with(choice("linear", "nearest"))
+        default=V.DEFAULT_LUT_FILTER, metadata=check_with(choice(*V.LUT_FILTERS))
     )
-    n_axis: str = dataclasses.field(default="phi", metadata=check_with(choice("cos_phi", "phi")))
-    supersample: int = dataclasses.field(default=1, metadata=check_with(integer(1, 8)))
+    n_axis: str = dataclasses.field(
+        default=V.DEFAULT_N_AXIS, metadata=check_with(choice(*V.N_AXES))
+    )
+    supersample: int = dataclasses.field(
+        default=1, metadata=check_with(integer(1, V.SUPERSAMPLE_MAX))
+    )
 
     def __post_init__(self) -> None:
         validate(self)
@@ -300,7 +307,7 @@ class Effects:
     ambient: bool = dataclasses.field(default=True, metadata=check_with(boolean))
     auto_cull: bool = dataclasses.field(default=True, metadata=check_with(boolean))
     shadows: str = dataclasses.field(
-        default="none", metadata=check_with(choice("none", "opacity", "deep"))
+        default="none", metadata=check_with(choice(*V.SHADOW_MODES))
     )
     #: Side of each light's square shadow maps, texels (marschner_wgpu.passes.shadow_maps).
     shadow_resolution: int = dataclasses.field(default=512, metadata=check_with(integer(16, 4096)))
