@@ -8,6 +8,7 @@ module              extra             needed by
                                       ``bench accuracy``
 ``matplotlib``      ``[plot]``        ``bench accuracy`` plots
 ``imageio_ffmpeg``  ``[video]``       ``render --turntable N -o x.mp4``
+``OpenEXR``         ``[exr]``         ``render --hdr x.exr``, ``RenderResult.save_hdr("x.exr")``
 ==================  ================  ========================================================
 """
 
@@ -25,6 +26,7 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "flip_evaluator": ("flip-evaluator", "testing"),
     "matplotlib": ("matplotlib", "plot"),
     "imageio_ffmpeg": ("imageio-ffmpeg", "video"),
+    "OpenEXR": ("OpenEXR", "exr"),
 }
 
 

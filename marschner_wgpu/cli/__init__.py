@@ -12,7 +12,14 @@ the command line; no usable device) and ``OSError`` (an output that cannot be wr
 in its place, no permission, a full disk) is printed as one line
 ``marschner-wgpu: error: <message>`` on stderr with exit status 2 and no traceback. Nothing
 else is caught: any other exception is a bug and keeps its traceback. Set
-``MARSCHNER_WGPU_TRACEBACK=1`` to get the traceback of a user error too.
+``MARSCHNER_WGPU_TRACEBACK=1`` to get the traceback of a user error too. A closed standard
+output (``marschner-wgpu wgsl --list | head -1``) ends the command with status 141 and no
+message, as a C tool killed by SIGPIPE would.
+
+Outputs are checked before any work (:func:`marschner_wgpu.files.check_output`): folder,
+format from the suffix, writer installed. ``-`` is standard output where the output has a
+stream form (``render -o -``: PNG bytes; ``--plan-json -``; ``wgsl -o -``) and refused in one
+line where it has none (``bake -o -``, a turntable, ``--hdr -``).
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import os
 import sys
 import tomllib
@@ -31,7 +39,7 @@ from marschner_wgpu import vocabulary
 from marschner_wgpu.errors import MarschnerError, ParamsError, UsageError
 
 __all__ = ["SUBCOMMANDS", "UsageError", "build_parser", "main", "params_from_args",
-           "parse_set"]
+           "parse_set", "positive_float", "positive_int"]
 
 PROG = "marschner-wgpu"
 
@@ -77,15 +85,37 @@ def _one_line(err: BaseException) -> str:
     return " ".join(str(err).split()) or type(err).__name__
 
 
+#: Exit status when standard output is closed early (``marschner-wgpu wgsl --list | head -1``):
+#: 128 + SIGPIPE, what a C tool killed by the signal reports, so ``set -o pipefail`` sees it.
+EXIT_BROKEN_PIPE = 141
+
+
+def _silence_stdout() -> None:
+    """Point standard output at /dev/null so that the interpreter's final flush cannot fail
+    again (the recipe of the Python docs, "Note on SIGPIPE")."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # no real descriptor (pytest's capture)
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; return the exit status (0 ok, 2 user error, 130 interrupted).
+    """Run the CLI; return the exit status (0 ok, 2 user error, 130 interrupted, 141 standard
+    output closed early).
 
     Only user errors (``MarschnerError``, ``OSError``) become the one-line message; any other
-    exception propagates with its traceback.
+    exception propagates with its traceback. A reader that stops reading (``| head -1``) ends
+    the command quietly: no message, status :data:`EXIT_BROKEN_PIPE`.
     """
     args = build_parser().parse_args(argv)
     try:
         status = args._run(args)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
+    except BrokenPipeError:
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
     except (MarschnerError, OSError) as e:
         if os.environ.get("MARSCHNER_WGPU_TRACEBACK") == "1":
             raise
@@ -141,7 +171,7 @@ def params_from_args(args: argparse.Namespace) -> Any:
     base = MarschnerParams()
     if args.params is not None:
         try:
-            text = Path(args.params).read_text(encoding="utf-8")
+            text = Path(args.params).read_text(encoding="utf-8-sig")  # a BOM is no JSON
         except OSError as e:
             raise ParamsError(f"cannot read --params {args.params}: {e.strerror}") from None
         base = MarschnerParams.from_json(text)
@@ -154,13 +184,25 @@ def params_from_args(args: argparse.Namespace) -> Any:
     return MarschnerParams.from_dict(fields)
 
 
-def _positive_int(text: str) -> int:
+def positive_int(text: str) -> int:
+    """argparse type: an integer > 0."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
     if value <= 0:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0 (``nan``, ``inf``, 0 and negatives refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
     return value
 
 
@@ -184,12 +226,21 @@ def _run_info(args: argparse.Namespace) -> int:
     print(f"backend:    {info['backend_type']}")
     print(f"driver:     {info['description']}")
     print(f"lavapipe:   {'yes' if info['lavapipe'] else 'no'}")
+    print(f"fallback:   {_fallback_text(info)}")
     print(f"wgpu:       {info['wgpu_version']} (wgpu-native {info['wgpu_native_version']})")
     print(f"features:   {', '.join(info['features']) or '(none)'}")
     print("limits used:")
     for key, value in info["limits"].items():
         print(f"  {key:40s} {value}")
     return 0
+
+
+def _fallback_text(info: dict[str, Any]) -> str:
+    if not info.get("fallback"):
+        return "no"
+    if info.get("lavapipe"):
+        return "yes (software rasteriser: slow, but the golden images are made on it)"
+    return "yes (software rasteriser: slow)"
 
 
 # --- bake -----------------------------------------------------------------------------------
@@ -199,14 +250,14 @@ def _bake(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("--backend", choices=("gpu", "numpy"), default="gpu",
                         help="gpu: WGSL compute bake (default); numpy: float64 reference bake")
     size = vocabulary.DEFAULT_LUT_SIZE
-    parser.add_argument("--m-size", type=_positive_int, default=size,
+    parser.add_argument("--m-size", type=positive_int, default=size,
                         help=f"texels per axis of the M LUT (default {size})")
-    parser.add_argument("--n-size", type=_positive_int, default=size,
+    parser.add_argument("--n-size", type=positive_int, default=size,
                         help=f"texels per axis of the N LUT (default {size})")
     parser.add_argument("--format", choices=vocabulary.LUT_FORMATS, default=None,
                         help="GPU texture format (gpu backend only; default "
                              f"{vocabulary.DEFAULT_LUT_FORMAT})")
-    parser.add_argument("--supersample", type=_positive_int, default=1,
+    parser.add_argument("--supersample", type=positive_int, default=1,
                         help="samples per texel axis (default 1: the texel centre)")
     parser.add_argument("--n-axis", choices=vocabulary.N_AXES,
                         default=vocabulary.DEFAULT_N_AXIS,
@@ -214,17 +265,17 @@ def _bake(parser: argparse.ArgumentParser) -> Runner:
                              "scenes' render.n_axis; docs/lut-format.md)")
     add_params_arguments(parser)
     parser.add_argument("-o", "--output", type=Path, default=Path("luts.npz"),
-                        help="output .npz (default luts.npz); previews are written beside it")
+                        help="output .npz (default luts.npz); previews are written beside it "
+                             "(<name>_<channel>.png, replaced on each bake)")
     return _run_bake
 
 
 def _run_bake(args: argparse.Namespace) -> int:
+    from marschner_wgpu.files import check_output
+
     params = params_from_args(args)
     out: Path = args.output
-    if out.suffix != ".npz":
-        raise UsageError(f"-o must name a .npz file, got {str(out)!r}")
-    if not out.parent.is_dir():
-        raise UsageError(f"output folder {str(out.parent)!r} does not exist")
+    check_output(out, "npz", what="-o", stdout=True)  # folder, suffix, '-': before the bake
 
     if args.backend == "numpy":
         if args.format is not None:

@@ -3,15 +3,24 @@ or a turntable of N frames to a GIF/MP4.
 
 ::
 
-    marschner-wgpu render [SCENE.toml] -o out.png [--hdr out.npy] [--set section.key=value ...]
-                          [--turntable N] [--explain] [--plan-json PLAN.json] [--dry-run]
+    marschner-wgpu render [SCENE.toml] -o out.png [--hdr out.npy|out.exr] [--set KEY=VALUE ...]
+                          [--turntable N [--fps F]] [--explain] [--plan-json PLAN.json]
+                          [--dry-run] [--quiet]
 
 No scene: the bundled ``assets/scenes/default.toml``. ``--set`` values are TOML values
 (``render.width=256``, ``camera.eye=[0, 0.3, 4]``) or bare strings (``render.shading=lut``),
-applied as ``scene.load_scene`` overrides. ``--turntable N`` rotates the eye about the camera's
-up axis through the target in N equal steps and writes the frames with imageio (a GIF, or an
-MP4 when the output ends in ``.mp4`` and imageio has a video plugin), with a progress bar on
-stderr. Cheap to import: wgpu and the renderer are imported inside ``run``.
+applied as ``scene.load_scene`` overrides (errors name the ``--set``). ``--turntable N`` rotates
+the eye about the camera's up axis through the target in N equal steps and writes the frames
+with imageio (a GIF, or an MP4 with the ``[video]`` extra). Cheap to import: wgpu and the
+renderer are imported inside ``run``.
+
+Order: the scene is read, then every output is checked (``files.check_output``: folder,
+format, writer installed; ``-`` is standard output for the image (PNG) and the plan), then the
+GPU device is created, and only then is the hair loaded or generated and the frame drawn: a
+mistake in a path or a machine without an adapter is one line before any expensive work. A
+progress line (``cli.progress``) is drawn on stderr only when it is a terminal, and not with
+``--quiet``; when standard output carries the image or the plan, the other messages go to
+stderr.
 
 The effect plan (``marschner_wgpu.plan``): ``--explain`` prints it in words and then renders
 as usual; ``--plan-json FILE`` writes ``plan.to_json()`` atomically (keys ``lobes``,
@@ -34,25 +43,33 @@ __all__ = ["configure", "run", "turntable_eyes"]
 
 def configure(parser: argparse.ArgumentParser) -> Any:
     """Add the ``render`` arguments; return :func:`run`."""
+    from marschner_wgpu.cli import positive_float, positive_int
+
     parser.add_argument("scene", nargs="?", type=Path, default=None, metavar="SCENE.toml",
                         help="scene file (default: the bundled default scene)")
-    parser.add_argument("-o", "--output", type=Path, default=Path("out.png"),
-                        help="output image (default out.png); with --turntable a .gif or .mp4")
-    parser.add_argument("--hdr", type=Path, default=None, metavar="OUT.npy",
-                        help="also write the linear HDR image (H, W, 4) float32, before "
-                             "exposure, as .npy (not with --turntable)")
+    parser.add_argument("-o", "--output", default="out.png",
+                        help="output image (default out.png): .png, .jpg (no alpha), .bmp, "
+                             ".gif, .tif, .webp; '-' writes PNG to standard output; with "
+                             "--turntable a .gif or .mp4")
+    parser.add_argument("--hdr", default=None, metavar="OUT.npy|OUT.exr",
+                        help="also write the linear HDR image (H, W, 4), before exposure: "
+                             ".npy (float32) or .exr (OpenEXR half RGBA, needs the [exr] "
+                             "extra); not with --turntable")
     parser.add_argument("--set", metavar="SECTION.KEY=VALUE", action="append", default=[],
                         dest="set_items", help="override one scene key (repeatable)")
-    parser.add_argument("--turntable", type=int, default=None, metavar="N",
+    parser.add_argument("--turntable", type=positive_int, default=None, metavar="N",
                         help="render N frames around the target and write an animation")
-    parser.add_argument("--fps", type=float, default=20.0,
+    parser.add_argument("--fps", type=positive_float, default=20.0,
                         help="frames per second of a turntable (default 20)")
     parser.add_argument("--explain", action="store_true",
                         help="print the effect plan in words, then render (unless --dry-run)")
-    parser.add_argument("--plan-json", type=Path, default=None, metavar="PLAN.json",
-                        help="write the effect plan as JSON (atomically)")
+    parser.add_argument("--plan-json", default=None, metavar="PLAN.json",
+                        help="write the effect plan as JSON (atomically; '-': standard output)")
     parser.add_argument("--dry-run", action="store_true",
-                        help="build the effect plan only: no render, no image, no GPU")
+                        help="build the effect plan only: no render, no image, no GPU (the "
+                             "outputs are still checked)")
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="no progress line and no 'wrote …' lines (errors still print)")
     return run
 
 
@@ -76,81 +93,104 @@ def turntable_eyes(eye: Any, target: Any, up: Any, n: int) -> list[tuple[float, 
     return out
 
 
-def _progress(i: int, n: int) -> None:
-    width = 30
-    done = int(width * i / n)
-    sys.stderr.write(f"\rrender [{'#' * done}{'.' * (width - done)}] {i}/{n}")
-    if i == n:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+def _check_outputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """The checked (image, hdr, plan) outputs, or ``None`` each: everything about the paths
+    that can fail is found here, before the GPU is asked for (``files.check_output``)."""
+    from marschner_wgpu.errors import UsageError
+    from marschner_wgpu.files import check_output
+
+    if args.turntable is not None and args.hdr is not None:
+        raise UsageError("--hdr is not available with --turntable")
+    kind = "image" if args.turntable is None else "animation"
+    if kind == "animation" and args.output != "-" and \
+            Path(args.output).suffix.lower() not in (".gif", ".mp4"):
+        raise UsageError(f"--turntable writes a .gif or .mp4, got {args.output!r}")
+    image = check_output(args.output, kind, what="-o", stdout=True)
+    hdr = None if args.hdr is None else check_output(args.hdr, "hdr", what="--hdr",
+                                                     stdout=True)
+    plan = None if args.plan_json is None else check_output(args.plan_json, "text",
+                                                            what="--plan-json", stdout=True)
+    if image.is_stdout and plan is not None and plan.is_stdout and not args.dry_run:
+        raise UsageError("-o - and --plan-json - both name standard output: give one of "
+                         "them a file name")
+    return image, hdr, plan
 
 
 def run(args: argparse.Namespace) -> int:
-    from marschner_wgpu.cli import UsageError, parse_set
-    from marschner_wgpu.render import Renderer, plan_for, scene_hair_model
+    from marschner_wgpu.cli import parse_set
+    from marschner_wgpu.cli.progress import Progress
     from marschner_wgpu.scene import default_scene_path, load_scene
 
-    overrides = dict(parse_set(item) for item in args.set_items)
+    for item in args.set_items:
+        parse_set(item)  # "--set expects key=value" before anything else
     source = args.scene if args.scene is not None else default_scene_path()
-    scene = load_scene(source, overrides=overrides or None)
-    out: Path = args.output
-    if not out.parent.is_dir():
-        raise UsageError(f"output folder {str(out.parent)!r} does not exist")
-    if args.plan_json is not None and not args.plan_json.parent.is_dir():
-        raise UsageError(f"--plan-json folder {str(args.plan_json.parent)!r} does not exist")
-    renderer = None if args.dry_run else Renderer()
-    model = scene_hair_model(scene) if renderer is None else renderer.load_hair(scene)
+    scene = load_scene(source, overrides=args.set_items or None, overrides_label="--set")
+    image_out, hdr_out, plan_out = _check_outputs(args)
+    # Messages go to stderr when standard output carries an image or the plan.
+    to_stdout = (image_out.is_stdout and not args.dry_run) or \
+        (plan_out is not None and plan_out.is_stdout)
+    info = sys.stderr if to_stdout else sys.stdout
+
+    def say(text: str) -> None:
+        if not args.quiet:
+            print(text, file=info)
+
+    from marschner_wgpu.render import plan_for
+
+    if args.dry_run:
+        from marschner_wgpu.scene import scene_hair_model
+
+        renderer = None
+        model = scene_hair_model(scene)
+    else:
+        from marschner_wgpu import gpu
+        from marschner_wgpu.render import Renderer
+
+        gpu.get_device()  # no usable adapter: one line now, before the hair is made
+        renderer = Renderer()
+        with Progress("render", enabled=not args.quiet) as bar:
+            bar.stage("loading hair")
+            model = renderer.load_hair(scene)
     plan = plan_for(scene, model)  # camera-independent: one plan for every turntable frame
     if args.explain:
-        print(plan.explain())
-    if args.plan_json is not None:
-        from marschner_wgpu.files import write_text_atomic
-
-        write_text_atomic(args.plan_json, plan.to_json() + "\n")
-        print(f"wrote {args.plan_json}")
+        print(plan.explain(), file=info)
+    if plan_out is not None:
+        plan_out.write(plan.to_json() + "\n")
+        if not plan_out.is_stdout:
+            say(f"wrote {plan_out.name}")
     if renderer is None:
-        print("dry run: nothing rendered")
+        say("dry run: nothing rendered")
         return 0
 
+    r = scene.render
     if args.turntable is None:
-        result = renderer.render_hair(model, scene, hdr=args.hdr is not None, plan=plan)
-        result.save(out)
-        print(f"wrote {out} ({scene.render.width}×{scene.render.height}, "
-              f"{result.timings['total']:.0f} ms)")
-        if args.hdr is not None:
-            result.save_hdr(args.hdr)
-            print(f"wrote {args.hdr}")
+        with Progress("render", enabled=not args.quiet) as bar:
+            bar.stage(f"rendering {r.width}×{r.height}")
+            result = renderer.render_hair(model, scene, hdr=hdr_out is not None, plan=plan)
+            bar.stage(f"writing {image_out.name}")
+            image_out.write(result.image)
+            if hdr_out is not None:
+                bar.stage(f"writing {hdr_out.name}")
+                hdr_out.write(result.hdr)
+        if not image_out.is_stdout:
+            say(f"wrote {image_out.name} ({r.width}×{r.height}, "
+                f"{result.timings['total']:.0f} ms)")
+        if hdr_out is not None:
+            say(f"wrote {hdr_out.name}")
         return 0
 
-    n = args.turntable
-    if n < 1:
-        raise UsageError(f"--turntable expects a positive number of frames, got {n}")
-    if args.hdr is not None:
-        raise UsageError("--hdr is not available with --turntable")
-    if out.suffix.lower() not in (".gif", ".mp4"):
-        raise UsageError(f"--turntable writes a .gif or .mp4, got {str(out)!r}")
     import dataclasses
 
-    import imageio.v3 as iio
-
-    from marschner_wgpu.files import atomic_write
-
+    n = args.turntable
     cam = scene.camera
     frames = []
-    for i, eye in enumerate(turntable_eyes(cam.eye, cam.target, cam.up, n)):
-        _progress(i, n)
-        frame_scene = scene.replace(camera=dataclasses.replace(cam, eye=eye))
-        frames.append(renderer.render_hair(model, frame_scene, hdr=False, plan=plan)
-                      .image[..., :3])
-    _progress(n, n)
-    with atomic_write(out) as tmp:
-        if out.suffix.lower() == ".gif":
-            iio.imwrite(tmp, frames, extension=".gif", duration=1000.0 / args.fps, loop=0)
-        else:
-            try:
-                iio.imwrite(tmp, frames, extension=".mp4", fps=args.fps)
-            except Exception as e:  # no ffmpeg/pyav plugin
-                raise UsageError(f"cannot write {out}: imageio has no MP4 writer here "
-                                 f"({' '.join(str(e).split())}); use a .gif name") from None
-    print(f"wrote {out} ({n} frames)")
+    with Progress("render", total=n, enabled=not args.quiet) as bar:
+        for i, eye in enumerate(turntable_eyes(cam.eye, cam.target, cam.up, n)):
+            bar.update(i)
+            frame_scene = scene.replace(camera=dataclasses.replace(cam, eye=eye))
+            frames.append(renderer.render_hair(model, frame_scene, hdr=False, plan=plan)
+                          .image[..., :3])
+        bar.update(n)
+    image_out.write(frames, fps=args.fps)
+    say(f"wrote {image_out.name} ({n} frames)")
     return 0

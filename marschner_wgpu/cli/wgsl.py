@@ -19,9 +19,14 @@ def configure(parser: argparse.ArgumentParser):
     parser.add_argument("--no-requirements", action="store_true",
                         help="print the file alone, without what it requires")
     parser.add_argument("--list", action="store_true", help="list the files and their needs")
-    parser.add_argument("-o", "--output", help="write to this file instead of stdout")
+    parser.add_argument("-o", "--output",
+                        help="write to this file instead of stdout ('-': stdout)")
 
     def run(args: argparse.Namespace) -> int:
+        from marschner_wgpu.files import check_output
+
+        out = None if args.output is None else check_output(args.output, "text", what="-o",
+                                                            stdout=True)
 
         if args.list:
             for name in wgsl.list_files():
@@ -36,13 +41,11 @@ def configure(parser: argparse.ArgumentParser):
             raise UsageError(f"wgsl: no file {name!r}: expected one of "
                              f"{', '.join(wgsl.list_files())}")
         text = wgsl.source(name, with_requirements=not args.no_requirements)
-        if args.output:
-            from marschner_wgpu.files import write_text_atomic
-
-            write_text_atomic(args.output, text)
-            print(f"wrote {args.output}", file=sys.stderr)
-        else:
+        if out is None or out.is_stdout:
             sys.stdout.write(text)
+        else:
+            out.write(text)
+            print(f"wrote {out.name}", file=sys.stderr)
         return 0
 
     return run

@@ -316,26 +316,63 @@ def lut_n_axis(arrays: dict[str, Any], source: str = "<arrays>") -> str:
     return value
 
 
+_ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")  # a local file header; an empty archive
+_NPY_MAGIC = b"\x93NUMPY"
+
+
+def _read_npz(path: Path) -> dict[str, Any]:
+    """The arrays of an npz archive; ``LutFormatError`` for anything else. Pickles are never
+    loaded (``allow_pickle=False``), and NumPy's advice to allow them is not passed on."""
+    def fail(msg: str) -> LutFormatError:
+        return LutFormatError(f"{path}: {msg}")
+
+    with open(path, "rb") as fh:  # closed here even when np.load fails half-way
+        head = fh.read(len(_NPY_MAGIC))
+        if not head:
+            raise fail("empty file, expected an .npz archive of named arrays")
+        if head.startswith(_NPY_MAGIC):
+            raise fail("not a readable .npz file (a single .npy array, expected an npz "
+                       "archive of named arrays)")
+        if not head.startswith(_ZIP_MAGIC):
+            raise fail("not a readable .npz file (it does not start like a zip archive; "
+                       "expected an npz archive of named arrays)")
+        fh.seek(0)
+        arrays: dict[str, Any] = {}
+        key = None
+        try:
+            with np.load(fh, allow_pickle=False) as z:
+                for key in z.files:
+                    arrays[key] = z[key]
+        except ValueError as e:
+            if "pickle" in str(e):
+                raise fail(f"{key} holds pickled Python objects (an object array): a LUT file "
+                           "holds numeric arrays and strings only, and pickles are never "
+                           "loaded") from None
+            raise fail(f"not a readable .npz file ({' '.join(str(e).split())})") from None
+        except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as e:
+            # what np.load and the zip reader raise for a file that is not an intact npz
+            detail = " ".join(str(e).split()) or type(e).__name__
+            raise fail(f"not a readable .npz file ({detail})") from None
+    return arrays
+
+
 def load_luts(path: str | os.PathLike) -> dict[str, Any]:
     """Read and validate a LUT npz; returns its arrays plus ``"params"`` (MarschnerParams).
 
-    Raises ``LutFormatError`` naming the file and the problem (missing key, wrong shape or
-    dtype, non-finite texel, unknown version, not an npz).
+    Raises ``LutFormatError`` naming the file and the problem: missing, a folder, empty, not
+    an npz (random bytes, a pickle, a single .npy, a truncated or damaged zip), an object
+    array (never unpickled), a missing key, a wrong shape or dtype, a non-finite texel, an
+    unknown version.
     """
     path = Path(path)
+    if path.is_dir():
+        raise LutFormatError(f"{path}: a folder, expected an .npz file")
     if not path.is_file():
         raise LutFormatError(f"{path}: no such file")
     try:
-        with open(path, "rb") as fh:  # closed here even when np.load fails half-way
-            z = np.load(fh, allow_pickle=False)
-            if not isinstance(z, np.lib.npyio.NpzFile):  # a .npy array
-                raise LutFormatError(f"{path}: not a readable .npz file (a single .npy "
-                                     "array, expected an npz archive of named arrays)")
-            with z:
-                arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as e:
-        # what np.load and the zip reader raise for a file that is not an intact npz
-        raise LutFormatError(f"{path}: not a readable .npz file ({e})") from None
+        arrays = _read_npz(path)
+    except OSError as e:  # unreadable (permissions, I/O error)
+        raise LutFormatError(f"{path}: cannot read ({e.strerror or e})") from None
     params = validate_luts(arrays, source=str(path))
     arrays["params"] = params
     return arrays
@@ -343,31 +380,40 @@ def load_luts(path: str | os.PathLike) -> dict[str, Any]:
 
 def write_previews(path_prefix: str | os.PathLike, arrays: dict[str, np.ndarray]
                    ) -> list[Path]:
-    """Write preview PNGs of each channel, scaled for the eye: value·scale clipped to [0, 1],
-    scale = 1/(99.5th percentile). The scale is written in the file name
-    (``<prefix>_M_R_x0.0219.png``) so the image can be read back as numbers."""
+    """Write a preview PNG of each channel, scaled for the eye: value·scale clipped to [0, 1],
+    scale = 1/(99.5th percentile), row 0 at the bottom.
+
+    The names are stable, ``<prefix>_<channel>.png`` (``luts_M_R.png``), so baking again
+    replaces the previews instead of adding files; each file is written atomically. The
+    scales, to read an image back as numbers, are in ``<prefix>_previews.json``:
+    ``{"M_R": {"file": "luts_M_R.png", "scale": 0.0219}, …}``. Returns the paths written,
+    the JSON last.
+    """
     import imageio.v3 as iio
 
     prefix = Path(path_prefix)
-    written: list[Path] = []
     chans: list[tuple[str, np.ndarray]] = [
         (name, arrays["M"][..., i]) for i, name in enumerate(M_CHANNELS)]
     chans.append(("N_R", arrays["N_R"]))
     for k in ("N_TT", "N_TRT"):
         a = arrays[k]
         chans.append((k, a[..., 0] if a.shape[-1] == 1 else a))
+    prefix.parent.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    meta: dict[str, dict[str, Any]] = {}
     for name, a in chans:
         a = np.asarray(a, dtype=np.float64)
         top = float(np.percentile(a, 99.5)) if a.size else 0.0
         scale = 1.0 / top if top > 0 else 1.0
         img = np.clip(a * scale, 0.0, 1.0)
         img8 = np.round(img[::-1] * 255.0).astype(np.uint8)  # row 0 at the bottom
-        p = prefix.with_name(f"{prefix.name}_{name}_x{scale:.4g}.png")
-        p.parent.mkdir(parents=True, exist_ok=True)
-        iio.imwrite(p, img8)
+        p = prefix.with_name(f"{prefix.name}_{name}.png")
+        with atomic_write(p) as tmp:
+            iio.imwrite(tmp, img8, extension=".png")
         written.append(p)
-    meta = {name: p.name for (name, _), p in zip(chans, written, strict=True)}
+        meta[name] = {"file": p.name, "scale": float(f"{scale:.6g}")}
     mp = prefix.with_name(f"{prefix.name}_previews.json")
-    mp.write_text(json.dumps(meta, indent=1))
+    with atomic_write(mp) as tmp:
+        tmp.write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
     written.append(mp)
     return written

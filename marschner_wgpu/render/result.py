@@ -14,7 +14,7 @@ from marschner_wgpu.errors import RenderError
 __all__ = ["RenderResult"]
 
 
-@dataclasses.dataclass(eq=False)
+@dataclasses.dataclass(eq=False, repr=False)
 class RenderResult:
     """One rendered frame.
 
@@ -48,26 +48,53 @@ class RenderResult:
     outputs: dict[str, Any] = dataclasses.field(default_factory=dict, repr=False)
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write :attr:`image` (PNG, or any format imageio picks from the suffix) atomically."""
-        import imageio.v3 as iio
+        """Write :attr:`image` atomically, in the format of the suffix: ``.png``,
+        ``.jpg``/``.jpeg``, ``.bmp``, ``.gif`` (RGB: these have no full alpha, and the
+        image's alpha is 255), ``.tif``/``.tiff``, ``.webp``.
 
-        from marschner_wgpu.files import atomic_write
+        The path is checked before anything is encoded (:func:`marschner_wgpu.files.
+        check_output`): ``ArgumentError`` for an unknown suffix, ``OSError`` naming ``path``
+        for a missing or unwritable folder or a folder in its place.
+        """
+        from marschner_wgpu.files import check_output
 
-        path = Path(path)
-        with atomic_write(path) as tmp:
-            iio.imwrite(tmp, self.image, extension=path.suffix or ".png")
-        return path
+        return check_output(path, "image").write(self.image)
 
     def save_hdr(self, path: str | os.PathLike[str]) -> Path:
-        """Write :attr:`hdr` as a ``.npy`` file atomically."""
+        """Write :attr:`hdr` (linear, before exposure, RGBA) atomically: ``.npy`` (float32)
+        or ``.exr`` (OpenEXR, half floats; needs the ``[exr]`` extra). Checked first like
+        :meth:`save`; ``MissingDependencyError`` when the EXR writer is not installed."""
         if self.hdr is None:
             raise RenderError("this result has no HDR image (rendered with hdr=False)")
-        from marschner_wgpu.files import atomic_write
+        from marschner_wgpu.files import check_output
 
-        path = Path(path)
-        with atomic_write(path) as tmp, open(tmp, "wb") as fh:
-            np.save(fh, self.hdr)
-        return path
+        return check_output(path, "hdr").write(self.hdr)
+
+    def __repr__(self) -> str:
+        """Size, timings and what the plan ran; no arrays.
+
+        ``RenderResult(256×256, 41 ms [load 3, bake 0, encode 2, gpu 36], shading lut,
+        lobes R+TT+TRT, passes hair+tonemap, hdr)``
+        """
+        h, w = self.image.shape[:2]
+        t = self.timings
+        parts = [f"{w}×{h}"]
+        if "total" in t:
+            detail = ", ".join(f"{k} {t[k]:.0f}" for k in ("load", "bake", "encode", "gpu")
+                               if k in t)
+            parts.append(f"{t['total']:.0f} ms" + (f" [{detail}]" if detail else ""))
+        plan = self.plan
+        if plan is not None:
+            for label, attr in (("shading", "shading"), ("lobes", "lobes"),
+                                ("passes", "passes")):
+                value = getattr(plan, attr, None)
+                if value is not None:
+                    shown = "+".join(value) if isinstance(value, (tuple, list)) else value
+                    parts.append(f"{label} {shown or '(none)'}")
+        if self.stats.get("strands") is not None:
+            parts.append(f"{self.stats['strands']} strands")
+        parts.append("hdr" if self.hdr is not None else "no hdr")
+        return f"RenderResult({', '.join(parts)})"
 
     def _repr_png_(self) -> bytes:
         import imageio.v3 as iio

@@ -12,7 +12,7 @@ from typing import Any
 
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.scene.fields import show
-from marschner_wgpu.scene.overrides import apply_overrides
+from marschner_wgpu.scene.overrides import apply_overrides, blame_overrides
 from marschner_wgpu.scene.scene import Scene, scene_from_tables
 
 __all__ = ["load_scene"]
@@ -22,6 +22,7 @@ def load_scene(
     source: str | os.PathLike[str] | Mapping[str, Any] | Scene,
     *,
     overrides: Mapping[str, Any] | Sequence[str] | None = None,
+    overrides_label: str = "override",
 ) -> Scene:
     """Read and validate a scene.
 
@@ -33,6 +34,11 @@ def load_scene(
         or a ``Scene`` (returned with the overrides applied and its files re-checked).
     overrides : dict or list of str, optional
         ``"section.key=value"`` strings or a dict; see ``marschner_wgpu.scene.overrides``.
+    overrides_label : str
+        What errors call an override: ``<file>: override 'render.widht=1': render.widht:
+        unknown key; …`` (the CLI passes ``"--set"``).
+
+    A file may start with a UTF-8 byte-order mark (as Windows editors write): it is skipped.
 
     Raises
     ------
@@ -41,8 +47,10 @@ def load_scene(
         message starts with the file and the dotted key.
     """
     if isinstance(source, Scene):
-        scene = source.with_overrides(overrides) if overrides else source
-        scene.check_files()
+        label = str(source.source) if source.source is not None else "<dict>"
+        with blame_overrides(overrides, label, overrides_label):
+            scene = source.with_overrides(overrides) if overrides else source
+            scene.check_files()
         return scene
     if isinstance(source, Mapping):
         raw, label, base, path = copy.deepcopy(dict(source)), "<dict>", Path.cwd(), None
@@ -50,8 +58,8 @@ def load_scene(
         path = Path(os.path.abspath(Path(source).expanduser()))
         label, base = str(path), path.parent
         try:
-            with path.open("rb") as fh:
-                raw = tomllib.load(fh)
+            text = path.read_bytes().decode("utf-8")
+            raw = tomllib.loads(text.removeprefix("\ufeff"))  # a BOM is no TOML
         except FileNotFoundError:
             raise SceneError(f"{label}: scene file not found") from None
         except OSError as e:
@@ -63,5 +71,6 @@ def load_scene(
     else:
         raise SceneError(f"load_scene: expected a path, dict or Scene, found {show(source)}")
     if overrides:
-        raw = apply_overrides(raw, overrides, label)
-    return scene_from_tables(raw, label, base, path)
+        raw = apply_overrides(raw, overrides, label, overrides_label)
+    with blame_overrides(overrides, label, overrides_label):
+        return scene_from_tables(raw, label, base, path)

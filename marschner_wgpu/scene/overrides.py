@@ -7,14 +7,20 @@ A string's value is parsed as a TOML value, falling back to the plain string (so
 sub-dict) with Python values. Relative paths given in overrides resolve against the working
 directory. The hair source follows the last override: ``hair.file=…`` drops the generator
 keys, and a generator key drops ``hair.file``. See ``docs/scene-format.md`` (Overrides).
+
+Errors name the override they come from: ``<file>: override 'render.widht=256': render.widht:
+unknown key; …`` (the CLI calls overrides ``--set``: ``<file>: --set 'render.widht=256': …``),
+both when the override itself is malformed and when the value it set fails validation later
+(:func:`blame_overrides`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import re
 import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -24,14 +30,15 @@ from marschner_wgpu.scene.build import expect_table
 from marschner_wgpu.scene.sections import HAIR_GENERATOR_KEYS, default_lights
 from marschner_wgpu.scene.tables import PATH_KEYS, SECTION_ORDER, SECTIONS, as_table
 
-__all__ = ["apply_overrides"]
+__all__ = ["apply_overrides", "blame_overrides"]
 
 
 _LIGHT_KEY = re.compile(r"^lights\[(\d+)\]\.(.+)$")
 
 
-def _set_override(raw: dict[str, Any], key: str, value: Any, label: str, text: str) -> None:
-    where = f"{label}: override {text!r}"
+def _set_override(raw: dict[str, Any], key: str, value: Any, label: str, text: str,
+                  name: str = "override") -> None:
+    where = f"{label}: {name} {text!r}"
     m = _LIGHT_KEY.match(key)
     if m:
         lights = raw.get("lights")
@@ -87,25 +94,58 @@ def _parse_value(text: str) -> Any:
         return text
 
 
-def apply_overrides(
-    raw: dict[str, Any], overrides: Mapping[str, Any] | Sequence[str], label: str
-) -> dict[str, Any]:
-    """A copy of TOML-shaped ``raw`` with ``overrides`` applied (not yet validated: the
-    result goes through ``section_kwargs`` like a file's tables)."""
-    raw = copy.deepcopy(raw)
+def _items(overrides: Mapping[str, Any] | Sequence[str]
+           ) -> Iterator[tuple[str | None, Any, Any]]:
+    """(dotted key, value, text shown in errors) of each override, in order; a string that
+    is not ``key=value`` gives the key ``None``."""
     if isinstance(overrides, Mapping):
         for key, value in overrides.items():
             if isinstance(value, Mapping) and "." not in key and "[" not in key and key in SECTIONS:
                 for sub, v in value.items():
-                    _set_override(raw, f"{key}.{sub}", v, label, f"{key}.{sub}")
+                    yield f"{key}.{sub}", v, f"{key}.{sub}"
             else:
-                _set_override(raw, key, value, label, key)
-        return raw
+                yield key, value, key
+        return
     if isinstance(overrides, str):
         overrides = [overrides]
     for text in overrides:
         if not isinstance(text, str) or "=" not in text:
-            raise SceneError(f"{label}: override {text!r}: expected section.key=value")
+            yield None, None, text
+            continue
         key, _, value = text.partition("=")
-        _set_override(raw, key.strip(), _parse_value(value.strip()), label, text)
+        yield key.strip(), _parse_value(value.strip()), text
+
+
+def apply_overrides(
+    raw: dict[str, Any], overrides: Mapping[str, Any] | Sequence[str], label: str,
+    name: str = "override",
+) -> dict[str, Any]:
+    """A copy of TOML-shaped ``raw`` with ``overrides`` applied (not yet validated: the
+    result goes through ``section_kwargs`` like a file's tables). ``name`` is what errors
+    call an override (``"--set"`` for the CLI)."""
+    raw = copy.deepcopy(raw)
+    for key, value, text in _items(overrides):
+        if key is None:
+            raise SceneError(f"{label}: {name} {text!r}: expected section.key=value")
+        _set_override(raw, key, value, label, text, name)
     return raw
+
+
+@contextlib.contextmanager
+def blame_overrides(overrides: Mapping[str, Any] | Sequence[str] | None, label: str,
+                    name: str = "override") -> Iterator[None]:
+    """Around the validation of overridden tables: a ``SceneError`` about a key that an
+    override set (``<label>: render.widht: …``) is raised again naming that override
+    (``<label>: --set 'render.widht=256': render.widht: …``); other errors pass unchanged."""
+    try:
+        yield
+    except SceneError as e:
+        msg, prefix = str(e), f"{label}: "
+        if not overrides or not msg.startswith(prefix):
+            raise
+        rest = msg[len(prefix):]
+        texts = {key: text for key, _, text in _items(overrides) if key is not None}
+        for key in sorted(texts, key=len, reverse=True):  # lights[0].x before lights
+            if rest.startswith(key) and rest[len(key):len(key) + 1] in (":", ".", "["):
+                raise SceneError(f"{label}: {name} {texts[key]!r}: {rest}") from None
+        raise

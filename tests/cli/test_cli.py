@@ -330,3 +330,75 @@ def test_luts_baked_with_cli_defaults_render_the_default_scene(tmp_path, device)
     assert result.plan.n_axis == "phi" and result.plan.shading == "lut"
     assert result.image.shape[:2] == (64, 64)
     assert np.isfinite(result.hdr).all() and result.image[..., :3].any()
+
+
+# --- a reader that stops early ---------------------------------------------------------------
+
+
+def _env_without_traceback() -> dict[str, str]:
+    env = dict(os.environ)
+    env.pop("MARSCHNER_WGPU_TRACEBACK", None)
+    return env
+
+
+@pytest.mark.parametrize("argv", [["wgsl", "--list"], ["wgsl", "entry_hair_lines.wgsl"]])
+def test_closed_stdout_exits_quietly(argv):
+    """Standard output closed before anything is written (deterministic: the read end of the
+    pipe is closed up front): no "error: Broken pipe", no traceback, status 141."""
+    r, w = os.pipe()
+    os.close(r)
+    try:
+        proc = subprocess.run([sys.executable, "-m", "marschner_wgpu", *argv], stdout=w,
+                              stderr=subprocess.PIPE, text=True, timeout=120,
+                              env=_env_without_traceback())
+    finally:
+        os.close(w)
+    assert proc.stderr == "", proc.stderr
+    assert proc.returncode == cli.EXIT_BROKEN_PIPE == 141
+
+
+def test_piping_into_head_prints_no_error():
+    """``marschner-wgpu wgsl --list | head -1`` and a long module into ``head -1``."""
+    for args in ("wgsl --list", "wgsl entry_hair_lines.wgsl"):
+        proc = subprocess.run(
+            ["bash", "-c", f'"$0" -m marschner_wgpu {args} | head -1; '
+                           'exit "${PIPESTATUS[0]}"', sys.executable],
+            capture_output=True, text=True, timeout=120, env=_env_without_traceback())
+        assert proc.stderr == "", proc.stderr
+        assert len(proc.stdout.splitlines()) == 1
+        assert proc.returncode in (0, 141)  # 0 when everything fit in the pipe first
+
+
+# --- info: a software adapter says so --------------------------------------------------------
+
+
+@pytest.mark.parametrize(("fallback", "lavapipe", "line"), [
+    (True, True, "fallback:   yes (software rasteriser: slow, but the golden images are made "
+                 "on it)"),
+    (True, False, "fallback:   yes (software rasteriser: slow)"),
+    (False, False, "fallback:   no"),
+])
+def test_info_says_when_the_adapter_is_a_fallback(monkeypatch, capsys, fallback, lavapipe,
+                                                  line):
+    from marschner_wgpu import gpu
+
+    info = {"name": "x", "adapter_type": "CPU", "backend_type": "Vulkan", "description": "d",
+            "lavapipe": lavapipe, "fallback": fallback, "wgpu_version": "0", "features": [],
+            "wgpu_native_version": "0", "limits": {"max-buffer-size": 1}}
+    monkeypatch.setattr(gpu, "adapter_info", lambda: info)
+    assert cli.main(["info"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert line in out and out.index(line) == out.index("backend:    Vulkan") + 3
+
+
+def test_params_file_with_a_utf8_bom(tmp_path):
+    f = tmp_path / "p.json"
+    f.write_bytes(b"\xef\xbb\xbf" + MarschnerParams(eta=1.7).to_json().encode())
+    assert cli.params_from_args(_ns(f)).eta == 1.7
+
+
+def test_set_errors_in_render_say_they_came_from_set(tmp_path, capsys):
+    assert cli.main(["render", "--dry-run", "--set", "render.widht=256",
+                     "-o", str(tmp_path / "a.png")]) == 2
+    err = capsys.readouterr().err
+    assert "--set 'render.widht=256': render.widht: unknown key" in err, err

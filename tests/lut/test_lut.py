@@ -146,12 +146,24 @@ def test_save_refuses_invalid_and_keeps_existing_file(tmp_path, small):
     assert target.read_bytes() == before
 
 
-def test_previews_written_with_scale_in_name(tmp_path, small):
+def test_previews_have_stable_names_and_a_second_bake_replaces_them(tmp_path, small):
+    """``<prefix>_<channel>.png`` without the scale in the name: baking again with other
+    values overwrites the same files (no accumulation); the scales are in the JSON."""
+    import json
+
     files = lut.write_previews(tmp_path / "luts", small)
     names = [f.name for f in files]
-    assert any(n.startswith("luts_M_R_x") and n.endswith(".png") for n in names)
-    assert any(n.startswith("luts_N_TRT_x") for n in names)
-    assert (tmp_path / "luts_previews.json").exists()
+    assert names == [f"luts_{c}.png" for c in (*lut.M_CHANNELS, "N_R", "N_TT", "N_TRT")] + [
+        "luts_previews.json"]
+    meta = json.loads((tmp_path / "luts_previews.json").read_text())
+    assert meta["M_R"]["file"] == "luts_M_R.png" and meta["M_R"]["scale"] > 0
+    other = dict(small)
+    other["N_R"] = small["N_R"] * 3.0
+    again = lut.write_previews(tmp_path / "luts", other)
+    assert [f.name for f in again] == names
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names)  # nothing added
+    meta2 = json.loads((tmp_path / "luts_previews.json").read_text())
+    assert meta2["N_R"]["scale"] == pytest.approx(meta["N_R"]["scale"] / 3.0, rel=1e-5)
 
 
 def test_load_corrupt_zip_is_a_format_error(tmp_path, small):
@@ -201,3 +213,101 @@ def test_load_a_npy_file_is_a_format_error(tmp_path):
         np.save(fh, np.zeros(3, np.float32))
     with pytest.raises(LutFormatError, match="a single .npy array"):
         lut.load_luts(p)
+
+
+# --- every malformed file is a LutFormatError naming the file and the problem ---------------
+
+
+def _write_malformed(tmp_path, small, case):
+    """Write the malformed LUT file ``case`` into tmp_path; return its path."""
+    import io
+    import pickle
+
+    p = tmp_path / f"{case}.npz"
+    good = io.BytesIO()
+    np.savez_compressed(good, **small)
+    good = good.getvalue()
+    a = dict(small)
+    if case == "empty":
+        p.write_bytes(b"")
+    elif case == "random_bytes":
+        p.write_bytes(np.random.default_rng(7).integers(0, 256, 4096, dtype=np.uint8)
+                      .tobytes())
+    elif case == "not_a_zip":
+        p.write_text("sin_theta_i,sin_theta_r\n0.1,0.2\n")
+    elif case == "truncated_zip":
+        p.write_bytes(good[: len(good) // 3])
+    elif case == "zip_without_npy":
+        import zipfile
+
+        with zipfile.ZipFile(p, "w") as z:
+            z.writestr("readme.txt", "no arrays here")
+    elif case == "pickle_file":  # a pickle, which np.load would run with allow_pickle=True
+        p.write_bytes(pickle.dumps({"M": [1, 2, 3]}))
+    elif case == "pickled_object_array":
+        a["params_json"] = np.array([{"eta": 1.55}], dtype=object)
+        np.savez(p, **a)
+    elif case == "npy_pickled_object":
+        with open(p, "wb") as fh:
+            np.save(fh, np.array([object()], dtype=object), allow_pickle=True)
+    elif case == "wrong_shape":
+        a["N_TT"] = a["N_TT"][:, :5]
+        np.savez(p, **a)
+    elif case == "wrong_ndim":
+        a["sin_theta_i"] = a["sin_theta_i"][None, :]
+        np.savez(p, **a)
+    elif case == "wrong_dtype":
+        with np.errstate(under="ignore"):  # tiny texels flush to 0
+            a["M"] = a["M"].astype(np.float16)
+        np.savez(p, **a)
+    elif case == "int_texels":
+        a["N_R"] = np.zeros(a["N_R"].shape, np.int32)
+        np.savez(p, **a)
+    elif case == "missing_key":
+        a.pop("cos_theta_d")
+        np.savez(p, **a)
+    elif case == "params_json_not_text":
+        a["params_json"] = np.array(3.5)
+        np.savez(p, **a)
+    elif case == "format_version_text":
+        a["format_version"] = np.array("1")
+        np.savez(p, **a)
+    elif case == "folder":
+        p.mkdir()
+    else:  # pragma: no cover
+        raise AssertionError(case)
+    return p
+
+
+MALFORMED = {
+    "empty": "empty file",
+    "random_bytes": "not a readable .npz",
+    "not_a_zip": "not a readable .npz",
+    "truncated_zip": "not a readable .npz",
+    "zip_without_npy": "missing key",
+    "pickle_file": "not a readable .npz",
+    "pickled_object_array": "params_json holds pickled Python objects",
+    "npy_pickled_object": "not a readable .npz",
+    "wrong_shape": "N_TT has shape (24, 5, 3)",
+    "wrong_ndim": "sin_theta_i has shape (1, 32)",
+    "wrong_dtype": "M has dtype float16, expected float32",
+    "int_texels": "N_R has dtype int32, expected float32",
+    "missing_key": "missing key 'cos_theta_d'",
+    "params_json_not_text": "params_json",
+    "format_version_text": "unknown format_version",
+    "folder": "a folder, expected an .npz file",
+}
+
+
+@pytest.mark.parametrize("case", list(MALFORMED))
+def test_every_malformed_file_is_a_lut_format_error(tmp_path, small, case):
+    """One message per file: it names the file and what is wrong, and none of NumPy's own
+    advice leaks through (``allow_pickle=True`` would run code from the file)."""
+    p = _write_malformed(tmp_path, small, case)
+    with pytest.raises(LutFormatError) as ei:
+        lut.load_luts(p)
+    msg = str(ei.value)
+    assert msg.startswith(f"{p}: "), msg
+    assert MALFORMED[case] in msg, msg
+    assert "allow_pickle" not in msg, msg
+    assert "\n" not in msg, msg

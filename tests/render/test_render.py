@@ -299,7 +299,8 @@ def test_cli_turntable_gif(device, tmp_path, capsys):
     assert main(["render", "--set", "render.width=32", "--set", "render.height=32",
                  "--turntable", "3", "-o", str(gif)]) == 0
     assert iio.imread(gif).shape[0] == 3
-    assert "3/3" in capsys.readouterr().err
+    captured = capsys.readouterr()  # stderr is no terminal here: no progress line (issue 14)
+    assert "(3 frames)" in captured.out and captured.err == ""
 
 
 def test_cli_turntable_eyes_rotate_about_up():

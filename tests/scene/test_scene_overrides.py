@@ -46,8 +46,9 @@ def test_override_errors(tmp_path):
     base = {**NO_FILES}
     assert error_of(base, overrides=["post.bloom=1"]).startswith(
         "<dict>: override 'post.bloom=1': post: unknown table; expected one of camera")
+    # a value an override set that fails validation names the override too
     assert error_of(base, overrides=["render.bogus=1"]).startswith(
-        "<dict>: render.bogus: unknown key")
+        "<dict>: override 'render.bogus=1': render.bogus: unknown key")
     assert error_of(base, overrides=["render.width"]) == (
         "<dict>: override 'render.width': expected section.key=value")
     assert error_of(base, overrides=["lights[3].intensity=1"]).startswith(
@@ -56,9 +57,11 @@ def test_override_errors(tmp_path):
         "<dict>: override 'lights.intensity=1': expected lights[N].key=value")
     # the string fallback still gets type-checked
     assert error_of(base, overrides=["render.width=abc"]) == (
-        "<dict>: render.width: expected an integer in [16, 4096], found 'abc' (string)")
+        "<dict>: override 'render.width=abc': render.width: expected an integer in [16, 4096], "
+        "found 'abc' (string)")
     path = write(tmp_path, "[head]\nenabled = false\n[hair]\nscalp = 'sphere'\n")
-    assert error_of(path, overrides=["render.msaa=2"]).startswith(f"{path}: render.msaa: ")
+    assert error_of(path, overrides=["render.msaa=2"]).startswith(
+        f"{path}: override 'render.msaa=2': render.msaa: ")
 
 
 def test_dict_overrides():
@@ -69,3 +72,36 @@ def test_dict_overrides():
     s2 = load_scene(s, overrides={"render.height": 200})
     assert (s2.render.width, s2.render.height) == (300, 200)
     assert load_scene(s) is s
+
+
+def test_errors_say_they_came_from_set(tmp_path):
+    """``--set render.widht=256``: the message says the key came from ``--set`` (the CLI's
+    name for overrides), not from the file; a mistake in the file itself does not."""
+    path = write(tmp_path, "[head]\nenabled = false\n[hair]\nscalp = 'sphere'\n")
+    err = error_of(path, overrides=["render.widht=256"], overrides_label="--set")
+    assert err.startswith(f"{path}: --set 'render.widht=256': render.widht: unknown key"), err
+    err = error_of(path, overrides=["lights[0].intensity=-1"], overrides_label="--set")
+    assert err.startswith(f"{path}: --set 'lights[0].intensity=-1': lights[0].intensity"), err
+    err = error_of(path, overrides=["camera={fov_deg='wide'}"], overrides_label="--set")
+    assert err.startswith(f"{path}: --set \"camera={{fov_deg='wide'}}\": camera.fov_deg"), err
+    err = error_of(path, overrides=["post.x=1"], overrides_label="--set")
+    assert err.startswith(f"{path}: --set 'post.x=1': post: unknown table"), err
+    bad_file = write(tmp_path, "[render]\nwidht = 64\n", name="bad.toml")
+    err = error_of(bad_file, overrides=["render.width=64"], overrides_label="--set")
+    assert err.startswith(f"{bad_file}: render.widht: unknown key"), err  # the file's own
+    # a Scene given with overrides is blamed the same way
+    scene = load_scene(path)
+    err = error_of(scene, overrides=["render.msaa=3"], overrides_label="--set")
+    assert err.startswith(f"{path}: --set 'render.msaa=3': render.msaa"), err
+
+
+def test_scene_file_with_utf8_bom_parses(tmp_path):
+    """Windows editors start UTF-8 files with a byte-order mark: skipped, with or without
+    overrides; a BOM anywhere else is still invalid TOML."""
+    text = "[head]\nenabled = false\n[hair]\nscalp = 'sphere'\n[render]\nwidth = 64\n"
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + text.encode("utf-8"))
+    assert load_scene(path).render.width == 64
+    assert load_scene(path, overrides=["render.height=32"]).render.height == 32
+    (tmp_path / "mid.toml").write_bytes(text.encode() + b"\xef\xbb\xbf")
+    assert "invalid TOML" in error_of(tmp_path / "mid.toml")
