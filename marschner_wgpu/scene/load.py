@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from marschner_wgpu.errors import SceneError
+from marschner_wgpu.scene.assets import resolve_path
 from marschner_wgpu.scene.fields import show
 from marschner_wgpu.scene.overrides import apply_overrides, blame_overrides
 from marschner_wgpu.scene.scene import Scene, scene_from_tables
@@ -29,9 +30,10 @@ def load_scene(
     Parameters
     ----------
     source : str, path, dict or Scene
-        A TOML file path (a ``str`` is always a path, never TOML text), a dict of the same
-        shape (labelled ``<dict>`` in errors, relative paths against the working directory),
-        or a ``Scene`` (returned with the overrides applied and its files re-checked).
+        A TOML file path (a ``str`` is always a path, never TOML text; ``bundled:REL`` names a
+        file under the package's ``assets/``, e.g. ``bundled:scenes/backlit.toml``), a dict of
+        the same shape (labelled ``<dict>`` in errors, relative paths against the working
+        directory), or a ``Scene`` (returned with the overrides applied and its files re-checked).
     overrides : dict or list of str, optional
         ``"section.key=value"`` strings or a dict; see ``marschner_wgpu.scene.overrides``.
     overrides_label : str
@@ -55,7 +57,7 @@ def load_scene(
     if isinstance(source, Mapping):
         raw, label, base, path = copy.deepcopy(dict(source)), "<dict>", Path.cwd(), None
     elif isinstance(source, (str, os.PathLike)):
-        path = Path(os.path.abspath(Path(source).expanduser()))
+        path = resolve_path(source, Path.cwd())  # ``bundled:scenes/x.toml`` too
         label, base = str(path), path.parent
         try:
             text = path.read_bytes().decode("utf-8")

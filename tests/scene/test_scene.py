@@ -398,3 +398,13 @@ def test_fuzz_values_give_scene_or_scene_error(key, value):
         # a cross-key rule may name another key of the same table (lights[0].type = "point"
         # needs lights[0].position), and head.enabled = true needs head.mesh to exist
         assert msg.startswith((f"<dict>: {section}.", "<dict>: head.mesh: ")), msg
+
+
+def test_bundled_prefix_names_a_packaged_scene_file():
+    """README: ``marschner-wgpu render bundled:scenes/backlit.toml`` (assets live in the
+    package, so a path into the source tree is not what users have)."""
+    from marschner_wgpu.scene import assets_dir, load_scene
+
+    a = load_scene("bundled:scenes/backlit.toml")
+    b = load_scene(assets_dir() / "scenes" / "backlit.toml")
+    assert a.to_dict() == b.to_dict() and a.source == b.source
