@@ -8,6 +8,8 @@ module              extra             needed by
                                       ``bench accuracy``
 ``matplotlib``      ``[plot]``        ``bench accuracy`` plots
 ``imageio_ffmpeg``  ``[video]``       ``render --turntable N -o x.mp4``
+``mitsuba``         ``[reference]``   ``reference`` (``marschner_wgpu.pathtrace``: Mitsuba 3
+                                      path-traced references)
 ==================  ================  ========================================================
 """
 
@@ -25,6 +27,7 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "flip_evaluator": ("flip-evaluator", "testing"),
     "matplotlib": ("matplotlib", "plot"),
     "imageio_ffmpeg": ("imageio-ffmpeg", "video"),
+    "mitsuba": ("mitsuba", "reference"),
 }
 
 
