@@ -69,6 +69,7 @@ _LAZY = {
     "generate_hair": "hair",
     "scene_hair_model": "scene",
     "luts_from_arrays": "render",
+    "reference_render": "pathtrace",
 }
 
 

@@ -9,6 +9,8 @@ module              extra             needed by
 ``matplotlib``      ``[plot]``        ``bench accuracy`` plots
 ``imageio_ffmpeg``  ``[video]``       ``render --turntable N -o x.mp4``
 ``OpenEXR``         ``[exr]``         ``render --hdr x.exr``, ``RenderResult.save_hdr("x.exr")``
+``mitsuba``         ``[reference]``   ``reference`` (``marschner_wgpu.pathtrace``: Mitsuba 3
+                                      path-traced references)
 ==================  ================  ========================================================
 """
 
@@ -27,6 +29,7 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "matplotlib": ("matplotlib", "plot"),
     "imageio_ffmpeg": ("imageio-ffmpeg", "video"),
     "OpenEXR": ("OpenEXR", "exr"),
+    "mitsuba": ("mitsuba", "reference"),
 }
 
 

@@ -52,6 +52,10 @@ SUBCOMMANDS: list[tuple[str, str, str]] = [
      "marschner_wgpu.cli.render:configure"),
     ("bench", "run a benchmark and print its table (bake, render, effects, shadows, accuracy)",
      "marschner_wgpu.cli.bench:configure"),
+    ("reference", "path-trace a scene with Mitsuba 3 (a reference; needs [reference])",
+     "marschner_wgpu.cli.reference:configure"),
+    ("compare", "compare two renders (PNG, .npy, .exr): means, ratios, FLIP",
+     "marschner_wgpu.cli.compare:configure"),
     ("wgsl", "print a composed, ready-to-paste WGSL module",
      "marschner_wgpu.cli.wgsl:configure"),
 ]

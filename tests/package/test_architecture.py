@@ -158,7 +158,8 @@ def test_top_level_holds_only_the_foundation():
     assert set(files) <= allowed, sorted(set(files) - allowed)
     folders = sorted(p.name for p in PKG.iterdir() if p.is_dir() and p.name != "__pycache__")
     assert folders == ["assets", "bake", "bench", "cli", "gpu", "hair", "lut", "model",
-                       "passes", "plan", "render", "scene", "testing", "wgsl"], folders
+                       "passes", "pathtrace", "plan", "render", "scene", "testing",
+                       "wgsl"], folders
 
 
 def test_tests_mirror_the_package_and_share_helpers_through_support_only():
