@@ -25,7 +25,10 @@ __all__ = [
     "DEFAULT_LUT_FORMAT",
     "DEFAULT_LUT_SIZE",
     "DEFAULT_N_AXIS",
+    "DEFAULT_LONGITUDINAL",
     "LOBES",
+    "LONGITUDINAL_MODES",
+    "LONGITUDINAL_UNMARKED",
     "LUT_FILTERS",
     "LUT_FORMATS",
     "LUT_SIZE_MAX",
@@ -58,6 +61,18 @@ LOBES = ("R", "TT", "TRT")
 TRT_MODES = ("caustic", "plain")
 #: ``MarschnerParams.absorption``: path length inside the fibre (params, reference).
 ABSORPTION_MODES = ("chord", "paper")
+#: ``MarschnerParams.longitudinal``: the longitudinal term M_p and its normalisation (params,
+#: reference, the WGSL ``MW_LONGITUDINAL_*`` codes, which are the indices here).
+#: "energy_conserving": d'Eon et al. 2011, normalised over the outgoing direction, with
+#: S = Σ M_p N_p / cos θ_d; "paper": the unit-area Gaussian over θ_h of [M03] as printed,
+#: S = Σ M_p N_p / cos²θ_d (about twice as bright: docs/model.md).
+LONGITUDINAL_MODES = ("energy_conserving", "paper")
+#: ``longitudinal`` of new parameters when none is given (params, scenes, CLI).
+DEFAULT_LONGITUDINAL = "energy_conserving"
+#: ``longitudinal`` of a parameters JSON that does not say (``MarschnerParams.from_json``):
+#: JSON written before the field existed — the ``params_json`` of older LUT files, params
+#: files — was made with the paper's M. This is the file contract, not a default.
+LONGITUDINAL_UNMARKED = "paper"
 
 # ---- LUTs (docs/lut-format.md) -------------------------------------------------------------
 

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from marschner_wgpu import vocabulary
 from marschner_wgpu.gpu.structs import (
     FRAME_DTYPE,
     LIGHT_DTYPE,
@@ -22,7 +23,8 @@ __all__ = ["frame_record", "light_records", "marschner_params_array", "tonemap_r
 
 def marschner_params_array(params: MarschnerParams) -> np.ndarray:
     """The ``MwMarschnerParams`` uniform of ``params`` (shape (1,),
-    ``MARSCHNER_PARAMS_DTYPE``): the bake's and the hair passes' uniform."""
+    ``MARSCHNER_PARAMS_DTYPE``): the bake's and the hair passes' uniform. ``longitudinal`` is
+    the mode's index in ``vocabulary.LONGITUDINAL_MODES`` (``MW_LONGITUDINAL_*``)."""
     a = np.zeros(1, dtype=MARSCHNER_PARAMS_DTYPE)
     a["sigma_a"] = params.sigma_a_rgb
     a["eta"] = params.eta
@@ -33,6 +35,7 @@ def marschner_params_array(params: MarschnerParams) -> np.ndarray:
     a["caustic_fade"] = params.caustic_fade
     a["caustic_limit"] = params.caustic_limit
     a["eccentricity"] = params.eccentricity
+    a["longitudinal"] = vocabulary.LONGITUDINAL_MODES.index(params.longitudinal)
     return a
 
 

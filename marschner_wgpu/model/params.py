@@ -10,6 +10,8 @@ References
       Fibers", SIGGRAPH 2003, Table 1 and §5.2.
 [C16] Chiang, Bitterli, Tappan, Burley, "A Practical and Controllable Hair and Fur Model for
       Production Path Tracing", EGSR 2016 (melanin absorption coefficients, as in pbrt-v4).
+[D11] d'Eon, Francois, Hill, Letteri, Aubry, "An Energy-Conserving Hair Reflectance Model",
+      EGSR 2011 (the energy-conserving longitudinal term).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ __all__ = [
     "MarschnerParams",
     "TRT_MODES",
     "ABSORPTION_MODES",
+    "LONGITUDINAL_MODES",
     "EUMELANIN_SIGMA_A",
     "PHEOMELANIN_SIGMA_A",
 ]
@@ -53,6 +56,7 @@ ECCENTRICITY_MIN = 1.0e-3
 #: ``trt`` and ``absorption`` values (defined in ``vocabulary``; kept here for importers).
 TRT_MODES = vocabulary.TRT_MODES
 ABSORPTION_MODES = vocabulary.ABSORPTION_MODES
+LONGITUDINAL_MODES = vocabulary.LONGITUDINAL_MODES
 
 #: [C16] per-unit-radius absorption of eumelanin and pheomelanin (r, g, b), pbrt-v4 values.
 EUMELANIN_SIGMA_A = (0.419, 0.697, 1.37)
@@ -123,6 +127,14 @@ class MarschnerParams:
     absorption : {"chord", "paper"}
         Path length inside the fibre. "chord" (default, [Z07] erratum, as pbrt/Cycles):
         T = exp(−2σ_a′ cos γ_t). "paper" (as printed in [M03]): T = exp(−2σ_a′(1 + cos 2γ_t)).
+    longitudinal : {"energy_conserving", "paper"}
+        The longitudinal term M_p and where the normalisation lives (docs/model.md).
+        "energy_conserving" (default): [D11]'s M_p(θ_i, θ_r), normalised over the outgoing
+        direction, of variance v_p = (2β_p)² (the paper's width over θ_r), tilted by 2α_p,
+        with S = Σ M_p N_p / cos θ_d: a white fibre scatters what its three lobes carry
+        (furnace ρ ≈ 0.93–0.99). "paper": [M03] as printed, a unit-area Gaussian over θ_h
+        with S = Σ M_p N_p / cos²θ_d, which has area 2 over θ_r (furnace ρ ≈ 1.9–2.1: twice
+        too bright). JSON without this key reads as "paper" (:meth:`from_json`).
     """
 
     eta: float = 1.55
@@ -136,6 +148,7 @@ class MarschnerParams:
     eccentricity: float = 1.0
     trt: Literal["caustic", "plain"] = "caustic"
     absorption: Literal["chord", "paper"] = "chord"
+    longitudinal: Literal["energy_conserving", "paper"] = "energy_conserving"
 
     def __post_init__(self) -> None:
         put = object.__setattr__
@@ -156,6 +169,8 @@ class MarschnerParams:
             raise _fail("trt", self.trt, f"one of {TRT_MODES}")
         if self.absorption not in ABSORPTION_MODES:
             raise _fail("absorption", self.absorption, f"one of {ABSORPTION_MODES}")
+        if self.longitudinal not in LONGITUDINAL_MODES:
+            raise _fail("longitudinal", self.longitudinal, f"one of {LONGITUDINAL_MODES}")
 
     @staticmethod
     def _check_sigma_a(value: Any) -> float | tuple[float, float, float]:
@@ -213,6 +228,17 @@ class MarschnerParams:
         return (b, b / 2.0, 2.0 * b)
 
     @property
+    def variances(self) -> tuple[float, float, float]:
+        """(v_R, v_TT, v_TRT), the variances of the energy-conserving M_p [D11]: v_p = (2β_p)².
+
+        [D11]'s M_p is, for small v and away from grazing, a Gaussian of standard deviation √v
+        in θ_r; the paper's M_p(θ_h) with θ_h = (θ_i + θ_r)/2 has width 2β_p over θ_r. So
+        √v_p = 2β_p keeps every lobe as wide (in θ_r) as in the paper (a Chiang lobe with
+        √v = 2β_R matched all three lobes' widths in Mitsuba, REFERENCE-NOTES).
+        """
+        return tuple((2.0 * b) ** 2 for b in self.betas_rad)  # type: ignore[return-value]
+
+    @property
     def caustic_width_rad(self) -> float:
         """w_c in radians."""
         return math.radians(self.caustic_width_deg)
@@ -265,6 +291,17 @@ class MarschnerParams:
 
     @classmethod
     def from_json(cls, text: str) -> MarschnerParams:
+        """Parameters from :meth:`to_json` text (or any JSON object of fields).
+
+        An object without ``"longitudinal"`` was written before that field existed (the
+        ``params_json`` of LUT files baked with the paper's M, params files): it reads as
+        ``vocabulary.LONGITUDINAL_UNMARKED`` = "paper", not the dataclass default, so an old
+        file keeps meaning what it meant. :meth:`from_dict` and the constructor use the
+        default ("energy_conserving") for a missing field, as for every other field.
+
+        >>> MarschnerParams.from_json('{"eta": 1.55}').longitudinal
+        'paper'
+        """
         if not isinstance(text, (str, bytes, bytearray)):
             raise ParamsError(f"MarschnerParams JSON must be a str, got {type(text).__name__}")
         try:
@@ -274,6 +311,7 @@ class MarschnerParams:
         if not isinstance(d, dict):
             raise ParamsError("MarschnerParams JSON must be an object of fields, "
                               f"got {type(d).__name__}")
+        d.setdefault("longitudinal", vocabulary.LONGITUDINAL_UNMARKED)
         return cls.from_dict(d)
 
     @property

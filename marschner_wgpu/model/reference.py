@@ -11,9 +11,12 @@ Conventions ([SPEC] = ``../shared/MODEL-SPEC.md``)
 - θ ∈ [−π/2, π/2] inclination from the normal plane: sin θ_i = L·T, sin θ_r = V·T.
 - φ = φ_r − φ_i azimuth; φ = 0 back-scatter, φ = π forward. θ_h = (θ_i + θ_r)/2,
   θ_d = (θ_r − θ_i)/2.
-- S = Σ_p M_p(θ_h) N_p(θ_d, φ) / max(cos²θ_d, COS2_THETA_D_MIN), clamped to S_MAX; radiance
+- S = Σ_p M_p N_p(θ_d, φ) / max(cos²θ_d, COS2_THETA_D_MIN), clamped to S_MAX; radiance
   from a directional light of irradiance E is S·E·cos θ_i.
-- M_p per radian of θ_h; N_p per radian of φ.
+- M_p (``longitudinal``) by ``params.longitudinal``: "paper", g(β_p; θ_h − α_p) per radian of
+  θ_h [M03]; "energy_conserving", [D11]'s M_p(θ_i − 2α_p, θ_r) times cos θ_d (floored as
+  cos²θ_d is), so that S = Σ M^D11 N / cos θ_d (docs/model.md, "where the normalisation
+  lives"). N_p per radian of φ.
 
 Root solving
 ------------
@@ -31,6 +34,9 @@ References
 [M03] Marschner et al., "Light Scattering from Human Hair Fibers", SIGGRAPH 2003.
 [Z07] Zinke, erratum on the absorption path length (chord 2 cos γ_t).
 [GG2] Nguyen & Donnelly, GPU Gems 2 ch. 23 (angles from dot products).
+[D11] d'Eon, Francois, Hill, Letteri, Aubry, "An Energy-Conserving Hair Reflectance Model",
+      EGSR 2011 (the energy-conserving M_p).
+[AS]  Abramowitz & Stegun, Handbook of Mathematical Functions, 9.8.1 and 9.8.2 (I₀).
 """
 
 from __future__ import annotations
@@ -45,6 +51,10 @@ from marschner_wgpu.model.params import MarschnerParams
 __all__ = [
     "GUARDS",
     "longitudinal",
+    "longitudinal_bound",
+    "longitudinal_deon",
+    "i0_scaled",
+    "tilt_inclination",
     "azimuthal",
     "azimuthal_cos",
     "scattering",
@@ -123,6 +133,14 @@ ETA_STAR_MIN = 1.05
 #: Largest value stored in a LUT texel, f16's largest finite value (65504): rgba16float and
 #: rgba32float LUTs hold the same clamped numbers, so no texel is ever inf.
 LUT_VALUE_MAX = 65504.0
+#: Floor on the variance v of the energy-conserving M [D11] (``longitudinal_deon``): 1/v and
+#: 2/v stay ≤ 2e5 in f32 and M ≤ 1/v ≤ 1e5. Below every v that MarschnerParams allows
+#: (β_TT = 0.25° gives v = (2β)² = 7.6e-5), so it only keeps the function total.
+DEON_V_MIN = 1.0e-5
+#: Branch point of ``i0_scaled`` between the polynomial of [AS] 9.8.1 (|x| ≤ 3.75) and
+#: the one of 9.8.2 (x ≥ 3.75): the end of 9.8.1's range. The two disagree there by 2e-8
+#: relative (measured), far below f32's 6e-8 rounding, so the function is continuous to f32.
+I0_SERIES_MAX = 3.75
 
 GUARDS: dict[str, float] = {
     "COS_THETA_D_MIN": COS_THETA_D_MIN,
@@ -136,6 +154,8 @@ GUARDS: dict[str, float] = {
     "FRESNEL_DEN_MIN": FRESNEL_DEN_MIN,
     "ETA_STAR_MIN": ETA_STAR_MIN,
     "LUT_VALUE_MAX": LUT_VALUE_MAX,
+    "DEON_V_MIN": DEON_V_MIN,
+    "I0_SERIES_MAX": I0_SERIES_MAX,
 }
 
 
@@ -241,16 +261,145 @@ def gaussian(beta, x):
     return np.exp(-(x * x) / (2.0 * beta * beta)) / (beta * math.sqrt(TAU))
 
 
+#: [AS] 9.8.1: I₀(x) = Σ_k c_k (x/3.75)^(2k) for |x| ≤ 3.75, |ε| < 1.6e-7.
+I0_SERIES = (1.0, 3.5156229, 3.0899424, 1.2067492, 0.2659732, 0.0360768, 0.0045813)
+#: [AS] 9.8.2: √x e^(−x) I₀(x) = Σ_k d_k (3.75/x)^k for x ≥ 3.75, |ε| < 1.9e-7 (≤ 4.8e-7
+#: relative, measured against np.i0).
+I0_ASYMPTOTIC = (0.39894228, 0.01328592, 0.00225319, -0.00157565, 0.00916281, -0.02057706,
+                 0.02635537, -0.01647633, 0.00392377)
+
+
+def _horner(coefs, t):
+    r = np.zeros_like(t)
+    for c in coefs[::-1]:
+        r = r * t + c
+    return r
+
+
+def i0_scaled(x):
+    """e^(−x) I₀(x) for x ≥ 0 (negative x clamped to 0): the modified Bessel function of order
+    0 scaled so that it never overflows; 1 at 0, ≈ 1/√(2πx) for large x.
+
+    x ≤ I0_SERIES_MAX: e^(−x) Σ c_k (x/3.75)^(2k) [AS 9.8.1]; above: Σ d_k (3.75/x)^k / √x
+    [AS 9.8.2]. Relative error ≤ 5e-7 for every x (measured against ``np.i0``), a 2e-8 jump at
+    the branch point: one continuous function, with no exponent ever formed (it is the
+    scaled I₀ that [D11]'s M needs, at a = cos θ_i cos θ_r / v up to 1/DEON_V_MIN).
+    """
+    x = np.maximum(np.asarray(x, dtype=np.float64), 0.0)
+    t = np.minimum(x, I0_SERIES_MAX) * (1.0 / I0_SERIES_MAX)
+    xl = np.maximum(x, I0_SERIES_MAX)
+    series = _horner(I0_SERIES, t * t) * np.exp(-np.minimum(x, I0_SERIES_MAX))
+    asymptotic = _horner(I0_ASYMPTOTIC, I0_SERIES_MAX / xl) / np.sqrt(xl)
+    return np.where(x <= I0_SERIES_MAX, series, asymptotic)
+
+
+def tilt_inclination(theta, shift):
+    """θ − shift reflected into [−π/2, π/2]: the inclination of a direction rotated by −shift
+    about the fibre's normal-plane axis, as pbrt-v4's hair BSDF rotates θ_o by the scale tilt
+    and takes |cos θ_o′| (a rotation past the pole comes back down the other side).
+    """
+    t = np.asarray(theta, dtype=np.float64) - shift
+    return np.where(t > 0.5 * PI, PI - t, np.where(t < -0.5 * PI, -PI - t, t))
+
+
+@_underflow_is_zero
+def longitudinal_deon(theta_i, theta_r, v):
+    """[D11], the energy-conserving longitudinal term of variance v (θ in [−π/2, π/2]):
+
+    M(θ_i, θ_r) = csch(1/v)/(2v) · exp(−sin θ_i sin θ_r / v) · I₀(cos θ_i cos θ_r / v),
+    normalised over the outgoing direction: ∫ M cos θ_r dθ_r = 1 for every θ_i.
+
+    Evaluated in the stable form of MODEL-SPEC §3 (there written as log M), a = cos θ_i cos θ_r
+    / v: csch(1/v)/(2v) = e^(−1/v)/(v(1 − e^(−2/v))), and −1/v − sin θ_i sin θ_r/v + a =
+    −2 sin²((θ_i + θ_r)/2)/v exactly, so
+
+    M = [e^(−a) I₀(a)] · exp(−2 sin²((θ_i + θ_r)/2)/v) / (v (1 − e^(−2/v))),
+
+    three factors in [0, 1], [0, 1] and (0, 1/v]: nothing overflows at any v, no difference of
+    large numbers is formed, and, unlike the log form, no logarithm is needed (``i0_scaled``
+    is the scaled I₀ as a value). v is floored at DEON_V_MIN; cos θ is clamped to ≥ 0.
+    Peak ≈ 1/√(2πv)/cos θ_i at θ_r = −θ_i (the specular direction, [SPEC] §1), 1/v at
+    |θ_i| = 90°.
+    """
+    ti = np.asarray(theta_i, dtype=np.float64)
+    tr = np.asarray(theta_r, dtype=np.float64)
+    v = np.maximum(np.asarray(v, dtype=np.float64), DEON_V_MIN)
+    a = np.maximum(np.cos(ti), 0.0) * np.maximum(np.cos(tr), 0.0) / v
+    s = np.sin(0.5 * (ti + tr))
+    return i0_scaled(a) * np.exp(-2.0 * s * s / v) / (v * -np.expm1(-2.0 / v))
+
+
 @_underflow_is_zero
 def longitudinal(theta_i, theta_r, params: MarschnerParams):
-    """(M_R, M_TT, M_TRT) per radian at θ_h = (θ_i + θ_r)/2, shape (..., 3).
+    """(M_R, M_TT, M_TRT), shape (..., 3): the longitudinal factor of every lobe in
+    S = Σ_p M_p N_p / max(cos²θ_d, COS2_THETA_D_MIN) (what the M LUT stores).
 
-    M_p(θ_h) = g(β_p; θ_h − α_p) with α, β tied to α_R, β_R by [M03] Table 1.
+    - ``params.longitudinal == "paper"`` [M03]: M_p = g(β_p; θ_h − α_p) per radian of
+      θ_h = (θ_i + θ_r)/2, with α, β tied to α_R, β_R by Table 1.
+    - ``"energy_conserving"`` [D11]: M_p = M^D11(θ_i′, θ_r; v_p) · √max(cos²θ_d,
+      COS2_THETA_D_MIN) with θ_i′ = ``tilt_inclination``(θ_i, 2α_p) (the lobe peaks at
+      θ_h = α_p, as the paper's) and v_p = (2β_p)² (``params.variances``). The cos θ_d
+      factor makes S = Σ M^D11 N / max(cos θ_d, √COS2_THETA_D_MIN): see docs/model.md for
+      why 1/cos θ_d (the white furnace, both ways) and why it is folded into M (the LUT then
+      holds all of S's (θ_i, θ_r) dependence; the shaders divide by cos²θ_d in both modes).
     """
-    theta_h = 0.5 * (np.asarray(theta_i, dtype=np.float64) + np.asarray(theta_r, np.float64))
+    ti = np.asarray(theta_i, dtype=np.float64)
+    tr = np.asarray(theta_r, dtype=np.float64)
     alphas = np.array(params.alphas_rad)
-    betas = np.array(params.betas_rad)
-    return gaussian(betas, theta_h[..., None] - alphas)
+    if params.longitudinal == "paper":
+        theta_h = 0.5 * (ti + tr)
+        betas = np.array(params.betas_rad)
+        return gaussian(betas, theta_h[..., None] - alphas)
+    cos_d = np.cos(0.5 * (tr - ti))
+    fold = np.sqrt(np.maximum(cos_d * cos_d, COS2_THETA_D_MIN))[..., None]
+    tilted = tilt_inclination(ti[..., None], 2.0 * alphas)
+    return longitudinal_deon(tilted, tr[..., None], np.array(params.variances)) * fold
+
+
+@_underflow_is_zero
+def longitudinal_bound(params: MarschnerParams, theta_h_lo, theta_h_hi, theta_d_lo,
+                       theta_d_hi):
+    """An upper bound of (M_R, M_TT, M_TRT) (``longitudinal``) over every direction pair with
+    |θ_h| ∈ [θ_h_lo, θ_h_hi] and |θ_d| ∈ [θ_d_lo, θ_d_hi] (radians, 0 ≤ lo ≤ hi ≤ π/2;
+    arrays broadcast), shape (..., 3). For the cull bounds of ``marschner_wgpu.plan``.
+
+    - "paper": g(β_p; δ_p), δ_p the distance from α_p to ±[θ_h_lo, θ_h_hi] (exact).
+    - "energy_conserving": with θ_i = θ_h − θ_d, θ_r = θ_h + θ_d, e^(−a)I₀(a) ≤ 1 and
+      cos θ_d ≤ cos θ_d_lo, M_p ≤ √max(cos²θ_d_lo, ε)·exp(−2 m_p/v_p)/(v_p(1 − e^(−2/v_p))),
+      m_p the least sin²((θ_i′ + θ_r)/2) in the region: sin²(θ_h − α_p) where the tilt does
+      not reflect (``tilt_inclination``), cos²(θ_d + α_p) where it does (only possible when
+      θ_h_hi + θ_d_hi + 2|α_p| > π/2).
+    """
+    h_lo, h_hi, d_lo, d_hi = (np.asarray(x, dtype=np.float64)[..., None]
+                              for x in (theta_h_lo, theta_h_hi, theta_d_lo, theta_d_hi))
+    alphas = np.array(params.alphas_rad)
+
+    def nearest(lo, hi, target):  # distance from target to ±[lo, hi]
+        return np.minimum(np.abs(np.clip(target, lo, hi) - target),
+                          np.abs(np.clip(target, -hi, -lo) - target))
+
+    if params.longitudinal == "paper":
+        return gaussian(np.array(params.betas_rad), nearest(h_lo, h_hi, alphas))
+
+    def least_sin2(lo, hi):  # min of sin² over [lo, hi] ⊂ (−π, π)
+        inside = (lo <= 0.0) & (hi >= 0.0)
+        return np.where(inside, 0.0, np.minimum(np.sin(lo) ** 2, np.sin(hi) ** 2))
+
+    def least_cos2(lo, hi):  # min of cos² over [lo, hi] ⊂ (−3π/2, 3π/2)
+        half = 0.5 * PI
+        inside = ((lo <= half) & (hi >= half)) | ((lo <= -half) & (hi >= -half))
+        return np.where(inside, 0.0, np.minimum(np.cos(lo) ** 2, np.cos(hi) ** 2))
+
+    m_plain = np.minimum(least_sin2(h_lo - alphas, h_hi - alphas),
+                         least_sin2(-h_hi - alphas, -h_lo - alphas))
+    m_refl = np.minimum(least_cos2(d_lo + alphas, d_hi + alphas),
+                        least_cos2(-d_hi + alphas, -d_lo + alphas))
+    reflects = h_hi + d_hi + 2.0 * np.abs(alphas) > 0.5 * PI
+    m = np.where(reflects, np.minimum(m_plain, m_refl), m_plain)
+    v = np.maximum(np.array(params.variances), DEON_V_MIN)
+    peak = 1.0 / (v * -np.expm1(-2.0 / v))
+    fold = np.sqrt(np.maximum(np.cos(d_lo) ** 2, COS2_THETA_D_MIN))
+    return fold * peak * np.exp(-2.0 * m / v)
 
 
 # --------------------------------------------------------------------------------------------

@@ -13,14 +13,18 @@ output pixel is below half an 8-bit step is dropped, and the plan records that b
 bound is an upper bound, derived from the parameters alone, valid for every direction
 (``lobe_radiance_bound``):
 
-- M_p ≤ 1/(β_p√(2π)) (Gaussian peak).
+- M_p ≤ 1/(β_p√(2π)) (Gaussian peak) with ``longitudinal = "paper"``; with
+  ``"energy_conserving"`` M_p (d'Eon's M times max(cos θ_d, 0.1)) is bounded per θ_d interval
+  by ``reference.longitudinal_bound`` (≤ 1/(v_p(1 − e^(−2/v_p))), its grazing peak, times
+  max(cos θ_d, 0.1)), and each bound below sweeps θ_d so that this cos θ_d meets its 1/cos²θ_d.
 - N_R = ¼|cos(φ/2)|·F ≤ ¼.
 - N_TT = A cos γ/(2|φ̂'|) with one root, A ≤ T, |φ̂'| ≥ 2 − 6c₀/π, c₀ = asin(1/η); T ≤
   exp(−2σ_a√(1 − 1/η²)) ("chord", since σ_a′ ≥ σ_a and cos γ_t ≥ √(1 − 1/η′²) ≥ √(1 − 1/η²))
   or exp(−4σ_a(1 − 1/η²)) ("paper").
 - N_TRT ≤ 3 roots × T²/(2·DPHI_MIN) (+ the glint, k_G·T²·Δh_M·2/(w_c√(2π)), in caustic mode),
   with η replaced by the smallest eccentric index when eccentricity < 1.
-- S_p ≤ min(S_MAX, M_p,max·N_p,max / COS2_THETA_D_MIN); radiance ≤ S_p·Σ E_l·colour_l
+- S_p ≤ min(S_MAX, max over θ_d of M_p,max(θ_d)·N_p,max / max(cos²θ_d, COS2_THETA_D_MIN));
+  radiance ≤ S_p·Σ E_l·colour_l
   (cos θ_i ≤ 1; a point light's E = I/d² with d the distance from the light to the hair's
   bounding box, unbounded — never culled — without bounds or when the light is inside them).
 - The output is 255·sRGB(2^exposure · x): sRGB's slope is at most 12.92, so a radiance change
@@ -198,7 +202,7 @@ def lobe_radiance_bound(params: MarschnerParams, lobe: str) -> np.ndarray:
     docstring for the derivation. Multiply by Σ E_l·colour_l for radiance."""
     p = LOBES.index(vocabulary.check_choice("lobe", lobe, LOBES))
     sigma = np.asarray(params.sigma_a_rgb, dtype=np.float64)
-    m_max = 1.0 / (params.betas_rad[p] * math.sqrt(2.0 * math.pi))
+    m_over_cos2 = _m_over_cos2_max(params, p)
     eta = params.eta
     if p == 0:
         n_max = np.full(3, 0.25)
@@ -216,7 +220,21 @@ def lobe_radiance_bound(params: MarschnerParams, lobe: str) -> np.ndarray:
         if params.trt == "caustic":
             n_max = n_max + params.glint_scale * t2 * params.caustic_limit * 2.0 / (
                 params.caustic_width_rad * math.sqrt(2.0 * math.pi))
-    return np.minimum(ref.S_MAX, m_max * n_max / ref.COS2_THETA_D_MIN)
+    return np.minimum(ref.S_MAX, m_over_cos2 * n_max)
+
+
+def _m_over_cos2_max(params: MarschnerParams, p: int) -> float:
+    """sup over every direction of M_p / max(cos²θ_d, COS2_THETA_D_MIN): the paper's
+    1/(β_p√(2π))/COS2_THETA_D_MIN; energy-conserving, the largest over
+    ``GEOMETRIC_BOUND_INTERVALS`` θ_d intervals [a, b] of ``longitudinal_bound`` on [a, b]
+    over max(cos²b, COS2_THETA_D_MIN) (≈ peak/√COS2_THETA_D_MIN: S ∝ 1/cos θ_d there)."""
+    if params.longitudinal == "paper":
+        m_max = 1.0 / (params.betas_rad[p] * math.sqrt(2.0 * math.pi))
+        return m_max / ref.COS2_THETA_D_MIN
+    edges = np.linspace(0.0, 0.5 * math.pi, GEOMETRIC_BOUND_INTERVALS + 1)
+    a, b = edges[:-1], edges[1:]
+    m = ref.longitudinal_bound(params, 0.0, 0.5 * math.pi, a, b)[:, p]
+    return float(np.max(m / np.maximum(np.cos(b) ** 2, ref.COS2_THETA_D_MIN)))
 
 
 #: Relative slack on the CPU texel values when they stand for the GPU LUT's: the bake matches
@@ -242,8 +260,8 @@ def _n_texels(params: MarschnerParams, size: int, n_axis: str) -> dict[str, np.n
     return bake_n_numpy(params, size, 1, n_axis)
 
 
-def lut_lobe_bound(params: MarschnerParams, lobe: str, n_size: int, n_axis: str
-                   ) -> np.ndarray:
+def lut_lobe_bound(params: MarschnerParams, lobe: str, n_size: int, n_axis: str,
+                   m_size: int | None = None) -> np.ndarray:
     """Upper bound of S_p as the LUT path renders it, per colour channel (r, g, b).
 
     The renderer samples M and N with clamp-to-edge bilinear (or nearest) filtering, a convex
@@ -252,7 +270,10 @@ def lut_lobe_bound(params: MarschnerParams, lobe: str, n_size: int, n_axis: str
     So S_p ≤ M_p,peak · max_j [max_i N_p[j, i] / max((c_j − 1/H)₊², COS2_THETA_D_MIN)], with
     N from the float64 texel values (``lut.bake_n_numpy``, no supersampling) widened by
     ``LUT_BOUND_REL_SLACK`` and ``LUT_BOUND_ABS_SLACK`` to stand for the GPU's texels. M's
-    texels are samples of a Gaussian, so its peak 1/(β_p√(2π)) bounds them.
+    texels are samples of a Gaussian, so its peak 1/(β_p√(2π)) bounds them ("paper"); the
+    energy-conserving M texels are bounded row by row by ``reference.longitudinal_bound`` on
+    the θ_d of the row widened by one M texel (π/2 − asin(1 − 2/W_m), the widest in θ: a
+    filtered M read comes from texels that close), with the same relative slack.
     """
     from marschner_wgpu.lut import texel_centers_unsigned
 
@@ -269,8 +290,17 @@ def lut_lobe_bound(params: MarschnerParams, lobe: str, n_size: int, n_axis: str
     c = texel_centers_unsigned(tex.shape[0])
     lo = np.maximum(c - 1.0 / tex.shape[0], 0.0)
     inv = 1.0 / np.maximum(lo * lo, ref.COS2_THETA_D_MIN)
-    m_peak = 1.0 / (params.betas_rad[p] * math.sqrt(2.0 * math.pi))
-    return np.minimum(ref.S_MAX, m_peak * (row_max * inv[:, None]).max(axis=0))
+    if params.longitudinal == "paper":
+        m_peak = 1.0 / (params.betas_rad[p] * math.sqrt(2.0 * math.pi))
+        return np.minimum(ref.S_MAX, m_peak * (row_max * inv[:, None]).max(axis=0))
+    m_w = vocabulary.DEFAULT_LUT_SIZE if m_size is None else m_size
+    d_m = 0.5 * math.pi - math.asin(1.0 - 2.0 / m_w)
+    hi = np.minimum(c + 1.0 / tex.shape[0], 1.0)
+    d_lo = np.maximum(np.arccos(hi) - d_m, 0.0)
+    d_hi = np.minimum(np.arccos(lo) + d_m, 0.5 * math.pi)
+    m_row = ref.longitudinal_bound(params, 0.0, 0.5 * math.pi, d_lo, d_hi)[:, p] * (
+        1.0 + LUT_BOUND_REL_SLACK)
+    return np.minimum(ref.S_MAX, (m_row[:, None] * row_max * inv[:, None]).max(axis=0))
 
 
 #: θ_d intervals of the geometric TT bound's sweep over [0, π/2].
@@ -290,11 +320,12 @@ def tt_geometric_bound(params: MarschnerParams, kappa: float, *,
     N_TT = 0 unless |φ| ≥ 2c, c = asin(1/η'), i.e. cos φ ≤ C = cos 2c = 1 − 2/η'², and
     cos²θ_h − sin²θ_d = cos θ_i cos θ_r ≥ 0, so TT needs
     sin²θ_h ≥ (κ − C + sin²θ_d (1 + C)) / (1 − C): with the light near the camera only
-    |θ_h| near 90° remain, where M_TT(θ_h) = g(β_TT; θ_h − α_TT) vanishes. The sweep over θ_d
-    in ``GEOMETRIC_BOUND_INTERVALS`` intervals [a, b] uses only monotone pieces (η', hence C,
-    grows with θ_d; T_max and 1/(2 − 6c/π) shrink; 1/cos² grows), each taken at the end that
-    makes it larger, so every interval's figure bounds its whole interval. N_TT ≤
-    T_max/(2(2 − 6c/π)) as in ``lobe_radiance_bound``; |θ_h| ≤ π/2 − θ_d.
+    |θ_h| near 90° remain, where M_TT(θ_h) = g(β_TT; θ_h − α_TT) vanishes (the
+    energy-conserving M_TT too: ``reference.longitudinal_bound`` on the (θ_h, θ_d) cell).
+    The sweep over θ_d in ``GEOMETRIC_BOUND_INTERVALS`` intervals [a, b] uses only monotone
+    pieces (η', hence C, grows with θ_d; T_max and 1/(2 − 6c/π) shrink; 1/cos² grows), each
+    taken at the end that makes it larger, so every interval's figure bounds its whole
+    interval. N_TT ≤ T_max/(2(2 − 6c/π)) as in ``lobe_radiance_bound``; |θ_h| ≤ π/2 − θ_d.
 
     ``lut`` = (M size, N size, N axis) bounds what the LUT path draws instead: a filtered
     lookup reads texels up to one spacing away, so the TT edge is widened by one N column
@@ -347,6 +378,11 @@ def tt_geometric_bound(params: MarschnerParams, kappa: float, *,
     dist = np.minimum(np.abs(near_pos - alpha), np.abs(near_neg - alpha))
     with np.errstate(under="ignore"):
         m_max = np.exp(-(dist * dist) / (2.0 * beta * beta)) / (beta * math.sqrt(2.0 * math.pi))
+    if params.longitudinal != "paper":  # d'Eon's M: bounded on the (θ_h, θ_d) cell
+        with np.errstate(under="ignore"):
+            m_max = ref.longitudinal_bound(params, np.minimum(h_lo, h_hi), h_hi,
+                                           np.maximum(t_lo - d_m, 0.0),
+                                           np.minimum(t_hi + d_m, 0.5 * math.pi))[:, 1]
     # N_TT ≤ T_max/(2(2 − 6c/π)), largest at the interval's smallest θ_d
     ep = _bravais_perp(eta, t_lo)
     c = np.arcsin(np.minimum(1.0 / ep, 1.0))
@@ -475,7 +511,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
             if (shading == "lut" and r.supersample == 1 and lobe != "R"
                     and CULL_THRESHOLD_8BIT <= bound < LUT_BOUND_TRY_BELOW_8BIT):
                 lut_bound = output_bound_8bit(
-                    lut_lobe_bound(params, lobe, r.lut_size, r.n_axis) * irr,
+                    lut_lobe_bound(params, lobe, r.lut_size, r.n_axis, r.lut_size) * irr,
                     r.exposure_scale)
                 if lut_bound < bound:
                     bound, how = lut_bound, "LUT texel"
@@ -524,6 +560,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     oit, oit_reason = plan_transparency(scene, strand_alpha_min)
     decisions.append(Decision("transparency", oit, oit_reason))
 
+    decisions.append(Decision("longitudinal", marschner, _longitudinal_reason(params, shading)))
     uses_lut = shading == "lut" and bool(lobes)
     eccentric = shading == "analytic" and "TRT" in lobes and params.eccentricity < 1.0
     if marschner and params.eccentricity < 1.0:
@@ -577,6 +614,19 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         passes=tuple(passes), luts=tuple(luts), constants=constants, culled=tuple(culled),
         decisions=tuple(decisions), params=params,
     )
+
+
+def _longitudinal_reason(params: MarschnerParams, shading: str) -> str:
+    """Why the Marschner lobes have the brightness they have: the M of ``longitudinal``."""
+    if params.longitudinal == "paper":
+        what = ("paper ([M03] as printed: unit-area Gaussian over θ_h, S = Σ M N / cos²θ_d; "
+                "≈ 2× the energy a white fibre intercepts)")
+    else:
+        what = ("energy_conserving (d'Eon 2011 M normalised over θ_r, √v = 2β_p, "
+                "S = Σ M N / cos θ_d; white-fibre furnace ρ ≈ 0.93–0.99)")
+    if shading not in ("lut", "analytic"):
+        return f"{what}; unused: shading {shading!r} has no Marschner lobes"
+    return what
 
 
 def _why_not_diffuse(fx: Any, n_lights: int, m: Any, shading: str) -> str:

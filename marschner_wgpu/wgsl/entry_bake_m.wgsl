@@ -2,11 +2,17 @@
 //
 // entry_bake_m.wgsl — compute entry point that bakes the longitudinal LUT lut_m.
 //
-// References: [M03] §4.1 (M_p), [GG2] (the M texture), docs/lut-format.md.
+// References: [M03] §4.1 (M_p), [D11] (the energy-conserving M_p), [GG2] (the M texture),
+//             docs/lut-format.md, docs/model.md ("where the normalisation lives").
 //
 // Axes (texel centres): x = i ↔ sin θ_i = −1 + (2i + 1)/W_m, y = j ↔ sin θ_r = −1 + (2j + 1)/H_m.
-// Texel: (M_R, M_TT, M_TRT, cos θ_d), M_p = g(β_p; (θ_i + θ_r)/2 − α_p) per radian,
-// θ = asin(sin θ) via atan2, cos θ_d = mw_cos_theta_d_from_sines. Disabled lobes hold 0.
+// Texel: (M_R, M_TT, M_TRT, cos θ_d), M_p = mw_longitudinal(θ_i, θ_r): the longitudinal
+// factor of S = Σ M_p N_p / max(cos²θ_d, ε) in the material's mode (the uniform's
+// `longitudinal`): "paper", g(β_p; (θ_i + θ_r)/2 − α_p) per radian [M03]; "energy_conserving",
+// [D11]'s M(θ_i − 2α_p, θ_r; (2β_p)²)·√max(cos²θ_d, ε) — the cos θ_d folded in, so that the
+// shader's one division by cos²θ_d gives S = Σ M^D11 N / cos θ_d and the LUT holds all of
+// S's (θ_i, θ_r) dependence. θ = asin(sin θ) via atan2, cos θ_d = mw_cos_theta_d_from_sines.
+// Disabled lobes hold 0.
 // Bindings and pipeline constants: bind_bake.wgsl. Entry point: mw_bake_m, one invocation
 // per texel; dispatch ⌈W_m/MW_WG_X⌉ × ⌈H_m/MW_WG_Y⌉.
 

@@ -8,12 +8,18 @@
 // that each equals its Python twin and that none is missing.
 //
 // References: [M03] Marschner et al., "Light Scattering from Human Hair Fibers", SIGGRAPH 2003.
+//             [D11] d'Eon et al., "An Energy-Conserving Hair Reflectance Model", EGSR 2011.
+//             [AS]  Abramowitz & Stegun, Handbook of Mathematical Functions, 9.8.1–9.8.2.
 //             [SPEC] shared/MODEL-SPEC.md (the project's physics contract).
 //
 // Symbols
 //   MW_PI, MW_TAU           π and 2π (f32-rounded)
 //   MW_ABSORB_CHORD     absorption mode 0: T = exp(−2σ_a′ cos γ_t)         [Z07]
 //   MW_ABSORB_PAPER     absorption mode 1: T = exp(−2σ_a′ (1 + cos 2γ_t))  [M03]
+//   MW_LONGITUDINAL_ENERGY_CONSERVING  longitudinal mode 0: [D11]'s M, S ∝ 1/cos θ_d
+//   MW_LONGITUDINAL_PAPER              longitudinal mode 1: [M03]'s Gaussian over θ_h,
+//                                      S ∝ 1/cos²θ_d (MarschnerParams.longitudinal; the
+//                                      codes are the indices of vocabulary.LONGITUDINAL_MODES)
 //   MW_<GUARD>              see reference.py for the reason behind each value.
 //   MW_MAX_LIGHTS           lights a scene may have: the size of the light arrays of
 //                           mw_hair_shading.wgsl (MwLights) and mw_shadow.wgsl (MwShadows)
@@ -25,6 +31,9 @@ const MW_INV_SQRT_TAU: f32 = 0.398942280401433;
 
 const MW_ABSORB_CHORD: u32 = 0u;
 const MW_ABSORB_PAPER: u32 = 1u;
+
+const MW_LONGITUDINAL_ENERGY_CONSERVING: u32 = 0u;
+const MW_LONGITUDINAL_PAPER: u32 = 1u;
 
 // Lights a scene may have; the size of MwLights.lights and MwShadows.lights, so the hair pass
 // indexes both with one light index. Declared once, here; Python reads it with
@@ -55,3 +64,7 @@ const MW_FRESNEL_DEN_MIN: f32 = 1.0e-12;
 const MW_ETA_STAR_MIN: f32 = 1.05;
 // Largest value stored in a LUT texel (f16's largest finite value).
 const MW_LUT_VALUE_MAX: f32 = 65504.0;
+// Floor on the variance v of [D11]'s M (1/v ≤ 1e5; below every v MarschnerParams allows).
+const MW_DEON_V_MIN: f32 = 1.0e-5;
+// Branch point of mw_i0_scaled: [AS] 9.8.1 for x ≤ 3.75, 9.8.2 above.
+const MW_I0_SERIES_MAX: f32 = 3.75;

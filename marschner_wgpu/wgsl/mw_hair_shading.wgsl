@@ -19,7 +19,11 @@
 // Radiance of one light (the project's convention, [SPEC] §2: L_o = S·E·cos θ_i):
 //   L_spec    = S·E·cos θ_i,
 //     S       = min(Σ_p w_p M_p(sin θ_i, sin θ_r) N_p(cos φ, cos θ_d)
-//                   / max(cos²θ_d, MW_COS2_THETA_D_MIN), MW_S_MAX),  w_p ∈ {0, 1} per lobe;
+//                   / max(cos²θ_d, MW_COS2_THETA_D_MIN), MW_S_MAX),  w_p ∈ {0, 1} per lobe,
+//               M_p = mw_longitudinal (lut_m holds the same): "paper" [M03]'s Gaussian over
+//               θ_h; "energy_conserving" (default) [D11]'s M·cos θ_d, i.e. S = Σ M^D11 N /
+//               cos θ_d — the normalisation lives in M, the combination is one for both
+//               modes (docs/model.md);
 //   L_diffuse = k_d·cos θ_i·diffuse_color·c·E                     ([CS] Kajiya–Kay diffuse);
 //   L_ambient = ambient_color·c (once, not per light)               ([CS]).
 // cos θ_d is the exact value from the angles (mw_hair_angles), not the M LUT's filtered

@@ -7,6 +7,9 @@
 //         Fibers", SIGGRAPH 2003: §4.1 (M_p), §4.2 (N_p, eq. 8–10), §4.3 (TRT caustic),
 //         §5.2.3 (eccentricity), Table 1 (tied α, β).
 //   [Z07] Zinke, erratum on the absorption path length (chord 2 cos γ_t).
+//   [D11] d'Eon, Francois, Hill, Letteri, Aubry, "An Energy-Conserving Hair Reflectance
+//         Model", EGSR 2011: the energy-conserving longitudinal term.
+//   [AS]  Abramowitz & Stegun, Handbook of Mathematical Functions, 9.8.1–9.8.2 (I₀).
 //   [SPEC] shared/MODEL-SPEC.md §3–8 (the project's conventions and choices).
 //
 // Definitions
@@ -16,18 +19,24 @@
 //   η' = √(η² − sin²θ_d)/cos θ_d, η'' = η²/η' (Bravais indices at θ_d).
 //   c = asin(1/η');  φ̂(p, γ) = (6pc/π − 2)γ − (8pc/π³)γ³ + pπ  (cubic exit azimuth).
 //   σ_a per unit fibre radius, RGB (vec3f; single-channel callers pass three equal values).
-//   M_p per radian of θ_h, N_p per radian of φ. Angles in radians everywhere.
+//   M_p: the longitudinal factor of S = Σ M_p N_p / cos²θ_d (what lut_m stores), by
+//   MwHairParams.longitudinal: MW_LONGITUDINAL_PAPER, g(β_p; θ_h − α_p) per radian of θ_h
+//   [M03]; MW_LONGITUDINAL_ENERGY_CONSERVING, [D11]'s M(θ_i′, θ_r; v_p) · cos θ_d, θ_i′ = θ_i
+//   − 2α_p, v_p = (2β_p)², so that S = Σ M^D11 N / cos θ_d (docs/model.md).
+//   N_p per radian of φ. Angles in radians everywhere.
 //
 // Modes are function arguments so that every function works standalone; entry files pass
 // `override` constants, which folds the dead branch:
 //   absorption: MW_ABSORB_CHORD [Z07] or MW_ABSORB_PAPER [M03] (mw_constants.wgsl);
 //   caustic: true = [M03] §4.3 notch + glint TRT, false = plain N_P(2) (Crystal Space).
+// The longitudinal mode is a material parameter instead (MwHairParams.longitudinal, from the
+// uniform): one uniform branch per M evaluation, and no pipeline constant to keep in step.
 //
 // Root solving: N_p(−φ) = N_p(φ), so every function evaluates at |φ| ∈ [0, π]; of the 2πk
 // shifts of the target only k = ⌊p/2⌋ can land in range (see reference.py's module docstring).
 //
 // Twins in marschner_wgpu/reference.py, one to one (WGSL mw_<name> for <name>): gaussian,
-// longitudinal, bravais_indices, fresnel (+ _fresnel_component), transmittance, sigma_a_prime,
+// i0_scaled, tilt_inclination, longitudinal_deon, longitudinal, bravais_indices, fresnel (+ _fresnel_component), transmittance, sigma_a_prime,
 // attenuation, phi_hat, dphi_hat, solve_depressed_cubic, gamma_roots, azimuthal_lobe,
 // trt_caustic, azimuthal_trt, eccentric_eta, and azimuthal (as mw_azimuthal, round fibre).
 // mw_hair_params (MwMarschnerParams → MwHairParams) has no twin: it only unpacks the uniform.
@@ -42,6 +51,7 @@ struct MwHairParams {
     caustic_width: f32,     // w_c, radians
     caustic_fade: f32,      // Δη'
     caustic_limit: f32,     // Δh_M
+    longitudinal: u32,      // MW_LONGITUDINAL_ENERGY_CONSERVING or MW_LONGITUDINAL_PAPER
 }
 
 // The model's parameters as a host-shared uniform, the one layout of both uses (16-byte rows,
@@ -59,7 +69,7 @@ struct MwMarschnerParams {
     caustic_fade: f32,      // Δη'
     caustic_limit: f32,     // Δh_M
     eccentricity: f32,      // a, minor/major axis ratio of the cross section (1: round)
-    _pad0: f32,             // padding to a 16-byte row
+    longitudinal: u32,      // MW_LONGITUDINAL_ENERGY_CONSERVING (0) or MW_LONGITUDINAL_PAPER (1)
 }
 
 // Roots of the depressed cubic x³ + Px + Q = 0: `count` (1 or 3) leading slots are used,
@@ -94,7 +104,7 @@ struct MwAzimuthal {
 // model it pass it to mw_eccentric_eta themselves).
 fn mw_hair_params(u: MwMarschnerParams) -> MwHairParams {
     return MwHairParams(u.eta, u.sigma_a, u.alpha, u.beta, u.glint_scale, u.caustic_width,
-                        u.caustic_fade, u.caustic_limit);
+                        u.caustic_fade, u.caustic_limit, u.longitudinal);
 }
 
 // ---- longitudinal term [M03 §4.1], [SPEC] §3 -------------------------------------------------
@@ -104,12 +114,65 @@ fn mw_gaussian(beta: f32, x: f32) -> f32 {
     return exp(-(x * x) / (2.0 * beta * beta)) * (MW_INV_SQRT_TAU / beta);
 }
 
-// (M_R, M_TT, M_TRT) per radian: M_p = g(β_p; θ_h − α_p), θ_h = (θ_i + θ_r)/2.
+// e^(−x) I₀(x), x clamped to ≥ 0 (I₀ scaled so that it never overflows; 1 at 0):
+//   x ≤ MW_I0_SERIES_MAX: e^(−x) Σ_k c_k (x/3.75)^(2k)          [AS] 9.8.1, |ε| < 1.6e-7;
+//   x > MW_I0_SERIES_MAX: Σ_k d_k (3.75/x)^k / √x                [AS] 9.8.2, ≤ 4.8e-7 rel.
+// Branch-free (both polynomials, one select); the two agree to 2e-8 at 3.75.
+fn mw_i0_scaled(x: f32) -> f32 {
+    let xc = max(x, 0.0);
+    let xs = min(xc, MW_I0_SERIES_MAX);
+    let t = xs / MW_I0_SERIES_MAX;
+    let t2 = t * t;
+    let series = (1.0 + t2 * (3.5156229 + t2 * (3.0899424 + t2 * (1.2067492 + t2 * (0.2659732
+                 + t2 * (0.0360768 + t2 * 0.0045813)))))) * exp(-xs);
+    let xl = max(xc, MW_I0_SERIES_MAX);
+    let u = MW_I0_SERIES_MAX / xl;
+    let asymptotic = (0.39894228 + u * (0.01328592 + u * (0.00225319 + u * (-0.00157565
+                     + u * (0.00916281 + u * (-0.02057706 + u * (0.02635537
+                     + u * (-0.01647633 + u * 0.00392377)))))))) / sqrt(xl);
+    return select(asymptotic, series, xc <= MW_I0_SERIES_MAX);
+}
+
+// θ − shift reflected into [−π/2, π/2] (pbrt-v4's |cos θ_o′| after the scale-tilt rotation:
+// a rotation past the pole comes back down the other side).
+fn mw_tilt_inclination(theta: f32, shift: f32) -> f32 {
+    let t = theta - shift;
+    return select(select(t, -MW_PI - t, t < -0.5 * MW_PI), MW_PI - t, t > 0.5 * MW_PI);
+}
+
+// [D11] energy-conserving longitudinal term of variance v, θ in [−π/2, π/2]:
+//   M = csch(1/v)/(2v) · exp(−sin θ_i sin θ_r / v) · I₀(cos θ_i cos θ_r / v)
+//     = [e^(−a) I₀(a)] · exp(−2 sin²((θ_i + θ_r)/2)/v) / (v (1 − e^(−2/v))),
+//   a = cos θ_i cos θ_r / v (the stable form of [SPEC] §3: −1/v − sin sin/v + a cancels
+//   exactly into the sin² term, so no factor overflows f32 at any v); v floored at
+//   MW_DEON_V_MIN, cos θ clamped to ≥ 0. ∫ M cos θ_r dθ_r = 1 for every θ_i.
+fn mw_longitudinal_deon(theta_i: f32, theta_r: f32, v: f32) -> f32 {
+    let vv = max(v, MW_DEON_V_MIN);
+    let a = max(cos(theta_i), 0.0) * max(cos(theta_r), 0.0) / vv;
+    let s = sin(0.5 * (theta_i + theta_r));
+    return mw_i0_scaled(a) * exp(-2.0 * s * s / vv) / (vv * (1.0 - exp(-2.0 / vv)));
+}
+
+// (M_R, M_TT, M_TRT), the longitudinal factors of S = Σ M_p N_p / max(cos²θ_d, ε):
+//   MW_LONGITUDINAL_PAPER [M03]: M_p = g(β_p; θ_h − α_p) per radian, θ_h = (θ_i + θ_r)/2;
+//   MW_LONGITUDINAL_ENERGY_CONSERVING [D11]: M_p = M^D11(θ_i′, θ_r; v_p)·√max(cos²θ_d, ε),
+//     θ_i′ = mw_tilt_inclination(θ_i, 2α_p), v_p = (2β_p)², ε = MW_COS2_THETA_D_MIN,
+//     so that S = Σ M^D11 N / max(cos θ_d, √ε) (docs/model.md).
 fn mw_longitudinal(theta_i: f32, theta_r: f32, hp: MwHairParams) -> vec3f {
-    let theta_h = 0.5 * (theta_i + theta_r);
-    return vec3f(mw_gaussian(hp.beta.x, theta_h - hp.alpha.x),
-                 mw_gaussian(hp.beta.y, theta_h - hp.alpha.y),
-                 mw_gaussian(hp.beta.z, theta_h - hp.alpha.z));
+    if (hp.longitudinal == MW_LONGITUDINAL_PAPER) {
+        let theta_h = 0.5 * (theta_i + theta_r);
+        return vec3f(mw_gaussian(hp.beta.x, theta_h - hp.alpha.x),
+                     mw_gaussian(hp.beta.y, theta_h - hp.alpha.y),
+                     mw_gaussian(hp.beta.z, theta_h - hp.alpha.z));
+    }
+    let v = 4.0 * hp.beta * hp.beta;
+    let cos_d = cos(0.5 * (theta_r - theta_i));
+    let fold = sqrt(max(cos_d * cos_d, MW_COS2_THETA_D_MIN));
+    let m = vec3f(
+        mw_longitudinal_deon(mw_tilt_inclination(theta_i, 2.0 * hp.alpha.x), theta_r, v.x),
+        mw_longitudinal_deon(mw_tilt_inclination(theta_i, 2.0 * hp.alpha.y), theta_r, v.y),
+        mw_longitudinal_deon(mw_tilt_inclination(theta_i, 2.0 * hp.alpha.z), theta_r, v.z));
+    return m * fold;
 }
 
 // ---- Bravais indices, Fresnel, absorption [M03 §4.2], [SPEC] §4, §6 --------------------------

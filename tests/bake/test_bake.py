@@ -179,7 +179,10 @@ def test_uniform_matches_params():
     assert np.allclose(a["sigma_a"], p.sigma_a_rgb) and a["eta"] == np.float32(1.6)
     assert np.allclose(a["alpha"], p.alphas_rad) and np.allclose(a["beta"], p.betas_rad)
     assert a["caustic_width"] == np.float32(p.caustic_width_rad)
-    assert a["eccentricity"] == np.float32(p.eccentricity) and a["_pad0"] == 0
+    assert a["eccentricity"] == np.float32(p.eccentricity)
+    # the mode's index in vocabulary.LONGITUDINAL_MODES, the MW_LONGITUDINAL_* code
+    assert a["longitudinal"] == 0 and p.longitudinal == "energy_conserving"
+    assert bake.marschner_params_array(p.replace(longitudinal="paper"))[0]["longitudinal"] == 1
 
 
 # --- mw_lut.wgsl readers on a baked LUT -------------------------------------------------------

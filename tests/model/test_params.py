@@ -13,7 +13,7 @@ from marschner_wgpu import MarschnerParams, ParamsError
 from marschner_wgpu.model.params import BETA_R_MIN_DEG
 
 FIELDS = ["eta", "sigma_a", "alpha_r_deg", "beta_r_deg", "glint_scale", "caustic_width_deg",
-          "caustic_fade", "caustic_limit", "eccentricity", "trt", "absorption"]
+          "caustic_fade", "caustic_limit", "eccentricity", "trt", "absorption", "longitudinal"]
 
 
 def test_field_names_are_the_contract():
@@ -32,6 +32,7 @@ def test_defaults_inside_table_1():
     assert 0.2 <= p.caustic_limit <= 0.5
     assert 0.85 <= p.eccentricity <= 1
     assert p.trt == "caustic" and p.absorption == "chord"
+    assert p.longitudinal == "energy_conserving"
 
 
 def test_frozen():
@@ -60,6 +61,8 @@ def test_frozen():
         ("eccentricity", 1.2, "[0.001, 1]"),
         ("trt", "glint", "('caustic', 'plain')"),
         ("absorption", "beer", "('chord', 'paper')"),
+        ("longitudinal", "gaussian", "('energy_conserving', 'paper')"),
+        ("longitudinal", 1, "('energy_conserving', 'paper')"),
         ("caustic_width_deg", 0.0, "[0.5, 90]"),
         ("caustic_limit", -0.1, "[0, 1]"),
         ("caustic_fade", 0.0, "[0.001, 2]"),
@@ -128,6 +131,7 @@ params_strategy = st.builds(
     eccentricity=st.floats(1e-3, 1.0),
     trt=st.sampled_from(["caustic", "plain"]),
     absorption=st.sampled_from(["chord", "paper"]),
+    longitudinal=st.sampled_from(["energy_conserving", "paper"]),
 )
 
 
@@ -147,7 +151,8 @@ def test_json_is_stable_and_hash_changes_with_any_field():
     assert p.to_json().startswith('{"absorption":"chord"')
     seen = {p.content_hash}
     for change in [dict(eta=1.56), dict(sigma_a=0.3), dict(trt="plain"),
-                   dict(alpha_r_deg=-7.0), dict(caustic_limit=0.4)]:
+                   dict(alpha_r_deg=-7.0), dict(caustic_limit=0.4),
+                   dict(longitudinal="paper")]:
         h = p.replace(**change).content_hash
         assert h not in seen
         seen.add(h)
@@ -187,3 +192,30 @@ def test_modes_come_from_the_vocabulary():
 
     assert params.TRT_MODES is vocabulary.TRT_MODES
     assert params.ABSORPTION_MODES is vocabulary.ABSORPTION_MODES
+    assert params.LONGITUDINAL_MODES is vocabulary.LONGITUDINAL_MODES
+    assert vocabulary.DEFAULT_LONGITUDINAL == MarschnerParams().longitudinal
+
+
+def test_json_without_longitudinal_reads_as_paper_but_the_default_is_energy_conserving():
+    """JSON written before the field existed (older LUT files' ``params_json``, params files)
+    was made with the paper's M: a missing key reads as ``LONGITUDINAL_UNMARKED`` = "paper".
+    The constructor and ``from_dict`` keep the dataclass default, as for every field."""
+    from marschner_wgpu import vocabulary
+
+    assert vocabulary.LONGITUDINAL_UNMARKED == "paper"
+    new = MarschnerParams()
+    old = {k: v for k, v in new.to_dict().items() if k != "longitudinal"}
+    import json
+
+    legacy = json.dumps(old, sort_keys=True, separators=(",", ":"))
+    assert MarschnerParams.from_json(legacy) == new.replace(longitudinal="paper")
+    assert MarschnerParams.from_dict(old) == new
+    assert MarschnerParams.from_json(new.to_json()) == new  # written files say which
+    assert '"longitudinal":"energy_conserving"' in new.to_json()
+
+
+def test_variances_are_twice_beta_squared():
+    """√v_p = 2β_p: the paper's lobe width over θ_r (β is over θ_h = (θ_i + θ_r)/2)."""
+    p = MarschnerParams(beta_r_deg=6.0)
+    for v, b in zip(p.variances, p.betas_rad, strict=True):
+        assert math.sqrt(v) == pytest.approx(2 * b, rel=1e-15)

@@ -52,6 +52,7 @@ PARAMS = st.builds(
     eccentricity=_edge_or(_floats(ECCENTRICITY_MIN, 1.0), ECCENTRICITY_MIN, 0.5, 0.85, 1.0),
     trt=st.sampled_from(["caustic", "plain"]),
     absorption=st.sampled_from(["chord", "paper"]),
+    longitudinal=st.sampled_from(["energy_conserving", "paper"]),
 )
 
 SETTINGS = settings(max_examples=40, derandomize=True, deadline=None, database=None,

@@ -79,7 +79,7 @@ def test_m_peaks_per_radian():
 
 
 def test_m_unit_area_over_theta_h():
-    p = MarschnerParams(alpha_r_deg=-10.0, beta_r_deg=10.0)
+    p = MarschnerParams(alpha_r_deg=-10.0, beta_r_deg=10.0, longitudinal="paper")
     th = np.linspace(-math.pi, math.pi, 200001)
     m = ref.longitudinal(th, th, p)  # θ_h = th
     area = np.trapezoid(m, th, axis=0)

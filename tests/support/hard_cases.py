@@ -104,8 +104,12 @@ CASE_NAMES = tuple(c.name for c in CASES)
 
 
 def m_peak(p: MarschnerParams) -> np.ndarray:
-    """Peak of each unit-area Gaussian M_p (R, TT, TRT): 1/(β_p √(2π))."""
-    return 1.0 / (np.array(p.betas_rad) * math.sqrt(2 * math.pi))
+    """Upper bound of each M_p (R, TT, TRT) over every direction: "paper", the peak of each
+    unit-area Gaussian, 1/(β_p √(2π)); "energy_conserving", 1/(v_p(1 − e^(−2/v_p))), the
+    peak of [D11]'s M at grazing (``reference.longitudinal_bound`` over everything)."""
+    from marschner_wgpu.reference import longitudinal_bound
+
+    return longitudinal_bound(p, 0.0, 0.5 * math.pi, 0.0, 0.5 * math.pi)
 
 
 def n_bound(p: MarschnerParams) -> float:

@@ -26,6 +26,7 @@ import numpy as np
 
 from marschner_wgpu import MarschnerParams, gpu, lut, wgsl
 from marschner_wgpu.hair import HairModel
+from marschner_wgpu.vocabulary import LONGITUDINAL_MODES
 
 F32_EPS = float(np.finfo(np.float32).eps)  # 1.19e-7
 
@@ -147,19 +148,22 @@ def hair_params_wgsl(p: MarschnerParams) -> str:
     """A WGSL ``MwHairParams(...)`` constructor expression holding ``p``."""
     s = p.sigma_a_rgb
     a, b = p.alphas_rad, p.betas_rad
+    mode = LONGITUDINAL_MODES.index(p.longitudinal)
     return (f"MwHairParams({p.eta!r}, vec3f({s[0]!r}, {s[1]!r}, {s[2]!r}), "
             f"vec3f({a[0]!r}, {a[1]!r}, {a[2]!r}), vec3f({b[0]!r}, {b[1]!r}, {b[2]!r}), "
             f"{p.glint_scale!r}, {p.caustic_width_rad!r}, {p.caustic_fade!r}, "
-            f"{p.caustic_limit!r})")
+            f"{p.caustic_limit!r}, {mode}u)")
 
 
 # --- the shading chain: angles from vectors, then M and N ------------------------------------
 
 #: Outputs of :func:`marschner_chain`, one vec4f each.
 CHAIN_BODY = """
-let hp = MwHairParams(a.w, d.xyz, vec3f(b.w, -0.5 * b.w, -1.5 * b.w),
-                      vec3f(c.w, 0.5 * c.w, 2.0 * c.w), d.w, e.x, e.y, e.z);
 let flags = u32(e.w);
+let hp = MwHairParams(a.w, d.xyz, vec3f(b.w, -0.5 * b.w, -1.5 * b.w),
+                      vec3f(c.w, 0.5 * c.w, 2.0 * c.w), d.w, e.x, e.y, e.z,
+                      select(MW_LONGITUDINAL_ENERGY_CONSERVING, MW_LONGITUDINAL_PAPER,
+                             (flags & 4u) != 0u));
 let caustic = (flags & 1u) != 0u;
 let absorption = select(MW_ABSORB_CHORD, MW_ABSORB_PAPER, (flags & 2u) != 0u);
 let ang = mw_hair_angles(a.xyz, b.xyz, c.xyz);
@@ -184,7 +188,8 @@ CHAIN_REQUIRES = ("mw_angles.wgsl", "mw_marschner.wgsl")
 def params_rows(params: MarschnerParams | Sequence[MarschnerParams], n: int
                 ) -> tuple[np.ndarray, ...]:
     """Per-row parameter columns of the chain probe: (eta, alpha_R, beta_R) for the w slots
-    of a, b, c; d = (σ_a rgb, k_G); e = (w_c, Δη', Δh_M, flags); f = (a, 0, 0, 0)."""
+    of a, b, c; d = (σ_a rgb, k_G); e = (w_c, Δη', Δh_M, flags); f = (a, 0, 0, 0). flags:
+    1 caustic TRT, 2 paper absorption, 4 paper longitudinal."""
     ps = [params] * n if isinstance(params, MarschnerParams) else list(params)
     if len(ps) != n:
         raise ValueError(f"params_rows: {len(ps)} parameter sets for {n} rows")
@@ -193,7 +198,7 @@ def params_rows(params: MarschnerParams | Sequence[MarschnerParams], n: int
     beta = np.array([p.betas_rad[0] for p in ps])
     d = np.array([(*p.sigma_a_rgb, p.glint_scale) for p in ps])
     flags = [(1 if p.trt == "caustic" else 0) + (2 if p.absorption == "paper" else 0)
-             for p in ps]
+             + (4 if p.longitudinal == "paper" else 0) for p in ps]
     e = np.array([(p.caustic_width_rad, p.caustic_fade, p.caustic_limit, f)
                   for p, f in zip(ps, flags, strict=True)])
     f = np.array([(p.eccentricity, 0.0, 0.0, 0.0) for p in ps])

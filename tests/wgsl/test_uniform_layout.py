@@ -212,8 +212,8 @@ SHADOW_LIGHT = _expect(["view_proj", "layer_depth", "kappa", "layer_base", "dept
 EXPECTED = {
     "MARSCHNER_PARAMS_DTYPE": _expect(
         ["sigma_a", "eta", "alpha", "glint_scale", "beta", "caustic_width", "caustic_fade",
-         "caustic_limit", "eccentricity", "_pad0"],
-        [V3, F, V3, F, V3, F, F, F, F, F], [0, 12, 16, 28, 32, 44, 48, 52, 56, 60], 64),
+         "caustic_limit", "eccentricity", "longitudinal"],
+        [V3, F, V3, F, V3, F, F, F, F, U], [0, 12, 16, 28, 32, 44, 48, 52, 56, 60], 64),
     "FRAME_DTYPE": _expect(
         ["view_proj", "model", "eye", "light_count", "diffuse_color", "diffuse_strength",
          "ambient_color", "head_ambient", "head_color", "_pad0"],

@@ -155,7 +155,8 @@ def test_unknown_file_is_a_clear_error():
 
 
 REFERENCE_TWINS = ["safe_sqrt", "safe_asin", "safe_acos", "wrap_angle", "smoothstep",
-                   "cos_theta_d_from_sines", "hair_angles", "gaussian", "longitudinal",
+                   "cos_theta_d_from_sines", "hair_angles", "gaussian", "i0_scaled",
+                   "tilt_inclination", "longitudinal_deon", "longitudinal",
                    "bravais_indices", "fresnel", "transmittance", "sigma_a_prime",
                    "attenuation", "phi_hat", "dphi_hat", "solve_depressed_cubic",
                    "gamma_roots", "azimuthal_lobe", "trt_caustic", "azimuthal_trt",

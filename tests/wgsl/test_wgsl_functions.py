@@ -150,17 +150,93 @@ def test_gaussian():
     assert_close("gaussian", out, want, 1e-37, _exp_rtol(xx * xx / (2 * bb * bb)))
 
 
+#: mw_i0_scaled: a Horner polynomial in f32 (≤ 8 roundings) times exp(−x) or over √x (≤ 2
+#: ulp each); measured 2.8e-7 against the float64 twin.
+I0_RTOL = 1e-6
+#: Values of [D11]'s M that f32 cannot hold: exp(−2 sin²/v) flushes to 0 below ≈ 1.2e-38,
+#: times the prefactor 1/(v(1 − e^(−2/v))) ≤ 1/DEON_V_MIN = 1e5.
+DEON_ATOL = 1e-32
+
+
+def _deon_rtol(u, v):
+    """Relative error of mw_longitudinal_deon: exp(−u), u = 2 sin²((θ_i + θ_r)/2)/v, as
+    ``_exp_rtol``, plus the f32 rounding of the angles themselves (≈ 2.4e-7 rad, the tilt's
+    θ − 2α included), which moves u by |∂u/∂θ|·δθ ≤ √(2u/v)·δθ; and the I₀ factor (I0_RTOL)."""
+    return _exp_rtol(u) + 2.4e-7 * np.sqrt(2.0 * np.abs(u) / v) + I0_RTOL
+
+
+def test_i0_scaled_including_its_branch_point():
+    e = ref.I0_SERIES_MAX
+    x = f64(np.concatenate([[0.0, 1e-8, 1e-3, 0.5, np.nextafter(np.float32(e), 0), e,
+                             np.nextafter(np.float32(e), 9), 1e5, 1e6, 1e30, -1.0],
+                            np.logspace(-4, 6, 301)]))
+    out = probe("o[0] = vec4f(mw_i0_scaled(a.x));", cols(x))[:, 0, 0]
+    assert_close("i0_scaled", out, ref.i0_scaled(x), 0.0, I0_RTOL)
+    # the guard's edge: the two sides of MW_I0_SERIES_MAX agree to f32 rounding (no step)
+    i = int(np.flatnonzero(x == e)[0])
+    assert abs(out[i - 1] / out[i + 1] - 1.0) < 4 * F32_EPS
+
+
+def test_tilt_inclination_reflects_at_the_poles():
+    th = f64(np.concatenate([np.linspace(-math.pi / 2, math.pi / 2, 61), [0.0]]))
+    sh = f64(np.radians([-60.0, -22.5, -15.0, 0.0, 7.5, 22.5, 60.0]))
+    tt, ss = (v.ravel() for v in np.meshgrid(th, sh))
+    out = probe("o[0] = vec4f(mw_tilt_inclination(a.x, a.y));", cols(tt, ss))[:, 0, 0]
+    # one subtraction and at most one π − t: ≤ 2 ulp(π)
+    assert_close("tilt_inclination", out, ref.tilt_inclination(tt, ss), 5e-7)
+
+
+@pytest.mark.parametrize("beta_deg", [0.25, 0.5, 2.5, 7.5, 15.0, 90.0])
+def test_longitudinal_deon(beta_deg):
+    th = f64(np.concatenate([np.linspace(-math.pi / 2, math.pi / 2, 61), [0.0, 1.5, -1.55]]))
+    ti, tr = (v.ravel() for v in np.meshgrid(th, th))
+    v = float(f64((2 * math.radians(beta_deg)) ** 2))
+    out = probe("o[0] = vec4f(mw_longitudinal_deon(a.x, a.y, a.z));",
+                cols(ti, tr, v))[:, 0, 0]
+    want = ref.longitudinal_deon(ti, tr, v)
+    u = 2.0 * np.sin(0.5 * (ti + tr)) ** 2 / v
+    assert_close(f"longitudinal_deon β={beta_deg}°", out, want, DEON_ATOL, _deon_rtol(u, v))
+    # the peak 1/(v(1 − e^(−2/v))) at grazing: ≤ 1.3e4 for β_TT = 0.25°, inside f16's range
+    assert out.max() <= 1.0 / (v * -math.expm1(-2.0 / v)) * (1 + 1e-5) < 65504
+
+
+def test_longitudinal_deon_v_floor_at_its_edge():
+    """MW_DEON_V_MIN: below it the function is its value at the floor, finite; above it the
+    formula's own (the same guard as reference.DEON_V_MIN)."""
+    th = f64(np.radians([0.0, 45.0, 89.9, 90.0, -30.0]))
+    vmin = ref.DEON_V_MIN
+    vs = f64([0.0, 1e-30, 0.5 * vmin, vmin, 2 * vmin])
+    tt, vv = (x.ravel() for x in np.meshgrid(th, vs))
+    out = probe("o[0] = vec4f(mw_longitudinal_deon(a.x, -a.x, a.y));",
+                cols(tt, vv))[:, 0, 0].reshape(vs.size, th.size)
+    assert np.isfinite(out).all() and out.max() <= 1.0 / vmin * (1 + 1e-5)
+    for k in range(3):
+        np.testing.assert_array_equal(out[k], out[3])
+    want = ref.longitudinal_deon(th, -th, vs[:, None])
+    assert_close("longitudinal_deon at the v floor", out, want, DEON_ATOL, 4e-6)
+
+
+@pytest.mark.parametrize("mode", ["energy_conserving", "paper"])
 @pytest.mark.parametrize("beta_r", [0.5, 5.0, 10.0])
-def test_longitudinal(beta_r):
-    p = MarschnerParams(beta_r_deg=beta_r, alpha_r_deg=-10.0 if beta_r < 10 else -5.0)
+def test_longitudinal(beta_r, mode):
+    p = MarschnerParams(beta_r_deg=beta_r, alpha_r_deg=-10.0 if beta_r < 10 else -5.0,
+                        longitudinal=mode)
     th = f64(np.concatenate([np.linspace(-math.pi / 2, math.pi / 2, 61), [0.0]]))
     ti, tr = (v.ravel() for v in np.meshgrid(th, th))
     out = probe(f"let hp = {_hair_params_wgsl(p)};\n"
                 "o[0] = vec4f(mw_longitudinal(a.x, a.y, hp), 0.0);", cols(ti, tr))[:, 0, :3]
     want = ref.longitudinal(ti, tr, p)
-    th_h = 0.5 * (ti + tr)[:, None]
-    u = (th_h - np.array(p.alphas_rad)) ** 2 / (2 * np.array(p.betas_rad) ** 2)
-    assert_close("longitudinal", out, want, 1e-37, _exp_rtol(u))
+    if mode == "paper":
+        th_h = 0.5 * (ti + tr)[:, None]
+        u = (th_h - np.array(p.alphas_rad)) ** 2 / (2 * np.array(p.betas_rad) ** 2)
+        assert_close("longitudinal paper", out, want, 1e-37, _exp_rtol(u))
+        return
+    v = np.array(p.variances)
+    tilted = ref.tilt_inclination(ti[:, None], 2 * np.array(p.alphas_rad))
+    u = 2.0 * np.sin(0.5 * (tilted + tr[:, None])) ** 2 / v
+    # + the cos θ_d fold: cos and √ in f32 (≈ 3 ulp)
+    assert_close("longitudinal energy_conserving", out, want, DEON_ATOL,
+                 _deon_rtol(u, v) + 4 * F32_EPS)
 
 
 # --- Bravais, Fresnel, absorption ------------------------------------------------------------
