@@ -67,8 +67,7 @@ def test_the_energy_conserving_bounds_are_not_vacuous():
     """The direction-free bound of the energy-conserving M is ≈ its grazing peak 1/v over
     √COS2_THETA_D_MIN (S ∝ 1/cos θ_d), no looser; for the default lobes below the paper's."""
     ec = MarschnerParams()
-    for k, lobe in enumerate(planmod.LOBES):
-        v = ec.variances[k]
+    for k, v in enumerate(ec.variances):
         peak = 1.0 / (v * -math.expm1(-2.0 / v)) / math.sqrt(ref.COS2_THETA_D_MIN)
         got = planmod._m_over_cos2_max(ec, k)
         assert peak * 0.99 <= got <= peak * 1.01
