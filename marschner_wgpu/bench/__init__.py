@@ -10,6 +10,8 @@ one run.
 - :mod:`.shadows` — frame time of each shadow mode against none, by strand count.
 - :mod:`.accuracy` — image and LUT error against bake and frame time for every LUT and shading
   knob (``docs/accuracy.md``).
+- :mod:`.furnace` — the white-fibre furnace ρ(θ_i) per β_R, α_R and longitudinal mode, for
+  the reference and (``--luts``) the baked LUTs (no timing: an energy table).
 - :mod:`.common` — what they share: :func:`~.common.median_ms`, :func:`~.common.emit`,
   :func:`~.common.int_list`.
 """

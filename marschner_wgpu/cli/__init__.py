@@ -50,7 +50,8 @@ SUBCOMMANDS: list[tuple[str, str, str]] = [
      "marschner_wgpu.cli:_bake"),
     ("render", "render a scene to a PNG (or a turntable GIF)",
      "marschner_wgpu.cli.render:configure"),
-    ("bench", "run a benchmark and print its table (bake, render, effects, shadows, accuracy)",
+    ("bench", "run a benchmark and print its table (bake, render, effects, shadows, accuracy, "
+     "furnace)",
      "marschner_wgpu.cli.bench:configure"),
     ("reference", "path-trace a scene with Mitsuba 3 (a reference; needs [reference])",
      "marschner_wgpu.cli.reference:configure"),

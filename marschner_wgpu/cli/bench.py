@@ -19,6 +19,7 @@ BENCHES = {
     "render": "marschner_wgpu.bench.render:run_bench_render",
     "effects": "marschner_wgpu.bench.effects:run_bench_effects",
     "accuracy": "marschner_wgpu.bench.accuracy:run_bench_accuracy",
+    "furnace": "marschner_wgpu.bench.furnace:run_bench_furnace",
     "shadows": "marschner_wgpu.bench.shadows:run_bench_shadows",
 }
 
