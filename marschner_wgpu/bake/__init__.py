@@ -25,6 +25,7 @@ readers); :meth:`Luts.to_numpy` turns it back into the arrays of the npz contrac
 from __future__ import annotations
 
 import collections
+import threading
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -164,11 +165,15 @@ class Luts:
 
 
 _cache: collections.OrderedDict[tuple, Luts] = collections.OrderedDict()
+#: Guards ``_cache`` and is held across a cache miss's bake, so that threads asking for the
+#: same LUTs at once bake them once (a bake only records and submits: it does not wait).
+_cache_lock = threading.RLock()
 
 
 def clear_cache() -> None:
     """Forget every cached bake (textures are released once no one else holds them)."""
-    _cache.clear()
+    with _cache_lock:
+        _cache.clear()
 
 
 _check_lobes = vocabulary.check_lobes  # distinct names from LOBES, in canonical order
@@ -253,15 +258,16 @@ def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE
         raise ArgumentError("device must be marschner_wgpu.gpu.get_device() (one device per "
                          "process; pipelines and textures live on it), got another device")
     key = (params.content_hash, m, n, fmt, k, lob, axis)
-    if cache and key in _cache:
+    with _cache_lock:
+        if cache and key in _cache:
+            _cache.move_to_end(key)
+            return _cache[key]
+        result = bake_uncached(params, m, n, fmt, k, lob, key, n_axis=axis)
+        _cache[key] = result
         _cache.move_to_end(key)
-        return _cache[key]
-    result = bake_uncached(params, m, n, fmt, k, lob, key, n_axis=axis)
-    _cache[key] = result
-    _cache.move_to_end(key)
-    while len(_cache) > CACHE_SIZE:
-        _cache.popitem(last=False)
-    return result
+        while len(_cache) > CACHE_SIZE:
+            _cache.popitem(last=False)
+        return result
 
 
 def warm_up(params: MarschnerParams | None = None,

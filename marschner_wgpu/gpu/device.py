@@ -37,6 +37,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+import threading
 from collections.abc import Callable, Hashable, Iterable, Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -130,6 +131,10 @@ _device: Any = None
 _features: frozenset[str] = frozenset()
 _modules: dict[str, Any] = {}
 _pipelines: dict[Hashable, Any] = {}
+#: Guards the adapter, the device and both caches. Re-entrant: a pipeline factory runs under
+#: it and creates its shader module; holding it across creation makes two threads that want
+#: the same pipeline create it once.
+_lock = threading.RLock()
 
 
 def import_wgpu() -> Any:
@@ -192,6 +197,11 @@ def get_adapter() -> wgpu.GPUAdapter:
         No adapter, none matches ``MARSCHNER_WGPU_ADAPTER``/``WGPU_BACKEND_TYPE``, or the best
         one is an OpenGL adapter (refused: see the module docstring), before any GPU work.
     """
+    with _lock:
+        return _get_adapter()
+
+
+def _get_adapter() -> Any:
     global _adapter
     if _adapter is not None:
         return _adapter
@@ -243,8 +253,16 @@ def get_device(required_features: Iterable[str] = ()) -> wgpu.GPUDevice:
     DeviceError
         No adapter, the adapter lacks a required feature, or device creation failed.
     """
-    global _device, _features
     required = frozenset(required_features)
+    device = _device
+    if device is not None and not required:  # the common call, without the lock
+        return device
+    with _lock:
+        return _get_device(required)
+
+
+def _get_device(required: frozenset[str]) -> Any:
+    global _device, _features
     if _device is not None:
         missing = sorted(required - _features)
         if missing:
@@ -330,12 +348,13 @@ def shader_module(source: str, label: str) -> wgpu.GPUShaderModule:
     ``label`` should name the file(s) the source came from: naga's error report uses it.
     """
     key = source_hash(source)
-    module = _modules.get(key)
-    if module is None:
-        module = get_device().create_shader_module(label=label, code=source)
-        _modules[key] = module
-        stats.shader_modules_created += 1
-    return module
+    with _lock:
+        module = _modules.get(key)
+        if module is None:
+            module = get_device().create_shader_module(label=label, code=source)
+            _modules[key] = module
+            stats.shader_modules_created += 1
+        return module
 
 
 def _constants_key(constants: Mapping[str, float | int | bool]) -> tuple:
@@ -364,18 +383,19 @@ def compute_pipeline(shader_source: str, entry_point: str,
     constants = dict(constants or {})
     key = ("compute", source_hash(shader_source), entry_point, _constants_key(constants),
            layout)
-    pipeline = _pipelines.get(key)
-    if pipeline is None:
-        label = label or entry_point
-        module = shader_module(shader_source, label)
-        stage: dict[str, Any] = {"module": module, "entry_point": entry_point}
-        if constants:
-            stage["constants"] = {str(k): v for k, v in constants.items()}
-        pipeline = get_device().create_compute_pipeline(
-            label=label, layout=layout if layout is not None else "auto", compute=stage)
-        _pipelines[key] = pipeline
-        stats.pipelines_created += 1
-    return pipeline
+    with _lock:
+        pipeline = _pipelines.get(key)
+        if pipeline is None:
+            label = label or entry_point
+            module = shader_module(shader_source, label)
+            stage: dict[str, Any] = {"module": module, "entry_point": entry_point}
+            if constants:
+                stage["constants"] = {str(k): v for k, v in constants.items()}
+            pipeline = get_device().create_compute_pipeline(
+                label=label, layout=layout if layout is not None else "auto", compute=stage)
+            _pipelines[key] = pipeline
+            stats.pipelines_created += 1
+        return pipeline
 
 
 def render_pipeline(key: Hashable, factory: Callable[[wgpu.GPUDevice], Any]) -> Any:
@@ -386,12 +406,13 @@ def render_pipeline(key: Hashable, factory: Callable[[wgpu.GPUDevice], Any]) -> 
     use :func:`shader_module` inside the factory so modules are shared too.
     """
     full_key = ("render", key)
-    pipeline = _pipelines.get(full_key)
-    if pipeline is None:
-        pipeline = factory(get_device())
-        _pipelines[full_key] = pipeline
-        stats.pipelines_created += 1
-    return pipeline
+    with _lock:
+        pipeline = _pipelines.get(full_key)
+        if pipeline is None:
+            pipeline = factory(get_device())
+            _pipelines[full_key] = pipeline
+            stats.pipelines_created += 1
+        return pipeline
 
 
 # --- recording helpers that count -----------------------------------------------------------
@@ -411,13 +432,13 @@ def draw(render_pass: Any, vertex_count: int, instance_count: int = 1,
 
 
 def draw_indexed(render_pass: Any, vertex_buffers: Iterable[Any], index_buffer: Any,
-                 index_count: int) -> None:
+                 index_count: int, first_index: int = 0) -> None:
     """Bind ``vertex_buffers`` to slots 0, 1, … and ``index_buffer`` (uint32 indices), then
-    ``render_pass.draw_indexed(index_count)``, counted in :data:`stats`."""
+    ``render_pass.draw_indexed(index_count, 1, first_index)``, counted in :data:`stats`."""
     for slot, buffer in enumerate(vertex_buffers):
         render_pass.set_vertex_buffer(slot, buffer)
     render_pass.set_index_buffer(index_buffer, "uint32")
-    render_pass.draw_indexed(index_count)
+    render_pass.draw_indexed(index_count, 1, first_index)
     stats.draws += 1
 
 

@@ -4,9 +4,14 @@ per-point alpha, and the head mesh.
 Hair vertices are 48 bytes (position, unit tangent root → tip, colour, the cross-section
 major axis of :func:`marschner_wgpu.hair.cross_section.vertex_axes`; float32x3 each). Strands
 are grouped into chunks whose vertex and index buffers each fit ``min(max-buffer-size,
-max-storage-buffer-binding-size)``, one draw per chunk; indices are line strips with the
-restart index 0xFFFFFFFF between strands. A strand larger than a chunk, or a model larger than
-the renderer's ``max_total_bytes``, is a :class:`DeviceError` before any GPU allocation.
+max-storage-buffer-binding-size)``; indices are line strips with the restart index 0xFFFFFFFF
+between strands. A strand larger than a chunk, or a model larger than the renderer's
+``max_total_bytes``, is a :class:`DeviceError` before any GPU allocation.
+
+Large models: the buffers are written block by block (host memory bounded: see
+:class:`HairGeometry`), and the passes draw them in render passes of at most
+:data:`PASS_POINTS` points (:meth:`HairGeometry.pass_draws`), because lavapipe keeps a pass's
+binned primitives until the pass ends (``docs/memory.md``).
 """
 
 from __future__ import annotations
@@ -31,7 +36,9 @@ __all__ = [
     "HEAD_BUFFER",
     "HEAD_POSITION_BUFFER",
     "VERTEX_STRIDE",
+    "PASS_POINTS",
     "Chunk",
+    "Draw",
     "HairGeometry",
     "HeadGeometry",
     "hair_vertex_data",
@@ -45,6 +52,14 @@ VERTEX_STRIDE = 48
 HEAD_STRIDE = 24
 #: Line-strip restart index between strands.
 RESTART_INDEX = 0xFFFFFFFF
+#: Most hair points one render pass draws. Mesa lavapipe (llvmpipe) holds the binned
+#: primitives of a render pass until the pass ends (≈ 240 bytes per point at 4× MSAA: 2.3 GB
+#: for 9.6 M points, kept by the process afterwards), so the hair passes draw a large model in
+#: several passes of at most this many points (:meth:`HairGeometry.pass_draws`); the image is
+#: bit-identical, and a model below this size is drawn in one pass as before.
+PASS_POINTS = 1 << 18
+#: Bytes of vertex and index data uploaded between two waits (:class:`_Uploader`).
+FLUSH_BYTES = 32 << 20
 
 #: Vertex buffer layout of the camera hair passes (locations 0–3).
 HAIR_BUFFER = {"array_stride": VERTEX_STRIDE, "step_mode": "vertex", "attributes": [
@@ -68,9 +83,12 @@ def ALPHA_BUFFER(location: int) -> dict[str, Any]:  # noqa: N802  (a layout, lik
         {"format": "float32", "offset": 0, "shader_location": location}]}
 
 
-def hair_vertex_data(model: HairModel) -> np.ndarray:
+def hair_vertex_data(model: HairModel, strands: tuple[int, int] | None = None) -> np.ndarray:
     """(N, 12) float32 vertex data of ``model``: position, unit tangent (root → tip), colour,
     unit cross-section major axis ⊥ tangent.
+
+    ``strands = (lo, hi)``: only the rows of strands ``lo … hi − 1`` (the same values as in
+    the full array), so that :class:`HairGeometry` builds the buffers block by block.
 
     Raises
     ------
@@ -78,28 +96,68 @@ def hair_vertex_data(model: HairModel) -> np.ndarray:
         A point or colour is not finite (a ``HairModel`` built normally cannot hold one, but
         the arrays are checked again here: a NaN vertex would poison whole pixels).
     """
-    points = np.asarray(model.points, dtype=np.float32)
-    colors = np.asarray(model.point_colors(), dtype=np.float32)
+    lo, hi = (0, model.n_strands) if strands is None else (int(strands[0]), int(strands[1]))
+    off = model.offsets
+    pa, pb = int(off[lo]), int(off[hi])
+    points = np.asarray(model.points[pa:pb], dtype=np.float32)
+    if model.colors is not None:
+        colors = np.asarray(model.colors[pa:pb], dtype=np.float32)
+    else:  # the default colour, without an (N, 3) array of it
+        colors = np.broadcast_to(np.asarray(model.default_color, dtype=np.float32), points.shape)
     for name, arr in (("points", points), ("colors", colors)):
         finite = np.isfinite(arr).all(axis=1) if arr.size else np.ones(0, bool)
         if not finite.all():
             bad = int(np.flatnonzero(~finite)[0])
-            raise RenderError(f"hair {name}[{bad}] = {arr[bad].tolist()} is not finite: "
+            raise RenderError(f"hair {name}[{pa + bad}] = {arr[bad].tolist()} is not finite: "
                               "expected finite coordinates for every point")
-    out = np.empty((model.n_points, 12), dtype=np.float32)
+    out = np.empty((pb - pa, 12), dtype=np.float32)
     out[:, 0:3] = points
-    out[:, 3:6] = model.tangents()
+    out[:, 3:6] = model.tangents((lo, hi))
     out[:, 6:9] = colors
-    out[:, 9:12] = vertex_axes(model)
+    out[:, 9:12] = vertex_axes(model, (lo, hi))
     return out
 
 
-def strip_indices(counts: np.ndarray) -> np.ndarray:
-    """Local line-strip indices of consecutive strands (each ≥ 2 points), restart between."""
+def strip_indices(counts: np.ndarray, first: int = 0) -> np.ndarray:
+    """Line-strip indices of consecutive strands (each ≥ 2 points), restart between; the
+    first strand's root is vertex ``first``."""
     n = int(counts.sum())
-    idx = np.arange(n, dtype=np.uint32)
+    idx = np.arange(first, first + n, dtype=np.uint32)
     breaks = np.cumsum(counts.astype(np.int64))[:-1]
     return np.insert(idx, breaks, np.uint32(RESTART_INDEX))
+
+
+class _Uploader:
+    """Writes arrays into buffers with ``queue.write_buffer`` and, every :data:`FLUSH_BYTES`,
+    submits and waits, so that wgpu frees the staging copies it made: the host memory in
+    flight stays ≈ 2 × FLUSH_BYTES whatever the model's size (a buffer mapped at creation
+    would keep a staging copy of its whole chunk, up to 128 MiB, until the frame's submit)."""
+
+    def __init__(self, device: Any) -> None:
+        self.device = device
+        self.pending = 0
+        self._fence: Any = None
+
+    def write(self, buffer: Any, offset: int, data: np.ndarray) -> int:
+        data = np.ascontiguousarray(data)
+        self.device.queue.write_buffer(buffer, offset, data)
+        self.pending += data.nbytes
+        if self.pending >= FLUSH_BYTES:
+            self.flush()
+        return offset + data.nbytes
+
+    def flush(self) -> None:
+        """Submit the pending writes and wait for them (a 4-byte readback)."""
+        if not self.pending:
+            return
+        if self._fence is None:
+            wgpu = import_wgpu()
+            self._fence = self.device.create_buffer(
+                label="HairGeometry.upload_fence", size=4,
+                usage=wgpu.BufferUsage.COPY_SRC | wgpu.BufferUsage.COPY_DST)
+        self.device.queue.submit([])
+        self.device.queue.read_buffer(self._fence)
+        self.pending = 0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -161,28 +219,93 @@ def plan_chunks(counts: np.ndarray, chunk_bytes: int, max_total_bytes: int) -> l
     return chunks
 
 
+@dataclasses.dataclass(frozen=True)
+class Draw:
+    """One indexed draw of a hair chunk: indices ``[first_index, first_index + index_count)``
+    of chunk ``chunk``'s index buffer, whole strands only."""
+
+    chunk: int
+    vertices: Any
+    indices: Any
+    first_index: int
+    index_count: int
+    points: int
+
+
 class HairGeometry:
     """The GPU buffers of one drawable hair model: per chunk a vertex buffer, an index
-    buffer and its index count; per-point alpha buffers on demand (:meth:`alpha`)."""
+    buffer and its index count; per-point alpha buffers on demand (:meth:`alpha`).
+
+    Host memory
+    -----------
+    The buffers are filled block by block (:data:`marschner_wgpu.hair.model.BLOCK_POINTS`
+    points at a time), never from one array of the whole model: host memory while building
+    is ≤ the model + one block's temporaries (≈ 64 MB) + wgpu's staging copies of at most
+    2 × :data:`FLUSH_BYTES` (64 MiB), whatever the model's size. On a CPU adapter (lavapipe)
+    the buffers themselves live in host memory too: ``VERTEX_STRIDE + 4`` bytes per point
+    and 4 per strand.
+    """
 
     def __init__(self, model: HairModel, chunk_bytes: int, max_total_bytes: int) -> None:
         wgpu = import_wgpu()
         device = get_device()
         self.model = model
         self.chunks = plan_chunks(model.counts, chunk_bytes, max_total_bytes)
-        data = hair_vertex_data(model)
-        self.draws: list[tuple[Any, Any, int]] = []
-        for c in self.chunks:
-            verts = np.ascontiguousarray(data[c.point_lo:c.point_hi])
-            idx = strip_indices(model.counts[c.strand_lo:c.strand_hi])
-            vb = device.create_buffer_with_data(
-                label=f"HairGeometry.vertices [{c.strand_lo}:{c.strand_hi}]",
-                data=verts.tobytes(), usage=wgpu.BufferUsage.VERTEX)
-            ib = device.create_buffer_with_data(
-                label=f"HairGeometry.indices [{c.strand_lo}:{c.strand_hi}]",
-                data=idx.tobytes(), usage=wgpu.BufferUsage.INDEX)
-            self.draws.append((vb, ib, int(idx.size)))
+        uploader = _Uploader(device)
+        self.draws: list[tuple[Any, Any, int]] = [self._upload(device, wgpu, uploader, c)
+                                                  for c in self.chunks]
+        uploader.flush()
         self._alpha: dict[float, list[Any]] = {}
+        self._pass_draws: dict[int, list[list[Draw]]] = {}
+
+    def _upload(self, device: Any, wgpu: Any, uploader: _Uploader,
+                c: Chunk) -> tuple[Any, Any, int]:
+        """Vertex and index buffer of chunk ``c``, written block by block (COPY_SRC: tests read
+        them back)."""
+        model = self.model
+        usage = wgpu.BufferUsage
+        vb = device.create_buffer(
+            label=f"HairGeometry.vertices [{c.strand_lo}:{c.strand_hi}]",
+            size=c.vertex_bytes, usage=usage.VERTEX | usage.COPY_DST | usage.COPY_SRC)
+        ib = device.create_buffer(
+            label=f"HairGeometry.indices [{c.strand_lo}:{c.strand_hi}]",
+            size=c.index_count * 4, usage=usage.INDEX | usage.COPY_DST | usage.COPY_SRC)
+        off = model.offsets
+        restart = np.full(1, RESTART_INDEX, dtype=np.uint32)
+        v_at = i_at = 0
+        for a, b in model.strand_blocks(c.strand_lo, c.strand_hi):
+            v_at = uploader.write(vb, v_at, hair_vertex_data(model, (a, b)))
+            idx = strip_indices(model.counts[a:b], int(off[a]) - c.point_lo)
+            if a > c.strand_lo:
+                idx = np.concatenate([restart, idx])
+            i_at = uploader.write(ib, i_at, idx)
+        assert v_at == c.vertex_bytes and i_at == c.index_count * 4, (c, v_at, i_at)
+        return vb, ib, c.index_count
+
+    def pass_draws(self, max_points: int | None = None) -> list[list[Draw]]:
+        """The draws of the model grouped into render passes of at most ``max_points``
+        points each (default :data:`PASS_POINTS`; a single longer strand gets a pass of its
+        own), in strand order. One group when the model is that small."""
+        max_points = PASS_POINTS if max_points is None else int(max_points)
+        groups = self._pass_draws.get(max_points)
+        if groups is not None:
+            return groups
+        model, off = self.model, self.model.offsets
+        groups, current, size = [], [], 0
+        for k, (c, (vb, ib, _)) in enumerate(zip(self.chunks, self.draws, strict=True)):
+            for a, b in model.strand_blocks(c.strand_lo, c.strand_hi, max_points):
+                points = int(off[b] - off[a])
+                if current and size + points > max_points:
+                    groups.append(current)
+                    current, size = [], 0
+                # Strand a's root is index (its local point offset) + (restarts before it).
+                first = int(off[a]) - c.point_lo + (a - c.strand_lo)
+                current.append(Draw(k, vb, ib, first, points + (b - a) - 1, points))
+                size += points
+        if current:
+            groups.append(current)
+        self._pass_draws[max_points] = groups
+        return groups
 
     def __len__(self) -> int:
         return len(self.draws)

@@ -10,10 +10,11 @@ from typing import Any
 
 import numpy as np
 
-from marschner_wgpu.errors import ArgumentError
+from marschner_wgpu.errors import ArgumentError, MarschnerError
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.device import get_device, import_wgpu
 from marschner_wgpu.lut import lut_n_axis
+from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.model.reference import LUT_VALUE_MAX
 
 __all__ = ["HostLuts", "lut_bind_group", "luts_from_arrays"]
@@ -31,6 +32,9 @@ class HostLuts:
     rgb: bool
     n_layers: int
     n_axis: str = "cos_phi"
+    #: The MarschnerParams the arrays were baked for (their ``params``, or ``params_json``),
+    #: None when the arrays do not say.
+    params: Any = None
 
 
 def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
@@ -39,8 +43,10 @@ def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
     textures in the layout of ``wgsl/mw_lut.wgsl``.
 
     Returns an object with ``m_texture``, ``n_texture``, ``m_view`` (2d), ``n_view``
-    (2d-array), ``format``, ``rgb``, ``n_layers`` and ``n_axis`` (the arrays' optional
-    ``n_axis``; a file without one has a cos φ axis).
+    (2d-array), ``format``, ``rgb``, ``n_layers``, ``n_axis`` (the arrays' optional
+    ``n_axis``; a file without one has a cos φ axis) and ``params`` (the material the arrays
+    were baked for: ``load_luts``'s ``params`` or the ``params_json`` of ``bake_numpy``;
+    None when neither is there).
     """
     wgpu = import_wgpu()
     if format not in ("rgba16float", "rgba32float"):
@@ -68,7 +74,8 @@ def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
         wgpu.TextureUsage.COPY_SRC
 
     def upload(label: str, data: np.ndarray) -> Any:
-        data = np.ascontiguousarray(np.minimum(data, LUT_VALUE_MAX).astype(dtype))
+        with np.errstate(under="ignore"):  # tiny texels become float16 subnormals or 0
+            data = np.ascontiguousarray(np.minimum(data, LUT_VALUE_MAX).astype(dtype))
         nl, h, w, _ = data.shape
         tex = device.create_texture(label=label, size=(w, h, nl), format=format, usage=usage,
                                     dimension="2d", mip_level_count=1)
@@ -82,7 +89,21 @@ def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
     n_tex = upload("lut_n (host)", layers)
     return HostLuts(m_texture=m_tex, n_texture=n_tex, m_view=m_tex.create_view(dimension="2d"),
                     n_view=n_tex.create_view(dimension="2d-array"), format=format, rgb=rgb,
-                    n_layers=len(layers), n_axis=lut_n_axis(dict(arrays)))
+                    n_layers=len(layers), n_axis=lut_n_axis(dict(arrays)),
+                    params=_arrays_params(arrays))
+
+
+def _arrays_params(arrays: Mapping[str, Any]) -> MarschnerParams | None:
+    """The MarschnerParams LUT arrays carry: ``params`` (``load_luts``) or ``params_json``."""
+    params = arrays.get("params")
+    if isinstance(params, MarschnerParams):
+        return params
+    if "params_json" in arrays:
+        try:
+            return MarschnerParams.from_json(str(np.asarray(arrays["params_json"])[()]))
+        except (ValueError, TypeError, MarschnerError):
+            return None  # not readable: the arrays do not say (load_luts validates files)
+    return None
 
 
 def lut_bind_group(luts: Any, lut_filter: str, filterable: bool) -> Any:

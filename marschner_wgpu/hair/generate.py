@@ -17,7 +17,7 @@ import numpy.typing as npt
 from marschner_wgpu.errors import ArgumentError
 from marschner_wgpu.hair.hairfile import MAX_STRAND_POINTS, PathLike
 from marschner_wgpu.hair.head import HEAD_SCALP_CONE, load_head_mesh, vertex_normals
-from marschner_wgpu.hair.model import HairModel, unit_rows
+from marschner_wgpu.hair.model import BLOCK_POINTS, HairModel, unit_rows
 
 __all__ = [
     "Seed",
@@ -29,6 +29,7 @@ __all__ = [
 ]
 
 Style = Literal["straight", "wavy", "curly"]
+_F32_MAX = float(np.finfo(np.float32).max)
 Seed = int | np.random.SeedSequence
 
 
@@ -237,7 +238,44 @@ def grow_strands(
     h = np.stack([np.cos(az), np.zeros(s_count), np.sin(az)], axis=1)
     w = np.cross(h, up)  # horizontal, perpendicular to the bending plane
 
-    seg_len = (length * len_scale / segments)[:, None]  # (S, 1)
+    seg_len = length * len_scale / segments  # (S,)
+    if collider is not None:
+        collider = _collider_arrays(collider)
+    # Strand by strand arithmetic only, so blocks of strands give the same points as one
+    # pass: the float64 temporaries stay ≈ 400 bytes × BLOCK_POINTS, the result is float32.
+    n_pts = segments + 1
+    points = np.empty((s_count * n_pts, 3), dtype=np.float32)
+    block = max(1, BLOCK_POINTS // n_pts)
+    for a in range(0, s_count, block):
+        sl = slice(a, min(a + block, s_count))
+        centre = _centrelines(r[sl], h[sl], w[sl], elev0[sl], seg_len[sl], len_scale[sl],
+                              phase[sl], style=style, segments=segments, length=length,
+                              curl_radius=curl_radius, curl_frequency=curl_frequency,
+                              gravity=gravity)
+        if collider is not None:
+            _push_out(centre[:, 1:], collider, 1.02)
+        if not float(np.abs(centre).max()) <= _F32_MAX:  # as HairModel checks float64 input
+            raise ArgumentError("grow_strands(): the strands leave the float32 range "
+                                "(HairModel.points are float32)")
+        points[sl.start * n_pts:sl.stop * n_pts] = centre.reshape(-1, 3)
+
+    return HairModel(
+        points=points,
+        counts=np.full(s_count, n_pts, dtype=np.uint32),
+        default_thickness=thickness,
+        info=f"marschner_wgpu {style}",
+    )
+
+
+def _centrelines(r: np.ndarray, h: np.ndarray, w: np.ndarray, elev0: np.ndarray,
+                 seg_len: np.ndarray, len_scale: np.ndarray, phase: np.ndarray, *,
+                 style: str, segments: int, length: float, curl_radius: float,
+                 curl_frequency: float, gravity: float) -> np.ndarray:
+    """(S, segments + 1, 3) float64 points of the strands with roots ``r`` (``grow_strands``'s
+    per-strand values, one row per strand)."""
+    s_count = len(r)
+    up = np.array([0.0, 1.0, 0.0])
+    seg_len = seg_len[:, None]  # (S, 1)
     k = np.arange(segments + 1, dtype=np.float64)
     s_frac = k / segments  # (P,) fraction of length at each point
     mid = (k[:-1] + 0.5) / segments  # fraction at segment midpoints
@@ -267,26 +305,24 @@ def grow_strands(
         else:
             offset = amp * (np.cos(angle)[..., None] * w[:, None, :] + np.sin(angle)[..., None] * e)
         centre += offset
-
-    if collider is not None:
-        _push_out(centre[:, 1:], collider, 1.02)
-
-    return HairModel(
-        points=centre.reshape(-1, 3),
-        counts=np.full(s_count, segments + 1, dtype=np.uint32),
-        default_thickness=thickness,
-        info=f"marschner_wgpu {style}",
-    )
+    return centre
 
 
-def _push_out(p: np.ndarray, collider: tuple[npt.ArrayLike, npt.ArrayLike], shell: float) -> None:
-    """Move points of ``p`` (..., 3) inside ``shell`` × the ellipsoid radially onto it."""
+def _collider_arrays(collider: tuple[npt.ArrayLike, npt.ArrayLike]) -> tuple[np.ndarray,
+                                                                              np.ndarray]:
+    """(centre, radii) as float64 (3,) arrays, checked."""
     c = np.asarray(collider[0], dtype=np.float64).reshape(3)
     radii = np.asarray(collider[1], dtype=np.float64).reshape(3)
     if not (np.isfinite(c).all() and np.isfinite(radii).all() and (radii > 0).all()):
         raise ArgumentError(
             f"collider must be a finite centre and positive radii; got {collider!r}"
         )
+    return c, radii
+
+
+def _push_out(p: np.ndarray, collider: tuple[np.ndarray, np.ndarray], shell: float) -> None:
+    """Move points of ``p`` (..., 3) inside ``shell`` × the ellipsoid radially onto it."""
+    c, radii = collider
     q = (p - c) / radii
     rho = np.sqrt(np.einsum("...i,...i->...", q, q))
     scale = np.divide(shell, rho, out=np.ones_like(rho), where=(rho < shell) & (rho > 0))

@@ -47,6 +47,11 @@ DEFAULT_THICKNESS = 1.0
 DEFAULT_TRANSPARENCY = 0.0
 DEFAULT_COLOR = (1.0, 1.0, 1.0)
 
+#: Points per block of the blockwise geometry (``tangents``, ``drawable``): their float64
+#: temporaries are ≈ 250 bytes × this, whatever the model's size (a block holds whole strands,
+#: so one longer strand makes a longer block).
+BLOCK_POINTS = 1 << 18
+
 _F32_MAX = float(np.finfo(np.float32).max)
 # Segments shorter than this many float32 ulps of the model's scale count as zero-length.
 _DEGENERATE_ULPS = 4.0
@@ -249,45 +254,108 @@ class HairModel:
 
     # ---- geometry ------------------------------------------------------------------------
 
-    def _segment_is_distinct(self) -> np.ndarray:
-        """(max(N-1, 0),) bool: segment j (point j → j+1) lies inside a strand and has length."""
-        n = self.n_points
-        if n < 2:
-            return np.zeros(max(n - 1, 0), dtype=bool)
-        p = self.points.astype(np.float64)
+    def strand_blocks(self, lo: int = 0, hi: int | None = None,
+                      block_points: int | None = None) -> list[tuple[int, int]]:
+        """Consecutive strand ranges ``[a, b)`` covering strands ``[lo, hi)``, each of at most
+        ``block_points`` points (default :data:`BLOCK_POINTS`; one strand when that strand
+        alone has more)."""
+        hi = self.n_strands if hi is None else int(hi)
+        block_points = BLOCK_POINTS if block_points is None else int(block_points)
+        off = self.offsets
+        out = []
+        a = int(lo)
+        while a < hi:
+            b = int(np.searchsorted(off, off[a] + block_points, side="right")) - 1
+            b = min(max(b, a + 1), hi)
+            out.append((a, b))
+            a = b
+        return out
+
+    def _degenerate_tolerance(self) -> float:
+        """Segments shorter than this are zero-length: ``_DEGENERATE_ULPS`` float32 ulps of
+        the model's scale max(1, max |p|) (one scale for the whole model)."""
+        scale = 1.0
+        if self.n_points:  # max |p| without an (N, 3) temporary
+            scale = max(1.0, float(self.points.max()), -float(self.points.min()))
+        return _DEGENERATE_ULPS * float(np.finfo(np.float32).eps) * scale
+
+    @staticmethod
+    def _distinct_in_block(p: np.ndarray, counts: np.ndarray, tol: float) -> np.ndarray:
+        """(n − 1,) bool for the float64 points ``p`` (n, 3) of whole strands ``counts``:
+        segment j lies inside a strand and is longer than ``tol``."""
         d = p[1:] - p[:-1]
-        scale = max(1.0, float(np.abs(p).max()))
-        tol = _DEGENERATE_ULPS * float(np.finfo(np.float32).eps) * scale
         with np.errstate(under="ignore"):  # squares of tiny steps underflow to 0: correct
             ok = np.einsum("ij,ij->i", d, d) > tol * tol
-        ends = self.offsets[1:-1] - 1  # last point of every strand but the final one
+        ends = np.cumsum(counts.astype(np.int64))[:-1] - 1  # last point of all but the final
         ok[ends] = False
         return ok
 
-    def tangents(self) -> np.ndarray:
+    def _segment_is_distinct(self) -> np.ndarray:
+        """(max(N-1, 0),) bool: segment j (point j → j+1) lies inside a strand and has length.
+
+        Computed block by block (:data:`BLOCK_POINTS`) with one tolerance for the model."""
+        n = self.n_points
+        if n < 2:
+            return np.zeros(max(n - 1, 0), dtype=bool)
+        tol = self._degenerate_tolerance()
+        off = self.offsets
+        ok = np.zeros(n - 1, dtype=bool)  # the segment that leaves a block crosses strands
+        for a, b in self.strand_blocks():
+            pa, pb = int(off[a]), int(off[b])
+            if pb - pa >= 2:
+                p = self.points[pa:pb].astype(np.float64)
+                ok[pa:pb - 1] = self._distinct_in_block(p, self.counts[a:b], tol)
+        return ok
+
+    def tangents(self, strands: tuple[int, int] | None = None) -> np.ndarray:
         """Unit tangents (N, 3) float32, root → tip; never NaN.
 
         The tangent at point i is the normalised sum of the unit directions of its nearest
         distinct incoming and outgoing segments (one of them at a strand's ends); see
         ``docs/hair.md`` (Tangents) for the degenerate cases.
+
+        Parameters
+        ----------
+        strands : (lo, hi), optional
+            Only the points of strands ``lo … hi − 1`` (the same values as the rows of the
+            full array). Computed block by block, so the temporaries stay bounded
+            (:data:`BLOCK_POINTS`) for any model size.
         """
-        n = self.n_points
+        lo, hi = (0, self.n_strands) if strands is None else (int(strands[0]), int(strands[1]))
+        off = self.offsets
+        base = int(off[lo])
+        out = np.empty((int(off[hi]) - base, 3), dtype=np.float32)
+        out[:] = FALLBACK_TANGENT
+        if self.n_points < 2:
+            return out
+        tol = self._degenerate_tolerance()
+        for a, b in self.strand_blocks(lo, hi):
+            pa, pb = int(off[a]), int(off[b])
+            out[pa - base:pb - base] = self._block_tangents(
+                self.points[pa:pb].astype(np.float64), self.counts[a:b], tol)
+        return out
+
+    @classmethod
+    def _block_tangents(cls, p: np.ndarray, counts: np.ndarray, tol: float) -> np.ndarray:
+        """Tangents (n, 3) float32 of the float64 points ``p`` of whole strands ``counts``."""
+        n = len(p)
         out = np.empty((n, 3), dtype=np.float32)
         out[:] = FALLBACK_TANGENT
         if n < 2:
             return out
-        p = self.points.astype(np.float64)
-        ok = self._segment_is_distinct()
-        u = unit_rows(p[1:] - p[:-1])  # (N-1, 3)
+        ok = cls._distinct_in_block(p, counts, tol)
+        u = unit_rows(p[1:] - p[:-1])  # (n-1, 3)
         seg = np.arange(n - 1)
         # Nearest distinct outgoing segment j >= i, and incoming segment j <= i-1.
         nxt = np.where(ok, seg, n - 1)
         nxt = np.minimum.accumulate(nxt[::-1])[::-1]
-        nxt = np.append(nxt, n - 1)  # point N-1 has no outgoing segment
+        nxt = np.append(nxt, n - 1)  # point n-1 has no outgoing segment
         prv = np.maximum.accumulate(np.where(ok, seg, -1))
         prv = np.insert(prv, 0, -1)  # point 0 has no incoming segment
-        sid = self.strand_ids()
-        off = self.offsets
+        counts = counts.astype(np.int64)
+        off = np.zeros(len(counts) + 1, dtype=np.int64)
+        np.cumsum(counts, out=off[1:])
+        sid = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
         start, end = off[sid], off[sid + 1] - 1  # first and last point of each point's strand
         has_f = nxt < end  # segment nxt joins nxt → nxt+1 ≤ end
         has_b = prv >= start
@@ -305,6 +373,9 @@ class HairModel:
     def drawable(self) -> tuple[HairModel, int]:
         """Drop strands that cannot be drawn: fewer than 2 points, or all points identical.
 
+        Computed once per model and remembered (the model is immutable), so the renderer's
+        GPU buffers, cached by the drawn model, are reused from render to render.
+
         Returns
         -------
         model : HairModel
@@ -312,15 +383,29 @@ class HairModel:
         skipped : int
             How many strands were dropped.
         """
+        cached = self.__dict__.get("_drawable")
+        if cached is None:  # the arrays are read-only, so the answer cannot change
+            model, skipped = self._drawable()
+            # Remember ``self`` as None: a model holding itself would be a reference cycle,
+            # freed only by the garbage collector instead of when the last user drops it.
+            cached = (None if model is self else model, skipped)
+            object.__setattr__(self, "_drawable", cached)
+        return (self if cached[0] is None else cached[0]), cached[1]
+
+    def _drawable(self) -> tuple[HairModel, int]:
         if self.n_strands == 0:
             return self, 0
         ok = self._segment_is_distinct()
         # A strand is drawable when it contains at least one distinct segment.
-        csum = np.concatenate([[0], np.cumsum(ok, dtype=np.int64)])
         off = self.offsets
-        lo = off[:-1]
-        hi = np.maximum(off[1:] - 1, lo)  # segments lo .. hi-1 lie inside the strand
-        keep = csum[np.minimum(hi, len(ok))] - csum[np.minimum(lo, len(ok))] > 0
+        keep = np.zeros(self.n_strands, dtype=bool)
+        for a, b in self.strand_blocks():
+            pa, pb = int(off[a]), int(off[b])
+            seg = ok[pa:max(pb - 1, pa)]
+            csum = np.concatenate([[0], np.cumsum(seg, dtype=np.int64)])
+            lo = off[a:b] - pa
+            hi = np.maximum(off[a + 1:b + 1] - 1 - pa, lo)  # segments lo .. hi-1: the strand's
+            keep[a:b] = csum[np.minimum(hi, len(seg))] - csum[np.minimum(lo, len(seg))] > 0
         keep &= self.counts >= 2
         skipped = int((~keep).sum())
         if skipped == 0:

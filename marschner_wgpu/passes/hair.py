@@ -49,13 +49,15 @@ class HairPass:
         return gpu.render_pipeline(key, factory)
 
     def encode(self, encoder: Any, frame: Frame) -> None:
-        rpass = frame.camera_pass(encoder, "HairPass")
-        if frame.hair:
-            rpass.set_pipeline(self.pipeline(frame.plan.constants["hair"], frame.msaa,
-                                             frame.lut_filterable))
-            rpass.set_bind_group(0, frame.resources.frame_group)
-            rpass.set_bind_group(1, frame.lut_group)
-            rpass.set_bind_group(2, frame.shadow_group)
-            for vb, ib, n in frame.hair.draws:
-                gpu.draw_indexed(rpass, [vb], ib, n)
-        rpass.end()
+        # A large model is drawn in several passes (geometry.PASS_POINTS: lavapipe's memory).
+        for group in frame.hair.pass_draws() if frame.hair else [[]]:
+            rpass = frame.camera_pass(encoder, "HairPass")
+            if group:
+                rpass.set_pipeline(self.pipeline(frame.plan.constants["hair"], frame.msaa,
+                                                 frame.lut_filterable))
+                rpass.set_bind_group(0, frame.resources.frame_group)
+                rpass.set_bind_group(1, frame.lut_group)
+                rpass.set_bind_group(2, frame.shadow_group)
+            for d in group:
+                gpu.draw_indexed(rpass, [d.vertices], d.indices, d.index_count, d.first_index)
+            rpass.end()

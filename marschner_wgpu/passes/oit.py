@@ -97,29 +97,40 @@ class OitPass:
         msaa = frame.msaa
         r = frame.scene.render
         t = frame.resources.slot(self, lambda: self._targets(r.width, r.height, msaa))
-        atts = []
-        for name, clear in (("accum", (0.0, 0.0, 0.0, 0.0)), ("reveal", (1.0, 1.0, 1.0, 1.0))):
-            att = {"view": t[f"{name}_view"], "load_op": "clear", "store_op": "store",
-                   "clear_value": clear}
-            if msaa > 1:
-                att["resolve_target"] = t[f"{name}_resolve_view"]
-                att["store_op"] = "discard"
-            atts.append(att)
-        hpass = encoder.begin_render_pass(
-            label="OitPass.hair", color_attachments=atts,
-            depth_stencil_attachment={"view": frame.resources.depth_view,
-                                      "depth_load_op": "load", "depth_store_op": "discard"})
         hair = frame.hair
-        if hair:
-            hpass.set_pipeline(self.hair_pipeline(frame.plan.constants["hair_oit"], msaa,
-                                                  frame.lut_filterable))
-            hpass.set_bind_group(0, frame.resources.frame_group)
-            hpass.set_bind_group(1, frame.lut_group)
-            hpass.set_bind_group(2, frame.shadow_group)
-            alpha = hair.alpha(frame.scene.material.opacity)
-            for (vb, ib, count), ab in zip(hair.draws, alpha, strict=True):
-                gpu.draw_indexed(hpass, [vb, ab], ib, count)
-        hpass.end()
+        # A large model is drawn in several passes (geometry.PASS_POINTS: lavapipe's memory);
+        # all but the last keep their targets for the next.
+        groups = hair.pass_draws() if hair else [[]]
+        alpha = hair.alpha(frame.scene.material.opacity) if hair else []
+        for g, group in enumerate(groups):
+            last = g == len(groups) - 1
+            atts = []
+            for name, clear in (("accum", (0.0, 0.0, 0.0, 0.0)),
+                                ("reveal", (1.0, 1.0, 1.0, 1.0))):
+                att = {"view": t[f"{name}_view"], "store_op": "store"}
+                if g == 0:
+                    att.update(load_op="clear", clear_value=clear)
+                else:
+                    att["load_op"] = "load"
+                if msaa > 1:
+                    att["resolve_target"] = t[f"{name}_resolve_view"]
+                    att["store_op"] = "discard" if last else "store"
+                atts.append(att)
+            hpass = encoder.begin_render_pass(
+                label="OitPass.hair", color_attachments=atts,
+                depth_stencil_attachment={"view": frame.resources.depth_view,
+                                          "depth_load_op": "load",
+                                          "depth_store_op": "discard" if last else "store"})
+            if group:
+                hpass.set_pipeline(self.hair_pipeline(frame.plan.constants["hair_oit"], msaa,
+                                                      frame.lut_filterable))
+                hpass.set_bind_group(0, frame.resources.frame_group)
+                hpass.set_bind_group(1, frame.lut_group)
+                hpass.set_bind_group(2, frame.shadow_group)
+            for d in group:
+                gpu.draw_indexed(hpass, [d.vertices, alpha[d.chunk]], d.indices, d.index_count,
+                                 d.first_index)
+            hpass.end()
         cpass = encoder.begin_render_pass(label="OitPass.composite", color_attachments=[{
             "view": frame.resources.resolved_view, "load_op": "load", "store_op": "store"}])
         cpass.set_pipeline(self.composite_pipeline())

@@ -8,6 +8,7 @@ in ``frame.shadow_group`` (a group of 1×1 dummies, never read, when the plan ha
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Mapping
 from typing import Any
 
@@ -91,6 +92,7 @@ class ShadowMapPass:
             address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge",
             mag_filter="linear", min_filter="linear", mipmap_filter="nearest")
         self._dummy: tuple[Any, ...] | None = None
+        self._dummy_lock = threading.Lock()  # one pass object serves every thread's frames
 
     # ---- GPU objects -------------------------------------------------------------------
 
@@ -106,6 +108,10 @@ class ShadowMapPass:
     def dummy_group(self) -> Any:
         """A receiver group of 1×1 dummies (never read: MW_SHADOWS = 0); never written, so
         shared by every frame."""
+        with self._dummy_lock:
+            return self._dummy_group()
+
+    def _dummy_group(self) -> Any:
         if self._dummy is None:
             wgpu = gpu.import_wgpu()
             dev = gpu.get_device()
@@ -203,49 +209,71 @@ class ShadowMapPass:
         alpha = hair.alpha(scene.material.opacity) if hair else []
         head = frame.head
         consts = plan.constants["shadow_opacity"]
+        # A large model is drawn in several passes (geometry.PASS_POINTS: lavapipe's memory);
+        # the first clears, the others load.
+        groups = hair.pass_draws() if hair else []
         for i in range(n):
             q.write_buffer(pf.light_bufs[i], 0, records[i:i + 1].tobytes())
             if deep:  # layer 2i: the head's depth; layer 2i + 1: z₀, the first hair depth
-                group = self._group(pf, f"depth {i}", self.depth_layout,
-                                    [{"binding": 0, "resource": {"buffer": pf.light_bufs[i]}}])
-                for layer, is_hair in ((2 * i, False), (2 * i + 1, True)):
-                    dpass = encoder.begin_render_pass(
-                        label=f"ShadowMapPass depth light {i} ({'hair' if is_hair else 'head'})",
-                        color_attachments=[], depth_stencil_attachment={
-                            "view": pf.depth.create_view(dimension="2d", base_array_layer=layer,
-                                                         array_layer_count=1),
-                            "depth_clear_value": 1.0, "depth_load_op": "clear",
-                            "depth_store_op": "store"})
-                    dpass.set_bind_group(0, group)
-                    if not is_hair and head is not None:
-                        dpass.set_pipeline(self.depth_pipeline(hair=False))
-                        gpu.draw_indexed(dpass, [head.vertices], head.indices, head.index_count)
-                    if is_hair and hair:
-                        dpass.set_pipeline(self.depth_pipeline(hair=True))
-                        for vb, ib, count in hair.draws:
-                            gpu.draw_indexed(dpass, [vb], ib, count)
-                    dpass.end()
-            group = self._group(pf, f"opacity {i}", self.pass_layout, [
-                {"binding": 0, "resource": {"buffer": pf.light_bufs[i]}},
-                {"binding": 1, "resource": pf.depth.create_view(dimension="2d-array")}])
+                self._encode_depth(encoder, pf, i, head, groups)
+            self._encode_opacity(encoder, pf, i, per_light, head if not deep else None,
+                                 groups, alpha, consts)
+        frame.outputs["shadow_maps"] = (pf.maps, pf.depth)
+        frame.shadow_group = pf.groups["receiver"]
+
+    def _encode_depth(self, encoder: Any, pf: _PerFrame, i: int, head: Any,
+                      groups: list[list[Any]]) -> None:
+        """Light ``i``'s depth layers: 2i the head, 2i + 1 the hair's first depth z₀."""
+        group = self._group(pf, f"depth {i}", self.depth_layout,
+                            [{"binding": 0, "resource": {"buffer": pf.light_bufs[i]}}])
+        for layer, is_hair in ((2 * i, False), (2 * i + 1, True)):
+            for g, draws in enumerate(groups if is_hair and groups else [[]]):
+                att = {"view": pf.depth.create_view(dimension="2d", base_array_layer=layer,
+                                                    array_layer_count=1),
+                       "depth_load_op": "load" if g else "clear", "depth_store_op": "store"}
+                if not g:
+                    att["depth_clear_value"] = 1.0
+                dpass = encoder.begin_render_pass(
+                    label=f"ShadowMapPass depth light {i} ({'hair' if is_hair else 'head'})",
+                    color_attachments=[], depth_stencil_attachment=att)
+                dpass.set_bind_group(0, group)
+                if not is_hair and head is not None:
+                    dpass.set_pipeline(self.depth_pipeline(hair=False))
+                    gpu.draw_indexed(dpass, [head.vertices], head.indices, head.index_count)
+                if draws:
+                    dpass.set_pipeline(self.depth_pipeline(hair=True))
+                for d in draws:
+                    gpu.draw_indexed(dpass, [d.vertices], d.indices, d.index_count,
+                                     d.first_index)
+                dpass.end()
+
+    def _encode_opacity(self, encoder: Any, pf: _PerFrame, i: int, per_light: int, head: Any,
+                        groups: list[list[Any]], alpha: list[Any],
+                        consts: Mapping[str, Any]) -> None:
+        """Light ``i``'s opacity planes: the head (None with deep maps, where the head is its
+        depth layer), then the hair with its per-point alpha."""
+        group = self._group(pf, f"opacity {i}", self.pass_layout, [
+            {"binding": 0, "resource": {"buffer": pf.light_bufs[i]}},
+            {"binding": 1, "resource": pf.depth.create_view(dimension="2d-array")}])
+        for g, draws in enumerate(groups or [[]]):
+            load = {"load_op": "load"} if g else {"load_op": "clear",
+                                                  "clear_value": (0.0, 0.0, 0.0, 0.0)}
             attachments = [{
                 "view": pf.maps.create_view(dimension="2d", base_array_layer=i * per_light + j,
                                             array_layer_count=1),
-                "load_op": "clear", "store_op": "store", "clear_value": (0.0, 0.0, 0.0, 0.0)}
-                for j in range(per_light)]
+                "store_op": "store", **load} for j in range(per_light)]
             opass = encoder.begin_render_pass(label=f"ShadowMapPass opacity light {i}",
                                               color_attachments=attachments)
             opass.set_bind_group(0, group)
-            if head is not None and not deep:  # deep: the head is its depth map
+            if g == 0 and head is not None:
                 opass.set_pipeline(self.opacity_pipeline(consts, hair=False, targets=per_light))
                 gpu.draw_indexed(opass, [head.vertices], head.indices, head.index_count)
-            if hair:
+            if draws:
                 opass.set_pipeline(self.opacity_pipeline(consts, hair=True, targets=per_light))
-                for (vb, ib, count), ab in zip(hair.draws, alpha, strict=True):
-                    gpu.draw_indexed(opass, [vb, ab], ib, count)
+            for d in draws:
+                gpu.draw_indexed(opass, [d.vertices, alpha[d.chunk]], d.indices, d.index_count,
+                                 d.first_index)
             opass.end()
-        frame.outputs["shadow_maps"] = (pf.maps, pf.depth)
-        frame.shadow_group = pf.groups["receiver"]
 
     @staticmethod
     def _group(pf: _PerFrame, name: str, layout: Any, entries: list[dict[str, Any]]) -> Any:

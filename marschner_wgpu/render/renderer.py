@@ -19,16 +19,30 @@ Decisions
   new and renders from several threads never share a per-frame object.
 
 Threads: one ``Renderer`` may be shared between threads; each render takes its own per-frame
-objects from the pool and gives them back after its readback, so results never cross. The
-caches are guarded by one lock; recording and readback of two renders run concurrently.
+objects from the pool and gives them back after its readback, so results never cross (an
+image is bit-identical to the same render made alone: ``tests/render/test_threads.py``). The
+caches are guarded by one lock, which is never held while a model is generated or uploaded
+(a per-key lock makes two threads that want the same model build it once); the process's
+pipeline, shader-module and LUT caches have locks of their own (``gpu.device``, ``bake``).
+Recording, submit and readback of two renders run concurrently.
+
+Memory: repeated renders allocate nothing that lives on (400 renders of one scene grow the
+resident memory by well under 1 MB after warm-up: ``tests/render/test_memory.py``); large
+models are uploaded block by block and drawn in passes of bounded size
+(:class:`~marschner_wgpu.gpu.geometry.HairGeometry`), and a model that would need more memory
+than the machine has, or more than :data:`LONG_RENDER_POINTS` points, gets a
+:class:`LargeModelWarning` before any work. Figures and causes: ``docs/memory.md``.
 """
 
 from __future__ import annotations
 
 import contextlib
+import inspect
 import os
 import threading
 import time
+import warnings
+import weakref
 from collections import OrderedDict
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
@@ -37,20 +51,22 @@ from typing import Any
 import numpy as np
 
 from marschner_wgpu import gpu
-from marschner_wgpu.bake import bake_luts
+from marschner_wgpu.bake import Luts, bake_luts
 from marschner_wgpu.errors import ArgumentError, DeviceError, RenderError
 from marschner_wgpu.gpu.geometry import VERTEX_STRIDE, HairGeometry, HeadGeometry
 from marschner_wgpu.gpu.structs import MAX_LIGHTS
-from marschner_wgpu.gpu.textures import lut_bind_group, luts_from_arrays
+from marschner_wgpu.gpu.textures import HostLuts, lut_bind_group, luts_from_arrays
 from marschner_wgpu.gpu.uniforms import frame_record, light_records, marschner_params_array
-from marschner_wgpu.hair import HairModel
+from marschner_wgpu.hair import HairModel, grow_strands
+from marschner_wgpu.lut import load_luts
 from marschner_wgpu.passes import PASS_CLASSES, Frame, FrameResources, ShadowMapPass
 from marschner_wgpu.plan.drawn import check_finite_points, drawn_hair_bounds, plan_drawn
 from marschner_wgpu.render.result import RenderResult
 from marschner_wgpu.scene import Scene, default_scene_path, load_scene, scene_hair_model
 
-__all__ = ["DEFAULT_MAX_TOTAL_BYTES", "KNOWN_PASSES", "Renderer", "default_renderer",
-           "render_scene"]
+__all__ = ["DEFAULT_MAX_TOTAL_BYTES", "KNOWN_PASSES", "LONG_RENDER_POINTS", "LargeModelWarning",
+           "LutMaterialWarning", "MarschnerWarning", "Renderer", "default_renderer",
+           "estimate_host_bytes", "render_scene"]
 
 #: Default cap on the GPU memory of one hair model (vertex + index bytes, all chunks).
 DEFAULT_MAX_TOTAL_BYTES = 2 * 1024**3
@@ -58,6 +74,55 @@ DEFAULT_MAX_TOTAL_BYTES = 2 * 1024**3
 KNOWN_PASSES = tuple(PASS_CLASSES)
 #: Plan passes that the LUT step covers: LUTs are baked (or fetched) before the frame.
 LUT_PASSES = ("bake_m", "bake_n")
+#: More hair points than this get a :class:`LargeModelWarning` ("will take very long"):
+#: lavapipe draws ≈ 1 M points per second at 512² 4× MSAA, and generating or reading a
+#: model costs about as much again.
+LONG_RENDER_POINTS = 10_000_000
+#: Host memory of rendering a model on a CPU adapter (lavapipe), where the GPU buffers live in
+#: host memory: a fixed part (wgpu's staging of at most 64 MiB while uploading, lavapipe's
+#: raster data of one pass of ``geometry.PASS_POINTS`` points) and ≈ 80 bytes per point: the
+#: model's float32 points (12; 24 while it is being built), its vertex, index and alpha
+#: buffers (56), heap the allocator keeps. Fitted to the peak above a ready process of the
+#: default scene: 1.92 M points 296 MB, 9.6 M points (300 000 strands) 857 MB.
+HOST_BYTES_FIXED_CPU = 192 << 20
+HOST_BYTES_PER_POINT_CPU = 80
+#: The same on a GPU adapter (the buffers are in GPU memory): staging and the model with its
+#: one-off copy while it is built.
+HOST_BYTES_FIXED_GPU = 64 << 20
+HOST_BYTES_PER_POINT_GPU = 24
+
+
+class MarschnerWarning(UserWarning):
+    """Base class of the warnings marschner_wgpu gives (the CLI prints them)."""
+
+
+class LargeModelWarning(MarschnerWarning):
+    """A hair model will need more memory than the machine has, or take very long."""
+
+
+class LutMaterialWarning(MarschnerWarning):
+    """The LUTs given to a :class:`Renderer` were baked for other material parameters than
+    the scene's (given once per renderer)."""
+
+
+def estimate_host_bytes(n_points: int, cpu_adapter: bool = True) -> int:
+    """Estimated peak host memory (bytes) of rendering a model of ``n_points`` hair points
+    above the process ready to render (:data:`HOST_BYTES_PER_POINT_CPU`,
+    :data:`HOST_BYTES_FIXED_CPU` and their ``_GPU`` twins)."""
+    if cpu_adapter:
+        return HOST_BYTES_FIXED_CPU + int(n_points) * HOST_BYTES_PER_POINT_CPU
+    return HOST_BYTES_FIXED_GPU + int(n_points) * HOST_BYTES_PER_POINT_GPU
+
+
+def _physical_memory() -> int | None:
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):  # not on this platform
+        return None
+
+
+#: Points per strand of a generated model when ``hair.segments`` is not given.
+_DEFAULT_SEGMENTS = int(inspect.signature(grow_strands).parameters["segments"].default)
 
 
 class Renderer:
@@ -73,9 +138,22 @@ class Renderer:
         force chunking (tests).
     max_total_bytes : int
         Largest total of a hair model's vertex and index buffers.
-    luts : object, optional
-        LUT textures to use instead of ``bake_luts`` (e.g. :func:`luts_from_arrays` of a NumPy
-        bake); the plan still decides whether they are sampled.
+    luts : Luts, HostLuts, dict of arrays, str or PathLike, optional
+        LUTs to use instead of ``bake_luts``: a :class:`marschner_wgpu.bake.Luts` (a GPU
+        bake), a :class:`~marschner_wgpu.gpu.textures.HostLuts` (from
+        :func:`luts_from_arrays`), the dict of arrays of :func:`marschner_wgpu.lut.load_luts`
+        or :func:`~marschner_wgpu.lut.bake_numpy` (uploaded as rgba16float), or the path of
+        a LUT ``.npz`` (loaded with ``load_luts``, then uploaded). The plan still decides
+        whether they are sampled; when their material parameters differ from a scene's, the
+        first such render gives a :class:`LutMaterialWarning`.
+
+    Raises
+    ------
+    ArgumentError
+        ``device`` is not the process's device, ``max_chunk_bytes`` is too small, or
+        ``luts`` is none of the accepted kinds.
+    LutFormatError
+        ``luts`` is a path to a file that is not a valid LUT npz.
     """
 
     def __init__(self, device: Any = None, *, max_chunk_bytes: int | None = None,
@@ -93,8 +171,11 @@ class Renderer:
             raise ArgumentError(f"max_chunk_bytes = {max_chunk_bytes}: expected at least "
                                 f"{VERTEX_STRIDE * 2}")
         self.max_total_bytes = int(max_total_bytes)
-        self.luts_override = luts
+        self.luts_override = _accept_luts(luts, self.device)
+        self._lut_warned = False
         self._lock = threading.RLock()
+        self._building: dict[tuple, threading.Lock] = {}
+        self._size_checked: weakref.WeakSet[HairModel] = weakref.WeakSet()
         self._passes: dict[type, Any] = {}
         self._hair_models: OrderedDict[tuple, HairModel] = OrderedDict()
         self._hair_geometry: OrderedDict[int, HairGeometry] = OrderedDict()
@@ -106,7 +187,10 @@ class Renderer:
     # ---- loading -----------------------------------------------------------------------
 
     def load_hair(self, scene: Any) -> HairModel:
-        """The scene's hair model (read or generated once per ``HairSpec``)."""
+        """The scene's hair model (read or generated once per ``HairSpec``).
+
+        A generated model's size is checked (:class:`LargeModelWarning`) before it is
+        generated."""
         spec = scene.hair
         if spec.from_file:
             st = os.stat(spec.file)
@@ -115,14 +199,58 @@ class Renderer:
             key = (spec, scene.head.mesh if spec.scalp == "head" else None)
         with self._lock:
             model = self._hair_models.get(key)
-        if model is None:
-            model = scene_hair_model(scene)
-        with self._lock:
-            self._hair_models[key] = model
-            self._hair_models.move_to_end(key)
-            while len(self._hair_models) > 4:
-                self._hair_models.popitem(last=False)
+            if model is not None:
+                self._hair_models.move_to_end(key)
+                return model
+        with self._building_lock(("hair", key)):
+            with self._lock:
+                model = self._hair_models.get(key)
+            if model is None:
+                if not spec.from_file:
+                    segments = _DEFAULT_SEGMENTS if spec.segments is None else spec.segments
+                    self._check_size(spec.strands * (segments + 1),
+                                     f"hair.strands = {spec.strands} × {segments + 1} points")
+                model = scene_hair_model(scene)
+                if not spec.from_file:
+                    self._size_checked.add(model)
+            with self._lock:
+                self._hair_models[key] = model
+                self._hair_models.move_to_end(key)
+                while len(self._hair_models) > 4:
+                    self._hair_models.popitem(last=False)
         return model
+
+    @contextlib.contextmanager
+    def _building_lock(self, key: tuple) -> Iterator[None]:
+        """A lock per thing being built (a model, its GPU buffers): a second thread that wants
+        the same thing waits for the first instead of building it again, while the renderer's
+        own lock stays free for other renders."""
+        with self._lock:
+            lock = self._building.setdefault(key, threading.Lock())
+        try:
+            with lock:
+                yield
+        finally:
+            with self._lock:
+                if self._building.get(key) is lock and not lock.locked():
+                    del self._building[key]
+
+    def _check_size(self, n_points: int, what: str, stacklevel: int = 4) -> None:
+        """Warn (:class:`LargeModelWarning`) before work on a model that would need more
+        memory than the machine has or more than :data:`LONG_RENDER_POINTS` points."""
+        phys = _physical_memory()
+        need = estimate_host_bytes(n_points, gpu.is_fallback(gpu.get_adapter().info))
+        if phys is not None and need > phys:
+            warnings.warn(f"{what}: the hair model has {n_points:,} points and needs about "
+                          f"{need / 2**30:.1f} GiB of host memory, more than this machine's "
+                          f"{phys / 2**30:.1f} GiB: the render will likely fail or swap; use "
+                          "fewer strands or segments", LargeModelWarning, stacklevel=stacklevel)
+        elif n_points > LONG_RENDER_POINTS:
+            warnings.warn(f"{what}: the hair model has {n_points:,} points (more than "
+                          f"{LONG_RENDER_POINTS:,}): the render will take very long (about "
+                          f"{n_points / 1e6:.0f} s or more on a CPU adapter) and need about "
+                          f"{need / 2**30:.1f} GiB of host memory", LargeModelWarning,
+                          stacklevel=stacklevel)
 
     def _head(self, path: Path) -> HeadGeometry:
         key = HeadGeometry.cache_key(path)
@@ -134,16 +262,26 @@ class Renderer:
         return head
 
     def _hair(self, model: HairModel) -> HairGeometry:
-        """The GPU buffers of ``model``, cached by model identity."""
+        """The GPU buffers of ``model``, cached by model identity.
+
+        An evicted geometry is dropped, not ``destroy()``ed: another thread's frame may still
+        be recording with it (destroying a buffer before its last submit aborts the process),
+        and wgpu frees a dropped buffer at the first submit after its last use."""
         with self._lock:
             geo = self._hair_geometry.get(id(model))
             if geo is not None and geo.model is model:
                 self._hair_geometry.move_to_end(id(model))
                 return geo
-            geo = HairGeometry(model, self.chunk_bytes, self.max_total_bytes)
-            self._hair_geometry[id(model)] = geo
-            while len(self._hair_geometry) > 4:
-                self._hair_geometry.popitem(last=False)
+        with self._building_lock(("geometry", id(model))):
+            with self._lock:
+                geo = self._hair_geometry.get(id(model))
+            if geo is None or geo.model is not model:
+                geo = HairGeometry(model, self.chunk_bytes, self.max_total_bytes)
+            with self._lock:
+                self._hair_geometry[id(model)] = geo
+                self._hair_geometry.move_to_end(id(model))
+                while len(self._hair_geometry) > 4:
+                    self._hair_geometry.popitem(last=False)
             return geo
 
     def _pass(self, cls: type) -> Any:
@@ -202,11 +340,30 @@ class Renderer:
             luts = bake_luts(plan.params, m_size=plan.lut_size, n_size=plan.lut_size,
                              format=plan.lut_format, supersample=plan.supersample,
                              lobes=plan.bake_lobes, n_axis=plan.n_axis)
+        else:
+            self._warn_lut_material(luts, plan.params)
         if getattr(luts, "n_axis", "cos_phi") != plan.n_axis:
             raise RenderError(f"the LUTs index N by {getattr(luts, 'n_axis', 'cos_phi')!r} "
                               f"but render.n_axis = {plan.n_axis!r}: bake or load LUTs "
                               "with the plan's N axis")
         return luts
+
+    def _warn_lut_material(self, luts: Any, params: Any) -> None:
+        """One :class:`LutMaterialWarning` per renderer when the given LUTs' parameters are
+        known and differ from the scene's."""
+        lut_params = getattr(luts, "params", None)
+        if lut_params is None or lut_params == params:
+            return
+        with self._lock:
+            if self._lut_warned:
+                return
+            self._lut_warned = True
+        a, b = lut_params.to_dict(), params.to_dict()
+        diff = ", ".join(f"{k} {a.get(k)!r} (LUTs) vs {b.get(k)!r} (scene)"
+                         for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k))
+        warnings.warn(f"the LUTs given to this Renderer were baked for other material "
+                      f"parameters than the scene's: {diff}; the specular follows the LUTs "
+                      "(warned once per Renderer)", LutMaterialWarning, stacklevel=5)
 
     # ---- rendering ---------------------------------------------------------------------
 
@@ -233,6 +390,9 @@ class Renderer:
         t0 = time.perf_counter()
         if not isinstance(scene, Scene):
             scene = load_scene(scene)
+        if hair_model not in self._size_checked:
+            self._check_size(hair_model.n_points, "the hair model", stacklevel=3)
+            self._size_checked.add(hair_model)
         check_finite_points(hair_model)  # before drawable(): NaN segments look "empty"
         model, _ = hair_model.drawable()
         bounds = drawn_hair_bounds(model)
@@ -326,6 +486,29 @@ class Renderer:
         if int(hair.get("MW_LIGHT_COUNT", 0)) > MAX_LIGHTS:
             raise RenderError(f"MW_LIGHT_COUNT = {hair['MW_LIGHT_COUNT']} exceeds "
                               f"{MAX_LIGHTS} lights")
+
+
+#: What ``Renderer(luts=...)`` accepts, for the error message.
+_LUTS_ACCEPTED = ("a marschner_wgpu.bake.Luts (bake_luts), a HostLuts (luts_from_arrays), the "
+                  "dict of arrays of lut.load_luts or lut.bake_numpy, or the path (str or "
+                  "PathLike) of a LUT .npz")
+
+
+def _accept_luts(luts: Any, device: Any) -> Any:
+    """``Renderer(luts=...)`` as LUT textures (None stays None), or ``ArgumentError``."""
+    if luts is None or isinstance(luts, Luts | HostLuts):
+        return luts
+    if isinstance(luts, str | os.PathLike):
+        return luts_from_arrays(load_luts(luts), device)
+    if isinstance(luts, Mapping):
+        missing = [k for k in ("M", "N_R", "N_TT", "N_TRT") if k not in luts]
+        if missing:
+            raise ArgumentError(f"Renderer(luts=...): the dict of LUT arrays lacks "
+                                f"{missing} (it has {sorted(map(str, luts))}): expected "
+                                f"{_LUTS_ACCEPTED}")
+        return luts_from_arrays(luts, device)
+    raise ArgumentError(f"Renderer(luts=...): got {type(luts).__module__}."
+                        f"{type(luts).__qualname__}; expected {_LUTS_ACCEPTED}")
 
 
 _default_renderer: Renderer | None = None

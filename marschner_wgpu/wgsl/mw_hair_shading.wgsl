@@ -103,13 +103,15 @@ fn mw_safe_normalize(v: vec3f) -> vec3f {
 
 // L and E of `light` at world point p: directional E = radiance; point E = radiance/d²,
 // L = (position − p)/d, d² floored at MW_POINT_LIGHT_D2_MIN.
+// Branch-free on purpose: an `if` on a uniform value lets Mesa lavapipe 22.x inline the value
+// and re-compile the shader at the first draw after every pipeline bind, never freeing the
+// old copy (0.15–0.5 MB per render pass; docs/memory.md). `select` is not control flow.
 fn mw_light_at(light: MwLight, p: vec3f) -> MwLightSample {
-    if (light.kind == MW_LIGHT_POINT) {
-        let d = light.vector - p;
-        let d2 = max(dot(d, d), MW_POINT_LIGHT_D2_MIN);
-        return MwLightSample(mw_safe_normalize(d), light.radiance / d2);
-    }
-    return MwLightSample(light.vector, light.radiance);
+    let point = light.kind == MW_LIGHT_POINT;
+    let d = light.vector - p;
+    let d2 = max(dot(d, d), MW_POINT_LIGHT_D2_MIN);
+    return MwLightSample(select(light.vector, mw_safe_normalize(d), point),
+                         select(light.radiance, light.radiance / d2, point));
 }
 
 // Kajiya–Kay diffuse factor [CS]: cos θ_i = √(1 − sin²θ_i) (sin θ_i clamped to [−1, 1]).

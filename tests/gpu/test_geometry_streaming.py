@@ -1,0 +1,72 @@
+"""``HairGeometry`` streams its buffers block by block and draws large models in passes of
+bounded size (``geometry.PASS_POINTS``): the buffers hold what one pass over the whole model
+gives, and a frame drawn in many passes is bit-identical to the frame drawn in one."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import marschner_wgpu.gpu.geometry as geometry
+import marschner_wgpu.hair.model as model_module
+from marschner_wgpu import gpu
+from marschner_wgpu.gpu.geometry import HairGeometry, hair_vertex_data, strip_indices
+from marschner_wgpu.hair import generate_hair
+from marschner_wgpu.render import Renderer
+from marschner_wgpu.scene import load_scene
+
+pytestmark = pytest.mark.gpu
+
+
+@pytest.mark.parametrize(("chunk_bytes", "block"), [(1 << 30, 1 << 30), (1 << 30, 37),
+                                                    (20_000, 1 << 30), (20_000, 50)])
+def test_streamed_buffers_hold_the_whole_arrays(device, monkeypatch, chunk_bytes, block):
+    monkeypatch.setattr(model_module, "BLOCK_POINTS", block)
+    model = generate_hair(700, "wavy", "sphere", seed=3, segments=12)
+    geo = HairGeometry(model, chunk_bytes, 1 << 30)
+    vertices = hair_vertex_data(model)
+    assert (len(geo) > 1) == (chunk_bytes < 1 << 30)
+    for c, (vb, ib, n) in zip(geo.chunks, geo.draws, strict=True):
+        got_v = gpu.read_buffer(vb, np.float32).reshape(-1, 12)
+        assert np.array_equal(got_v, vertices[c.point_lo:c.point_hi])
+        want_i = strip_indices(model.counts[c.strand_lo:c.strand_hi])
+        assert n == want_i.size
+        assert np.array_equal(gpu.read_buffer(ib, np.uint32), want_i)
+
+
+def test_pass_draws_cover_every_strand_once(device):
+    model = generate_hair(500, "straight", "sphere", segments=9)
+    geo = HairGeometry(model, 12_000, 1 << 30)  # several chunks
+    groups = geo.pass_draws(1000)
+    assert len(groups) > 1 and all(sum(d.points for d in g) <= 1000 for g in groups)
+    drawn = []
+    for g in groups:
+        for d in g:
+            idx = gpu.read_buffer(d.indices, np.uint32)[d.first_index:d.first_index
+                                                            + d.index_count]
+            assert idx[0] != geometry.RESTART_INDEX and idx[-1] != geometry.RESTART_INDEX
+            drawn.append(np.count_nonzero(idx == geometry.RESTART_INDEX) + 1)
+    assert sum(drawn) == model.n_strands
+    assert geo.pass_draws() == [[d for g in geo.pass_draws() for d in g]]  # small: one pass
+
+
+SMALL = {"render": {"width": 64, "height": 64, "lut_size": 32},
+         "hair": {"strands": 400, "segments": 10}}
+
+
+@pytest.mark.parametrize("case", [
+    {"render": {"msaa": 1}},
+    {"render": {"msaa": 4}},
+    {"render": {"msaa": 4}, "material": {"opacity": 0.4}},
+    {"render": {"msaa": 1}, "effects": {"shadows": "opacity", "shadow_resolution": 64}},
+    {"render": {"msaa": 4}, "effects": {"shadows": "deep", "shadow_resolution": 64}},
+], ids=["hair", "hair-msaa4", "transparent", "shadows-opacity", "shadows-deep"])
+def test_many_passes_draw_the_same_frame(device, monkeypatch, case):
+    raw = {k: {**SMALL.get(k, {}), **case.get(k, {})} for k in SMALL.keys() | case.keys()}
+    scene = load_scene(raw)
+    one = Renderer().render(scene)
+    monkeypatch.setattr(geometry, "PASS_POINTS", 500)  # ≈ 11 passes per hair pass
+    many = Renderer(max_chunk_bytes=60_000).render(scene)  # and several chunks
+    assert many.stats["chunks"] > 1
+    assert np.array_equal(many.image, one.image)
+    assert np.array_equal(many.hdr, one.hdr)
