@@ -12,6 +12,9 @@ from __future__ import annotations
 
 __all__ = [
     "ArgumentError",
+    "LargeModelWarning",
+    "LutMaterialWarning",
+    "MarschnerWarning",
     "DeviceError",
     "HairFileError",
     "LutFormatError",
@@ -57,3 +60,16 @@ class RenderError(ArgumentError):
 
 class UsageError(MarschnerError):
     """The command line is inconsistent in a way argparse cannot check."""
+
+
+class MarschnerWarning(UserWarning):
+    """Base class of the warnings marschner_wgpu gives (the CLI prints each as one line)."""
+
+
+class LargeModelWarning(MarschnerWarning):
+    """A hair model will need more memory than the machine has, or take very long."""
+
+
+class LutMaterialWarning(MarschnerWarning):
+    """The LUTs given to a ``Renderer`` were baked for other material parameters than the
+    scene's (given once per renderer)."""

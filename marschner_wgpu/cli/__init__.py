@@ -31,12 +31,13 @@ import math
 import os
 import sys
 import tomllib
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from marschner_wgpu import vocabulary
-from marschner_wgpu.errors import MarschnerError, ParamsError, UsageError
+from marschner_wgpu.errors import MarschnerError, MarschnerWarning, ParamsError, UsageError
 
 __all__ = ["SUBCOMMANDS", "UsageError", "build_parser", "main", "params_from_args",
            "parse_set", "positive_float", "positive_int"]
@@ -116,7 +117,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args = build_parser().parse_args(argv)
     try:
-        status = args._run(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            status = args._run(args)
         sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
     except BrokenPipeError:
         _silence_stdout()
@@ -130,6 +133,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
     return int(status or 0)
+
+
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: Any = None, line: str | None = None) -> None:
+    """A ``MarschnerWarning`` as one ``marschner-wgpu: warning: ...`` line on stderr; other
+    warnings as Python prints them."""
+    if issubclass(category, MarschnerWarning):
+        print(f"{PROG}: warning: {' '.join(str(message).split())}", file=sys.stderr)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
 
 
 # --- shared argument handling ---------------------------------------------------------------

@@ -24,7 +24,8 @@ from marschner_wgpu.gpu.structs import (
     MAX_LIGHTS,
 )
 
-__all__ = ["DEPTH_FORMAT", "HDR_FORMAT", "LDR_FORMAT", "Frame", "FrameResources"]
+__all__ = ["ADDITIVE_BLEND", "DEPTH_FORMAT", "HDR_FORMAT", "LDR_FORMAT", "Frame",
+           "FrameResources"]
 
 #: HDR colour target format (linear radiance, clamps at 65504).
 HDR_FORMAT = "rgba16float"
@@ -32,6 +33,9 @@ HDR_FORMAT = "rgba16float"
 DEPTH_FORMAT = "depth32float"
 #: Output format (sRGB encoded in the tonemap pass).
 LDR_FORMAT = "rgba8unorm"
+#: Blend state that sums every fragment into the target (opacity planes, OIT accumulation).
+ADDITIVE_BLEND = {"color": {"src_factor": "one", "dst_factor": "one", "operation": "add"},
+                  "alpha": {"src_factor": "one", "dst_factor": "one", "operation": "add"}}
 
 
 class FrameResources:

@@ -10,7 +10,7 @@ from typing import Any
 from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.geometry import ALPHA_BUFFER, HAIR_BUFFER
-from marschner_wgpu.passes.frame import DEPTH_FORMAT, HDR_FORMAT, Frame
+from marschner_wgpu.passes.frame import ADDITIVE_BLEND, DEPTH_FORMAT, HDR_FORMAT, Frame
 from marschner_wgpu.passes.hair import constants_key
 
 __all__ = ["ACCUM_FORMAT", "REVEAL_FORMAT", "OitPass"]
@@ -19,8 +19,6 @@ ACCUM_FORMAT = "rgba16float"
 REVEAL_FORMAT = "r16float"
 HAIR_SHADER = "entry_hair_oit.wgsl"
 COMPOSITE_SHADER = "entry_oit_composite.wgsl"
-_ADD = {"color": {"src_factor": "one", "dst_factor": "one", "operation": "add"},
-        "alpha": {"src_factor": "one", "dst_factor": "one", "operation": "add"}}
 _REVEAL = {"color": {"src_factor": "zero", "dst_factor": "one-minus-src", "operation": "add"},
            "alpha": {"src_factor": "zero", "dst_factor": "one-minus-src", "operation": "add"}}
 _OVER = {"color": {"src_factor": "one", "dst_factor": "src-alpha", "operation": "add"},
@@ -48,7 +46,7 @@ class OitPass:
                                "depth_compare": "less"},
                 multisample={"count": msaa},
                 fragment={"module": module, "entry_point": "fs_hair_oit", "constants": consts,
-                          "targets": [{"format": ACCUM_FORMAT, "blend": _ADD},
+                          "targets": [{"format": ACCUM_FORMAT, "blend": ADDITIVE_BLEND},
                                       {"format": REVEAL_FORMAT, "blend": _REVEAL}]},
             )
         key = ("hair_oit", gpu.source_hash(src), constants_key(consts), msaa, filterable)

@@ -19,7 +19,7 @@ from marschner_wgpu.errors import DeviceError
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.geometry import ALPHA_BUFFER, HAIR_POSITION_BUFFER, HEAD_POSITION_BUFFER
 from marschner_wgpu.gpu.structs import MAX_LIGHTS, SHADOW_LIGHT_DTYPE
-from marschner_wgpu.passes.frame import Frame
+from marschner_wgpu.passes.frame import ADDITIVE_BLEND, Frame
 from marschner_wgpu.passes.hair import constants_key
 from marschner_wgpu.plan.shadows import light_frame
 
@@ -29,8 +29,6 @@ OPACITY_FORMAT = "rgba16float"
 DEPTH_FORMAT = "depth32float"
 OPACITY_SHADER = "entry_shadow_opacity.wgsl"
 DEPTH_SHADER = "entry_shadow_deep.wgsl"
-_ADD = {"color": {"src_factor": "one", "dst_factor": "one", "operation": "add"},
-        "alpha": {"src_factor": "one", "dst_factor": "one", "operation": "add"}}
 
 
 def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any]) -> np.ndarray:
@@ -159,7 +157,8 @@ class ShadowMapPass:
                 else {"topology": "triangle-list", "cull_mode": "none"},
                 fragment={"module": module, "entry_point": "fs_shadow_opacity",
                           "constants": consts,
-                          "targets": [{"format": OPACITY_FORMAT, "blend": _ADD}] * targets},
+                          "targets": [{"format": OPACITY_FORMAT,
+                                       "blend": ADDITIVE_BLEND}] * targets},
             )
         key = ("shadow_opacity", gpu.source_hash(src), constants_key(consts), hair, targets)
         return gpu.render_pipeline(key, factory)

@@ -52,7 +52,14 @@ import numpy as np
 
 from marschner_wgpu import gpu
 from marschner_wgpu.bake import Luts, bake_luts
-from marschner_wgpu.errors import ArgumentError, DeviceError, RenderError
+from marschner_wgpu.errors import (
+    ArgumentError,
+    DeviceError,
+    LargeModelWarning,
+    LutMaterialWarning,
+    MarschnerWarning,
+    RenderError,
+)
 from marschner_wgpu.gpu.geometry import VERTEX_STRIDE, HairGeometry, HeadGeometry
 from marschner_wgpu.gpu.structs import MAX_LIGHTS
 from marschner_wgpu.gpu.textures import HostLuts, lut_bind_group, luts_from_arrays
@@ -63,6 +70,7 @@ from marschner_wgpu.passes import PASS_CLASSES, Frame, FrameResources, ShadowMap
 from marschner_wgpu.plan.drawn import check_finite_points, drawn_hair_bounds, plan_drawn
 from marschner_wgpu.render.result import RenderResult
 from marschner_wgpu.scene import Scene, default_scene_path, load_scene, scene_hair_model
+from marschner_wgpu.vocabulary import N_AXIS_UNMARKED
 
 __all__ = ["DEFAULT_MAX_TOTAL_BYTES", "KNOWN_PASSES", "LONG_RENDER_POINTS", "LargeModelWarning",
            "LutMaterialWarning", "MarschnerWarning", "Renderer", "default_renderer",
@@ -90,19 +98,6 @@ HOST_BYTES_PER_POINT_CPU = 80
 #: one-off copy while it is built.
 HOST_BYTES_FIXED_GPU = 64 << 20
 HOST_BYTES_PER_POINT_GPU = 24
-
-
-class MarschnerWarning(UserWarning):
-    """Base class of the warnings marschner_wgpu gives (the CLI prints them)."""
-
-
-class LargeModelWarning(MarschnerWarning):
-    """A hair model will need more memory than the machine has, or take very long."""
-
-
-class LutMaterialWarning(MarschnerWarning):
-    """The LUTs given to a :class:`Renderer` were baked for other material parameters than
-    the scene's (given once per renderer)."""
 
 
 def estimate_host_bytes(n_points: int, cpu_adapter: bool = True) -> int:
@@ -342,8 +337,8 @@ class Renderer:
                              lobes=plan.bake_lobes, n_axis=plan.n_axis)
         else:
             self._warn_lut_material(luts, plan.params)
-        if getattr(luts, "n_axis", "cos_phi") != plan.n_axis:
-            raise RenderError(f"the LUTs index N by {getattr(luts, 'n_axis', 'cos_phi')!r} "
+        if getattr(luts, "n_axis", N_AXIS_UNMARKED) != plan.n_axis:
+            raise RenderError(f"the LUTs index N by {getattr(luts, 'n_axis', N_AXIS_UNMARKED)!r} "
                               f"but render.n_axis = {plan.n_axis!r}: bake or load LUTs "
                               "with the plan's N axis")
         return luts

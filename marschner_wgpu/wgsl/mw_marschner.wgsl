@@ -158,13 +158,14 @@ fn mw_longitudinal_deon(theta_i: f32, theta_r: f32, v: f32) -> f32 {
 //   MW_LONGITUDINAL_ENERGY_CONSERVING [D11]: M_p = M^D11(θ_i′, θ_r; v_p)·√max(cos²θ_d, ε),
 //     θ_i′ = mw_tilt_inclination(θ_i, 2α_p), v_p = (2β_p)², ε = MW_COS2_THETA_D_MIN,
 //     so that S = Σ M^D11 N / max(cos θ_d, √ε) (docs/model.md).
+// Both forms are evaluated and one is selected, branch-free on purpose: an `if` on a uniform
+// makes Mesa lavapipe 22.x re-compile the shader with the value inlined at every draw and
+// never free the old copy (docs/memory.md); the paper's Gaussians cost three exp.
 fn mw_longitudinal(theta_i: f32, theta_r: f32, hp: MwHairParams) -> vec3f {
-    if (hp.longitudinal == MW_LONGITUDINAL_PAPER) {
-        let theta_h = 0.5 * (theta_i + theta_r);
-        return vec3f(mw_gaussian(hp.beta.x, theta_h - hp.alpha.x),
-                     mw_gaussian(hp.beta.y, theta_h - hp.alpha.y),
-                     mw_gaussian(hp.beta.z, theta_h - hp.alpha.z));
-    }
+    let theta_h = 0.5 * (theta_i + theta_r);
+    let paper = vec3f(mw_gaussian(hp.beta.x, theta_h - hp.alpha.x),
+                      mw_gaussian(hp.beta.y, theta_h - hp.alpha.y),
+                      mw_gaussian(hp.beta.z, theta_h - hp.alpha.z));
     let v = 4.0 * hp.beta * hp.beta;
     let cos_d = cos(0.5 * (theta_r - theta_i));
     let fold = sqrt(max(cos_d * cos_d, MW_COS2_THETA_D_MIN));
@@ -172,7 +173,7 @@ fn mw_longitudinal(theta_i: f32, theta_r: f32, hp: MwHairParams) -> vec3f {
         mw_longitudinal_deon(mw_tilt_inclination(theta_i, 2.0 * hp.alpha.x), theta_r, v.x),
         mw_longitudinal_deon(mw_tilt_inclination(theta_i, 2.0 * hp.alpha.y), theta_r, v.y),
         mw_longitudinal_deon(mw_tilt_inclination(theta_i, 2.0 * hp.alpha.z), theta_r, v.z));
-    return m * fold;
+    return select(m * fold, paper, hp.longitudinal == MW_LONGITUDINAL_PAPER);
 }
 
 // ---- Bravais indices, Fresnel, absorption [M03 §4.2], [SPEC] §4, §6 --------------------------

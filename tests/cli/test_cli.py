@@ -402,3 +402,26 @@ def test_set_errors_in_render_say_they_came_from_set(tmp_path, capsys):
                      "-o", str(tmp_path / "a.png")]) == 2
     err = capsys.readouterr().err
     assert "--set 'render.widht=256': render.widht: unknown key" in err, err
+
+
+def test_marschner_warnings_print_as_one_line(monkeypatch, capsys):
+    """A MarschnerWarning raised by a command reaches the user as one 'warning:' line."""
+    import warnings
+
+    from marschner_wgpu import cli
+    from marschner_wgpu.errors import LargeModelWarning
+
+    def run(args):
+        warnings.warn("the model needs\n  about 30 GB", LargeModelWarning, stacklevel=1)
+        return 0
+
+    parser = cli.build_parser()
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    args_ns = parser.parse_args(["info"])
+    monkeypatch.setattr(parser, "parse_args", lambda argv=None: args_ns)
+    monkeypatch.setattr(args_ns, "_run", run)
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        assert cli.main(["info"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["marschner-wgpu: warning: the model needs about 30 GB"]
