@@ -89,9 +89,9 @@ class Luts:
     format : str
         ``"rgba16float"`` or ``"rgba32float"``.
     n_axis : str
-        First axis of ``lut_n``: ``"phi"`` (φ = π(i + ½)/W_n; sample with
+        First axis of ``lut_n``: ``"phi"`` (φ = π·i/(W_n − 1); sample with
         ``mw_sample_n_phi``; the default, ``vocabulary.DEFAULT_N_AXIS``) or ``"cos_phi"``
-        (cos φ = −1 + (2i + 1)/W_n).
+        (cos φ = −1 + 2i/(W_n − 1)); docs/lut-format.md, format version 2.
     """
 
     params: MarschnerParams
@@ -145,8 +145,8 @@ class Luts:
                    else lut.texel_centers_signed(self.n_size))
         extra = {"phi": lut.texel_centers_phi(self.n_size).astype(f32)} if phi_axis else {}
         return {
-            "sin_theta_i": lut.texel_centers_signed(self.m_size).astype(f32),
-            "sin_theta_r": lut.texel_centers_signed(self.m_size).astype(f32),
+            "theta_i": lut.texel_centers_theta(self.m_size).astype(f32),
+            "theta_r": lut.texel_centers_theta(self.m_size).astype(f32),
             "M": np.ascontiguousarray(m, dtype=f32),
             "cos_phi": cos_phi.astype(f32),
             **extra,
@@ -233,7 +233,7 @@ def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE
         False bakes again even when an identical bake is cached (benchmarks); the result
         still replaces the cache entry.
     n_axis : {"phi", "cos_phi"}
-        First axis of ``lut_n``: φ/π (texel centres φ_i = π(i + ½)/W_n; the default, as for
+        First axis of ``lut_n``: φ/π (texel centres φ_i = π·i/(W_n − 1); the default, as for
         scenes' ``render.n_axis``) or cos φ, as :func:`lut.bake_n_numpy`; part of the cache
         key.
 

@@ -317,9 +317,10 @@ def lut_errors(gpu_arrays: dict[str, np.ndarray], ref_arrays: dict[str, np.ndarr
     ``ref_arrays``: ``lut.bake_numpy`` at the GPU LUT's size and supersampling (texel
     errors); ``probe_arrays``: ``lut.bake_numpy`` at the probe size, supersample 1, on the
     cos φ axis (reconstruction errors, skipped when None). The probe points are the probe
-    grid's texel centres u = (i + ½)/P on both axes of both tables; a GPU N table on the φ
-    axis (``n_axis = "phi"``) is read where the shader reads it, u' = φ/π with
-    φ = acos(2u − 1) (``lut.phi_to_u``).
+    grid's texel centres, the axis fractions t_i = i/(P − 1) on both axes of both tables,
+    read at u = ``lut.fraction_to_u(t_i, N)`` of the GPU table's size N; a GPU N table on
+    the φ axis (``n_axis = "phi"``) is read where the shader reads it,
+    u = ``lut.phi_to_u(acos(2t_i − 1), N)``.
     """
     g = _channels(gpu_arrays, lobes)
     mx, rms, worst = _summarise(g, _channels(ref_arrays, lobes))
@@ -330,13 +331,17 @@ def lut_errors(gpu_arrays: dict[str, np.ndarray], ref_arrays: dict[str, np.ndarr
         from marschner_wgpu.model import reference as ref
 
         p = _channels(probe_arrays, lobes)
-        n = next(iter(p.values())).shape[0]
-        u = (np.arange(n) + 0.5) / n
-        # N columns of a φ-axis LUT: the probe's cos φ = 2u − 1 read at u' = φ/π.
-        u_n = u if n_axis == "cos_phi" else lut.phi_to_u(ref.safe_acos(lut.u_to_signed(u)))
-        # Texel centres on both axes: u along the columns, u[:, None] down the rows.
-        recon = {k: sampling.sample(v, (u_n if k.startswith("N_") else u)[None, :],
-                                    u[:, None], filt) for k, v in g.items()}
+        t = lut.texel_centers_fraction(next(iter(p.values())).shape[0])
+
+        def read(v: np.ndarray, n_col: bool) -> np.ndarray:
+            h, w = v.shape
+            u = lut.fraction_to_u(t, w)
+            if n_col and n_axis != "cos_phi":  # the probe's cos φ = 2t − 1, read at φ
+                u = lut.phi_to_u(ref.safe_acos(2.0 * t - 1.0), w)
+            # Probe centres on both axes: u along the columns, v down the rows.
+            return sampling.sample(v, u[None, :], lut.fraction_to_u(t, h)[:, None], filt)
+
+        recon = {k: read(v, k.startswith("N_")) for k, v in g.items()}
         imx, irms, _ = _summarise(recon, p)
         out["lut_interp_max_rel_err"] = imx
         out["lut_interp_rms_rel_err"] = irms

@@ -1,22 +1,29 @@
 """The LUT file contract (``docs/lut-format.md``): axes, the NumPy reference bake, npz I/O.
 
-Axes hold texel centres. Sines and cos φ: s_i = −1 + (2i + 1)/W; cos θ_d: c_j = (j + ½)/H.
-The maps come in pairs (value ↔ texture coordinate u ∈ [0, 1]) and are the same in WGSL
-(``mw_lut.wgsl``): ``signed_to_u(s) = (s + 1)/2``, ``u_to_signed(u) = 2u − 1``,
-``unsigned_to_u(c) = c``, ``u_to_unsigned(u) = u``. A sampler at u = (i + ½)/W reads texel
-i exactly, so a shader that computes u from the value with these maps hits the same centres
-that the bake evaluated.
+Format version 2. Every axis of n texels over a range [a, b] holds its values at
+x_i = a + (b − a)·i/(n − 1): the texel centres include both end points, so no value in the
+range is ever clamped to a centre it does not belong to. With the axis fraction
+t = (x − a)/(b − a) ∈ [0, 1] the texture coordinate is u = (t(n − 1) + ½)/n (texel i's
+centre, (i + ½)/n, at t = i/(n − 1)), and back t = (u·n − ½)/(n − 1): :func:`fraction_to_u`
+and :func:`u_to_fraction`. The axes:
 
-Arrays (float32): ``sin_theta_i`` (W_m,), ``sin_theta_r`` (H_m,), ``M`` (H_m, W_m, 4) with
-channels [M_R, M_TT, M_TRT, cos_theta_d]; ``cos_phi`` (W_n,), ``cos_theta_d`` (H_n,),
-``N_R`` (H_n, W_n), ``N_TT`` and ``N_TRT`` (H_n, W_n, C); ``params_json``, ``format_version``.
-Rows index the second axis, columns the first.
+- M (``lut_m``): θ_i (columns) and θ_r (rows) ∈ [−π/2, π/2], uniform in θ
+  (:func:`texel_centers_theta`, :func:`theta_to_u` / :func:`u_to_theta`);
+- N (``lut_n``) columns: φ ∈ [0, π] (``n_axis = "phi"``, the default of new bakes;
+  :func:`texel_centers_phi`, :func:`phi_to_u` / :func:`u_to_phi`) or cos φ ∈ [−1, 1]
+  (``"cos_phi"``; :func:`texel_centers_signed`, :func:`signed_to_u` / :func:`u_to_signed`);
+- N rows: cos θ_d ∈ [0, 1] (:func:`texel_centers_unsigned`, :func:`unsigned_to_u` /
+  :func:`u_to_unsigned`).
 
-The N columns are indexed by φ/π (``n_axis = "phi"``, the default of new bakes: centres
-φ_i = π(i + ½)/W, maps ``phi_to_u(φ) = φ/π``, ``u_to_phi(u) = πu``) or by cos φ
-(``n_axis = "cos_phi"``); a φ-axis file also holds ``phi`` (W_n,). The key ``n_axis`` says
-which; a file without it was written by v0.1 and is a cos φ file (the file contract,
-:data:`N_AXIS_UNMARKED`). ``cos_phi`` always holds cos φ of each column.
+Each map has a WGSL twin of the same name in ``mw_lut.wgsl`` (``mw_theta_to_u`` …), and a
+value at texel centre i maps to u = (i + ½)/n, which a sampler reads as texel i exactly.
+
+Arrays (float32): ``theta_i`` (W_m,), ``theta_r`` (H_m,), ``M`` (H_m, W_m, 4) with channels
+[M_R, M_TT, M_TRT, cos_theta_d]; ``cos_phi`` (W_n,), ``cos_theta_d`` (H_n,), ``N_R``
+(H_n, W_n), ``N_TT`` and ``N_TRT`` (H_n, W_n, C); ``params_json``, ``format_version``,
+``n_axis``; a φ-axis file also holds ``phi`` (W_n,). Rows index the second axis, columns the
+first. ``cos_phi`` always holds cos φ of each column. Version-1 files (centres (i + ½)/n on
+sin θ axes) are refused with the command that bakes them again.
 """
 
 from __future__ import annotations
@@ -38,8 +45,16 @@ from marschner_wgpu.model.params import MarschnerParams
 
 __all__ = [
     "FORMAT_VERSION",
+    "REBAKE_COMMAND",
     "LUT_SIZE_MIN",
     "LUT_SIZE_MAX",
+    "texel_centers_fraction",
+    "texel_step",
+    "fraction_to_u",
+    "u_to_fraction",
+    "texel_centers_theta",
+    "theta_to_u",
+    "u_to_theta",
     "texel_centers_signed",
     "texel_centers_unsigned",
     "signed_to_u",
@@ -59,7 +74,11 @@ __all__ = [
     "check_size",
 ]
 
-FORMAT_VERSION = 1
+#: Version of the npz contract written by new bakes, and the only one read (docs/lut-format.md).
+#: 2: texel centres on the axis end points, M indexed by θ; 1: centres (i + ½)/n, M by sin θ.
+FORMAT_VERSION = 2
+#: How to make a version-2 file from the parameters of an older one (in the refusal message).
+REBAKE_COMMAND = "marschner-wgpu bake -o {path} [--params FILE.json] [--set KEY=VALUE ...]"
 #: Texels per axis, inclusive (``vocabulary``; kept here for importers).
 LUT_SIZE_MIN = vocab.LUT_SIZE_MIN
 LUT_SIZE_MAX = vocab.LUT_SIZE_MAX
@@ -69,8 +88,8 @@ N_AXES = vocab.N_AXES
 #: N axis of a file without the ``n_axis`` key (v0.1 files): cos φ. The file contract.
 N_AXIS_UNMARKED = vocab.N_AXIS_UNMARKED
 
-_EXPECTED_KEYS = ("sin_theta_i", "sin_theta_r", "M", "cos_phi", "cos_theta_d", "N_R", "N_TT",
-                  "N_TRT", "params_json", "format_version")
+_EXPECTED_KEYS = ("theta_i", "theta_r", "M", "cos_phi", "cos_theta_d", "N_R", "N_TT",
+                  "N_TRT", "params_json", "format_version", "n_axis")
 
 
 def check_size(name: str, n: Any) -> int:
@@ -78,45 +97,106 @@ def check_size(name: str, n: Any) -> int:
     return vocab.check_lut_size(name, n)
 
 
-# ---- axis maps (WGSL twins: mw_signed_to_u, mw_u_to_signed, ... in mw_lut.wgsl) ----------
+# ---- axis maps (WGSL twins of the same names in mw_lut.wgsl: mw_theta_to_u, ...) ----------
+# One rule for every axis: n texels, centres at the fractions t_i = i/(n − 1) of the range,
+# u = (t(n − 1) + ½)/n. The named axes only scale t to their range.
+
+
+def _n(n: Any) -> int:
+    n = int(n)
+    if n < 2:
+        raise ValueError(f"an axis needs at least 2 texels (one on each end point), got {n}")
+    return n
+
+
+def texel_centers_fraction(n: int) -> np.ndarray:
+    """Axis fractions t_i = i/(n − 1) of the n texel centres: 0 and 1 are centres.
+
+    >>> texel_centers_fraction(5).tolist()
+    [0.0, 0.25, 0.5, 0.75, 1.0]
+    """
+    return np.arange(_n(n)) / (n - 1.0)
+
+
+def texel_step(n: int) -> float:
+    """The fraction of its range between neighbouring texel centres, 1/(n − 1)."""
+    return 1.0 / (_n(n) - 1.0)
+
+
+def fraction_to_u(t: Any, n: int) -> np.ndarray:
+    """u = (t(n − 1) + ½)/n: texture coordinate of axis fraction t; t_i → (i + ½)/n.
+
+    >>> fraction_to_u([0.0, 0.5, 1.0], 4).tolist()
+    [0.125, 0.5, 0.875]
+    """
+    n = _n(n)
+    return (np.asarray(t, dtype=np.float64) * (n - 1.0) + 0.5) / n
+
+
+def u_to_fraction(u: Any, n: int) -> np.ndarray:
+    """t = (u·n − ½)/(n − 1), the inverse of :func:`fraction_to_u`."""
+    n = _n(n)
+    return (np.asarray(u, dtype=np.float64) * n - 0.5) / (n - 1.0)
+
+
+def texel_centers_theta(n: int) -> np.ndarray:
+    """Centres θ_i = π(i/(n − 1) − ½) of an M axis over [−π/2, π/2] (θ_i and θ_r)."""
+    return np.pi * (texel_centers_fraction(n) - 0.5)
+
+
+def theta_to_u(theta: Any, n: int) -> np.ndarray:
+    """u of θ ∈ [−π/2, π/2] on an n-texel M axis: t = θ/π + ½."""
+    return fraction_to_u(np.asarray(theta, dtype=np.float64) / np.pi + 0.5, n)
+
+
+def u_to_theta(u: Any, n: int) -> np.ndarray:
+    """θ = π(t − ½) at texture coordinate u of an n-texel M axis."""
+    return np.pi * (u_to_fraction(u, n) - 0.5)
+
 
 def texel_centers_signed(n: int) -> np.ndarray:
-    """Centres −1 + (2i + 1)/n of an axis over [−1, 1] (sines, cos φ)."""
-    return -1.0 + (2.0 * np.arange(n) + 1.0) / n
+    """Centres −1 + 2i/(n − 1) of an axis over [−1, 1] (cos φ)."""
+    return 2.0 * texel_centers_fraction(n) - 1.0
+
+
+def signed_to_u(s: Any, n: int) -> np.ndarray:
+    """u of s ∈ [−1, 1] on an n-texel signed axis: t = (s + 1)/2."""
+    return fraction_to_u((np.asarray(s, dtype=np.float64) + 1.0) * 0.5, n)
+
+
+def u_to_signed(u: Any, n: int) -> np.ndarray:
+    """s = 2t − 1 at texture coordinate u of an n-texel signed axis."""
+    return u_to_fraction(u, n) * 2.0 - 1.0
 
 
 def texel_centers_unsigned(n: int) -> np.ndarray:
-    """Centres (j + ½)/n of an axis over [0, 1] (cos θ_d)."""
-    return (np.arange(n) + 0.5) / n
+    """Centres j/(n − 1) of an axis over [0, 1] (cos θ_d)."""
+    return texel_centers_fraction(n)
 
 
-def signed_to_u(s):
-    return (np.asarray(s) + 1.0) * 0.5
+def unsigned_to_u(c: Any, n: int) -> np.ndarray:
+    """u of c ∈ [0, 1] on an n-texel unsigned axis: t = c."""
+    return fraction_to_u(c, n)
 
 
-def u_to_signed(u):
-    return np.asarray(u) * 2.0 - 1.0
-
-
-def unsigned_to_u(c):
-    return np.asarray(c)
-
-
-def u_to_unsigned(u):
-    return np.asarray(u)
+def u_to_unsigned(u: Any, n: int) -> np.ndarray:
+    """c = t at texture coordinate u of an n-texel unsigned axis."""
+    return u_to_fraction(u, n)
 
 
 def texel_centers_phi(n: int) -> np.ndarray:
-    """Centres π(i + ½)/n of a φ axis over [0, π] (``n_axis = "phi"``)."""
-    return np.pi * texel_centers_unsigned(n)
+    """Centres π·i/(n − 1) of a φ axis over [0, π] (``n_axis = "phi"``)."""
+    return np.pi * texel_centers_fraction(n)
 
 
-def phi_to_u(phi):
-    return np.asarray(phi) / np.pi
+def phi_to_u(phi: Any, n: int) -> np.ndarray:
+    """u of φ ∈ [0, π] on an n-texel φ axis: t = φ/π."""
+    return fraction_to_u(np.asarray(phi, dtype=np.float64) / np.pi, n)
 
 
-def u_to_phi(u):
-    return np.asarray(u) * np.pi
+def u_to_phi(u: Any, n: int) -> np.ndarray:
+    """φ = πt at texture coordinate u of an n-texel φ axis."""
+    return np.pi * u_to_fraction(u, n)
 
 
 check_n_axis = vocab.check_n_axis  # an N-axis name (``N_AXES``); ``ArgumentError`` otherwise
@@ -125,37 +205,38 @@ check_n_axis = vocab.check_n_axis  # an N-axis name (``N_AXES``); ``ArgumentErro
 # ---- NumPy reference bake ----------------------------------------------------------------
 
 def bake_m_numpy(params: MarschnerParams, size: int) -> dict[str, np.ndarray]:
-    """M LUT (size, size, 4) at texel centres, float64 before storage."""
-    s = texel_centers_signed(size)
-    sin_i = s[None, :]  # columns
-    sin_r = s[:, None]  # rows
-    th_i = ref.safe_asin(sin_i)
-    th_r = ref.safe_asin(sin_r)
+    """M LUT (size, size, 4) at the texel centres θ_i (columns), θ_r (rows), float64."""
+    th = texel_centers_theta(size)
+    th_i = th[None, :]  # columns
+    th_r = th[:, None]  # rows
     m = ref.longitudinal(*np.broadcast_arrays(th_i, th_r), params)
-    cos_d = ref.cos_theta_d_from_sines(*np.broadcast_arrays(sin_i, sin_r))
+    cos_d = ref.cos_theta_d_from_sines(*np.broadcast_arrays(np.sin(th_i), np.sin(th_r)))
     out = np.concatenate([m, cos_d[..., None]], axis=-1)
-    return {"sin_theta_i": s, "sin_theta_r": s, "M": out}
+    return {"theta_i": th, "theta_r": th, "M": out}
 
 
 def bake_n_numpy(params: MarschnerParams, size: int, supersample: int = 1,
                  n_axis: str = vocab.DEFAULT_N_AXIS) -> dict[str, np.ndarray]:
     """N LUTs at texel centres; N_TT and N_TRT averaged over k×k sub-texel samples when
     ``supersample`` = k > 1 (the lobes with a support edge or a caustic). N_R is smooth and
-    always point-sampled at the centre. ``n_axis``: columns at cos φ_i = −1 + (2i + 1)/W
-    ("cos_phi") or at φ_i = π(i + ½)/W ("phi"; a sub-texel offset is π/W per texel)."""
+    always point-sampled at the centre. ``n_axis``: columns at cos φ_i = −1 + 2i/(W − 1)
+    ("cos_phi") or at φ_i = π·i/(W − 1) ("phi"); rows at cos θ_d = j/(H − 1). A sub-texel
+    offset of o texels is o times the centre spacing (2/(W − 1) in cos φ, π/(W − 1) in φ,
+    1/(H − 1) in cos θ_d), clamped to the axis range."""
     n_axis = check_n_axis(n_axis)
     cd = texel_centers_unsigned(size)
+    step = texel_step(size)
     if n_axis == "phi":
         phi_c = texel_centers_phi(size)
         cphi = np.cos(phi_c)
 
         def column_phi(ox: float) -> np.ndarray:
-            return np.clip(phi_c + ox * np.pi / size, 0.0, np.pi)
+            return np.clip(phi_c + ox * np.pi * step, 0.0, np.pi)
     else:
         cphi = texel_centers_signed(size)
 
         def column_phi(ox: float) -> np.ndarray:
-            return ref.safe_acos(np.clip(cphi + ox * 2.0 / size, -1.0, 1.0))
+            return ref.safe_acos(np.clip(cphi + ox * 2.0 * step, -1.0, 1.0))
     phi = column_phi(0.0)[None, :]
     cdg = cd[:, None]
     phi_b, cd_b = np.broadcast_arrays(phi, cdg)
@@ -171,7 +252,7 @@ def bake_n_numpy(params: MarschnerParams, size: int, supersample: int = 1,
         offs = (np.arange(k) + 0.5) / k - 0.5  # in texels
         for ox in offs:
             for oy in offs:
-                cdd = np.clip(cd + oy * 1.0 / size, 0.0, 1.0)
+                cdd = np.clip(cd + oy * step, 0.0, 1.0)
                 pb, cb = np.broadcast_arrays(column_phi(ox)[None, :], cdd[:, None])
                 ns = ref.azimuthal_cos(pb, cb, params)
                 acc_tt += ns[..., 1, :C]
@@ -231,17 +312,39 @@ def save_luts(path: str | os.PathLike, arrays: dict[str, np.ndarray],
     return path
 
 
+def _check_version(arrays: dict[str, Any], source: str) -> None:
+    """``format_version`` first, so that an old file is named as such rather than as one that
+    misses the keys of the new layout."""
+    if "format_version" not in arrays:
+        raise LutFormatError(f"{source}: missing key 'format_version' (expected keys: "
+                             f"{', '.join(_EXPECTED_KEYS)})")
+    fv = np.asarray(arrays["format_version"])
+    if fv.shape != () or not np.issubdtype(fv.dtype, np.integer):
+        raise LutFormatError(f"{source}: unknown format_version {fv.tolist()!r} (expected the "
+                             f"integer {FORMAT_VERSION})")
+    if 1 <= int(fv) < FORMAT_VERSION:
+        raise LutFormatError(
+            f"{source}: format_version {int(fv)} is an older LUT layout that this version no "
+            f"longer reads (texel centres (i + ½)/n, M indexed by sin θ; version "
+            f"{FORMAT_VERSION} puts texel centres on the axis end points and indexes M by θ, "
+            f"docs/lut-format.md): bake it again with the parameters in its params_json, "
+            f"{REBAKE_COMMAND.format(path=source)}")
+    if int(fv) != FORMAT_VERSION:
+        raise LutFormatError(f"{source}: unknown format_version {int(fv)} (expected "
+                             f"{FORMAT_VERSION})")
+
+
 def validate_luts(arrays: dict[str, np.ndarray], source: str = "<arrays>") -> MarschnerParams:
-    """Check keys, version, dtypes, shapes, finiteness; return the parameters it holds."""
+    """Check version, keys, dtypes, shapes, axes, finiteness; return the parameters it holds.
+
+    A version-1 file is refused with :data:`REBAKE_COMMAND`; version 2 requires ``n_axis``."""
     def fail(msg: str) -> LutFormatError:
         return LutFormatError(f"{source}: {msg}")
 
+    _check_version(arrays, source)
     missing = [k for k in _EXPECTED_KEYS if k not in arrays]
     if missing:
         raise fail(f"missing key {missing[0]!r} (expected keys: {', '.join(_EXPECTED_KEYS)})")
-    fv = np.asarray(arrays["format_version"])
-    if fv.shape != () or not np.issubdtype(fv.dtype, np.integer) or int(fv) != FORMAT_VERSION:
-        raise fail(f"unknown format_version {fv.tolist()!r} (expected {FORMAT_VERSION})")
     try:
         params = MarschnerParams.from_json(str(np.asarray(arrays["params_json"])[()]))
     except ParamsError as e:
@@ -250,12 +353,11 @@ def validate_luts(arrays: dict[str, np.ndarray], source: str = "<arrays>") -> Ma
         a = np.asarray(arrays[k])
         if a.dtype != np.float32:
             raise fail(f"{k} has dtype {a.dtype}, expected float32")
-    wm = arrays["sin_theta_i"].shape
-    hm = arrays["sin_theta_r"].shape
+    wm = arrays["theta_i"].shape
+    hm = arrays["theta_r"].shape
     wn = arrays["cos_phi"].shape
     hn = arrays["cos_theta_d"].shape
-    for k, shp in (("sin_theta_i", wm), ("sin_theta_r", hm), ("cos_phi", wn),
-                   ("cos_theta_d", hn)):
+    for k, shp in (("theta_i", wm), ("theta_r", hm), ("cos_phi", wn), ("cos_theta_d", hn)):
         if len(shp) != 1 or not LUT_SIZE_MIN <= shp[0] <= LUT_SIZE_MAX:
             raise fail(f"{k} has shape {shp}, expected (n,) with {LUT_SIZE_MIN} <= n <= "
                        f"{LUT_SIZE_MAX}")
@@ -290,22 +392,24 @@ def validate_luts(arrays: dict[str, np.ndarray], source: str = "<arrays>") -> Ma
                    "'phi' for a φ-axis N LUT")
     else:
         cos_centres = texel_centers_signed(wn[0])
-    centres_of = [("sin_theta_i", texel_centers_signed(wm[0])),
-                  ("sin_theta_r", texel_centers_signed(hm[0])),
+    centres_of = [("theta_i", texel_centers_theta(wm[0])),
+                  ("theta_r", texel_centers_theta(hm[0])),
                   ("cos_phi", cos_centres),
                   ("cos_theta_d", texel_centers_unsigned(hn[0]))]
     if n_axis == "phi":
         centres_of.append(("phi", texel_centers_phi(wn[0])))
     for k, centres in centres_of:
         if not np.allclose(arrays[k], centres, rtol=0, atol=1e-6):
-            raise fail(f"{k} does not hold the texel centres of docs/lut-format.md")
+            raise fail(f"{k} does not hold the texel centres of docs/lut-format.md (format "
+                       f"version {FORMAT_VERSION}: end points included)")
     return params
 
 
 def lut_n_axis(arrays: dict[str, Any], source: str = "<arrays>") -> str:
-    """The N axis of LUT arrays: the optional 0-d string ``n_axis``. Absent, the arrays are
-    a v0.1 file's, whose axis is cos φ (:data:`N_AXIS_UNMARKED`: the file contract, not the
-    default of new bakes, which is ``vocabulary.DEFAULT_N_AXIS``)."""
+    """The N axis of LUT arrays: the 0-d string ``n_axis``, which every version-2 file holds
+    (:func:`validate_luts` requires it). Arrays without it (built by hand, not a file) are
+    taken as cos φ (:data:`N_AXIS_UNMARKED`, the convention of v0.1 files; not the default of
+    new bakes, which is ``vocabulary.DEFAULT_N_AXIS``)."""
     if "n_axis" not in arrays:
         return N_AXIS_UNMARKED
     v = np.asarray(arrays["n_axis"])
@@ -361,8 +465,9 @@ def load_luts(path: str | os.PathLike) -> dict[str, Any]:
 
     Raises ``LutFormatError`` naming the file and the problem: missing, a folder, empty, not
     an npz (random bytes, a pickle, a single .npy, a truncated or damaged zip), an object
-    array (never unpickled), a missing key, a wrong shape or dtype, a non-finite texel, an
-    unknown version.
+    array (never unpickled), a missing key, a wrong shape or dtype, axes that do not hold the
+    texel centres, a non-finite texel, an unknown version, or a version-1 file (with the
+    command that bakes it again, :data:`REBAKE_COMMAND`).
     """
     path = Path(path)
     if path.is_dir():

@@ -2,8 +2,11 @@
 arrays (``docs/lut-format.md``), in float64.
 
 A WGSL read is a texture coordinate u ∈ [0, 1] per axis (the axis maps of
-:mod:`marschner_wgpu.lut`) and a clamp-to-edge sampler; here a table is an (H, W) or
-(H, W, C) array, u runs along W (columns) and v along H (rows), as in the npz layout.
+:mod:`marschner_wgpu.lut`, which take the axis' texel count from the table as WGSL's
+``textureDimensions``) and a clamp-to-edge sampler; here a table is an (H, W) or (H, W, C)
+array, u runs along W (columns) and v along H (rows), as in the npz layout. Every in-range
+value maps into [½/n, 1 − ½/n], between the outermost centres (the end points of the range),
+so clamp-to-edge only acts on values outside the range.
 
 - ``filter = "linear"``: ``textureSampleLevel`` with a linear, clamp-to-edge sampler, i.e.
   bilinear between the four texels around x = u·W − ½, y = v·H − ½, each clamped to
@@ -36,6 +39,7 @@ __all__ = [
     "sample",
     "sample_bilinear",
     "sample_m",
+    "sample_m_theta",
     "sample_n",
     "sample_n_phi",
     "sample_n_uv",
@@ -105,15 +109,26 @@ def sample(table: Any, u: Any, v: Any, filter: str = "linear") -> np.ndarray:
     raise ValueError(f"filter = {filter!r} is invalid: expected one of {FILTERS}")
 
 
+def sample_m_theta(arrays: Mapping[str, Any], theta_i: Any, theta_r: Any,
+                   filter: str = "linear") -> np.ndarray:
+    """(M_R, M_TT, M_TRT, cos θ_d), shape (..., 4), of ``arrays["M"]`` at (θ_i, θ_r).
+
+    Twin of ``mw_sample_m_theta`` (``filter = "linear"``) and ``mw_load_m_theta``
+    ("nearest"): u = ``theta_to_u(θ_i, W_m)``, v = ``theta_to_u(θ_r, H_m)``.
+    """
+    h, w = np.shape(arrays["M"])[:2]
+    return sample(arrays["M"], lut.theta_to_u(theta_i, w), lut.theta_to_u(theta_r, h), filter)
+
+
 def sample_m(arrays: Mapping[str, Any], sin_theta_i: Any, sin_theta_r: Any,
              filter: str = "linear") -> np.ndarray:
-    """(M_R, M_TT, M_TRT, cos θ_d), shape (..., 4), of ``arrays["M"]`` at (sin θ_i, sin θ_r).
+    """:func:`sample_m_theta` at θ = ``reference.safe_asin(sin θ)`` (the angles the shader
+    has are sines).
 
-    Twin of ``mw_sample_m`` (``filter = "linear"``) and ``mw_load_m`` ("nearest"):
-    u = ``signed_to_u(sin θ_i)``, v = ``signed_to_u(sin θ_r)``.
+    Twin of ``mw_sample_m`` (``filter = "linear"``) and ``mw_load_m`` ("nearest").
     """
-    return sample(arrays["M"], lut.signed_to_u(sin_theta_i), lut.signed_to_u(sin_theta_r),
-                  filter)
+    return sample_m_theta(arrays, ref.safe_asin(sin_theta_i), ref.safe_asin(sin_theta_r),
+                          filter)
 
 
 def sample_n_uv(arrays: Mapping[str, Any], u: Any, v: Any, filter: str = "linear") -> NSample:
@@ -126,14 +141,20 @@ def sample_n_uv(arrays: Mapping[str, Any], u: Any, v: Any, filter: str = "linear
             sample(arrays["N_TRT"], u, v, filter))
 
 
+def _n_size(arrays: Mapping[str, Any]) -> tuple[int, int]:
+    h, w = np.shape(arrays["N_R"])[:2]
+    return int(h), int(w)
+
+
 def sample_n(arrays: Mapping[str, Any], cos_phi: Any, cos_theta_d: Any,
              filter: str = "linear") -> NSample:
     """N lobes of a cos φ-axis N LUT at (cos φ, cos θ_d) (see :func:`sample_n_uv`).
 
-    Twin of ``mw_sample_n`` / ``mw_load_n``: u = ``signed_to_u(cos φ)``,
-    v = ``unsigned_to_u(cos θ_d)``.
+    Twin of ``mw_sample_n`` / ``mw_load_n``: u = ``signed_to_u(cos φ, W_n)``,
+    v = ``unsigned_to_u(cos θ_d, H_n)``.
     """
-    return sample_n_uv(arrays, lut.signed_to_u(cos_phi), lut.unsigned_to_u(cos_theta_d),
+    h, w = _n_size(arrays)
+    return sample_n_uv(arrays, lut.signed_to_u(cos_phi, w), lut.unsigned_to_u(cos_theta_d, h),
                        filter)
 
 
@@ -141,10 +162,12 @@ def sample_n_phi(arrays: Mapping[str, Any], phi: Any, cos_theta_d: Any,
                  filter: str = "linear") -> NSample:
     """N lobes of a φ-axis N LUT at (φ, cos θ_d), φ ∈ [0, π] (see :func:`sample_n_uv`).
 
-    Twin of ``mw_sample_n_phi`` / ``mw_load_n_phi``: u = ``phi_to_u(φ)``,
-    v = ``unsigned_to_u(cos θ_d)``.
+    Twin of ``mw_sample_n_phi`` / ``mw_load_n_phi``: u = ``phi_to_u(φ, W_n)``,
+    v = ``unsigned_to_u(cos θ_d, H_n)``.
     """
-    return sample_n_uv(arrays, lut.phi_to_u(phi), lut.unsigned_to_u(cos_theta_d), filter)
+    h, w = _n_size(arrays)
+    return sample_n_uv(arrays, lut.phi_to_u(phi, w), lut.unsigned_to_u(cos_theta_d, h),
+                       filter)
 
 
 def _scattering_from_lobes(m: np.ndarray, n: NSample, cos_theta_d: np.ndarray,

@@ -227,6 +227,9 @@ LUT_BOUND_REL_SLACK = 4.0e-3
 #: maximum) plus f16's subnormal spacing (6e-8).
 LUT_BOUND_ABS_SLACK = 1.0e-3
 F16_SUBNORMAL_STEP = 6.0e-8
+#: Slack on the M texel reach in θ: the shader's θ = asin(sin θ) in f32 is off by ≤ √(2·6e-8)
+#: ≈ 3.5e-4 rad next to ±90° (f32 sin θ spacing), far less elsewhere.
+LUT_ANGLE_SLACK = 1.0e-3
 #: The tighter LUT bound costs a CPU evaluation of the N LUT (≈ 0.2 s at 256², cached by
 #: parameters); it is only tried for TT and TRT (R's direction-free bound N_R ≤ ¼ is already
 #: close) and only when their direction-free bound is below this many 8-bit steps (lighter
@@ -248,8 +251,9 @@ def lut_lobe_bound(params: MarschnerParams, lobe: str, n_size: int, n_axis: str
 
     The renderer samples M and N with clamp-to-edge bilinear (or nearest) filtering, a convex
     combination of texels, and divides by max(cos²θ_d, COS2_THETA_D_MIN) with the exact cos θ_d
-    that also picks the N rows: row j is read only for cos θ_d within 1/H of its centre c_j.
-    So S_p ≤ M_p,peak · max_j [max_i N_p[j, i] / max((c_j − 1/H)₊², COS2_THETA_D_MIN)], with
+    that also picks the N rows: row j is read only for cos θ_d within one row spacing,
+    1/(H − 1), of its centre c_j (docs/lut-format.md). So
+    S_p ≤ M_p,peak · max_j [max_i N_p[j, i] / max((c_j − 1/(H − 1))₊², COS2_THETA_D_MIN)], with
     N from the float64 texel values (``lut.bake_n_numpy``, no supersampling) widened by
     ``LUT_BOUND_REL_SLACK`` and ``LUT_BOUND_ABS_SLACK`` to stand for the GPU's texels. M's
     texels are samples of a Gaussian, so its peak 1/(β_p√(2π)) bounds them.
@@ -267,7 +271,7 @@ def lut_lobe_bound(params: MarschnerParams, lobe: str, n_size: int, n_axis: str
     row_max = tex.max(axis=1) * (1.0 + LUT_BOUND_REL_SLACK) + (
         LUT_BOUND_ABS_SLACK * chan_max + F16_SUBNORMAL_STEP)
     c = texel_centers_unsigned(tex.shape[0])
-    lo = np.maximum(c - 1.0 / tex.shape[0], 0.0)
+    lo = np.maximum(c - 1.0 / (tex.shape[0] - 1), 0.0)  # one row spacing
     inv = 1.0 / np.maximum(lo * lo, ref.COS2_THETA_D_MIN)
     m_peak = 1.0 / (params.betas_rad[p] * math.sqrt(2.0 * math.pi))
     return np.minimum(ref.S_MAX, m_peak * (row_max * inv[:, None]).max(axis=0))
@@ -297,9 +301,11 @@ def tt_geometric_bound(params: MarschnerParams, kappa: float, *,
     T_max/(2(2 − 6c/π)) as in ``lobe_radiance_bound``; |θ_h| ≤ π/2 − θ_d.
 
     ``lut`` = (M size, N size, N axis) bounds what the LUT path draws instead: a filtered
-    lookup reads texels up to one spacing away, so the TT edge is widened by one N column
-    (2/W in cos φ, π/W in φ) and one N row (1/H in cos θ_d), θ_h by the widest M texel in θ
-    (π/2 − asin(1 − 2/W_m)), and N by the bake's tolerance (``LUT_BOUND_REL_SLACK``,
+    lookup reads texels up to one spacing away (docs/lut-format.md: n texels, n − 1 spacings),
+    so the TT edge is widened by one N column (2/(W − 1) in cos φ, π/(W − 1) in φ) and one
+    N row (1/(H − 1) in cos θ_d), θ_h by one M texel in θ (π/(W_m − 1), plus
+    ``LUT_ANGLE_SLACK`` for the f32 θ the shader computes), and N by the bake's
+    tolerance (``LUT_BOUND_REL_SLACK``,
     ``LUT_BOUND_ABS_SLACK``).
     """
     eta = params.eta
@@ -313,9 +319,9 @@ def tt_geometric_bound(params: MarschnerParams, kappa: float, *,
         t_lo, t_hi, d_m, widen_col = a, b, 0.0, None
     else:
         m_size, n_size, n_axis = lut
-        t_lo = np.arccos(np.minimum(np.cos(a) + 1.0 / n_size, 1.0))
-        t_hi = np.arccos(np.maximum(np.cos(b) - 1.0 / n_size, 0.0))
-        d_m = 0.5 * math.pi - math.asin(1.0 - 2.0 / m_size)
+        t_lo = np.arccos(np.minimum(np.cos(a) + 1.0 / (n_size - 1), 1.0))
+        t_hi = np.arccos(np.maximum(np.cos(b) - 1.0 / (n_size - 1), 0.0))
+        d_m = math.pi / (m_size - 1) + LUT_ANGLE_SLACK
         widen_col = (n_axis, n_size)
 
     def big_c(theta: np.ndarray) -> np.ndarray:
@@ -325,8 +331,8 @@ def tt_geometric_bound(params: MarschnerParams, kappa: float, *,
             return np.cos(2.0 * c)
         axis, n = widen_col
         if axis == "phi":
-            return np.cos(np.maximum(2.0 * c - math.pi / n, 0.0))
-        return np.minimum(np.cos(2.0 * c) + 2.0 / n, 1.0)
+            return np.cos(np.maximum(2.0 * c - math.pi / (n - 1), 0.0))
+        return np.minimum(np.cos(2.0 * c) + 2.0 / (n - 1), 1.0)
 
     c_lo, c_hi = big_c(t_lo), big_c(t_hi)  # C is non-decreasing in θ_d
     # TT at some θ_d of the interval needs s·(1 − C(θ_d)) ≥ RHS(θ_d); every such s also meets

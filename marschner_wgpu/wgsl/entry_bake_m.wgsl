@@ -4,9 +4,10 @@
 //
 // References: [M03] §4.1 (M_p), [GG2] (the M texture), docs/lut-format.md.
 //
-// Axes (texel centres): x = i ↔ sin θ_i = −1 + (2i + 1)/W_m, y = j ↔ sin θ_r = −1 + (2j + 1)/H_m.
+// Axes (texel centres, end points included): x = i ↔ θ_i = π(i/(W_m − 1) − ½),
+// y = j ↔ θ_r = π(j/(H_m − 1) − ½) (mw_texel_center_theta).
 // Texel: (M_R, M_TT, M_TRT, cos θ_d), M_p = g(β_p; (θ_i + θ_r)/2 − α_p) per radian,
-// θ = asin(sin θ) via atan2, cos θ_d = mw_cos_theta_d_from_sines. Disabled lobes hold 0.
+// cos θ_d = mw_cos_theta_d_from_sines(sin θ_i, sin θ_r). Disabled lobes hold 0.
 // Bindings and pipeline constants: bind_bake.wgsl. Entry point: mw_bake_m, one invocation
 // per texel; dispatch ⌈W_m/MW_WG_X⌉ × ⌈H_m/MW_WG_Y⌉.
 
@@ -15,10 +16,12 @@ fn mw_bake_m(@builtin(global_invocation_id) gid: vec3u) {
     if (gid.x >= MW_LUT_WIDTH || gid.y >= MW_LUT_HEIGHT) {
         return;
     }
-    let sin_i = mw_texel_center_signed(gid.x, MW_LUT_WIDTH);
-    let sin_r = mw_texel_center_signed(gid.y, MW_LUT_HEIGHT);
+    let theta_i = mw_texel_center_theta(gid.x, MW_LUT_WIDTH);
+    let theta_r = mw_texel_center_theta(gid.y, MW_LUT_HEIGHT);
+    let sin_i = sin(theta_i);
+    let sin_r = sin(theta_r);
     let hp = mw_hair_params(mw_bake_params);
-    let m = mw_longitudinal(mw_safe_asin(sin_i), mw_safe_asin(sin_r), hp);
+    let m = mw_longitudinal(theta_i, theta_r, hp);
     let on = vec3<bool>(MW_LOBE_R, MW_LOBE_TT, MW_LOBE_TRT);
     let cos_d = mw_cos_theta_d_from_sines(sin_i, sin_r);
     mw_bake_store(gid.x, gid.y, 0u, vec4f(select(vec3f(0.0), m, on), cos_d));

@@ -5,15 +5,16 @@
 // References: [M03] §4.2–4.3 (N_p, the TRT caustic), [CS] (the (cos φ, cos θ_d) layout),
 //             docs/lut-format.md.
 //
-// Axes (texel centres): x = i ↔ cos φ = −1 + (2i + 1)/W_n, φ = acos(cos φ) via atan2
-// (MW_N_AXIS_PHI = false, the default), or x = i ↔ φ = π(i + ½)/W_n (MW_N_AXIS_PHI = true);
-// y = j ↔ cos θ_d = (j + ½)/H_n.
+// Axes (texel centres, end points included): x = i ↔ cos φ = −1 + 2i/(W_n − 1),
+// φ = acos(cos φ) via atan2 (MW_N_AXIS_PHI = false), or x = i ↔ φ = π·i/(W_n − 1)
+// (MW_N_AXIS_PHI = true); y = j ↔ cos θ_d = j/(H_n − 1).
 // Layers: MW_RGB = false: layer 0 = (N_R, N_TT, N_TRT, 0).
 //         MW_RGB = true:  layer 0 = (N_R, N_TT.rgb), layer 1 = (N_TRT.rgb, 0), written only
 //                         when MW_LOBE_TRT (the texture then has one layer).
 // Disabled lobes hold 0. N_R is point-sampled at the texel centre; N_TT and N_TRT are averaged
 // over MW_SUPERSAMPLE² sub-texel samples at offsets (a + ½)/k − ½ texels on both axes (a
-// texel is 2/W_n in cos φ or π/W_n in φ), coordinates clamped to the axis range
+// texel is 2/(W_n − 1) in cos φ, π/(W_n − 1) in φ, 1/(H_n − 1) in cos θ_d: mw_texel_step),
+// coordinates clamped to the axis range
 // (lut.bake_n_numpy does exactly the same).
 // Bindings and shared pipeline constants: bind_bake.wgsl. Entry point: mw_bake_n, one
 // invocation per texel (all layers); dispatch ⌈W_n/MW_WG_X⌉ × ⌈H_n/MW_WG_Y⌉.
@@ -33,14 +34,14 @@ override MW_SUPERSAMPLE: u32 = 1u;
 override MW_N_AXIS_PHI: bool = false;
 
 // φ of column x offset by `ox` texels, clamped to the axis: cos φ axis
-// φ = acos(clamp(cos φ_x + 2·ox/W, −1, 1)); φ axis φ = clamp(φ_x + π·ox/W, 0, π).
+// φ = acos(clamp(cos φ_x + 2·ox/(W − 1), −1, 1)); φ axis φ = clamp(φ_x + π·ox/(W − 1), 0, π).
 fn mw_bake_column_phi(x: u32, ox: f32) -> f32 {
     if (MW_N_AXIS_PHI) {
-        return clamp(mw_texel_center_phi(x, MW_LUT_WIDTH) + ox * MW_PI / f32(MW_LUT_WIDTH),
-                     0.0, MW_PI);
+        return clamp(mw_texel_center_phi(x, MW_LUT_WIDTH)
+                     + ox * MW_PI * mw_texel_step(MW_LUT_WIDTH), 0.0, MW_PI);
     }
     let cos_phi = mw_texel_center_signed(x, MW_LUT_WIDTH);
-    return mw_safe_acos(clamp(cos_phi + ox * 2.0 / f32(MW_LUT_WIDTH), -1.0, 1.0));
+    return mw_safe_acos(clamp(cos_phi + ox * 2.0 * mw_texel_step(MW_LUT_WIDTH), -1.0, 1.0));
 }
 
 // (N_TT, N_TRT) at one (φ, cos θ_d) sample; disabled lobes give 0.
@@ -88,7 +89,7 @@ fn mw_bake_n(@builtin(global_invocation_id) gid: vec3u) {
             let ph = mw_bake_column_phi(gid.x, ox);
             for (var b = 0u; b < MW_SUPERSAMPLE; b += 1u) {
                 let oy = (f32(b) + 0.5) / k - 0.5;
-                let cd = clamp(cos_d + oy / f32(MW_LUT_HEIGHT), 0.0, 1.0);
+                let cd = clamp(cos_d + oy * mw_texel_step(MW_LUT_HEIGHT), 0.0, 1.0);
                 let t = mw_bake_tt_trt(ph, cd, hp, absorption);
                 s.n_tt += t.n_tt;
                 s.n_trt += t.n_trt;

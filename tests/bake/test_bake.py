@@ -166,6 +166,22 @@ def test_save_round_trip(device, tmp_path):
         assert np.array_equal(back[k], luts.to_numpy()[k])
 
 
+@pytest.mark.parametrize("n_axis", lut.N_AXES)
+def test_to_numpy_holds_the_format_2_axes(device, n_axis):
+    """Luts.to_numpy writes format_version 2 with the axes of docs/lut-format.md: θ centres
+    from −90° to +90° on both M axes (no sin θ keys), φ or cos φ columns and cos θ_d rows from
+    end point to end point, as lut.bake_numpy does."""
+    a = bake.bake_luts(MarschnerParams(eta=1.57), 16, 24, n_axis=n_axis).to_numpy()
+    want = lut.bake_numpy(MarschnerParams(eta=1.57), 16, 24, n_axis=n_axis)
+    assert int(a["format_version"]) == lut.FORMAT_VERSION == 2 and str(a["n_axis"]) == n_axis
+    assert "sin_theta_i" not in a and "sin_theta_r" not in a
+    for k in ("theta_i", "theta_r", "cos_phi", "cos_theta_d", *(("phi",) * (n_axis == "phi"))):
+        assert a[k].dtype == np.float32 and np.array_equal(a[k], want[k]), k
+    assert a["theta_i"][0] == np.float32(-np.pi / 2) and a["theta_i"][-1] == np.float32(np.pi / 2)
+    assert (a["cos_theta_d"][0], a["cos_theta_d"][-1]) == (0.0, 1.0)
+    lut.validate_luts(a)
+
+
 def test_to_numpy_reads_back_once(device, monkeypatch):
     luts = bake.bake_luts(MarschnerParams(eta=1.7), 16, 16)
     first = luts.to_numpy()
@@ -196,24 +212,26 @@ fn read_luts(@builtin(global_invocation_id) gid: vec3u) {
     let w = textureDimensions(lut_n).x;
     let h = textureDimensions(lut_n).y;
     if (gid.x >= w || gid.y >= h) { return; }
-    // M at the texel centres of lut_m (same size as lut_n in this test)
-    let si = mw_u_to_signed((f32(gid.x) + 0.5) / f32(w));
-    let sr = mw_texel_center_signed(gid.y, h);
+    // M at the texel centres of lut_m (same size as lut_n in this test), end points included
+    let ti = mw_u_to_theta((f32(gid.x) + 0.5) / f32(w), w);
+    let tr = mw_texel_center_theta(gid.y, h);
     let cphi = mw_texel_center_signed(gid.x, w);
-    let cd = mw_u_to_unsigned((f32(gid.y) + 0.5) / f32(h));
+    let cd = mw_u_to_unsigned((f32(gid.y) + 0.5) / f32(h), h);
     var m: vec4f;
     var n: MwNSample;
     if (NEAREST) {
-        m = mw_load_m(lut_m, si, sr);
+        m = mw_load_m_theta(lut_m, ti, tr);
         n = mw_load_n(lut_n, cphi, cd, RGB);
     } else {
-        m = mw_sample_m(lut_m, lut_sampler, si, sr);
+        m = mw_sample_m_theta(lut_m, lut_sampler, ti, tr);
         n = mw_sample_n(lut_n, lut_sampler, cphi, cd, RGB);
     }
-    let i = 3u * (gid.y * w + gid.x);
+    let i = 4u * (gid.y * w + gid.x);
     out[i] = m;
     out[i + 1u] = vec4f(n.n_r, n.n_tt);
     out[i + 2u] = vec4f(n.n_trt, 0.0);
+    // the sine readers (what mw_lut_scattering calls): nearest hits the same texel
+    out[i + 3u] = mw_load_m(lut_m, sin(ti), sin(tr));
 }
 """
 
@@ -226,7 +244,7 @@ def _read_with_shader(luts, nearest):
     src = wgsl.source("mw_lut.wgsl") + READER
     pipe = gpu.compute_pipeline(src, "read_luts", {"RGB": luts.rgb, "NEAREST": nearest},
                                 label="mw_lut reader test")
-    out = device.create_buffer(size=size * size * 48,
+    out = device.create_buffer(size=size * size * 64,
                                usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC)
     sampler = device.create_sampler(mag_filter="linear", min_filter="linear",
                                     address_mode_u="clamp-to-edge",
@@ -241,7 +259,7 @@ def _read_with_shader(luts, nearest):
     gpu.dispatch(cp, size // 8, size // 8)
     cp.end()
     gpu.submit(enc.finish())
-    return gpu.read_buffer(out, np.float32).reshape(size, size, 3, 4)
+    return gpu.read_buffer(out, np.float32).reshape(size, size, 4, 4)
 
 
 @pytest.mark.parametrize("nearest", [False, True])
@@ -261,6 +279,7 @@ def test_mw_lut_readers_hit_texel_centres(device, pset, lobes, nearest):
         assert np.allclose(g, w, rtol=tol, atol=tol * max(float(np.abs(w).max()), 1e-30)), name
 
     close("M", got[:, :, 0], a["M"])
+    assert np.array_equal(got[:, :, 3], a["M"]), "mw_load_m(sin θ) must read the θ texel"
     close("N_R", got[:, :, 1, 0], a["N_R"])
     close("N_TT", got[:, :, 1, 1:4], np.broadcast_to(a["N_TT"], (32, 32, 3)))
     close("N_TRT", got[:, :, 2, 0:3], np.broadcast_to(a["N_TRT"], (32, 32, 3)))

@@ -15,18 +15,41 @@ def small():
 
 
 @pytest.mark.parametrize("n", [16, 17, 256, 2048])
-def test_texel_centres(n):
+def test_texel_centres_include_the_end_points(n):
+    """Format 2: n centres at the fractions i/(n − 1) of each range, both end points
+    included; value → u lands exactly on the texel centre (i + ½)/n, and back."""
+    i = np.arange(n)
+    t = lut.texel_centers_fraction(n)
+    np.testing.assert_allclose(t, i / (n - 1), rtol=0, atol=1e-15)
+    th = lut.texel_centers_theta(n)
     s = lut.texel_centers_signed(n)
     c = lut.texel_centers_unsigned(n)
-    np.testing.assert_allclose(s, -1 + (2 * np.arange(n) + 1) / n)
-    np.testing.assert_allclose(c, (np.arange(n) + 0.5) / n)
-    # value → u lands exactly on the texel centre (i + ½)/n, and back
-    u = (np.arange(n) + 0.5) / n
-    np.testing.assert_allclose(lut.signed_to_u(s), u, atol=1e-15)
-    np.testing.assert_allclose(lut.unsigned_to_u(c), u, atol=1e-15)
-    np.testing.assert_allclose(lut.u_to_signed(lut.signed_to_u(s)), s, atol=1e-15)
-    np.testing.assert_allclose(lut.u_to_unsigned(lut.unsigned_to_u(c)), c, atol=1e-15)
-    assert s.min() > -1 and s.max() < 1 and c.min() > 0 and c.max() < 1
+    phi = lut.texel_centers_phi(n)
+    np.testing.assert_allclose(th, -np.pi / 2 + np.pi * i / (n - 1), atol=1e-15)
+    np.testing.assert_allclose(s, -1 + 2 * i / (n - 1), atol=1e-15)
+    np.testing.assert_allclose(c, i / (n - 1), atol=1e-15)
+    np.testing.assert_allclose(phi, np.pi * i / (n - 1), atol=1e-15)
+    assert (th[0], th[-1]) == (-np.pi / 2, np.pi / 2) and (s[0], s[-1]) == (-1.0, 1.0)
+    assert (c[0], c[-1]) == (0.0, 1.0) and (phi[0], phi[-1]) == (0.0, np.pi)
+    assert lut.texel_step(n) == pytest.approx(t[1] - t[0], rel=1e-12)
+    u = (i + 0.5) / n
+    for name, centres in (("fraction", t), ("theta", th), ("signed", s), ("unsigned", c),
+                          ("phi", phi)):
+        to_u = getattr(lut, f"{name}_to_u")
+        from_u = getattr(lut, f"u_to_{name}")
+        np.testing.assert_allclose(to_u(centres, n), u, rtol=0, atol=1e-15, err_msg=name)
+        np.testing.assert_allclose(from_u(to_u(centres, n), n), centres, rtol=0, atol=1e-14,
+                                   err_msg=name)
+        # between the centres too, and the range maps into [½/n, 1 − ½/n]: never clamped
+        x = np.linspace(centres[0], centres[-1], 1001)
+        np.testing.assert_allclose(from_u(to_u(x, n), n), x, rtol=0, atol=1e-14, err_msg=name)
+        uu = to_u(x, n)
+        assert uu.min() >= 0.5 / n - 1e-15 and uu.max() <= 1 - 0.5 / n + 1e-15, name
+
+
+def test_an_axis_needs_two_texels():
+    with pytest.raises(ValueError, match="at least 2 texels"):
+        lut.texel_centers_theta(1)
 
 
 def test_bake_numpy_layout_and_values(small):
@@ -34,15 +57,17 @@ def test_bake_numpy_layout_and_values(small):
     a = small
     assert a["M"].shape == (32, 32, 4) and a["N_R"].shape == (24, 24)
     assert a["N_TT"].shape == (24, 24, 3) and a["N_TRT"].shape == (24, 24, 3)
-    for k in ("M", "N_R", "N_TT", "N_TRT", "sin_theta_i", "cos_phi"):
+    for k in ("M", "N_R", "N_TT", "N_TRT", "theta_i", "theta_r", "cos_phi"):
         assert a[k].dtype == np.float32
-    # rows index sin θ_r, columns sin θ_i
-    i, j = 5, 20
-    # the float64 centres (the stored axes are their float32 roundings)
-    si, sr = lut.texel_centers_signed(32)[i], lut.texel_centers_signed(32)[j]
-    m = ref.longitudinal(np.arcsin(si), np.arcsin(sr), p)
-    np.testing.assert_allclose(a["M"][j, i, :3], m, rtol=1e-6)
-    assert a["M"][j, i, 3] == pytest.approx(ref.cos_theta_d_from_sines(si, sr), rel=1e-6)
+    assert int(a["format_version"]) == lut.FORMAT_VERSION == 2
+    # rows index θ_r, columns θ_i; the corner texels sit on θ = ±90° (grazing)
+    for i, j in ((5, 20), (0, 31), (31, 0), (31, 31)):
+        # the float64 centres (the stored axes are their float32 roundings)
+        ti, tr = lut.texel_centers_theta(32)[i], lut.texel_centers_theta(32)[j]
+        m = ref.longitudinal(ti, tr, p)
+        np.testing.assert_allclose(a["M"][j, i, :3], m, rtol=1e-6, atol=1e-30)
+        assert a["M"][j, i, 3] == pytest.approx(abs(np.cos(0.5 * (tr - ti))), rel=1e-6,
+                                                abs=1e-7)
     # rows index cos θ_d, columns cos φ
     i, j = 3, 17
     n = ref.azimuthal(np.arccos(lut.texel_centers_signed(24)[i]),
@@ -104,12 +129,18 @@ def _corrupt(tmp_path, arrays, name="bad.npz", **changes):
     ("change", "message"),
     [
         (dict(N_TT=None), "missing key 'N_TT'"),
-        (dict(format_version=np.array(2, np.int32)), "unknown format_version 2"),
+        (dict(format_version=np.array(3, np.int32)), "unknown format_version 3 (expected 2)"),
+        (dict(format_version=np.array(0, np.int32)), "unknown format_version 0"),
+        (dict(theta_i=None), "missing key 'theta_i'"),
+        (dict(n_axis=None), "missing key 'n_axis'"),
         (dict(M=np.zeros((32, 32, 3), np.float32)), "M has shape (32, 32, 3), expected "
                                                      "(32, 32, 4)"),
         (dict(N_R=np.zeros((24, 24), np.float64)), "N_R has dtype float64, expected float32"),
         (dict(params_json=np.array('{"eta": 0.5}')), "params_json is not valid"),
-        (dict(cos_phi=np.linspace(-1, 1, 24).astype(np.float32)), "texel centres"),
+        # the format-1 centres −1 + (2i + 1)/n, and θ centres that miss the end points
+        (dict(cos_phi=(-1 + (2 * np.arange(24) + 1) / 24).astype(np.float32)), "texel centres"),
+        (dict(theta_i=np.arcsin(-1 + (2 * np.arange(32) + 1) / 32).astype(np.float32)),
+         "theta_i does not hold the texel centres"),
     ],
 )
 def test_load_errors(tmp_path, small, change, message):
@@ -180,17 +211,49 @@ def test_load_corrupt_zip_is_a_format_error(tmp_path, small):
         assert str(p) in str(ei.value)
 
 
-def test_new_bakes_default_to_phi_but_an_unmarked_file_is_cos_phi(tmp_path, small):
-    """``vocabulary.DEFAULT_N_AXIS`` ("phi") is the default of every new bake; a file without
-    the ``n_axis`` key (written by v0.1) is a cos φ file: the format's contract, unchanged."""
+def test_new_bakes_default_to_phi_and_mark_their_axis(tmp_path, small):
+    """``vocabulary.DEFAULT_N_AXIS`` ("phi") is the default of every new bake, and a
+    version-2 file always says its N axis: a file without ``n_axis`` is refused (version 1's
+    unmarked cos φ files are refused with their version anyway)."""
     from marschner_wgpu import vocabulary
 
     a = lut.bake_numpy(MarschnerParams(sigma_a=0.3), 16, 16)
     assert str(a["n_axis"]) == vocabulary.DEFAULT_N_AXIS == "phi" and "phi" in a
     assert "phi" in lut.bake_n_numpy(MarschnerParams(sigma_a=0.3), 16)
-    v01 = {k: v for k, v in small.items() if k != "n_axis"}  # cos φ centres, no key
-    back = lut.load_luts(lut.save_luts(tmp_path / "v01.npz", v01))
-    assert "n_axis" not in back and lut.lut_n_axis(back) == "cos_phi" == lut.N_AXIS_UNMARKED
+    back = lut.load_luts(lut.save_luts(tmp_path / "cos.npz", small))
+    assert lut.lut_n_axis(back) == "cos_phi"
+    unmarked = {k: v for k, v in small.items() if k != "n_axis"}
+    with pytest.raises(LutFormatError, match="missing key 'n_axis'"):
+        lut.save_luts(tmp_path / "unmarked.npz", unmarked)
+    # arrays that are not a file (built by hand) keep the v0.1 reading of an absent key
+    assert lut.lut_n_axis(unmarked) == "cos_phi" == lut.N_AXIS_UNMARKED
+
+
+def _version_1_file(tmp_path, name="old.npz"):
+    """A LUT file as format version 1 wrote it: sin θ M axes and (i + ½)/n centres."""
+    a = dict(lut.bake_numpy(MarschnerParams(), 16, 16, n_axis="cos_phi"))
+    s = (-1 + (2 * np.arange(16) + 1) / 16).astype(np.float32)
+    del a["theta_i"], a["theta_r"], a["n_axis"]
+    a.update(sin_theta_i=s, sin_theta_r=s, cos_phi=s,
+             cos_theta_d=((np.arange(16) + 0.5) / 16).astype(np.float32),
+             format_version=np.array(1, np.int32))
+    p = tmp_path / name
+    np.savez(p, **a)
+    return p
+
+
+def test_a_version_1_file_is_refused_with_the_command_that_bakes_it_again(tmp_path):
+    """Format 1 (centres (i + ½)/n, M by sin θ) is not read: the message names the file, the
+    version, what changed and the bake command, on one line; never 'missing key theta_i'."""
+    p = _version_1_file(tmp_path)
+    with pytest.raises(LutFormatError) as ei:
+        lut.load_luts(p)
+    msg = str(ei.value)
+    assert msg.startswith(f"{p}: format_version 1 is an older LUT layout"), msg
+    assert f"marschner-wgpu bake -o {p}" in msg and "params_json" in msg, msg
+    assert "docs/lut-format.md" in msg and "missing key" not in msg and "\n" not in msg
+    with pytest.raises(LutFormatError, match="format_version 1 is an older"):
+        lut.validate_luts(dict(np.load(p)))
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
@@ -234,7 +297,7 @@ def _write_malformed(tmp_path, small, case):
         p.write_bytes(np.random.default_rng(7).integers(0, 256, 4096, dtype=np.uint8)
                       .tobytes())
     elif case == "not_a_zip":
-        p.write_text("sin_theta_i,sin_theta_r\n0.1,0.2\n")
+        p.write_text("theta_i,theta_r\n0.1,0.2\n")
     elif case == "truncated_zip":
         p.write_bytes(good[: len(good) // 3])
     elif case == "zip_without_npy":
@@ -254,7 +317,7 @@ def _write_malformed(tmp_path, small, case):
         a["N_TT"] = a["N_TT"][:, :5]
         np.savez(p, **a)
     elif case == "wrong_ndim":
-        a["sin_theta_i"] = a["sin_theta_i"][None, :]
+        a["theta_i"] = a["theta_i"][None, :]
         np.savez(p, **a)
     elif case == "wrong_dtype":
         with np.errstate(under="ignore"):  # tiny texels flush to 0
@@ -289,7 +352,7 @@ MALFORMED = {
     "pickled_object_array": "params_json holds pickled Python objects",
     "npy_pickled_object": "not a readable .npz",
     "wrong_shape": "N_TT has shape (24, 5, 3)",
-    "wrong_ndim": "sin_theta_i has shape (1, 32)",
+    "wrong_ndim": "theta_i has shape (1, 32)",
     "wrong_dtype": "M has dtype float16, expected float32",
     "int_texels": "N_R has dtype int32, expected float32",
     "missing_key": "missing key 'cos_theta_d'",

@@ -88,6 +88,7 @@ def _float64(arrays):
 
 #: Texels per axis of the LUTs below; the float64 texel centres of their axes.
 N = 16
+THETA = lut.texel_centers_theta(N)
 SIGNED = lut.texel_centers_signed(N)
 UNSIGNED = lut.texel_centers_unsigned(N)
 PHI = lut.texel_centers_phi(N)
@@ -95,16 +96,19 @@ PHI = lut.texel_centers_phi(N)
 
 def test_m_and_n_readers_hit_the_bake_texels():
     """At the bake's texel centres each reader returns the stored texels: the readers use the
-    same axis maps as the bake (lut.signed_to_u, unsigned_to_u, phi_to_u). rtol 1e-9 + atol
-    1e-12: the maps put u within rounding of the centre, which mixes in ≈ 1e-16 of a
-    neighbour (visible next to texels that hold 0)."""
+    same axis maps as the bake (lut.theta_to_u, signed_to_u, unsigned_to_u, phi_to_u), the
+    end-point texels included. rtol 1e-9 + atol 1e-12: the maps put u within rounding of the
+    centre, which mixes in ≈ 1e-16 of a neighbour (visible next to texels that hold 0); the
+    sine readers go through asin(sin θ), 1e-8 near ±90°."""
     params = MarschnerParams()
-    a = _float64(lut.bake_numpy(params, N, N))
-    si, sr = np.meshgrid(SIGNED, SIGNED)
+    a = _float64(lut.bake_numpy(params, N, N, n_axis="cos_phi"))
+    ti, tr = np.meshgrid(THETA, THETA)
     cp, cd = np.meshgrid(SIGNED, UNSIGNED)
     for filt in sampling.FILTERS:
-        np.testing.assert_allclose(sampling.sample_m(a, si, sr, filt), a["M"], rtol=1e-9,
-                                   atol=1e-12)
+        np.testing.assert_allclose(sampling.sample_m_theta(a, ti, tr, filt), a["M"],
+                                   rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(sampling.sample_m(a, np.sin(ti), np.sin(tr), filt), a["M"],
+                                   rtol=1e-6, atol=1e-12)
         n_r, n_tt, n_trt = sampling.sample_n(a, cp, cd, filt)
         np.testing.assert_allclose(n_r, a["N_R"], rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(n_tt, a["N_TT"], rtol=1e-9, atol=1e-12)
@@ -130,7 +134,7 @@ def test_lut_scattering_at_texel_centres_combines_the_texels(params, n_axis):
     i, j = np.array([3, 5, 8, 12]), np.array([10, 7, 2, 9])
     k, row = np.array([1, 6, 11, 14]), np.array([0, 4, 9, 15])
     cos_phi = np.cos(PHI[k]) if n_axis == "phi" else SIGNED[k]
-    angles = np.stack([SIGNED[i], SIGNED[j], cos_phi, UNSIGNED[row]], axis=-1)
+    angles = np.stack([np.sin(THETA[i]), np.sin(THETA[j]), cos_phi, UNSIGNED[row]], axis=-1)
     fn = sampling.lut_scattering_phi if n_axis == "phi" else sampling.lut_scattering
     m = a["M"][j, i]
     n_r, n_tt, n_trt = a["N_R"][row, k][:, None], a["N_TT"][row, k], a["N_TRT"][row, k]

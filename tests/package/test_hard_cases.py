@@ -8,7 +8,10 @@ case's (L, V, T) triples exactly as given (including the vectors a rounding step
 the reference evaluated at the same float32 angles, checked finite on the host, non-negative
 and bounded; continuity on the GPU too.
 Level 3, the baked LUTs (``bake_luts``, 16², both formats) of each case's parameters: finite,
-non-negative, ≤ ``LUT_VALUE_MAX``.
+non-negative, ≤ ``LUT_VALUE_MAX``; and the LUT edges (``LUT_EDGES``, issue 15): the LUT read
+as the shader reads it (``lut.sampling``) against the float64 analytic path at 256² — M at
+grazing, back-lit R, TT at small θ_d and near its cut-off, TRT near its caustic — each within
+its stated bound (docs/lut-format.md), for the NumPy bake and the GPU bake.
 Level 4, the render paths: one straight strand along T, one directional light along L, a far
 narrow camera along V (so every fragment sees the case's directions to within ≈ 0.5°); HDR
 finite, non-negative, ≤ S_MAX·E + diffuse + ambient, on the LUT and the analytic path.
@@ -22,7 +25,7 @@ import math
 
 import numpy as np
 import pytest
-from support.hard_cases import CASES, m_peak, n_bound
+from support.hard_cases import CASES, LUT_EDGE_SIZE, LUT_EDGES, m_peak, n_bound
 from support.probe import assert_close, azimuthal_gpu, f64, marschner_chain
 
 from marschner_wgpu import MarschnerParams
@@ -220,6 +223,82 @@ def test_baked_luts_finite_nonnegative_bounded(device, name, params, fmt):
         assert (a <= ref.LUT_VALUE_MAX).all(), f"{name} {fmt}: {key} above LUT_VALUE_MAX"
     assert (arrays["M"][..., 3] <= 1.0).all()  # cos θ_d
     assert (arrays["M"][..., :3] <= m_peak(params) * (1 + 1e-3)).all()  # f16 rounds ±5e-4
+
+
+# --- level 3: the LUT edges, LUT read against the analytic path (issue 15) ------------------
+
+EDGE_IDS = [e.name for e in LUT_EDGES]
+_edge_bakes: dict[tuple, dict] = {}
+
+
+def _edge_arrays(edge, source: str) -> dict:
+    """The edge's LUTs at 256², default format and N axis, as float64 arrays (cached)."""
+    key = (edge.params.content_hash, edge.supersample, source)
+    if key not in _edge_bakes:
+        if source == "gpu":
+            from marschner_wgpu.bake import bake_luts
+
+            a = bake_luts(edge.params, LUT_EDGE_SIZE, LUT_EDGE_SIZE,
+                          supersample=edge.supersample).to_numpy()
+        else:
+            from marschner_wgpu import lut
+
+            a = lut.bake_numpy(edge.params, LUT_EDGE_SIZE, LUT_EDGE_SIZE,
+                               supersample=edge.supersample)
+        _edge_bakes[key] = {k: v.astype(np.float64) if v.dtype.kind == "f" else v
+                            for k, v in a.items()}
+    return _edge_bakes[key]
+
+
+def _check_edge(edge, source: str) -> None:
+    got = edge.measure(_edge_arrays(edge, source), edge.params)
+    assert got <= edge.bound, (
+        f"LUT edge {edge.name} ({edge.what}), {source} bake at {LUT_EDGE_SIZE}²: measured "
+        f"{got:.4g} > stated bound {edge.bound} (measured {edge.measured} when the bound was "
+        f"set; docs/lut-format.md)")
+
+
+@pytest.mark.parametrize("edge", [e for e in LUT_EDGES if e.supersample == 1],
+                         ids=[e.name for e in LUT_EDGES if e.supersample == 1])
+def test_lut_edge_within_its_bound_numpy_bake(edge):
+    """The float64 reference bake (stored as float32). Supersampled edges only on the GPU
+    (a 256² NumPy bake at k = 4 takes ≈ 10 s; the GPU bake matches it, tests/bake)."""
+    _check_edge(edge, "numpy")
+
+
+@pytest.mark.parametrize("edge", LUT_EDGES, ids=EDGE_IDS)
+def test_lut_edge_within_its_bound_gpu_bake(device, edge):
+    """The GPU bake in the default rgba16float (what a default render samples)."""
+    _check_edge(edge, "gpu")
+
+
+def test_m_grazing_is_read_at_the_end_point_texels():
+    """No reachable angle is clamped to a centre it does not belong to: θ = ±90° are texel
+    centres of both M axes, so the grazing corner reads its own texel, and between the last
+    two centres the read interpolates (format 1 held the 84.93° texel for every θ above)."""
+    from marschner_wgpu import lut
+    from marschner_wgpu.lut import sampling
+
+    a = _edge_arrays(LUT_EDGES[0], "numpy")
+    th = lut.texel_centers_theta(LUT_EDGE_SIZE)
+    assert (th[0], th[-1]) == (-math.pi / 2, math.pi / 2)
+    corner = sampling.sample_m_theta(a, -math.pi / 2, math.pi / 2)
+    np.testing.assert_array_equal(corner, a["M"][-1, 0])
+    mid = sampling.sample_m_theta(a, -math.pi / 2, 0.5 * (th[-1] + th[-2]))
+    np.testing.assert_allclose(mid, 0.5 * (a["M"][-1, 0] + a["M"][-2, 0]), rtol=1e-12)
+
+
+def test_lut_edges_are_documented_with_their_bounds():
+    """docs/lut-format.md lists every LUT edge by name with its stated bound."""
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "lut-format.md").read_text("utf-8")
+    rows = {line.split("|")[1].strip(): line for line in doc.splitlines()
+            if line.startswith("| `")}
+    for e in LUT_EDGES:
+        row = rows.get(f"`{e.name}`")
+        assert row is not None, f"docs/lut-format.md has no row for the LUT edge {e.name}"
+        assert f"≤ {e.bound:g}" in row, f"{e.name}: the row does not state ≤ {e.bound:g}: {row}"
 
 
 # --- level 4: the render paths ------------------------------------------------------------

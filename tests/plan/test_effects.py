@@ -197,7 +197,9 @@ def _used_luts(plan):
 @pytest.mark.parametrize("scene_name", ["default", "single_channel"])
 def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name):
     bake.clear_cache()
-    off = _scene(scene_name, *SMALL, "render.lut_size=64", "effects.lobes=['R', 'TT']")
+    # auto_cull off: with format-2 LUTs the light-direction bound proves TT invisible here
+    off = _scene(scene_name, *SMALL, "render.lut_size=64", "effects.lobes=['R', 'TT']",
+                 "effects.auto_cull=false")
     res, d = _delta(lambda: renderer.render(off))
     assert d["dispatches"] == 2  # bake_m and bake_n ran
     assert res.plan.bake_lobes == ("R", "TT")

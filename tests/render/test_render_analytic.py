@@ -263,19 +263,20 @@ def test_hard_geometry_is_finite_with_analytic_shading(renderer, rate):
 
 def test_phi_axis_maps_round_trip():
     u = (np.arange(64) + 0.5) / 64
-    np.testing.assert_allclose(lut.phi_to_u(lut.u_to_phi(u)), u, rtol=0, atol=1e-15)
-    np.testing.assert_allclose(lut.phi_to_u(lut.texel_centers_phi(64)), u, atol=1e-15)
-    np.testing.assert_allclose(lut.texel_centers_phi(4), np.pi * np.array([1, 3, 5, 7]) / 8)
+    np.testing.assert_allclose(lut.phi_to_u(lut.u_to_phi(u, 64), 64), u, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(lut.phi_to_u(lut.texel_centers_phi(64), 64), u, atol=1e-15)
+    np.testing.assert_allclose(lut.texel_centers_phi(4), np.pi * np.array([0, 1, 2, 3]) / 3)
 
 
 def test_numpy_phi_bake_holds_the_reference_at_its_centres():
     p = MarschnerParams()
     a = lut.bake_numpy(p, 16, 32, n_axis="phi", supersample=1)
-    phi = np.pi * (np.arange(32) + 0.5) / 32
+    phi = np.pi * np.arange(32) / 31  # LUT format 2: φ = 0 and π are centres
     assert str(a["n_axis"]) == "phi"
     np.testing.assert_allclose(a["phi"], phi, rtol=1e-7)
     np.testing.assert_allclose(a["cos_phi"], np.cos(phi), atol=1e-7)
-    pb, cb = np.broadcast_arrays(phi[None, :], a["cos_theta_d"].astype(np.float64)[:, None])
+    # the float64 centres j/31 (the stored axis is their float32 rounding)
+    pb, cb = np.broadcast_arrays(phi[None, :], lut.texel_centers_unsigned(32)[:, None])
     n = ref.azimuthal_cos(pb, cb, p)
     np.testing.assert_allclose(a["N_R"], n[..., 0, 0], rtol=1e-6, atol=1e-30)
     np.testing.assert_allclose(a["N_TT"], n[..., 1, :], rtol=1e-6, atol=1e-30)
@@ -329,7 +330,7 @@ fn read_n(@builtin(global_invocation_id) gid: vec3u) {
     let w = textureDimensions(lut_n).x;
     let h = textureDimensions(lut_n).y;
     if (gid.x >= w || gid.y >= h) { return; }
-    let phi = mw_u_to_phi(mw_phi_to_u(mw_texel_center_phi(gid.x, w)));
+    let phi = mw_u_to_phi(mw_phi_to_u(mw_texel_center_phi(gid.x, w), w), w);
     let cd = mw_texel_center_unsigned(gid.y, h);
     var n: MwNSample;
     if (NEAREST) { n = mw_load_n_phi(lut_n, phi, cd, true); }

@@ -392,25 +392,59 @@ def test_eccentric_eta():
 
 # --- mw_lut.wgsl axis maps -------------------------------------------------------------------
 
+#: The mw_lut axes (LUT format 2): name, range [lo, hi] (the texel centres include both).
+LUT_AXES = (("fraction", 0.0, 1.0), ("theta", -0.5 * math.pi, 0.5 * math.pi),
+            ("signed", -1.0, 1.0), ("unsigned", 0.0, 1.0), ("phi", 0.0, math.pi))
+
+
 @pytest.mark.parametrize("n", [16, 256, 2048])
 def test_lut_axis_maps_round_trip_and_hit_centres(n):
+    """mw_texel_center_<axis>, mw_<axis>_to_u and mw_u_to_<axis> against lut.<twins>: the
+    centres (end points included), u of a centre = (i + ½)/n (texel coordinate u·n − ½ = i),
+    the round trip, and the nearest texel of a centre is its own. Tolerances: a centre is a
+    few f32 roundings of a value ≤ π (4 ulp of π); a texel coordinate ≤ n·4ε (u·n of a
+    rounded u); a round trip two more roundings."""
     from marschner_wgpu import lut
 
     i = np.arange(n)
-    out = probe(f"let ti = u32(a.x);\n"
-                f"let s = mw_texel_center_signed(ti, {n}u);\n"
-                f"let cu = mw_texel_center_unsigned(ti, {n}u);\n"
-                "o[0] = vec4f(s, cu, mw_u_to_signed(mw_signed_to_u(s)), "
-                "mw_u_to_unsigned(mw_unsigned_to_u(cu)));\n"
-                f"o[1] = vec4f(mw_signed_to_u(s) * {n}.0 - 0.5, mw_unsigned_to_u(cu) * {n}.0 - 0.5,"
-                f" f32(mw_u_to_texel(mw_signed_to_u(s), {n}u)), 0.0);",
-                cols(i), k=2, requires="mw_lut.wgsl")
-    s, c = out[:, 0, 0], out[:, 0, 1]
-    assert_close("texel centres signed", s, lut.texel_centers_signed(n), 2 * F32_EPS)
-    assert_close("texel centres unsigned", c, lut.texel_centers_unsigned(n), 0.0, F32_EPS)
-    assert_close("u_to_signed∘signed_to_u", out[:, 0, 2], s, 2 * F32_EPS)  # two roundings
-    assert np.array_equal(out[:, 0, 3], c)  # identity maps
-    # A centre maps to u = (i + ½)/n, i.e. texel coordinate u·n − ½ = i (f32: ≤ n·ε/2)
-    assert_close("texel coordinate (signed)", out[:, 1, 0], i, n * F32_EPS)
-    assert_close("texel coordinate (unsigned)", out[:, 1, 1], i, n * F32_EPS)
-    assert np.array_equal(out[:, 1, 2], i)  # nearest lookup of a centre is its own texel
+    body = "let ti = u32(a.x);\n"
+    for k, (name, _, _) in enumerate(LUT_AXES):
+        body += (f"let x{k} = mw_texel_center_{name}(ti, {n}u);\n"
+                 f"let u{k} = mw_{name}_to_u(x{k}, {n}u);\n"
+                 f"o[{k}] = vec4f(x{k}, u{k} * {n}.0 - 0.5, mw_u_to_{name}(u{k}, {n}u), "
+                 f"f32(mw_u_to_texel(u{k}, {n}u)));\n")
+    body += f"o[5] = vec4f(mw_texel_step({n}u), 0.0, 0.0, 0.0);\n"
+    out = probe(body, cols(i), k=6, requires="mw_lut.wgsl")
+    for k, (name, lo, hi) in enumerate(LUT_AXES):
+        want = getattr(lut, f"texel_centers_{name}")(n)
+        assert_close(f"texel centres {name}", out[:, k, 0], want, 4 * F32_EPS * math.pi)
+        assert out[0, k, 0] == np.float32(lo) and out[-1, k, 0] == np.float32(hi), name
+        assert_close(f"texel coordinate {name}", out[:, k, 1], i, 4 * n * F32_EPS)
+        assert_close(f"u_to_{name}∘{name}_to_u", out[:, k, 2], out[:, k, 0],
+                     8 * F32_EPS * math.pi)
+        assert np.array_equal(out[:, k, 3], i), f"nearest texel of a {name} centre"
+    assert_close("texel step", out[:, 5, 0], lut.texel_step(n), 0.0, F32_EPS)
+
+
+@pytest.mark.parametrize("n", [16, 256])
+def test_lut_axis_maps_between_centres_match_the_host_twins(n):
+    """mw_<axis>_to_u / mw_u_to_<axis> at values across each range (not only centres) equal
+    lut.<axis>_to_u / u_to_<axis> at the same f32 inputs, and every in-range value maps into
+    [½/n, 1 − ½/n] (between the outermost centres: clamp-to-edge never acts in range).
+    Tolerance: u within 4ε (a few roundings of a value ≤ 1); the round trip within 8 ulp of π."""
+    from marschner_wgpu import lut
+
+    t = np.linspace(0.0, 1.0, 1001)
+    body = ""
+    for k, (name, lo, hi) in enumerate(LUT_AXES):
+        body += (f"let x{k} = {lo!r} + ({hi - lo!r}) * a.x;\n"
+                 f"let u{k} = mw_{name}_to_u(x{k}, {n}u);\n"
+                 f"o[{k}] = vec4f(x{k}, u{k}, mw_u_to_{name}(u{k}, {n}u), 0.0);\n")
+    out = probe(body, cols(t), k=len(LUT_AXES), requires="mw_lut.wgsl")
+    for k, (name, _, _) in enumerate(LUT_AXES):
+        x = out[:, k, 0]
+        want_u = getattr(lut, f"{name}_to_u")(x, n)
+        assert_close(f"{name}_to_u", out[:, k, 1], want_u, 4 * F32_EPS)
+        assert_close(f"u_to_{name}∘{name}_to_u", out[:, k, 2], x, 8 * F32_EPS * math.pi)
+        u = out[:, k, 1]
+        assert u.min() >= 0.5 / n - 4 * F32_EPS and u.max() <= 1 - 0.5 / n + 4 * F32_EPS, name
