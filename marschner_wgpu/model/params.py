@@ -39,7 +39,7 @@ __all__ = [
 ]
 
 #: Smallest accepted R lobe width β_R, degrees. Below it β_TT = β_R/2 < 0.25° and the M lobes
-#: are narrower than one texel of a 256-texel sin θ axis (≈ 0.45° at θ = 0): no LUT could hold
+#: are narrower than one texel of a 256-texel θ axis (≈ 0.71°, LUT format 2): no LUT could hold
 #: them, and M_TT would peak above 90 per radian. Measured hair lies at 5°–10° [M03].
 BETA_R_MIN_DEG = 0.5
 #: Largest accepted index of refraction. Keratin is 1.55; the bound only keeps the Bravais

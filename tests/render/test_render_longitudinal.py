@@ -15,10 +15,14 @@ from marschner_wgpu.plan import build_plan
 pytestmark = pytest.mark.gpu
 
 PAPER = 'material.longitudinal="paper"'
-#: The strand's radiance through the LUT path against the float64 reference: LUT bilinear
-#: error at 256² plus f16 storage and the f16 target (tests/render/test_render_analytic.py
-#: measures ≤ 1e-3 for the analytic path and ≈ 7e-4 for the LUT's own error).
+#: The strand's radiance through the analytic path against the float64 reference: f32
+#: formulas plus the f16 target (tests/render/test_render_analytic.py measures ≤ 1e-3).
 PATH_RTOL = 5e-3
+#: The same through the LUT path: the LUT's bilinear error on top. LUT format 2 spaces the
+#: M axes uniformly in θ (0.71° at 256 texels, end points included, so grazing angles are
+#: exact) where format 1 spaced sin θ (0.45° at θ = 0): the paper M's narrow TT Gaussian
+#: (β_TT = β_R/2) reads ≈ 6e-3 off near θ_d = 0 (docs/lut-format.md, measured 6.2e-3 here).
+LUT_PATH_RTOL = 1e-2
 #: Absolute floor of the relative error (radiance units; pixels 0.005–0.3 here).
 FLOOR = 0.01
 
@@ -58,7 +62,8 @@ def test_both_paths_follow_the_reference_in_both_modes(renderer, shading, mode):
     got, want = _strand(renderer, f"render.shading={shading}",
                         f'material.longitudinal="{mode}"')
     err = np.abs(got - want) / (np.abs(want) + FLOOR)
-    assert err.max() < PATH_RTOL, f"{shading} {mode}: max relative error {err.max():.2e}"
+    tol = LUT_PATH_RTOL if shading == "lut" else PATH_RTOL
+    assert err.max() < tol, f"{shading} {mode}: max relative error {err.max():.2e}"
 
 
 def test_energy_conserving_strand_is_about_half_as_bright(renderer):
