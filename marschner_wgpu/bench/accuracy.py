@@ -59,6 +59,15 @@ Columns (``results.csv``)
     output against the row's ``reference``: the analytic path's image of the same scene and
     TRT mode; for the ``strand`` scene the float64 CPU shading. ``is_reference`` marks the
     row that *is* its scene's reference image.
+``pt_ratio``, ``pt_flip``
+    Against a path-traced reference (Mitsuba 3, extra ``[reference]``): one single-scattering
+    render per scene (``reference_render(..., bounces=2)``, same size, :data:`PT_SPP` spp),
+    compared with one more frame of each row rendered with :data:`PT_OVERRIDES` (no diffuse
+    or ambient filler, black background, no head) in both. ``pt_ratio``: luminance of our
+    mean over hair pixels / Mitsuba's per covered area
+    (``pathtrace.compare.compare_renders(...).luminance_ratio``); ``pt_flip``: mean FLIP over
+    hair pixels of the tone-mapped images (``flip_hair``). "—" when Mitsuba is missing or
+    with ``--no-pathtrace``.
 
 On a device without the ``float32-filterable`` feature, rgba32float rows with linear
 filtering cannot render (the renderer raises ``DeviceError``): they are left out, and
@@ -89,6 +98,8 @@ from marschner_wgpu.model.strand_image import STRAND_E, STRAND_L, cpu_strand_ima
 __all__ = [
     "BASE",
     "COLUMNS",
+    "NOT_MEASURED",
+    "PT_OVERRIDES",
     "REFERENCE_LUT",
     "AccuracyRun",
     "Config",
@@ -105,7 +116,18 @@ COLUMNS = ("scene", "lut_size", "format", "filter", "trt", "n_axis", "supersampl
            "shading_rate", "bake_ms", "frame_ms", "lut_max_rel_err", "lut_rms_rel_err",
            "image_flip", "image_psnr")
 EXTRA_COLUMNS = ("lut_worst_channel", "lut_interp_max_rel_err", "lut_interp_rms_rel_err",
-                 "reference", "is_reference", "pareto", "repeats", "label")
+                 "reference", "is_reference", "pareto", "repeats", "label", "pt_ratio",
+                 "pt_flip")
+
+#: What the path-traced columns hold when they are not measured.
+NOT_MEASURED = "—"
+#: Scene overrides of both sides of the path-traced comparison: single scattering of the hair
+#: alone (our filler terms off, which Mitsuba does not have; the head left out, so that the
+#: hair pixels are hair).
+PT_OVERRIDES = ("effects.diffuse=false", "effects.ambient=false",
+                "render.background=[0.0, 0.0, 0.0]", "head.enabled=false")
+#: Samples per pixel of the path-traced reference: (--quick, full).
+PT_SPP = (16, 64)
 
 #: Texels below this fraction of their channel's maximum are left out of relative errors.
 REL_ERR_FLOOR = 1e-3
@@ -418,7 +440,8 @@ class AccuracyRun:
 
 
 class _Sweep:
-    def __init__(self, quick: bool, repeats: int, log: Callable[[str], None]) -> None:
+    def __init__(self, quick: bool, repeats: int, log: Callable[[str], None],
+                 pathtrace: bool = True) -> None:
         from marschner_wgpu import bake, gpu, lut
         from marschner_wgpu.render import Renderer
 
@@ -438,15 +461,20 @@ class _Sweep:
         self.float32_filterable = "float32-filterable" in gpu.features()
         self.skipped: list[tuple[str, Config, str]] = []
         self.frame_jobs: list[tuple[Any, Any]] = []
+        self.pathtrace = pathtrace
+        #: Why the path-traced columns are empty (None: measured).
+        self.pt_missing: str | None = None if pathtrace else "skipped (--no-pathtrace)"
+        self._pt_cache: dict[str, Any] = {}
+        self.pt_seconds = 0.0
 
     # -- scenes and renders ------------------------------------------------------------
 
-    def scene(self, name: str, cfg: Config) -> tuple[Any, Any]:
+    def scene(self, name: str, cfg: Config, extra: Sequence[str] = ()) -> tuple[Any, Any]:
         from marschner_wgpu.scene import assets_dir, load_scene
 
         spec = self.specs[name]
         sc = load_scene(assets_dir() / "scenes" / spec.file,
-                        overrides=list(spec.overrides) + cfg.overrides())
+                        overrides=list(spec.overrides) + cfg.overrides() + list(extra))
         if spec.strand:
             model, _ = strand_sheet(sc)
         else:
@@ -472,6 +500,44 @@ class _Sweep:
                    "analytic")
         self._ref_cache[key] = out
         return out
+
+    def pt_reference(self, name: str) -> Any:
+        """Scene ``name``'s Mitsuba reference (``ReferenceResult``), or None (then
+        :attr:`pt_missing` says why)."""
+        if self.pt_missing is not None:
+            return None
+        if name not in self._pt_cache:
+            from marschner_wgpu.extras import MissingDependencyError
+            from marschner_wgpu.pathtrace import reference_render, require_mitsuba
+
+            try:
+                require_mitsuba()
+            except MissingDependencyError as e:
+                self.pt_missing = str(e)
+                return None
+            t0 = time.perf_counter()
+            sc, model = self.scene(name, Config(), PT_OVERRIDES)
+            spp = PT_SPP[0] if self.quick else PT_SPP[1]
+            self._pt_cache[name] = reference_render(sc, model=model, spp=spp, bounces=2)
+            dt = time.perf_counter() - t0
+            self.pt_seconds += dt
+            self.log(f"    Mitsuba reference {name} ({spp} spp): {dt:.1f} s")
+        return self._pt_cache[name]
+
+    def pt_columns(self, name: str, cfg: Config) -> dict[str, Any]:
+        """``pt_ratio`` and ``pt_flip`` of ``cfg`` (one more frame, with :data:`PT_OVERRIDES`)."""
+        ref = self.pt_reference(name)
+        if ref is None:
+            return {"pt_ratio": NOT_MEASURED, "pt_flip": NOT_MEASURED}
+        from marschner_wgpu.pathtrace.compare import compare_renders
+
+        t0 = time.perf_counter()
+        sc, model = self.scene(name, cfg, PT_OVERRIDES)
+        ours = self.renderer.render_hair(model, sc, hdr=True).hdr
+        c = compare_renders(np.asarray(ours, dtype=np.float32), ref.hdr,
+                            exposure=sc.render.exposure)
+        self.pt_seconds += time.perf_counter() - t0
+        return {"pt_ratio": c.luminance_ratio, "pt_flip": c.flip_hair}
 
     def unavailable(self, cfg: Config) -> str | None:
         """Why this device cannot render ``cfg``, or None: linear filtering of an rgba32float
@@ -544,6 +610,7 @@ class _Sweep:
         row.update(image_flip=flip, image_psnr=psnr, reference=ref_desc,
                    is_reference=bool(is_ref) and not self.specs[name].strand,
                    repeats=self.repeats, label=cfg.label())
+        row.update(self.pt_columns(name, cfg))
         row.setdefault("lut_interp_max_rel_err", "")
         row.setdefault("lut_interp_rms_rel_err", "")
         return row
@@ -575,11 +642,13 @@ class _Sweep:
 
 
 def bench_accuracy(out_dir: str | Path, *, quick: bool = False, repeats: int | None = None,
-                   log: Callable[[str], None] | None = None) -> AccuracyRun:
+                   log: Callable[[str], None] | None = None,
+                   pathtrace: bool = True) -> AccuracyRun:
     """Run the sweep and write ``results.csv``, ``results.md`` and ``pareto.png`` (when
     matplotlib is importable) into ``out_dir``.
 
     ``repeats`` (frames and bakes per median): default 7, or 3 with ``quick``; at least 3.
+    ``pathtrace``: measure ``pt_ratio``/``pt_flip`` against Mitsuba (when installed).
     """
     from marschner_wgpu import gpu
 
@@ -589,7 +658,7 @@ def bench_accuracy(out_dir: str | Path, *, quick: bool = False, repeats: int | N
     log = log or (lambda s: None)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    sw = _Sweep(quick, repeats, log)
+    sw = _Sweep(quick, repeats, log, pathtrace)
     t_start = time.perf_counter()
     rows: list[dict[str, Any]] = []
     # Every configuration's LUTs stay cached through its scene's interleaved frame timing (a
@@ -669,6 +738,14 @@ def _notes(sw: _Sweep, rows: Sequence[dict[str, Any]], quick: bool, repeats: int
         f"of {repeats} runs (warm, same process).",
         f"LUT reconstruction errors (lut_interp_*) use a {sw.probe_size}² probe grid.",
     ]
+    if sw.pt_missing is None:
+        notes.append(
+            f"vs path-traced (pt_ratio, pt_flip): one Mitsuba single-scattering render per "
+            f"scene ({PT_SPP[0] if quick else PT_SPP[1]} spp) and one more frame per row "
+            f"with the fillers, background and head off ({sw.pt_seconds:.0f} s in all); "
+            f"Mitsuba has shadows, we do not.")
+    else:
+        notes.append(f"vs path-traced columns not measured: {sw.pt_missing}.")
     for scene, cfg, why in sw.skipped:
         notes.append(f"Left out: scene `{scene}`, `{cfg.label()}`: {why}.")
     refs = sorted({(r["scene"], r["reference"]) for r in rows})
@@ -699,9 +776,10 @@ def format_markdown(rows: Sequence[dict[str, Any]], notes: Sequence[str],
     """``results.md``: one table per scene, the knees, then the notes."""
     lines = ["# Accuracy sweep", ""]
     head = ("| config | size | format | filter | TRT | N axis | ss | shading | rate | bake ms "
-            "| frame ms | LUT max rel | LUT rms rel | interp rms rel | FLIP | PSNR dB | front |")
+            "| frame ms | LUT max rel | LUT rms rel | interp rms rel | FLIP | PSNR dB | PT ratio "
+            "| PT FLIP | front |")
     for scene in dict.fromkeys(r["scene"] for r in rows):
-        lines += [f"## Scene `{scene}`", "", head, "|" + "---|" * 9 + "---:|" * 7 + "---|"]
+        lines += [f"## Scene `{scene}`", "", head, "|" + "---|" * 9 + "---:|" * 9 + "---|"]
         for r in rows:
             if r["scene"] != scene:
                 continue
@@ -711,7 +789,7 @@ def format_markdown(rows: Sequence[dict[str, Any]], notes: Sequence[str],
 
             def num(k: str, f: str, r: dict[str, Any] = r) -> str:
                 v = r.get(k, "")
-                return "–" if v == "" else format(v, f)
+                return "–" if v == "" else v if isinstance(v, str) else format(v, f)
 
             lines.append(
                 f"| {r['label']} | {r['lut_size'] or '–'} | {r['format'] or '–'} "
@@ -719,7 +797,8 @@ def format_markdown(rows: Sequence[dict[str, Any]], notes: Sequence[str],
                 f"| {r['supersample'] or '–'} | {r['shading']} | {r['shading_rate']} "
                 f"| {r['bake_ms']:.1f} | {r['frame_ms']:.1f} | {num('lut_max_rel_err', '.2e')} "
                 f"| {num('lut_rms_rel_err', '.2e')} | {num('lut_interp_rms_rel_err', '.2e')} "
-                f"| {r['image_flip']:.5f} | {r['image_psnr']:.1f} | {mark} |")
+                f"| {r['image_flip']:.5f} | {r['image_psnr']:.1f} | {num('pt_ratio', '.3f')} "
+                f"| {num('pt_flip', '.4f')} | {mark} |")
         k = knees.get(scene)
         lines += ["", f"Knee of the measured front: **{k['label']}**." if k else
                   "No front (no candidate rows).", ""]
@@ -771,7 +850,7 @@ def plot_pareto(rows: Sequence[dict[str, Any]], path: Path) -> bool:
 
 
 def run_bench_accuracy(argv: list[str]) -> int:
-    """``marschner-wgpu bench accuracy [--quick] [--repeats N] -o DIR``."""
+    """``marschner-wgpu bench accuracy [--quick] [--repeats N] [--no-pathtrace] -o DIR``."""
     p = argparse.ArgumentParser(prog="marschner-wgpu bench accuracy",
                                 description="image and LUT error against bake and frame time "
                                             "for LUT size, format, filter, TRT mode, N axis, "
@@ -781,8 +860,11 @@ def run_bench_accuracy(argv: list[str]) -> int:
                    help="reduced grid for CI (64² images, LUTs ≤ 128², median of 3)")
     p.add_argument("--repeats", type=int, default=None,
                    help="runs per median (default 7, or 3 with --quick; at least 3)")
+    p.add_argument("--no-pathtrace", action="store_true",
+                   help="skip the vs path-traced columns (Mitsuba reference renders)")
     a = p.parse_args(argv)
     run = bench_accuracy(a.output, quick=a.quick, repeats=a.repeats,
+                         pathtrace=not a.no_pathtrace,
                          log=lambda s: print(s, file=sys.stderr, flush=True))
     print(f"{len(run.rows)} rows → {', '.join(str(f) for f in run.files.values())}")
     for scene, k in run.knees.items():

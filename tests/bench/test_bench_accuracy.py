@@ -158,6 +158,50 @@ def test_lut_strand_close_to_float64_shading(sweep):
     assert row["image_flip"] < 0.05
 
 
+# --- vs path-traced (Mitsuba) columns -----------------------------------------------------
+
+
+def test_pathtrace_columns_are_finite(sweep):
+    """``--quick`` fills ``pt_ratio`` and ``pt_flip`` of every row with finite numbers (Mitsuba
+    is in the test environment; under ``CI=true`` its absence fails instead of skipping)."""
+    import importlib.util
+    import os
+
+    if importlib.util.find_spec("mitsuba") is None:
+        msg = "Mitsuba 3 is not installed: pip install 'marschner-wgpu[reference]'"
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail(f"{msg} (CI=true: the vs path-traced columns must be measured)")
+        pytest.skip(msg)
+    for r in sweep.rows:
+        for k in ("pt_ratio", "pt_flip"):
+            assert isinstance(r[k], float) and math.isfinite(r[k]), (k, r["label"])
+        assert r["pt_ratio"] > 0 and 0.0 <= r["pt_flip"] <= 1.0, r["label"]
+    assert any("vs path-traced (pt_ratio, pt_flip)" in n for n in sweep.notes)
+
+
+@pytest.mark.parametrize("how", ["no-pathtrace", "missing"])
+def test_pathtrace_columns_not_measured(device, tmp_path, monkeypatch, how):
+    """``--no-pathtrace``, or Mitsuba missing, leaves "—" in both columns and says why in one
+    note (missing: which extra to install). One analytic row keeps this cheap."""
+    import marschner_wgpu.pathtrace as pt
+    from marschner_wgpu.extras import MissingDependencyError
+
+    monkeypatch.setattr(ba, "quick_grid", lambda: {"strand": [ba.Config(shading="analytic")]})
+    if how == "missing":
+        def missing():
+            raise MissingDependencyError("marschner-wgpu reference needs mitsuba, which is not "
+                                         "installed: pip install 'marschner-wgpu[reference]'")
+        monkeypatch.setattr(pt, "require_mitsuba", missing)
+    run = ba.bench_accuracy(tmp_path, quick=True, pathtrace=how != "no-pathtrace")
+    (row,) = run.rows
+    assert row["pt_ratio"] == row["pt_flip"] == ba.NOT_MEASURED == "—"
+    with open(run.files["csv"], newline="", encoding="utf-8") as fh:
+        (csv_row,) = list(csv.DictReader(fh))
+    assert csv_row["pt_ratio"] == csv_row["pt_flip"] == "—"
+    (note,) = [n for n in run.notes if "path-traced" in n]
+    assert ("--no-pathtrace" if how == "no-pathtrace" else "[reference]") in note
+
+
 # --- pure helpers --------------------------------------------------------------------------
 
 
