@@ -21,7 +21,7 @@ from types import ModuleType
 
 from marschner_wgpu.errors import MarschnerError
 
-__all__ = ["EXTRAS", "MissingDependencyError", "require"]
+__all__ = ["EXTRAS", "MissingDependencyError", "install_hint", "require"]
 
 #: Importable module → (PyPI distribution, extra of marschner-wgpu that installs it).
 EXTRAS: dict[str, tuple[str, str]] = {

@@ -92,6 +92,7 @@ from typing import Any
 import numpy as np
 
 from marschner_wgpu.bench.common import median_ms
+from marschner_wgpu.extras import install_hint, require
 from marschner_wgpu.lut import sampling
 from marschner_wgpu.model.strand_image import STRAND_E, STRAND_L, cpu_strand_image, strand_sheet
 
@@ -696,7 +697,7 @@ def bench_accuracy(out_dir: str | Path, *, quick: bool = False, repeats: int | N
         files["png"] = png
     else:
         notes.append("matplotlib is not installed: pareto.png was not written "
-                     "(pip install matplotlib).")
+                     f"({install_hint('matplotlib')}).")
     files["md"].write_text(format_markdown(rows, notes, knees), encoding="utf-8")
     return AccuracyRun(rows=rows, planned=sw.grid, skipped=sw.skipped, notes=notes, files=files,
                        knees=knees)
@@ -863,6 +864,8 @@ def run_bench_accuracy(argv: list[str]) -> int:
     p.add_argument("--no-pathtrace", action="store_true",
                    help="skip the vs path-traced columns (Mitsuba reference renders)")
     a = p.parse_args(argv)
+    # Before any work: image error is FLIP, whose evaluator is the [testing] extra.
+    require("flip_evaluator", "marschner-wgpu bench accuracy")
     run = bench_accuracy(a.output, quick=a.quick, repeats=a.repeats,
                          pathtrace=not a.no_pathtrace,
                          log=lambda s: print(s, file=sys.stderr, flush=True))

@@ -246,3 +246,17 @@ def test_lut_interp_errors_equal_texel_errors_at_the_probe_size():
         e = ba.lut_errors(test, ref, ("R", "TT", "TRT"), ref, filt)
         assert e["lut_interp_max_rel_err"] == pytest.approx(e["lut_max_rel_err"], rel=1e-9)
         assert e["lut_interp_rms_rel_err"] == pytest.approx(e["lut_rms_rel_err"], rel=1e-9)
+
+
+def test_missing_flip_evaluator_is_one_line_before_any_work(monkeypatch, capsys, tmp_path):
+    """After a plain install (no [testing]), `bench accuracy` says which extra to install
+    instead of dying with ModuleNotFoundError after work."""
+    import sys
+
+    from marschner_wgpu.cli import main
+
+    monkeypatch.setitem(sys.modules, "flip_evaluator", None)  # every import of it now fails
+    assert main(["bench", "accuracy", "--quick", "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'marschner-wgpu[testing]'" in err[0], err
+    assert not (tmp_path / "out").exists()
