@@ -23,27 +23,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from marschner_wgpu.cli import positive_float, positive_int
+
 __all__ = ["configure", "run"]
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
-    return value
 
 
 def configure(parser: argparse.ArgumentParser) -> Any:
@@ -55,20 +37,20 @@ def configure(parser: argparse.ArgumentParser) -> Any:
     parser.add_argument("--hdr", type=Path, default=None, metavar="OUT.npy",
                         help="also write the linear HDR image (H, W, 4) float32 before "
                              "exposure as .npy (alpha: the film's coverage)")
-    parser.add_argument("--spp", type=_positive_int, default=64,
+    parser.add_argument("--spp", type=positive_int, default=64,
                         help="samples per pixel (default 64)")
-    parser.add_argument("--bounces", type=_positive_int, default=32,
+    parser.add_argument("--bounces", type=positive_int, default=32,
                         help="Mitsuba path max_depth: 2 = single scattering, default 32 = "
                              "full multiple scattering")
     parser.add_argument("--no-shadows", action="store_true",
                         help="with --bounces 2: no shadow rays (a Python integrator: slower)")
     parser.add_argument("--set", metavar="SECTION.KEY=VALUE", action="append", default=[],
                         dest="set_items", help="override one scene key (repeatable)")
-    parser.add_argument("--width", type=_positive_int, default=None,
+    parser.add_argument("--width", type=positive_int, default=None,
                         help="film width (default render.width)")
-    parser.add_argument("--height", type=_positive_int, default=None,
+    parser.add_argument("--height", type=positive_int, default=None,
                         help="film height (default render.height)")
-    parser.add_argument("--radius", type=_positive_float, default=None,
+    parser.add_argument("--radius", type=positive_float, default=None,
                         help="strand radius in scene units (default: the HAIR file's "
                              "thickness/2, else 3.5e-4: 70 µm on a 10 cm head)")
     parser.add_argument("--seed", type=int, default=0, help="sampler seed (default 0)")
