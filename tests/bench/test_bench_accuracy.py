@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from support.expect import require_module
 
 from marschner_wgpu.bench import accuracy as ba
 
@@ -164,14 +165,7 @@ def test_lut_strand_close_to_float64_shading(sweep):
 def test_pathtrace_columns_are_finite(sweep):
     """``--quick`` fills ``pt_ratio`` and ``pt_flip`` of every row with finite numbers (Mitsuba
     is in the test environment; under ``CI=true`` its absence fails instead of skipping)."""
-    import importlib.util
-    import os
-
-    if importlib.util.find_spec("mitsuba") is None:
-        msg = "Mitsuba 3 is not installed: pip install 'marschner-wgpu[reference]'"
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(f"{msg} (CI=true: the vs path-traced columns must be measured)")
-        pytest.skip(msg)
+    require_module("mitsuba", "pip install 'marschner-wgpu[reference]'")
     for r in sweep.rows:
         for k in ("pt_ratio", "pt_flip"):
             assert isinstance(r[k], float) and math.isfinite(r[k]), (k, r["label"])

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from support.expect import skip_unless
 
 from marschner_wgpu import gpu
 
@@ -33,9 +34,15 @@ def _opengl_adapter_exists() -> bool:
                           capture_output=True, timeout=60).returncode == 0
 
 
-needs_gl = pytest.mark.skipif(not _opengl_adapter_exists(),
-                              reason="no OpenGL adapter on this machine (Mesa's GL libraries "
-                                     "are needed to simulate the OpenGL-only machine)")
+@pytest.fixture(scope="module")
+def opengl_only():
+    """The simulated OpenGL-only machine; it needs Mesa's GL libraries, which CI's machines
+    have (issue 13: CI proves the OpenGL-only path), so there a missing GL adapter fails."""
+    skip_unless(_opengl_adapter_exists(), "no OpenGL adapter on this machine (Mesa's GL "
+                "libraries are needed to simulate the OpenGL-only machine)")
+
+
+needs_gl = pytest.mark.usefixtures("opengl_only")
 
 
 def test_rank_prefers_native_backends_then_hardware():

@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+from support.expect import require_module
 
 from marschner_wgpu.errors import MarschnerError
 from marschner_wgpu.pathtrace import compare
@@ -127,7 +128,8 @@ def test_compare_command_errors_are_one_line(tmp_path, cli_main, capsys):
 
 
 def test_exr_is_read_when_openexr_is_installed(tmp_path):
-    openexr = pytest.importorskip("OpenEXR", reason="OpenEXR is optional: pip install openexr")
+    require_module("OpenEXR", "pip install 'marschner-wgpu[exr]'")
+    import OpenEXR as openexr
     img = _hdr([0.3, 0.3, 0.3], alpha=0.5)
     with openexr.File({"type": openexr.scanlineimage}, {"RGBA": img}) as f:
         f.write(str(tmp_path / "a.exr"))

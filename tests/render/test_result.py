@@ -4,18 +4,16 @@ No GPU: the results are built by hand."""
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 import types
 
 import numpy as np
 import pytest
+from support.expect import require_module
 
 from marschner_wgpu.errors import ArgumentError, RenderError
 from marschner_wgpu.extras import MissingDependencyError
 from marschner_wgpu.render import RenderResult
-
-HAVE_OPENEXR = importlib.util.find_spec("OpenEXR") is not None
 
 
 def _result(h=6, w=5, hdr=True) -> RenderResult:
@@ -78,11 +76,11 @@ def test_save_hdr_npy_and_refusals(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["h.npy"]
 
 
-@pytest.mark.skipif(not HAVE_OPENEXR, reason="OpenEXR is not installed (the [exr] extra; "
-                                             "the [test] extra installs it, so CI runs this)")
 def test_save_hdr_exr_round_trip(tmp_path):
     """Written as a real OpenEXR file (linear RGBA, half floats), read back by the same
-    library: equal within float16 rounding (exact here: the values are f16 already)."""
+    library: equal within float16 rounding (exact here: the values are f16 already). The
+    [test] extra installs OpenEXR, so CI runs this (and fails without it)."""
+    require_module("OpenEXR", "pip install 'marschner-wgpu[exr]'")
     import OpenEXR
 
     res = _result()
