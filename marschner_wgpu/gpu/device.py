@@ -58,6 +58,7 @@ __all__ = [
     "adapter_info",
     "source_hash",
     "compute_pipeline",
+    "constants_key",
     "dispatch",
     "draw",
     "draw_indexed",
@@ -357,7 +358,8 @@ def shader_module(source: str, label: str) -> wgpu.GPUShaderModule:
         return module
 
 
-def _constants_key(constants: Mapping[str, float | int | bool]) -> tuple:
+def constants_key(constants: Mapping[str, float | int | bool]) -> tuple:
+    """Pipeline-overridable constants as a sorted, hashable key (pipeline cache keys)."""
     return tuple(sorted((str(k), v) for k, v in constants.items()))
 
 
@@ -381,7 +383,7 @@ def compute_pipeline(shader_source: str, entry_point: str,
         Explicit layout; ``"auto"`` when omitted.
     """
     constants = dict(constants or {})
-    key = ("compute", source_hash(shader_source), entry_point, _constants_key(constants),
+    key = ("compute", source_hash(shader_source), entry_point, constants_key(constants),
            layout)
     with _lock:
         pipeline = _pipelines.get(key)

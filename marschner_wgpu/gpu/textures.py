@@ -10,12 +10,13 @@ from typing import Any
 
 import numpy as np
 
-from marschner_wgpu.errors import ArgumentError, MarschnerError
+from marschner_wgpu.errors import MarschnerError
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.device import get_device, import_wgpu
 from marschner_wgpu.lut import lut_n_axis
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.model.reference import LUT_VALUE_MAX
+from marschner_wgpu.vocabulary import check_lut_format
 
 __all__ = ["HostLuts", "lut_bind_group", "luts_from_arrays"]
 
@@ -49,8 +50,7 @@ def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
     None when neither is there).
     """
     wgpu = import_wgpu()
-    if format not in ("rgba16float", "rgba32float"):
-        raise ArgumentError(f"format = {format!r}: expected 'rgba16float' or 'rgba32float'")
+    format = check_lut_format(format)
     device = device if device is not None else get_device()
     m = np.asarray(arrays["M"], dtype=np.float64)
     n_r = np.asarray(arrays["N_R"], dtype=np.float64)

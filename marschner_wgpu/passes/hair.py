@@ -12,14 +12,9 @@ from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.geometry import HAIR_BUFFER
 from marschner_wgpu.passes.frame import DEPTH_FORMAT, HDR_FORMAT, Frame
 
-__all__ = ["HairPass", "constants_key"]
+__all__ = ["HairPass"]
 
 SHADER = "entry_hair_lines.wgsl"
-
-
-def constants_key(constants: Mapping[str, Any]) -> tuple:
-    """Pipeline-overridable constants as a sorted, hashable key."""
-    return tuple(sorted((str(k), v) for k, v in constants.items()))
 
 
 class HairPass:
@@ -45,7 +40,7 @@ class HairPass:
                 fragment={"module": module, "entry_point": "fs_hair", "constants": consts,
                           "targets": [{"format": HDR_FORMAT}]},
             )
-        key = ("hair_lines", gpu.source_hash(src), constants_key(consts), msaa, filterable)
+        key = ("hair_lines", gpu.source_hash(src), gpu.constants_key(consts), msaa, filterable)
         return gpu.render_pipeline(key, factory)
 
     def encode(self, encoder: Any, frame: Frame) -> None:

@@ -11,7 +11,6 @@ from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.geometry import ALPHA_BUFFER, HAIR_BUFFER
 from marschner_wgpu.passes.frame import ADDITIVE_BLEND, DEPTH_FORMAT, HDR_FORMAT, Frame
-from marschner_wgpu.passes.hair import constants_key
 
 __all__ = ["ACCUM_FORMAT", "REVEAL_FORMAT", "OitPass"]
 
@@ -49,7 +48,7 @@ class OitPass:
                           "targets": [{"format": ACCUM_FORMAT, "blend": ADDITIVE_BLEND},
                                       {"format": REVEAL_FORMAT, "blend": _REVEAL}]},
             )
-        key = ("hair_oit", gpu.source_hash(src), constants_key(consts), msaa, filterable)
+        key = ("hair_oit", gpu.source_hash(src), gpu.constants_key(consts), msaa, filterable)
         return gpu.render_pipeline(key, factory)
 
     def composite_pipeline(self) -> Any:

@@ -20,7 +20,6 @@ from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.geometry import ALPHA_BUFFER, HAIR_POSITION_BUFFER, HEAD_POSITION_BUFFER
 from marschner_wgpu.gpu.structs import MAX_LIGHTS, SHADOW_LIGHT_DTYPE
 from marschner_wgpu.passes.frame import ADDITIVE_BLEND, Frame
-from marschner_wgpu.passes.hair import constants_key
 from marschner_wgpu.plan.shadows import light_frame
 
 __all__ = ["DEPTH_FORMAT", "OPACITY_FORMAT", "ShadowMapPass", "shadow_light_records"]
@@ -160,7 +159,7 @@ class ShadowMapPass:
                           "targets": [{"format": OPACITY_FORMAT,
                                        "blend": ADDITIVE_BLEND}] * targets},
             )
-        key = ("shadow_opacity", gpu.source_hash(src), constants_key(consts), hair, targets)
+        key = ("shadow_opacity", gpu.source_hash(src), gpu.constants_key(consts), hair, targets)
         return gpu.render_pipeline(key, factory)
 
     def depth_pipeline(self, hair: bool) -> Any:
