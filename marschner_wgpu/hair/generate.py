@@ -17,7 +17,13 @@ import numpy.typing as npt
 from marschner_wgpu.errors import ArgumentError
 from marschner_wgpu.hair.hairfile import MAX_STRAND_POINTS, PathLike
 from marschner_wgpu.hair.head import HEAD_SCALP_CONE, load_head_mesh, vertex_normals
-from marschner_wgpu.hair.model import BLOCK_POINTS, HairModel, unit_rows
+from marschner_wgpu.hair.model import (
+    BLOCK_POINTS,
+    DEFAULT_RADIUS,
+    DEFAULT_TAPER,
+    HairModel,
+    unit_rows,
+)
 
 __all__ = [
     "Seed",
@@ -142,7 +148,8 @@ def grow_strands(
     gravity: float = 2.5,
     lift_deg: float = 30.0,
     collider: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
-    thickness: float = 0.002,
+    radius: float = DEFAULT_RADIUS,
+    taper: float = DEFAULT_TAPER,
     seed: Seed = 0,
 ) -> HairModel:
     """Grow one strand of ``segments + 1`` points from every root.
@@ -176,8 +183,12 @@ def grow_strands(
         ``1.02 ×`` it is pushed radially (from ``centre``) onto that shell, so strands
         drape over the head instead of passing through it (segment lengths are not kept
         there). None: no collision.
-    thickness : float
-        ``default_thickness`` of the model (no per-point array is stored).
+    radius : float
+        Strand radius at the root, model units (``HairModel.with_radius``; no per-point
+        array is stored). Default: a 70 µm fibre on the bundled head (:data:`DEFAULT_RADIUS`).
+    taper : float
+        Fraction of each strand's length over which its radius tapers to the tip
+        (``HairModel.taper``; 0: none).
     seed : int or numpy.random.SeedSequence
 
     Returns
@@ -202,12 +213,17 @@ def grow_strands(
         ("jitter", jitter),
         ("gravity", gravity),
         ("lift_deg", lift_deg),
-        ("thickness", thickness),
+        ("radius", radius),
+        ("taper", taper),
     ):
         if not (np.isfinite(v) and v >= 0):
             raise ArgumentError(f"grow_strands(): {name} must be finite and >= 0; got {v!r}")
     if not length > 0:
         raise ArgumentError("grow_strands(): length must be > 0")
+    if not radius > 0:
+        raise ArgumentError(f"grow_strands(): radius must be > 0; got {radius!r}")
+    if taper > 1:
+        raise ArgumentError(f"grow_strands(): taper must be in [0, 1]; got {taper!r}")
     if lift_deg > 90:
         raise ArgumentError(f"grow_strands(): lift_deg must be in [0, 90]; got {lift_deg!r}")
     r = np.asarray(roots, dtype=np.float64)
@@ -262,9 +278,8 @@ def grow_strands(
     return HairModel(
         points=points,
         counts=np.full(s_count, n_pts, dtype=np.uint32),
-        default_thickness=thickness,
         info=f"marschner_wgpu {style}",
-    )
+    ).with_radius(radius, taper)
 
 
 def _centrelines(r: np.ndarray, h: np.ndarray, w: np.ndarray, elev0: np.ndarray,

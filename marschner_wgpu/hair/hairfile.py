@@ -116,6 +116,10 @@ def encode_hair(model: HairModel, info: str | None = None, *, flags: int | None 
         for bit, _, values in attrs:
             if not _uniform(values):
                 flags |= bit
+        if model.thickness is not None:
+            # Kept even when uniform: a per-point thickness is a radius used as given, while
+            # a header default is the uniform radius, tapered (HairModel.point_radius).
+            flags |= HAIR_FLAG_THICKNESS
     else:
         flags = int(flags)
         if flags & ~_KNOWN_FLAGS:

@@ -3,7 +3,8 @@
 ``points`` (N, 3) holds every vertex of every strand and ``counts`` (S,) how many each strand
 has; optional per-point thickness, transparency and colours follow the HAIR format. Besides
 validation the model computes what drawing needs: tangents (root → tip, never NaN), the
-line-strip index buffer with ``PRIMITIVE_RESTART``, bounds, and the drawable subset. The
+per-point strand radius with its tip taper (``point_radius``), the line-strip index buffer
+with ``PRIMITIVE_RESTART``, bounds, and the drawable subset. The
 edge cases (degenerate segments, hairpins, empty models) are written down in ``docs/hair.md``.
 
 Examples
@@ -28,10 +29,13 @@ from marschner_wgpu.errors import ArgumentError
 
 __all__ = [
     "DEFAULT_COLOR",
+    "DEFAULT_RADIUS",
+    "DEFAULT_TAPER",
     "DEFAULT_THICKNESS",
     "DEFAULT_TRANSPARENCY",
     "FALLBACK_TANGENT",
     "PRIMITIVE_RESTART",
+    "TAPER_TIP_FRACTION",
     "HairModel",
     "unit_rows",
 ]
@@ -46,6 +50,17 @@ FALLBACK_TANGENT = (0.0, 1.0, 0.0)
 DEFAULT_THICKNESS = 1.0
 DEFAULT_TRANSPARENCY = 0.0
 DEFAULT_COLOR = (1.0, 1.0, 1.0)
+
+#: Strand radius (scene units) of a point with no thickness of its own: a 70 µm-diameter fibre
+#: on a head of radius ≈ 10 cm, the bundled head's radius being ≈ 1 unit. The one source of
+#: the scene's ``hair.radius`` default and of the Mitsuba export's radii (docs/hair.md, Radius).
+DEFAULT_RADIUS = 3.5e-4
+#: Fraction of each strand's arc length, at the tip end, over which the uniform radius tapers
+#: (0: no taper); the scene's ``hair.taper`` default.
+DEFAULT_TAPER = 0.15
+#: Radius at the very tip as a fraction of the root radius: the taper ends here, not at 0, so
+#: no drawn or path-traced strand point has zero width.
+TAPER_TIP_FRACTION = 0.1
 
 #: Points per block of the blockwise geometry (``tangents``, ``drawable``): their float64
 #: temporaries are ≈ 250 bytes × this, whatever the model's size (a block holds whole strands,
@@ -89,6 +104,16 @@ def _finite_scalar(field: str, value: Any) -> float:
     return float(np.float32(v))
 
 
+def _diameter(radius: float) -> float:
+    """``default_thickness`` for uniform radius ``radius``: 2·radius in float32, moved one ulp
+    up where it would equal the placeholder ``DEFAULT_THICKNESS`` (1.0), which means "no size
+    given" (``HairModel.uniform_radius``)."""
+    d = np.float32(2.0 * radius)
+    if d == np.float32(DEFAULT_THICKNESS):
+        d = np.nextafter(d, np.float32(2.0))
+    return float(d)
+
+
 def unit_rows(v: np.ndarray) -> np.ndarray:
     """Normalise the rows (last axis) of a float64 array; rows of zero length stay zero."""
     n = np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
@@ -113,6 +138,10 @@ class HairModel:
         Values for every point when the per-point array is absent (cyHairFile defaults).
     info : str
         Free text stored in the HAIR header (at most 88 bytes of UTF-8 when written).
+    taper : float
+        Fraction in [0, 1] of each strand's arc length, at the tip, over which the uniform
+        radius tapers linearly to ``TAPER_TIP_FRACTION`` of itself (``point_radius``); not
+        stored in HAIR files (the format has no field for it).
 
     Raises
     ------
@@ -129,6 +158,7 @@ class HairModel:
     default_transparency: float = DEFAULT_TRANSPARENCY
     default_color: tuple[float, float, float] = DEFAULT_COLOR
     info: str = ""
+    taper: float = DEFAULT_TAPER
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -188,6 +218,9 @@ class HairModel:
         )
         if not isinstance(self.info, str):
             raise ArgumentError(f"HairModel.info must be a str; got {type(self.info).__name__}")
+        set_(self, "taper", _finite_scalar("taper", self.taper))
+        if not 0.0 <= self.taper <= 1.0:
+            raise ArgumentError(f"HairModel.taper = {self.taper} must be in [0, 1]")
 
     # ---- sizes ---------------------------------------------------------------------------
 
@@ -251,6 +284,80 @@ class HairModel:
         if self.colors is not None:
             return self.colors
         return np.tile(np.asarray(self.default_color, dtype=np.float32), (self.n_points, 1))
+
+    # ---- strand radius -------------------------------------------------------------------
+
+    @property
+    def uniform_radius(self) -> float:
+        """Radius (scene units) of a point without a thickness of its own, before the taper:
+        ``default_thickness / 2``, or :data:`DEFAULT_RADIUS` where ``default_thickness`` is
+        0 or cyHairFile's placeholder 1.0 (most public HAIR files carry it; see
+        ``docs/hair.md``, Radius)."""
+        d = self.default_thickness
+        return d / 2.0 if 0.0 < d != DEFAULT_THICKNESS else DEFAULT_RADIUS
+
+    def with_radius(self, radius: float, taper: float | None = None) -> HairModel:
+        """The same strands with uniform radius ``radius`` (scene units: every point without
+        a positive per-point thickness) and, when given, tip ``taper``.
+
+        Raises
+        ------
+        ArgumentError
+            ``radius`` is not a positive finite number, or ``taper`` is not in [0, 1].
+        """
+        r = _finite_scalar("radius", radius)
+        if not r > 0:
+            raise ArgumentError(f"HairModel.with_radius(): radius must be > 0; got {radius!r}")
+        return self._replace(default_thickness=_diameter(r),
+                             taper=self.taper if taper is None else taper)
+
+    def point_radius(self) -> np.ndarray:
+        """(N,) float32 strand radius per point, scene units, tip taper included.
+
+        A point's radius is its per-point ``thickness / 2`` where the model has a positive
+        one (the HAIR thickness is a diameter; a per-point profile is used as given, not
+        tapered again); else ``uniform_radius`` times the taper profile: 1 over the root
+        ``1 − taper`` of the strand's arc length, then linear down to
+        :data:`TAPER_TIP_FRACTION` at the tip. A strand of zero length keeps its full radius.
+        Computed once per model (block by block, :data:`BLOCK_POINTS`) and remembered.
+        """
+        cached = self.__dict__.get("_point_radius")
+        if cached is None:
+            cached = self._point_radius()
+            cached.flags.writeable = False
+            object.__setattr__(self, "_point_radius", cached)
+        return cached
+
+    def _point_radius(self) -> np.ndarray:
+        th = self.thickness
+        if th is not None and (th > 0).all():
+            return (th * np.float32(0.5)).astype(np.float32)
+        out = np.full(self.n_points, self.uniform_radius, dtype=np.float32)
+        if self.taper > 0 and self.n_points >= 2:
+            off = self.offsets
+            for a, b in self.strand_blocks():
+                pa, pb = int(off[a]), int(off[b])
+                out[pa:pb] *= self._block_taper(self.points[pa:pb].astype(np.float64),
+                                                self.counts[a:b], self.taper)
+        if th is not None:
+            out = np.where(th > 0, th * np.float32(0.5), out).astype(np.float32)
+        return out
+
+    @staticmethod
+    def _block_taper(p: np.ndarray, counts: np.ndarray, taper: float) -> np.ndarray:
+        """(n,) float64 taper factor of the float64 points ``p`` of whole strands ``counts``."""
+        d = p[1:] - p[:-1]
+        seg = np.sqrt(np.einsum("ij,ij->i", d, d))
+        counts = counts.astype(np.int64)
+        off = np.zeros(len(counts) + 1, dtype=np.int64)
+        np.cumsum(counts, out=off[1:])
+        seg[off[1:-1] - 1] = 0.0  # the segment from a strand's tip to the next root
+        arc = np.concatenate([[0.0], np.cumsum(seg)])  # arc length from the block's first point
+        start = np.repeat(arc[off[:-1]], counts)
+        length = np.repeat(arc[off[1:] - 1], counts) - start
+        t = np.divide(arc - start, length, out=np.zeros_like(arc), where=length > 0)
+        u = np.clip((t - (1.0 - taper)) / taper, 0.0, 1.0)
+        return 1.0 - (1.0 - TAPER_TIP_FRACTION) * u
 
     # ---- geometry ------------------------------------------------------------------------
 
@@ -435,7 +542,8 @@ class HairModel:
     def transformed(self, matrix: npt.ArrayLike) -> HairModel:
         """Apply a 4×4 affine matrix (column-vector convention, ``p' = M @ [p, 1]``).
 
-        Thickness (array and default) scales by ``|det M₃ₓ₃|^(1/3)``, the mean linear scale.
+        Thickness and radius (array and uniform) scale by ``|det M₃ₓ₃|^(1/3)``, the mean
+        linear scale; the taper, a fraction of length, is kept.
 
         Raises
         ------
@@ -455,7 +563,8 @@ class HairModel:
             raise ArgumentError("transformed(): the transformed points leave the float32 range")
         s = float(abs(np.linalg.det(m[:3, :3]))) ** (1.0 / 3.0)
         th = None if self.thickness is None else self.thickness.astype(np.float64) * s
-        return self._replace(points=p, thickness=th, default_thickness=self.default_thickness * s)
+        return self._replace(points=p, thickness=th,
+                             default_thickness=_diameter(self.uniform_radius * s))
 
     def subset(self, strands: npt.ArrayLike) -> HairModel:
         """The strands selected by an index array (in that order) or a boolean mask (S,).
@@ -499,10 +608,13 @@ class HairModel:
 
     @classmethod
     def concat(cls, models: Sequence[HairModel]) -> HairModel:
-        """Join models strand after strand; defaults and info come from the first.
+        """Join models strand after strand; defaults, taper and info come from the first.
 
         A per-point array is kept when any model has it or the models' defaults differ;
-        models without it contribute their own default values.
+        models without it contribute their own default values. Thickness likewise, except
+        that where an array is needed (or the models' tapers differ) it holds each model's
+        ``2 · point_radius()``, so the joined model's radii are the parts' radii, tapers
+        included.
         """
         models = list(models)
         if not models:
@@ -516,14 +628,19 @@ class HairModel:
                 return None
             return np.concatenate([getattr(m, getter)() for m in models])
 
+        thickness = None
+        if any(m.taper != first.taper for m in models) or join(
+                "thickness", "point_thickness", "default_thickness") is not None:
+            thickness = np.concatenate([2.0 * m.point_radius() for m in models])
         return cls(
             points=np.concatenate([m.points for m in models]),
             counts=np.concatenate([m.counts for m in models]),
-            thickness=join("thickness", "point_thickness", "default_thickness"),
+            thickness=thickness,
             transparency=join("transparency", "point_transparency", "default_transparency"),
             colors=join("colors", "point_colors", "default_color"),
             default_thickness=first.default_thickness,
             default_transparency=first.default_transparency,
             default_color=first.default_color,
             info=first.info,
+            taper=first.taper,
         )

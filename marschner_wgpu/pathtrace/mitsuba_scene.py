@@ -17,9 +17,10 @@ What each part of a :class:`~marschner_wgpu.scene.Scene` becomes (``docs/referen
   approximated, not interpolated: the curve is the polyline smoothed, a deviation far below a
   pixel for the generator's and the bundled files' point spacing. Consecutive duplicate points
   and undrawable strands (``HairModel.drawable``) are dropped, as our renderer drops them.
-- **strand radius** (:func:`strand_radii`): the HAIR file's per-point thickness / 2 where the
-  model has one (or its header's default thickness when it differs from cyHairFile's 1.0);
-  else :data:`DEFAULT_RADIUS`. Our renderer draws every strand one pixel wide whatever its
+- **strand radius** (:func:`strand_radii`): the model's own radii,
+  :meth:`HairModel.point_radius <marschner_wgpu.hair.HairModel.point_radius>` (per-point
+  thickness / 2, else the uniform radius — the scene's ``hair.radius`` — with the tip taper),
+  so both renderers see the same strands; ``radius=`` forces one constant. Our renderer draws every strand one pixel wide whatever its
   radius, so coverage differs: compare coverage-normalised radiance
   (:func:`marschner_wgpu.pathtrace.compare.strand_coverage`), not raw pixel means, on
   sub-pixel hair.
@@ -44,7 +45,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from marschner_wgpu.errors import ArgumentError
-from marschner_wgpu.hair.model import DEFAULT_THICKNESS, HairModel
+from marschner_wgpu.hair.model import DEFAULT_RADIUS, HairModel
 from marschner_wgpu.pathtrace.material import DEFAULT_AZIMUTHAL_ROUGHNESS, hair_bsdf
 
 if TYPE_CHECKING:
@@ -61,9 +62,6 @@ __all__ = [
     "write_mitsuba_scene",
 ]
 
-#: Strand radius (scene units) when the hair has no thickness of its own: a 70 µm fibre
-#: (diameter) on a head of radius 10 cm, the bundled head's radius being ≈ 1 unit → 3.5e-4.
-DEFAULT_RADIUS = 3.5e-4
 #: Mitsuba ``path`` ``max_depth`` of the full multiple-scattering reference.
 DEFAULT_MAX_DEPTH = 32
 #: ``max_depth`` of single scattering: the camera ray's first hit lit directly (with shadows).
@@ -73,20 +71,15 @@ SINGLE_SCATTERING = 2
 def strand_radii(model: HairModel, radius: float | None = None) -> np.ndarray:
     """(N,) float64 radius per point of ``model``.
 
-    ``radius`` given: that constant. Else the model's per-point thickness / 2 where it has one;
-    else its default thickness / 2 when that is not cyHairFile's placeholder 1.0 (the bundled
-    HAIR files say 0.002); else :data:`DEFAULT_RADIUS`.
+    ``radius`` given: that constant. Else ``model.point_radius()``: the radii our renderer
+    draws (:data:`DEFAULT_RADIUS`, re-exported from :mod:`marschner_wgpu.hair.model`, is the
+    uniform radius of a model without a size of its own).
     """
     if radius is not None:
         if not (math.isfinite(radius) and radius > 0):
             raise ArgumentError(f"strand radius must be a positive number, got {radius!r}")
         return np.full(model.n_points, float(radius))
-    if model.thickness is not None:
-        r = model.thickness.astype(np.float64) / 2.0
-        return np.where(r > 0, r, DEFAULT_RADIUS)
-    if model.default_thickness != DEFAULT_THICKNESS and model.default_thickness > 0:
-        return np.full(model.n_points, model.default_thickness / 2.0)
-    return np.full(model.n_points, DEFAULT_RADIUS)
+    return model.point_radius().astype(np.float64)
 
 
 def curve_control_points(model: HairModel, radii: np.ndarray) -> list[np.ndarray]:

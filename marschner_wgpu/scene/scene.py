@@ -128,7 +128,9 @@ class Scene:
 
     def hair_model(self) -> HairModel:
         """The hair model this scene draws: ``read_hair(hair.file)`` when the hair comes from a
-        file, else ``generate_hair(**hair.generator_kwargs(head))``.
+        file, else ``generate_hair(**hair.generator_kwargs(head))``; either way with
+        ``hair.radius`` and ``hair.taper`` (a file's per-point thickness still wins per point,
+        its header's default thickness does not: ``docs/hair.md``, Radius).
 
         Read or generated on every call (uncached) and without a device; the renderer draws
         exactly this model (``Renderer.load_hair`` caches it, then drops undrawable strands).
@@ -139,7 +141,7 @@ class Scene:
             The hair file is missing or malformed.
         """
         if self.hair.from_file:
-            return read_hair(self.hair.file)
+            return read_hair(self.hair.file).with_radius(self.hair.radius, self.hair.taper)
         return generate_hair(**self.hair.generator_kwargs(self.head))
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from marschner_wgpu import vocabulary as V
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.hair.head import HEAD_MESH
+from marschner_wgpu.hair.model import DEFAULT_RADIUS, DEFAULT_TAPER
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.scene.assets import bundled_path
 from marschner_wgpu.scene.camera import unit_vector
@@ -129,11 +130,14 @@ HAIR_GENERATOR_KEYS = (
 
 @dataclasses.dataclass(frozen=True)
 class HairSpec:
-    """Where the hair comes from: a ``.hair`` file or the procedural generator.
+    """Where the hair comes from: a ``.hair`` file or the procedural generator, and how thick
+    its strands are.
 
     With ``file`` set, every generator field is ``None``. Without it, ``generator``,
     ``strands``, ``seed`` and ``scalp`` get their defaults and the shape fields left ``None``
-    take ``hair.generate_hair``'s defaults.
+    take ``hair.generate_hair``'s defaults. ``radius`` and ``taper`` apply to either source:
+    every point without a per-point thickness in its HAIR file gets ``radius`` (scene units),
+    tapered over the tip fraction ``taper`` of its strand (``HairModel.point_radius``).
     """
 
     file: Path | None = dataclasses.field(default=None, metadata=check_with(optional(file_path)))
@@ -162,6 +166,12 @@ class HairSpec:
     scalp: str | None = dataclasses.field(
         default=None, metadata=check_with(optional(choice("head", "sphere")))
     )
+    #: Strand radius at the root, scene units (a 70 µm fibre on the bundled head).
+    radius: float = dataclasses.field(
+        default=DEFAULT_RADIUS, metadata=check_with(real(0.0, COORD_MAX, lo_open=True))
+    )
+    #: Fraction of each strand's length, at the tip, over which its radius tapers; 0: none.
+    taper: float = dataclasses.field(default=DEFAULT_TAPER, metadata=check_with(real(0.0, 1.0)))
 
     DEFAULTS = {"generator": "straight", "strands": 6000, "seed": 0, "scalp": "head"}
 
@@ -195,6 +205,8 @@ class HairSpec:
             "style": self.generator,
             "seed": self.seed,
             "scalp": head.mesh if self.scalp == "head" else "sphere",
+            "radius": self.radius,
+            "taper": self.taper,
         }
         for key in ("segments", "length", "curl_radius", "curl_frequency", "jitter"):
             if getattr(self, key) is not None:

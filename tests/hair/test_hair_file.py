@@ -81,12 +81,17 @@ def test_minimal_flags():
     assert struct.unpack_from("<I", encode_hair(varied), 12)[0] == (
         HAIR_FLAG_POINTS | HAIR_FLAG_SEGMENTS | HAIR_FLAG_THICKNESS
     )
-    # A uniform per-point array goes into the header default instead.
-    same = HairModel(points=np.zeros((3, 3)), counts=[3], thickness=[0.5, 0.5, 0.5])
+    # A uniform per-point array goes into the header default instead ...
+    same = HairModel(points=np.zeros((3, 3)), counts=[3], transparency=[0.5, 0.5, 0.5])
     data = encode_hair(same)
     assert struct.unpack_from("<I", data, 12)[0] == HAIR_FLAG_POINTS
     back = decode_hair(data)
-    assert back.thickness is None and back.default_thickness == 0.5
+    assert back.transparency is None and back.default_transparency == 0.5
+    # ... except thickness: a per-point thickness is not tapered, a header default is.
+    line = HairModel(points=[[0, 0, 0], [0, 1, 0], [0, 2, 0]], counts=[3], thickness=[0.5] * 3)
+    data = encode_hair(line)
+    assert struct.unpack_from("<I", data, 12)[0] == HAIR_FLAG_POINTS | HAIR_FLAG_THICKNESS
+    np.testing.assert_array_equal(decode_hair(data).point_radius(), [0.25, 0.25, 0.25])
 
 
 def test_writer_refuses_what_the_flags_cannot_hold():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from marschner_wgpu.hair import HairModel
+from marschner_wgpu.hair.model import TAPER_TIP_FRACTION
 from marschner_wgpu.pathtrace import mitsuba_scene as ms
 from marschner_wgpu.scene import load_scene
 
@@ -84,10 +85,12 @@ def test_curves_span_root_to_tip_with_extrapolated_ends(tmp_path):
 def test_strand_radius_sources():
     pts = np.zeros((2, 3))
     pts[1, 1] = 1
+    tip = TAPER_TIP_FRACTION  # a 2-point strand: root at arc length 0, tip at 1 (tapered)
     plain = HairModel(points=pts, counts=[2])
-    assert np.all(ms.strand_radii(plain) == ms.DEFAULT_RADIUS)
+    np.testing.assert_allclose(ms.strand_radii(plain), [3.5e-4, 3.5e-4 * tip], rtol=1e-6)
+    assert ms.DEFAULT_RADIUS == 3.5e-4
     header = HairModel(points=pts, counts=[2], default_thickness=0.002)
-    np.testing.assert_allclose(ms.strand_radii(header), 0.001)
+    np.testing.assert_allclose(ms.strand_radii(header), [0.001, 0.001 * tip], rtol=1e-6)
     per_point = HairModel(points=pts, counts=[2], thickness=[0.004, 0.002])
     np.testing.assert_allclose(ms.strand_radii(per_point), [0.002, 0.001])
     np.testing.assert_allclose(ms.strand_radii(per_point, 0.5), 0.5)
@@ -95,6 +98,19 @@ def test_strand_radius_sources():
         ms.strand_radii(plain, -1.0)
 
 
-def test_bundled_hair_files_give_their_own_radius():
-    model = load_scene({"hair": {"file": "bundled:hair/curly_1k.hair"}}).hair_model()
-    np.testing.assert_allclose(ms.strand_radii(model), 0.001)
+def test_export_radii_are_the_models_point_radius(tmp_path):
+    # A bundled file (header default thickness 0.002) drawn by a scene takes hair.radius.
+    scene = load_scene({"hair": {"file": "bundled:hair/curly_1k.hair", "radius": 5e-4}})
+    model = scene.hair_model()
+    radii = ms.strand_radii(model)
+    np.testing.assert_array_equal(radii, model.point_radius())
+    assert radii.max() == pytest.approx(5e-4) and radii.min() == pytest.approx(5e-5)
+    # The curve file carries them: each strand's control radii are its points' radii
+    # (curly_1k has no duplicate points), plus one copy at each extrapolated end.
+    small = model.subset([0, 1])
+    ms.write_curves(small, tmp_path / "c.txt")
+    blocks = (tmp_path / "c.txt").read_text().strip().split("\n\n")
+    for s, block in enumerate(blocks):
+        r = np.loadtxt(block.splitlines())[:, 3]
+        own = small.point_radius()[small.offsets[s]:small.offsets[s + 1]]
+        np.testing.assert_allclose(r, np.concatenate([[own[0]], own, [own[-1]]]), rtol=1e-8)

@@ -205,7 +205,8 @@ def test_hair_file_excludes_generator_keys(tmp_path):
 def test_generator_kwargs(fake_assets):
     s = load_scene({"hair": {"generator": "curly", "strands": 50, "curl_radius": 0.1}})
     assert s.hair.generator_kwargs(s.head) == {
-        "n_strands": 50, "style": "curly", "seed": 0, "scalp": s.head.mesh, "curl_radius": 0.1}
+        "n_strands": 50, "style": "curly", "seed": 0, "scalp": s.head.mesh, "curl_radius": 0.1,
+        "radius": 3.5e-4, "taper": 0.15}
     s = load_scene({**NO_FILES})
     assert s.hair.generator_kwargs(s.head)["scalp"] == "sphere"
 
