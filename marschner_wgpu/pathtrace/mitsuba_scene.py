@@ -21,9 +21,9 @@ What each part of a :class:`~marschner_wgpu.scene.Scene` becomes (``docs/referen
   :meth:`HairModel.point_radius <marschner_wgpu.hair.HairModel.point_radius>` (per-point
   thickness / 2, else the uniform radius — the scene's ``hair.radius`` — with the tip taper),
   so both renderers see the same strands; ``radius=`` forces one constant. Our renderer
-  draws every strand one pixel wide whatever its radius, so coverage differs: compare coverage-normalised radiance
-  (:func:`marschner_wgpu.pathtrace.compare.strand_coverage`), not raw pixel means, on
-  sub-pixel hair.
+  draws every strand one pixel wide whatever its radius, so coverage differs: compare
+  coverage-normalised radiance (:func:`marschner_wgpu.pathtrace.compare.strand_coverage`),
+  not raw pixel means, on sub-pixel hair.
 - **head** (when ``head.enabled``) → ``obj`` shape, two-sided ``diffuse`` with reflectance
   ``head.color`` (ours is Lambert, albedo/π, lit the same way; its ambient term has no
   counterpart).

@@ -25,6 +25,7 @@ from support.scene_files import NO_FILES, error_of, write
 
 from marschner_wgpu import scene as S
 from marschner_wgpu.errors import HairFileError, SceneError
+from marschner_wgpu.hair import HairModel, write_hair
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.scene import (
     Camera,
@@ -409,3 +410,35 @@ def test_bundled_prefix_names_a_packaged_scene_file():
     a = load_scene("bundled:scenes/backlit.toml")
     b = load_scene(assets_dir() / "scenes" / "backlit.toml")
     assert a.to_dict() == b.to_dict() and a.source == b.source
+
+
+def test_hair_radius_and_taper_reach_the_model(tmp_path):
+    sphere = {"scalp": "sphere", "strands": 20}
+    gen = load_scene({**NO_FILES, "hair": {**sphere, "radius": 2e-3, "taper": 0.0}})
+    np.testing.assert_allclose(gen.hair_model().point_radius(), 2e-3, rtol=1e-6)
+    # The default: 3.5e-4 at every root, 10 % of it at every tip.
+    dflt = load_scene({**NO_FILES, "hair": sphere})
+    assert (dflt.hair.radius, dflt.hair.taper) == (3.5e-4, 0.15)
+    model = dflt.hair_model()
+    r, off = model.point_radius(), model.offsets
+    np.testing.assert_allclose(r[off[:-1]], 3.5e-4, rtol=1e-6)
+    np.testing.assert_allclose(r[off[1:] - 1], 3.5e-5, rtol=1e-5)
+    # A file without per-point thickness takes hair.radius, whatever its header default
+    # (0.002 here, as in the bundled files); radius and taper survive a hair.file override.
+    write_hair(tmp_path / "h.hair", HairModel(points=[[0, 0, 0], [0, 1, 0]], counts=[2],
+                                              default_thickness=0.002))
+    s = load_scene({**NO_FILES, "hair": {**sphere, "radius": 1e-3, "taper": 0.0}},
+                   overrides=[f"hair.file={tmp_path / 'h.hair'}"])
+    assert s.hair.radius == 1e-3 and s.hair.from_file
+    np.testing.assert_allclose(s.hair_model().point_radius(), 1e-3, rtol=1e-6)
+
+
+def test_hair_file_thickness_overrides_hair_radius(tmp_path):
+    pts = [[0, 0, 0], [0, 1, 0], [0, 2, 0], [1, 0, 0], [1, 1, 0]]
+    write_hair(tmp_path / "t.hair", HairModel(points=pts, counts=[3, 2],
+                                              thickness=[0.02, 0.0, 0.01, 0.004, 0.004]))
+    s = load_scene({"head": {"enabled": False}, "hair": {"file": str(tmp_path / "t.hair"),
+                                                          "radius": 0.05, "taper": 0.0}})
+    # Per point: thickness / 2 where positive; the zero-thickness point gets hair.radius.
+    np.testing.assert_allclose(s.hair_model().point_radius(),
+                               [0.01, 0.05, 0.005, 0.002, 0.002], rtol=1e-6)

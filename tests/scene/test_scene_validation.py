@@ -189,3 +189,22 @@ def test_material_fields_pass_through():
     assert s.material.params == MarschnerParams(eta=1.6, sigma_a=(0.1, 0.2, 0.3), trt="plain",
                                                 absorption="paper", alpha_r_deg=-5.0)
     assert s.material.diffuse_strength == 0.5
+
+
+@pytest.mark.parametrize("value", [0, 0.0, -1e-4, "thin", True, [3.5e-4]])
+def test_hair_radius_must_be_positive_finite(value):
+    msg = error_of({**NO_FILES, "hair": {"scalp": "sphere", "radius": value}})
+    assert msg.startswith("<dict>: hair.radius: expected a finite number in (0, 1e+06], found ")
+
+
+def test_hair_radius_non_finite_in_a_file(tmp_path):
+    for text in ("inf", "nan", "-inf"):
+        path = write(tmp_path, f"[head]\nenabled = false\n[hair]\nradius = {text}\n")
+        assert error_of(path).startswith(f"{path}: hair.radius: expected a finite number in "
+                                         "(0, 1e+06], found ")
+
+
+@pytest.mark.parametrize("value", [-0.01, 1.01, float("nan"), "none"])
+def test_hair_taper_must_be_a_fraction(value):
+    msg = error_of({**NO_FILES, "hair": {"scalp": "sphere", "taper": value}})
+    assert msg.startswith("<dict>: hair.taper: expected a finite number in [0, 1], found ")
