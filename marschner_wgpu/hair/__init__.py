@@ -4,7 +4,8 @@ Modules
 -------
 ``model``
     ``HairModel``: polyline strands stored flat, root first; validation, tangents, the
-    line-strip index buffer, bounds, subsets.
+    strand radius with its tip taper (``point_radius``), the line-strip index buffer,
+    bounds, subsets.
 ``hairfile``
     The HAIR format [Y]: ``HAIR_FLAG_*``, the header, ``encode_hair``/``decode_hair`` and
     ``read_hair``/``write_hair``.

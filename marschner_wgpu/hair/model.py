@@ -46,7 +46,8 @@ PRIMITIVE_RESTART = 0xFFFFFFFF
 FALLBACK_TANGENT = (0.0, 1.0, 0.0)
 #: cyHairFile defaults (docs/hair.md): the per-point values of a model that lacks the
 #: per-point array, and what the HAIR reader uses where a header default is unused and
-#: non-finite.
+#: non-finite. A ``default_thickness`` of exactly DEFAULT_THICKNESS is a placeholder, "no
+#: size given": such points get DEFAULT_RADIUS (``HairModel.uniform_radius``).
 DEFAULT_THICKNESS = 1.0
 DEFAULT_TRANSPARENCY = 0.0
 DEFAULT_COLOR = (1.0, 1.0, 1.0)
@@ -135,7 +136,9 @@ class HairModel:
     colors : array_like, shape (N, 3), optional
         Per-point linear RGB; where absent, ``default_color`` applies.
     default_thickness, default_transparency, default_color
-        Values for every point when the per-point array is absent (cyHairFile defaults).
+        Values for every point when the per-point array is absent (cyHairFile defaults);
+        ``default_thickness`` is a diameter, 1.0 (and 0) meaning "no size": see
+        ``uniform_radius``.
     info : str
         Free text stored in the HAIR header (at most 88 bytes of UTF-8 when written).
     taper : float
