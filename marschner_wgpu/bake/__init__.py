@@ -2,8 +2,9 @@
 ``entry_bake_n.wgsl``, recorded by :class:`marschner_wgpu.passes.lut_bake.LutBakePass`),
 matching the float64 NumPy bake :func:`marschner_wgpu.lut.bake_numpy`.
 
-One call of :func:`bake_luts` records two dispatches (M, then N) into one compute pass, two
-buffer-to-texture copies and one submit; nothing waits for the GPU until a readback
+One call of :func:`bake_luts` records two dispatches (M, then N; a third, ``bake_dual``, with
+``dual=True``: the dual-scattering table ``lut_dual``, ``docs/lut-format.md``) into one compute
+pass, one buffer-to-texture copy per texture and one submit; nothing waits for the GPU until a readback
 (:meth:`Luts.to_numpy`). The shaders write texel bytes of the requested format (rgba16float via
 ``pack2x16float`` or rgba32float) into a staging buffer that is copied into the LUT texture:
 a storage texture's format is fixed by its WGSL type, and this keeps one plain WGSL file per
@@ -12,7 +13,7 @@ LUT (see ``wgsl/bind_bake.wgsl`` and ``docs/lut-format.md``).
 Caches
 ------
 - Results: a bake is cached by (``params.content_hash``, sizes, format, supersample, lobes,
-  N axis);
+  N axis, dual table size or 0);
   a second identical request returns the same :class:`Luts` and records no GPU work
   (``gpu.stats.dispatches`` does not move). The cache holds the last :data:`CACHE_SIZE` bakes.
 - Pipelines: :func:`marschner_wgpu.gpu.compute_pipeline` caches them by (source, entry point,
@@ -37,6 +38,7 @@ from marschner_wgpu import gpu, lut, vocabulary
 from marschner_wgpu.errors import ArgumentError
 from marschner_wgpu.gpu.structs import MARSCHNER_PARAMS_DTYPE
 from marschner_wgpu.gpu.uniforms import marschner_params_array
+from marschner_wgpu.model import dual as dual_model
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.passes.lut_bake import (
     BYTES_PER_TEXEL,
@@ -93,6 +95,9 @@ class Luts:
         First axis of ``lut_n``: ``"phi"`` (φ = π·i/(W_n − 1); sample with
         ``mw_sample_n_phi``; the default, ``vocabulary.DEFAULT_N_AXIS``) or ``"cos_phi"``
         (cos φ = −1 + 2i/(W_n − 1)); docs/lut-format.md, format version 2.
+    dual_texture, dual_view : GPUTexture, GPUTextureView or None
+        ``lut_dual`` (:attr:`dual_size` × 9 rows, ``mw_dual.wgsl``) when baked with
+        ``dual=True``, else None.
     """
 
     params: MarschnerParams
@@ -107,6 +112,9 @@ class Luts:
     m_view: Any
     n_view: Any
     n_axis: str = vocabulary.DEFAULT_N_AXIS
+    dual_texture: Any = None
+    dual_view: Any = None
+    dual_size: int = 0
     _arrays: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
     @property
@@ -141,6 +149,13 @@ class Luts:
             n_tt = l0[..., 1:2]
             n_trt = l0[..., 2:3]
         f32 = np.float32
+        if self.dual_texture is not None:
+            rows = len(dual_model.DUAL_ROWS)
+            extra_dual = {"dual": np.ascontiguousarray(gpu.read_texture(
+                self.dual_texture, (self.dual_size, rows), self.format), dtype=f32),
+                "dual_theta": dual_model.dual_texel_centers(self.dual_size).astype(f32)}
+        else:
+            extra_dual = {}
         phi_axis = self.n_axis == "phi"
         cos_phi = (np.cos(lut.texel_centers_phi(self.n_size)) if phi_axis
                    else lut.texel_centers_signed(self.n_size))
@@ -158,6 +173,7 @@ class Luts:
             "params_json": np.array(self.params.to_json()),
             "format_version": np.array(lut.FORMAT_VERSION, dtype=np.int32),
             "n_axis": np.array(self.n_axis),
+            **extra_dual,
         }
 
     def save(self, path: Any) -> Any:
@@ -195,11 +211,13 @@ def check_args(params: Any, m_size: Any, n_size: Any, format: Any, supersample: 
 def bake_uncached(params: MarschnerParams, m_size: int, n_size: int, fmt: str,
                   supersample: int, lobes: tuple[str, ...], key: tuple,
                   workgroup: tuple[int, int] = WORKGROUP_SIZE,
-                  which: str = "MN", n_axis: str = vocabulary.DEFAULT_N_AXIS) -> Luts:
+                  which: str = "MN", n_axis: str = vocabulary.DEFAULT_N_AXIS,
+                  dual_size: int = 0) -> Luts:
     """Record the bake with :class:`LutBakePass` and submit it, bypassing the cache; arguments
     already checked by :func:`check_args` (benchmarks: ``which`` = "M" or "N" bakes one LUT,
     leaving the other texture uninitialised)."""
-    req = BakeRequest(params, m_size, n_size, fmt, supersample, lobes, n_axis, workgroup, which)
+    req = BakeRequest(params, m_size, n_size, fmt, supersample, lobes, n_axis, workgroup, which,
+                      dual_size)
     encoder = gpu.get_device().create_command_encoder(label="lut bake")
     rec = LutBakePass().encode(encoder, req)
     gpu.submit(encoder.finish())
@@ -209,15 +227,19 @@ def bake_uncached(params: MarschnerParams, m_size: int, n_size: int, fmt: str,
     return Luts(params=params, key=key, format=fmt, m_size=m_size, n_size=n_size,
                 supersample=supersample, lobes=lobes, m_texture=m_tex, n_texture=n_tex,
                 m_view=m_tex.create_view(dimension="2d"),
-                n_view=n_tex.create_view(dimension="2d-array"), n_axis=n_axis)
+                n_view=n_tex.create_view(dimension="2d-array"), n_axis=n_axis,
+                dual_texture=rec.dual_texture, dual_size=dual_size,
+                dual_view=(rec.dual_texture.create_view(dimension="2d")
+                           if rec.dual_texture is not None else None))
 
 
 def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE,
               n_size: int = vocabulary.DEFAULT_LUT_SIZE,
               format: str = vocabulary.DEFAULT_LUT_FORMAT, supersample: int = 1,
               device: Any = None, lobes: Iterable[str] = LOBES, *, cache: bool = True,
-              n_axis: str = vocabulary.DEFAULT_N_AXIS) -> Luts:
-    """Bake (or fetch from the cache) the M and N LUTs of ``params`` on the GPU.
+              n_axis: str = vocabulary.DEFAULT_N_AXIS, dual: bool = False) -> Luts:
+    """Bake (or fetch from the cache) the M and N LUTs of ``params`` on the GPU, and with
+    ``dual`` the dual-scattering table ``lut_dual``.
 
     Parameters
     ----------
@@ -241,6 +263,9 @@ def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE
         First axis of ``lut_n``: φ/π (texel centres φ_i = π·i/(W_n − 1); the default, as for
         scenes' ``render.n_axis``) or cos φ, as :func:`lut.bake_n_numpy`; part of the cache
         key.
+    dual : bool
+        Also bake ``lut_dual`` (``dual.DUAL_SIZE`` θ texels, ``entry_bake_dual.wgsl``; the
+        plan's ``bake_dual`` pass); part of the cache key.
 
     Returns
     -------
@@ -258,12 +283,14 @@ def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE
     if device is not None and device is not gpu.get_device():
         raise ArgumentError("device must be marschner_wgpu.gpu.get_device() (one device per "
                          "process; pipelines and textures live on it), got another device")
-    key = (params.content_hash, m, n, fmt, k, lob, axis)
+    dual_size = dual_model.DUAL_SIZE if dual else 0
+    key = (params.content_hash, m, n, fmt, k, lob, axis, dual_size)
     with _cache_lock:
         if cache and key in _cache:
             _cache.move_to_end(key)
             return _cache[key]
-        result = bake_uncached(params, m, n, fmt, k, lob, key, n_axis=axis)
+        result = bake_uncached(params, m, n, fmt, k, lob, key, n_axis=axis,
+                               dual_size=dual_size)
         _cache[key] = result
         _cache.move_to_end(key)
         while len(_cache) > CACHE_SIZE:

@@ -1,5 +1,6 @@
-"""``bake_m`` + ``bake_n``: the M and N lookup textures baked by compute shaders
-(``entry_bake_m.wgsl``, ``entry_bake_n.wgsl``; bindings in ``bind_bake.wgsl``).
+"""``bake_m`` + ``bake_n`` (+ ``bake_dual``): the M and N lookup textures, and the
+dual-scattering table ``lut_dual`` when asked, baked by compute shaders (``entry_bake_m.wgsl``,
+``entry_bake_n.wgsl``, ``entry_bake_dual.wgsl``; bindings in ``bind_bake.wgsl``).
 
 One compute pass with one dispatch per LUT writes the texel bytes of the LUT format into
 staging buffers (rows padded to 256 bytes), then buffer-to-texture copies fill the textures
@@ -14,10 +15,11 @@ from typing import Any
 
 from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.gpu.uniforms import marschner_params_array
+from marschner_wgpu.model import dual as dual_model
 from marschner_wgpu.model.params import MarschnerParams
 
-__all__ = ["BYTES_PER_TEXEL", "WORKGROUP_SIZE", "BakeRequest", "BakeRecording", "LutBakePass",
-           "n_layers"]
+__all__ = ["BYTES_PER_TEXEL", "DUAL_WORKGROUP", "WORKGROUP_SIZE", "BakeRequest",
+           "BakeRecording", "LutBakePass", "n_layers"]
 
 #: Workgroup size (MW_WG_X, MW_WG_Y) of both bake shaders. On lavapipe 8×8, 16×4, 32×2 and
 #: 64×1 measured within run-to-run noise of each other (``marschner-wgpu bench bake
@@ -29,6 +31,10 @@ BYTES_PER_TEXEL = {"rgba16float": 8, "rgba32float": 16}
 COPY_ROW_ALIGN = 256
 M_SHADER = "entry_bake_m.wgsl"
 N_SHADER = "entry_bake_n.wgsl"
+DUAL_SHADER = "entry_bake_dual.wgsl"
+#: Workgroup of the dual bake: one invocation per θ texel, 8 per workgroup (64 texels → 8
+#: workgroups, so lavapipe's threads all get work).
+DUAL_WORKGROUP = (8, 1)
 
 
 def n_layers(rgb: bool, lobes: tuple[str, ...]) -> int:
@@ -51,6 +57,8 @@ class BakeRequest:
     n_axis: str
     workgroup: tuple[int, int] = WORKGROUP_SIZE
     which: str = "MN"
+    #: Also bake ``lut_dual`` (``dual_size`` θ texels; 0: no dual table).
+    dual_size: int = 0
 
 
 @dataclasses.dataclass(eq=False)
@@ -60,6 +68,7 @@ class BakeRecording:
     m_texture: Any
     n_texture: Any
     buffers: tuple[Any, ...]
+    dual_texture: Any = None
 
 
 def _row_bytes(width: int, fmt: str) -> int:
@@ -81,6 +90,16 @@ class LutBakePass:
             "MW_LOBE_R": "R" in req.lobes, "MW_LOBE_TT": "TT" in req.lobes,
             "MW_LOBE_TRT": "TRT" in req.lobes,
         }
+        if lut == "dual":
+            p = req.params
+            return {"MW_LUT_WIDTH": req.dual_size, "MW_LUT_HEIGHT": len(dual_model.DUAL_ROWS),
+                    "MW_WG_X": DUAL_WORKGROUP[0], "MW_WG_Y": DUAL_WORKGROUP[1],
+                    "MW_OUTPUT_F16": req.format == "rgba16float",
+                    "MW_TRT_CAUSTIC": p.trt == "caustic",
+                    "MW_ABSORPTION_PAPER": p.absorption == "paper",
+                    "MW_DUAL_THETA_R": dual_model.DUAL_THETA_R,
+                    "MW_DUAL_PHI": dual_model.DUAL_PHI,
+                    "MW_DUAL_D_B": dual_model.DENSITY_BACK}
         if lut == "N":
             p = req.params
             const.update(MW_RGB=p.rgb, MW_TRT_CAUSTIC=p.trt == "caustic",
@@ -110,6 +129,13 @@ class LutBakePass:
         if "N" in req.which:
             jobs.append((N_SHADER, "mw_bake_n", self.constants(req, "N"), n_tex, req.n_size,
                          layers))
+        dual_tex = None
+        if req.dual_size:
+            rows = len(dual_model.DUAL_ROWS)
+            dual_tex = device.create_texture(label="LutBakePass.lut_dual",
+                                             size=(req.dual_size, rows, 1), format=fmt,
+                                             usage=tex_usage, dimension="2d",
+                                             mip_level_count=1)
         staged = []
         cpass = encoder.begin_compute_pass(label="LutBakePass")
         for name, entry, const, tex, size, n_lay in jobs:
@@ -125,11 +151,34 @@ class LutBakePass:
             cpass.set_pipeline(pipeline)
             cpass.set_bind_group(0, bind)
             gpu.dispatch(cpass, -(-size // req.workgroup[0]), -(-size // req.workgroup[1]))
-            staged.append((staging, tex, size, n_lay, row))
+            staged.append((staging, tex, size, size, n_lay, row))
+        if dual_tex is not None:
+            staged.append(self._encode_dual(cpass, req, uniform, dual_tex))
         cpass.end()
-        for staging, tex, size, n_lay, row in staged:
+        for staging, tex, width, height, n_lay, row in staged:
             encoder.copy_buffer_to_texture(
-                {"buffer": staging, "offset": 0, "bytes_per_row": row, "rows_per_image": size},
+                {"buffer": staging, "offset": 0, "bytes_per_row": row,
+                 "rows_per_image": height},
                 {"texture": tex, "mip_level": 0, "origin": (0, 0, 0)},
-                (size, size, n_lay))
-        return BakeRecording(m_tex, n_tex, (uniform, *(s[0] for s in staged)))
+                (width, height, n_lay))
+        return BakeRecording(m_tex, n_tex, (uniform, *(s[0] for s in staged)), dual_tex)
+
+    def _encode_dual(self, cpass: Any, req: BakeRequest, uniform: Any, tex: Any) -> tuple:
+        """The ``bake_dual`` dispatch: one invocation per θ texel (entry_bake_dual.wgsl)."""
+        wgpu = gpu.import_wgpu()
+        device = gpu.get_device()
+        rows = len(dual_model.DUAL_ROWS)
+        pipeline = gpu.compute_pipeline(wgsl.source(DUAL_SHADER), "mw_bake_dual",
+                                        self.constants(req, "dual"), label=DUAL_SHADER)
+        row = _row_bytes(req.dual_size, req.format)
+        staging = device.create_buffer(label="LutBakePass.staging (lut_dual)", size=row * rows,
+                                       usage=wgpu.BufferUsage.STORAGE
+                                       | wgpu.BufferUsage.COPY_SRC)
+        bind = device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=[
+            {"binding": 0, "resource": {"buffer": uniform}},
+            {"binding": 1, "resource": {"buffer": staging}},
+        ])
+        cpass.set_pipeline(pipeline)
+        cpass.set_bind_group(0, bind)
+        gpu.dispatch(cpass, -(-req.dual_size // DUAL_WORKGROUP[0]), 1)
+        return staging, tex, req.dual_size, rows, 1, row
