@@ -4,7 +4,8 @@
 layout                        group   used by
 ============================  ======  ============================================================
 :func:`frame_layout`          0       head, hair, hair_oit: MwFrame, MwLights, MwMarschnerParams
-:func:`lut_layout`            1       hair, hair_oit: lut_m, lut_n, sampler (filterable or not)
+:func:`lut_layout`            1       hair, hair_oit: lut_m, lut_n, sampler (filterable or not),
+                                      lut_dual (binding 3)
 :func:`shadow_receiver_layout` 2      hair, hair_oit: MwShadows, opacity planes, depth, sampler
 ============================  ======  ============================================================
 
@@ -44,8 +45,9 @@ def frame_layout() -> Any:
 
 
 def lut_layout(filterable: bool) -> Any:
-    """Group 1 of the hair passes: ``lut_m`` (2d), ``lut_n`` (2d-array) and a sampler;
-    unfilterable (nearest sampling of any float format) when ``filterable`` is False."""
+    """Group 1 of the hair passes: ``lut_m`` (2d), ``lut_n`` (2d-array), a sampler and
+    ``lut_dual`` (2d, binding 3; a dummy when the plan has no dual scattering); unfilterable
+    (nearest sampling of any float format) when ``filterable`` is False."""
     def make(device: Any, wgpu: Any) -> Any:
         vis = wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT
         sample = "float" if filterable else "unfilterable-float"
@@ -56,6 +58,8 @@ def lut_layout(filterable: bool) -> Any:
              "texture": {"sample_type": sample, "view_dimension": "2d-array"}},
             {"binding": 2, "visibility": vis,
              "sampler": {"type": "filtering" if filterable else "non-filtering"}},
+            {"binding": 3, "visibility": vis,
+             "texture": {"sample_type": sample, "view_dimension": "2d"}},
         ])
     return _cached(("lut", bool(filterable)), make)
 

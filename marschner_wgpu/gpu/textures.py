@@ -36,6 +36,10 @@ class HostLuts:
     #: The MarschnerParams the arrays were baked for (their ``params``, or ``params_json``),
     #: None when the arrays do not say.
     params: Any = None
+    #: ``lut_dual`` (the arrays' ``dual``, rows × W × 4) or None when the arrays have none.
+    dual_texture: Any = None
+    dual_view: Any = None
+    dual_size: int = 0
 
 
 def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
@@ -87,10 +91,16 @@ def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
 
     m_tex = upload("lut_m (host)", m[None])
     n_tex = upload("lut_n (host)", layers)
+    dual_tex, dual_size = None, 0
+    if arrays.get("dual") is not None:
+        dual = np.asarray(arrays["dual"], dtype=np.float64)
+        dual_tex, dual_size = upload("lut_dual (host)", dual[None]), dual.shape[1]
     return HostLuts(m_texture=m_tex, n_texture=n_tex, m_view=m_tex.create_view(dimension="2d"),
                     n_view=n_tex.create_view(dimension="2d-array"), format=format, rgb=rgb,
                     n_layers=len(layers), n_axis=lut_n_axis(dict(arrays)),
-                    params=_arrays_params(arrays))
+                    params=_arrays_params(arrays), dual_texture=dual_tex,
+                    dual_view=None if dual_tex is None else dual_tex.create_view(dimension="2d"),
+                    dual_size=dual_size)
 
 
 def _arrays_params(arrays: Mapping[str, Any]) -> MarschnerParams | None:
@@ -106,8 +116,32 @@ def _arrays_params(arrays: Mapping[str, Any]) -> MarschnerParams | None:
     return None
 
 
+_dummy_dual: dict[int, Any] = {}
+
+
+def _dual_view(luts: Any) -> Any:
+    """``luts``' ``lut_dual`` view, or a 2 × 9 zero texture's (bound, never read: the hair
+    shader reads it only with MW_MULTIPLE_SCATTERING)."""
+    view = getattr(luts, "dual_view", None)
+    if view is not None:
+        return view
+    device = get_device()
+    if id(device) not in _dummy_dual:
+        wgpu = import_wgpu()
+        tex = device.create_texture(label="lut_dual (dummy)", size=(2, 9, 1),
+                                    format="rgba16float", dimension="2d", mip_level_count=1,
+                                    usage=wgpu.TextureUsage.TEXTURE_BINDING
+                                    | wgpu.TextureUsage.COPY_DST)
+        device.queue.write_texture({"texture": tex, "mip_level": 0, "origin": (0, 0, 0)},
+                                   bytes(2 * 9 * 8), {"offset": 0, "bytes_per_row": 16,
+                                                      "rows_per_image": 9}, (2, 9, 1))
+        _dummy_dual[id(device)] = (tex, tex.create_view(dimension="2d"))
+    return _dummy_dual[id(device)][1]
+
+
 def lut_bind_group(luts: Any, lut_filter: str, filterable: bool) -> Any:
-    """Group 1 of the hair passes over ``luts`` with a clamp-to-edge sampler."""
+    """Group 1 of the hair passes over ``luts`` with a clamp-to-edge sampler; binding 3 is
+    ``luts.dual_view`` (a zero dummy when ``luts`` has no dual table)."""
     device = get_device()
     mode = "linear" if lut_filter == "linear" else "nearest"
     sampler = device.create_sampler(
@@ -117,4 +151,5 @@ def lut_bind_group(luts: Any, lut_filter: str, filterable: bool) -> Any:
     return device.create_bind_group(label="LUTs", layout=layouts.lut_layout(filterable),
                                     entries=[{"binding": 0, "resource": luts.m_view},
                                              {"binding": 1, "resource": luts.n_view},
-                                             {"binding": 2, "resource": sampler}])
+                                             {"binding": 2, "resource": sampler},
+                                             {"binding": 3, "resource": _dual_view(luts)}])

@@ -59,7 +59,9 @@ import numpy as np
 
 from marschner_wgpu import vocabulary
 from marschner_wgpu.model import reference as ref
+from marschner_wgpu.model.dual import DUAL_PHI, DUAL_ROWS, DUAL_THETA_R
 from marschner_wgpu.model.params import MarschnerParams
+from marschner_wgpu.plan.multiple import plan_multiple_scattering
 from marschner_wgpu.plan.shadows import plan_shadows, plan_transparency
 
 __all__ = [
@@ -575,11 +577,20 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
             "lobe TRT is off" if shading == "analytic" else
             f"a = {params.eccentricity:g} ignored: the LUTs hold a round fibre (needs "
             "render.shading = 'analytic')")))
+    ms = plan_multiple_scattering(fx.multiple_scattering, shading, bool(lobes), params, irr,
+                                  r.exposure_scale, fx.auto_cull, output_bound_8bit,
+                                  CULL_THRESHOLD_8BIT)
+    decisions.append(Decision("multiple scattering", ms.enabled, ms.reason))
+    if not ms.enabled and ms.bound is not None:
+        culled.append(Culled("multiple scattering", ms.reason, ms.bound))
     luts: list[str] = []
     if uses_lut:
         luts = [f"M_{lobe}" for lobe in lobes] + ["cos_theta_d"] + [f"N_{lobe}" for lobe in
                                                                        lobes]
-    passes = (["bake_m", "bake_n"] if uses_lut else []) + list(shadow.passes) + (
+    if ms.enabled:
+        luts += [f"dual_{q}" for q in DUAL_ROWS]
+    passes = (["bake_m", "bake_n"] if uses_lut else []) + (
+        ["bake_dual"] if ms.enabled else []) + list(shadow.passes) + (
         ["head"] if head else []) + (["hair_oit", "oit_composite"] if oit else ["hair"]) + [
         "tonemap"]
     lobe_consts = {f"MW_LOBE_{lobe}": lobe in lobes for lobe in LOBES}
@@ -594,6 +605,10 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
             "MW_SUPERSAMPLE": int(r.supersample),
             "MW_N_AXIS_PHI": r.n_axis == "phi",
         }
+    if ms.enabled:
+        constants["bake_dual"] = {"MW_TRT_CAUSTIC": params.trt == "caustic",
+                                  "MW_ABSORPTION_PAPER": params.absorption == "paper",
+                                  "MW_DUAL_THETA_R": DUAL_THETA_R, "MW_DUAL_PHI": DUAL_PHI}
     constants["hair"] = {
         "MW_SHADING": SHADING_CODES[shading],
         **lobe_consts,
@@ -606,6 +621,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         "MW_TRT_CAUSTIC": params.trt == "caustic",
         "MW_ABSORPTION_PAPER": params.absorption == "paper",
         "MW_ECCENTRIC": eccentric,
+        "MW_MULTIPLE_SCATTERING": ms.enabled,
         **shadow.hair_constants,
     }
     constants.update(shadow.pass_constants)

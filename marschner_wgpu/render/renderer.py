@@ -81,7 +81,7 @@ DEFAULT_MAX_TOTAL_BYTES = 2 * 1024**3
 #: Passes the renderer knows (the plan's names).
 KNOWN_PASSES = tuple(PASS_CLASSES)
 #: Plan passes that the LUT step covers: LUTs are baked (or fetched) before the frame.
-LUT_PASSES = ("bake_m", "bake_n")
+LUT_PASSES = ("bake_m", "bake_n", "bake_dual")
 #: More hair points than this get a :class:`LargeModelWarning` ("will take very long"):
 #: lavapipe draws ≈ 1 M points per second at 512² 4× MSAA, and generating or reading a
 #: model costs about as much again.
@@ -334,7 +334,8 @@ class Renderer:
         if luts is None:
             luts = bake_luts(plan.params, m_size=plan.lut_size, n_size=plan.lut_size,
                              format=plan.lut_format, supersample=plan.supersample,
-                             lobes=plan.bake_lobes, n_axis=plan.n_axis)
+                             lobes=plan.bake_lobes, n_axis=plan.n_axis,
+                             dual="bake_dual" in plan.passes)
         else:
             self._warn_lut_material(luts, plan.params)
         if getattr(luts, "n_axis", N_AXIS_UNMARKED) != plan.n_axis:

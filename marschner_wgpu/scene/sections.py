@@ -321,6 +321,11 @@ class Effects:
     shadow_deep_depth: float = dataclasses.field(
         default=0.25, metadata=check_with(real(0.0, COORD_MAX, lo_open=True))
     )
+    #: Multiple scattering: "dual" (dual scattering [Z08], when its bound says it shows) or
+    #: "none" (single scattering only).
+    multiple_scattering: str = dataclasses.field(
+        default="dual", metadata=check_with(choice("none", "dual"))
+    )
 
     def __post_init__(self) -> None:
         validate(self)

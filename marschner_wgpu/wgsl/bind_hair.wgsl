@@ -1,4 +1,4 @@
-// requires: mw_hair_shading.wgsl, mw_shadow.wgsl
+// requires: mw_hair_shading.wgsl, mw_shadow.wgsl, mw_dual.wgsl
 //
 // bind_hair.wgsl — bindings, override constants and the shared vertex and shading helpers of
 // the two hair passes: entry_hair_lines.wgsl (opaque, vs_hair / fs_hair) and
@@ -16,6 +16,8 @@
 //   @group(1) @binding(0) lut_m      texture_2d<f32>        (M_R, M_TT, M_TRT, cos θ_d)
 //   @group(1) @binding(1) lut_n      texture_2d_array<f32>  (mw_lut.wgsl layout)
 //   @group(1) @binding(2) lut_sampler sampler (clamp-to-edge; linear or nearest)
+//   @group(1) @binding(3) lut_dual   texture_2d<f32>  dual-scattering table (mw_dual.wgsl;
+//                         read with MW_MULTIPLE_SCATTERING only, a zero dummy otherwise)
 //   @group(2) @binding(0) shadow_frames  uniform MwShadows (mw_shadow.wgsl; MW_SHADOWS ≠ 0)
 //   @group(2) @binding(1) shadow_maps    texture_2d_array<f32>  opacity planes, 4 per layer
 //   @group(2) @binding(2) shadow_first_depth texture_depth_2d_array  head depth, z₀ (MW_SHADOWS 2)
@@ -40,6 +42,10 @@
 //   MW_ECCENTRIC    analytic path: η*(φ_h) for TRT ([M03] §5.2.3), a = hair_material.eccentricity
 //   MW_SHADOWS      0 none, 1 opacity shadow maps, 2 deep opacity maps: each light's direct
 //                   terms × exp(−κ·O) (mw_shadow.wgsl); MW_SHADOW_LAYERS planes per light
+//   MW_MULTIPLE_SCATTERING  dual scattering [Z08] (mw_dual.wgsl; LUT and analytic paths):
+//                   the specular becomes mw_dual_response(…, n, S) with n =
+//                   mw_shadow_light_strands (0 when MW_SHADOWS = 0); the diffuse filler
+//                   keeps the direct transmittance e^(−n)
 
 override MW_SHADING: u32 = 2u;
 override MW_LOBE_R: bool = true;
@@ -56,6 +62,7 @@ override MW_ABSORPTION_PAPER: bool = false;
 override MW_ECCENTRIC: bool = false;
 override MW_SHADOWS: u32 = 0u;
 override MW_SHADOW_LAYERS: u32 = 16u;
+override MW_MULTIPLE_SCATTERING: bool = false;
 
 @group(0) @binding(0) var<uniform> frame: MwFrame;
 @group(0) @binding(1) var<uniform> lights: MwLights;
@@ -63,6 +70,7 @@ override MW_SHADOW_LAYERS: u32 = 16u;
 @group(1) @binding(0) var lut_m: texture_2d<f32>;
 @group(1) @binding(1) var lut_n: texture_2d_array<f32>;
 @group(1) @binding(2) var lut_sampler: sampler;
+@group(1) @binding(3) var lut_dual: texture_2d<f32>;
 @group(2) @binding(0) var<uniform> shadow_frames: MwShadows;
 @group(2) @binding(1) var shadow_maps: texture_2d_array<f32>;
 @group(2) @binding(2) var shadow_first_depth: texture_depth_2d_array;
@@ -101,19 +109,28 @@ fn hair_radiance(p: vec3f, t: vec3f, c: vec3f, axis: vec3f) -> vec3f {
     }
     for (var i = 0u; i < min(MW_LIGHT_COUNT, MW_MAX_LIGHTS); i++) {
         var ls = mw_light_at(lights.lights[i], p);
+        // n: expected strands crossed toward the light; t_direct = its direct transmittance.
+        var n_strands = 0.0;
+        var t_direct = 1.0;
         if (MW_SHADOWS != 0u) {
-            ls.irradiance *= mw_shadow_light_transmittance(
-                shadow_maps, shadow_sampler, shadow_first_depth, shadow_frames.lights[i], p,
-                MW_SHADOW_LAYERS, MW_SHADOWS == 2u);
+            if (MW_MULTIPLE_SCATTERING) {
+                n_strands = mw_shadow_light_strands(
+                    shadow_maps, shadow_sampler, shadow_first_depth, shadow_frames.lights[i], p,
+                    MW_SHADOW_LAYERS, MW_SHADOWS == 2u);
+                t_direct = exp(-n_strands);
+            } else {
+                t_direct = mw_shadow_light_transmittance(
+                    shadow_maps, shadow_sampler, shadow_first_depth, shadow_frames.lights[i], p,
+                    MW_SHADOW_LAYERS, MW_SHADOWS == 2u);
+            }
         }
         let angles = mw_hair_angles(ls.dir, view, tangent);
+        var S = vec3f(0.0);
         if (MW_SHADING == 2u) {
             if (MW_N_AXIS_PHI) {
-                let S = mw_lut_scattering_phi(lut_m, lut_n, lut_sampler, angles, lobes, MW_RGB);
-                out += mw_specular_radiance(S, ls.irradiance, angles.x);
+                S = mw_lut_scattering_phi(lut_m, lut_n, lut_sampler, angles, lobes, MW_RGB);
             } else {
-                out += mw_lut_radiance(lut_m, lut_n, lut_sampler, angles, ls.irradiance, lobes,
-                                       MW_RGB);
+                S = mw_lut_scattering(lut_m, lut_n, lut_sampler, angles, lobes, MW_RGB);
             }
         }
         if (MW_SHADING == 3u) {
@@ -121,12 +138,24 @@ fn hair_radiance(p: vec3f, t: vec3f, c: vec3f, axis: vec3f) -> vec3f {
             if (MW_ECCENTRIC) {
                 phi_h = mw_half_azimuth(ls.dir, view, tangent, axis);
             }
-            let S = mw_analytic_scattering(angles, phi_h, hp, hair_material.eccentricity, lobes,
-                                           absorption, MW_TRT_CAUSTIC, MW_ECCENTRIC);
-            out += mw_specular_radiance(S, ls.irradiance, angles.x);
+            S = mw_analytic_scattering(angles, phi_h, hp, hair_material.eccentricity, lobes,
+                                       absorption, MW_TRT_CAUSTIC, MW_ECCENTRIC);
+        }
+        if (MW_SHADING >= 2u) {
+            if (MW_MULTIPLE_SCATTERING) {
+                let theta_i = mw_safe_asin(angles.x);
+                let theta_d = 0.5 * (mw_safe_asin(angles.y) - theta_i);
+                let d = mw_dual_sample(lut_dual, lut_sampler, theta_i, theta_d);
+                let F = mw_dual_response(angles.x, angles.y, angles.w, n_strands, S, d,
+                                         hp.alpha, hp.beta,
+                                         hp.longitudinal == MW_LONGITUDINAL_PAPER);
+                out += mw_specular_radiance(F, ls.irradiance, angles.x);
+            } else {
+                out += mw_specular_radiance(S, ls.irradiance * t_direct, angles.x);
+            }
         }
         if (MW_DIFFUSE) {
-            out += mw_diffuse_radiance(angles.x, ls.irradiance, frame.diffuse_color,
+            out += mw_diffuse_radiance(angles.x, ls.irradiance * t_direct, frame.diffuse_color,
                                        frame.diffuse_strength, c);
         }
     }
