@@ -84,10 +84,13 @@ def test_local_backscatter_carries_at_most_its_energy(white_table):
 
 def test_added_backscatter_stays_within_energy(white_table):
     """White fibre, n = 0: what one fibre and its neighbourhood send back, ā_b + d_b Ā_b,
-    cannot exceed what it intercepts (1)."""
+    cannot exceed what it intercepts (1) wherever the single scattering conserves energy
+    (ā_f + ā_b ≤ 1). Measured: 0.24–0.62 there; at θ_i = 56°–67°, where the default tilt
+    already gives ρ = 1.02–1.09 (tests/model/test_furnace.py), the series lifts it to 1.03."""
     t = white_table
-    inner = np.abs(t["theta"]) < math.radians(80.0)
-    total = (t["a_b"] + dual.DENSITY_BACK * t["A_b"])[inner]
+    conserving = (t["a_f"] + t["a_b"])[:, 0] <= 1.0
+    assert conserving.sum() >= 5
+    total = (t["a_b"] + dual.DENSITY_BACK * t["A_b"])[conserving]
     assert np.all(total <= 1.0), total[:, 0]
 
 
