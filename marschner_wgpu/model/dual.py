@@ -12,7 +12,8 @@ single-fibre S (``reference.scattering``, the same M as the single scattering):
   ``bench/furnace.py``;
 - ᾱ_f, β̄_f, ᾱ_b, β̄_b: each lobe's shift α_p and width β_p (θ_h units, [M03] Table 1) weighted
   by that lobe's share of ā_f or ā_b;
-- Ā_b, Δ̄_b, σ̄_b: the local backscatter's energy, shift and width [Z08] eqs. 14–17 (``dual_backscatter``);
+- Ā_b, Δ̄_b, σ̄_b: the local backscatter's energy, shift and width [Z08] eqs. 14–17
+  (``dual_backscatter``);
 - N_p^G(θ_d): N_p averaged over the forward half φ ∈ [π/2, π] ([Z08] §4.2), read at θ = θ_d.
 
 ``dual_response`` evaluates the fibre response with multiple scattering at a shading point.

@@ -621,8 +621,9 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         "MW_TRT_CAUSTIC": params.trt == "caustic",
         "MW_ABSORPTION_PAPER": params.absorption == "paper",
         "MW_ECCENTRIC": eccentric,
-        "MW_MULTIPLE_SCATTERING": ms.enabled,
         **shadow.hair_constants,
+        # Only when on: the WGSL default is false, and a "none" plan stays as before.
+        **({"MW_MULTIPLE_SCATTERING": True} if ms.enabled else {}),
     }
     constants.update(shadow.pass_constants)
     if oit:

@@ -322,9 +322,9 @@ class Effects:
         default=0.25, metadata=check_with(real(0.0, COORD_MAX, lo_open=True))
     )
     #: Multiple scattering: "dual" (dual scattering [Z08], when its bound says it shows) or
-    #: "none" (single scattering only).
+    #: "none" (single scattering only; the default until the goldens are re-made with dual).
     multiple_scattering: str = dataclasses.field(
-        default="dual", metadata=check_with(choice("none", "dual"))
+        default="none", metadata=check_with(choice("none", "dual"))
     )
 
     def __post_init__(self) -> None:

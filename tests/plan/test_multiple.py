@@ -16,8 +16,8 @@ from marschner_wgpu.plan import build_plan
 from marschner_wgpu.plan.multiple import dual_added_bound
 
 
-def test_dual_is_planned_by_default():
-    plan = build_plan(bundled_scene("default"))
+def test_dual_is_planned_when_asked():
+    plan = build_plan(bundled_scene("default", 'effects.multiple_scattering="dual"'))
     assert "bake_dual" in plan.passes and plan.passes.index("bake_dual") < plan.passes.index(
         "hair")
     assert "dual_A_b" in plan.luts and plan.constants["hair"]["MW_MULTIPLE_SCATTERING"] is True
@@ -31,7 +31,7 @@ def test_none_turns_everything_dual_off():
     plan = build_plan(bundled_scene("default", 'effects.multiple_scattering="none"'))
     assert "bake_dual" not in plan.passes and "bake_dual" not in plan.constants
     assert not any(x.startswith("dual_") for x in plan.luts)
-    assert plan.constants["hair"]["MW_MULTIPLE_SCATTERING"] is False
+    assert "MW_MULTIPLE_SCATTERING" not in plan.constants["hair"]  # the WGSL default: false
     assert "- multiple scattering: effects.multiple_scattering = 'none'" in plan.explain()
 
 

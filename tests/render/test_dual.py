@@ -20,6 +20,13 @@ def _rows_at(table, theta, keys):
                         axis=-1) for k in keys}
 
 
+def _with_dual(scene):
+    import dataclasses
+
+    return dataclasses.replace(scene, effects=dataclasses.replace(
+        scene.effects, multiple_scattering="dual"))
+
+
 AT_I = ("a_f", "A_b", "delta_b", "sigma_b", "beta_f")
 AT_D = ("NG_R", "NG_TT", "NG_TRT")
 
@@ -29,7 +36,8 @@ def test_physics_strand_with_dual_matches_reference(renderer):
     float64 table. Tolerance 1.5 % relative + 3e-4: the LUT path's 1 % (test_render.py) plus
     lut_dual's rgba16float rows. Dual must matter: the render differs from S alone."""
     model, scene, y0, f = physics_setup(256, diffuse=False)
-    assert scene.effects.multiple_scattering == "dual"
+    scene = scene.replace_effects(multiple_scattering="dual") if hasattr(
+        scene, "replace_effects") else _with_dual(scene)
     result = renderer.render_hair(model, scene)
     assert "bake_dual" in result.plan.passes
     cols, got, p = physics_pixels(result, y0, f)
