@@ -5,8 +5,8 @@ matching the float64 NumPy bake :func:`marschner_wgpu.lut.bake_numpy`.
 One call of :func:`bake_luts` records two dispatches (M, then N; a third, ``bake_dual``,
 with ``dual=True``: the dual-scattering table ``lut_dual``, ``docs/lut-format.md``) into one
 compute pass, one buffer-to-texture copy per texture and one submit; nothing waits for the
-GPU until a readback (:meth:`Luts.to_numpy`). The shaders write texel bytes of the requested format (rgba16float via
-``pack2x16float`` or rgba32float) into a staging buffer that is copied into the LUT texture:
+GPU until a readback (:meth:`Luts.to_numpy`). The shaders write texel bytes of the
+requested format (rgba16float via ``pack2x16float`` or rgba32float) into a staging buffer that is copied into the LUT texture:
 a storage texture's format is fixed by its WGSL type, and this keeps one plain WGSL file per
 LUT (see ``wgsl/bind_bake.wgsl`` and ``docs/lut-format.md``).
 
