@@ -6,7 +6,8 @@ One call of :func:`bake_luts` records two dispatches (M, then N; a third, ``bake
 with ``dual=True``: the dual-scattering table ``lut_dual``, ``docs/lut-format.md``) into one
 compute pass, one buffer-to-texture copy per texture and one submit; nothing waits for the
 GPU until a readback (:meth:`Luts.to_numpy`). The shaders write texel bytes of the
-requested format (rgba16float via ``pack2x16float`` or rgba32float) into a staging buffer that is copied into the LUT texture:
+requested format (rgba16float via ``pack2x16float`` or rgba32float) into a staging buffer
+that is copied into the LUT texture:
 a storage texture's format is fixed by its WGSL type, and this keeps one plain WGSL file per
 LUT (see ``wgsl/bind_bake.wgsl`` and ``docs/lut-format.md``).
 
