@@ -4,7 +4,8 @@ Each kind lives in its own module and takes its own options (``bench KIND --help
 ``bake`` (GPU vs NumPy LUT bake), ``render`` (frame time per shading mode and rate),
 ``effects`` (frame and bake time per effect plan, shadow and transparency modes included),
 ``shadows`` (shadow modes against none, by strand count), ``accuracy`` (the accuracy/time
-sweep of ``docs/accuracy.md``). Timings are wall clock to a blocking readback, warm,
+sweep of ``docs/accuracy.md``), ``pathtrace`` (ours against Mitsuba per melanin and channel,
+``docs/reference.md``). Timings are wall clock to a blocking readback, warm,
 medians; compare ratios within one run, never absolute times across machines.
 """
 
@@ -21,6 +22,7 @@ BENCHES = {
     "accuracy": "marschner_wgpu.bench.accuracy:run_bench_accuracy",
     "furnace": "marschner_wgpu.bench.furnace:run_bench_furnace",
     "shadows": "marschner_wgpu.bench.shadows:run_bench_shadows",
+    "pathtrace": "marschner_wgpu.bench.pathtrace:run_bench_pathtrace",
 }
 
 
