@@ -340,7 +340,9 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
         if r.reference not in REFERENCES:
             raise ValueError(f"row {r.name!r}: reference {r.reference!r} is not one of "
                              f"{sorted(REFERENCES)}")
-    wanted = [n for n in REFERENCES if n in {r.reference for r in rows} | {"full", "single"}]
+    # full and single_shadowed always: Mitsuba's own full / single_shadowed ratio
+    wanted = [n for n in REFERENCES
+              if n in {r.reference for r in rows} | {"full", "single_shadowed"}]
     base = [f"render.width={int(size)}", f"render.height={int(size)}",
             *([f"hair.strands={int(strands)}"] if strands is not None else []),
             *overrides, *FORCED]

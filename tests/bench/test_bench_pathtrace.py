@@ -1,0 +1,270 @@
+"""``marschner-wgpu bench pathtrace``: the metric, the reference cache key, the n/a rows and the
+cache without Mitsuba; with Mitsuba, issue 16's CI band on the dual-scattering rows.
+
+The band test (``test_dual_shadowed_within_ci_band``) fails until dual scattering
+(``effects.multiple_scattering``), a physical strand width and calibrated shadows are in the
+tree: before that its row is "n/a: … unknown key" and the test says so.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from support.expect import require_module
+
+import marschner_wgpu.bench.pathtrace as bp
+from marschner_wgpu.hair import HairModel
+from marschner_wgpu.scene import load_scene
+
+# --- the metric ---------------------------------------------------------------------------
+
+
+def test_image_mean_is_over_every_pixel_and_hair_mean_per_covered_area():
+    """4×4 image, two pixels lit. Ours-like (alpha 1): image mean 2·(1, 2, 3)/16, hair mean
+    over the lit pixels. Mitsuba-like (half coverage, rgb halved): the same image mean at
+    half the radiance, the hair mean per covered area (1, 2, 3) again."""
+    ours = np.zeros((4, 4, 4), np.float32)
+    ours[..., 3] = 1.0
+    ours[1, 1, :3] = ours[2, 3, :3] = (1.0, 2.0, 3.0)
+    m = bp.image_metrics(ours)
+    assert m["image_mean"] == pytest.approx((0.125, 0.25, 0.375))
+    assert m["hair_mean"] == pytest.approx((1.0, 2.0, 3.0))
+    assert m["chroma"] == pytest.approx((0.5, 1.5))
+    assert m["coverage"] == pytest.approx(2 / 16)
+
+    ref = np.zeros((4, 4, 4), np.float32)
+    ref[1, 1] = ref[2, 3] = (0.5, 1.0, 1.5, 0.5)
+    r = bp.image_metrics(ref)
+    assert r["image_mean"] == pytest.approx((0.0625, 0.125, 0.1875))
+    assert r["hair_mean"] == pytest.approx((1.0, 2.0, 3.0))
+    assert r["coverage"] == pytest.approx(1 / 16)
+
+
+def _m(rgb):
+    return {"image_mean": rgb, "hair_mean": rgb, "chroma": (rgb[0] / rgb[1], rgb[2] / rgb[1])}
+
+
+@pytest.mark.parametrize(("ours", "radiance_inside", "chroma_inside"), [
+    ((1.0, 1.0, 1.0), True, True),
+    ((1.19, 1.19, 1.19), True, True),      # 19 % brighter, same colour
+    ((1.21, 1.21, 1.21), False, True),     # 21 %: outside ±20 %
+    ((0.81, 0.81, 0.81), True, True),
+    ((1.09, 1.0, 0.92), True, True),       # r/g +9 %, b/g −8 %
+    ((1.11, 1.0, 1.0), True, False),       # r/g +11 %: outside 10 %
+    ((1.0, 0.0, 1.0), False, False),       # g = 0: NaN chroma is outside
+])
+def test_bands_at_their_edges(ours, radiance_inside, chroma_inside):
+    c = bp.compare_metrics(_m(ours), _m((1.0, 1.0, 1.0)))
+    assert c["radiance_inside"] is radiance_inside
+    assert c["chroma_inside"] is chroma_inside
+
+
+def test_ratio_and_chroma_error_values():
+    c = bp.compare_metrics(_m((0.3, 0.2, 0.1)), _m((0.2, 0.2, 0.2)))
+    assert c["ratio"] == pytest.approx((1.5, 1.0, 0.5))
+    assert c["chroma_error"] == pytest.approx((0.5, -0.5))
+
+
+def test_melanin_override_is_from_melanin():
+    """σ_a = c·(0.419, 0.697, 1.37) [C16] per unit radius."""
+    scene = load_scene(_tiny_dict(), overrides=[bp._melanin_overrides(0.3)])
+    assert scene.material.params.sigma_a == pytest.approx((0.1257, 0.2091, 0.411))
+
+
+# --- the cache key ------------------------------------------------------------------------
+
+
+def _tiny_dict():
+    return {"head": {"enabled": False},
+            "hair": {"generator": "straight", "strands": 20, "scalp": "sphere"},
+            "render": {"width": 48, "height": 48, "msaa": 1}}
+
+
+def _model():
+    y = np.linspace(-1.0, 1.0, 11)
+    return HairModel(points=np.stack([np.zeros_like(y), y, np.zeros_like(y)], 1), counts=[11])
+
+
+def _key(scene=None, model=None, ref="full", spp=16, radius=None, version="3.9.1",
+         code="c0"):
+    scene = load_scene(_tiny_dict()) if scene is None else scene
+    return bp.reference_key(bp.reference_inputs(
+        scene, _model() if model is None else model, bp.REFERENCES[ref], spp, radius,
+        mitsuba_version=version, code=code))
+
+
+def _with(*overrides):
+    return load_scene(_tiny_dict(), overrides=list(overrides))
+
+
+def _moved_model():
+    m = _model()
+    pts = m.points.copy()
+    pts[3, 0] += 1e-3
+    return HairModel(points=pts, counts=m.counts)
+
+
+@pytest.mark.parametrize("change", [
+    {"scene": "camera.fov_deg=40.0"}, {"scene": "material.sigma_a=[1.0, 2.0, 3.0]"},
+    {"scene": "lights=[]"}, {"scene": "render.width=64"},
+    {"scene": "render.background=[0.1, 0.0, 0.0]"}, {"scene": "hair.strands=21"},
+    {"model": "moved"}, {"ref": "single_shadowed"}, {"ref": "single"}, {"spp": 17},
+    {"radius": 1e-3}, {"version": "3.9.2"}, {"code": "c1"},
+], ids=lambda c: next(iter(c.values())))
+def test_key_changes_with_what_determines_the_reference(change):
+    kw = dict(change)
+    if "scene" in kw:
+        kw["scene"] = _with(kw["scene"])
+    if "model" in kw:
+        kw["model"] = _moved_model()
+    assert _key(**kw) != _key()
+
+
+@pytest.mark.parametrize("override", [
+    "effects.shadows='deep'", "effects.lobes=['R']", "render.msaa=4", "render.lut_size=64",
+    "render.shading='analytic'", "render.exposure=1.0", "material.diffuse_strength=0.5",
+    "material.ambient_color=[0.1, 0.1, 0.1]", "material.opacity=0.5",
+])
+def test_key_ignores_what_only_ours_uses(override):
+    """A re-run after changing our renderer's settings reuses the cached references."""
+    assert _key(_with(override)) == _key()
+
+
+def test_key_covers_the_reference_code_and_mitsuba_version():
+    inputs = bp.reference_inputs(load_scene(_tiny_dict()), _model(), bp.REFERENCES["full"],
+                                 16, None)
+    assert len(inputs["code"]) == 64 and inputs["mitsuba"]
+
+
+# --- rows ---------------------------------------------------------------------------------
+
+
+def test_row_with_unknown_key_is_na_with_the_scene_errors_first_line():
+    row = bp.Row("future", "full", ("effects.no_such_effect='dual'",))
+    scene, why = bp.resolve_row(load_scene(_tiny_dict()), row)
+    assert scene is None
+    assert why.startswith("n/a: ") and "\n" not in why
+    assert "effects.no_such_effect" in why and "unknown key" in why
+
+
+def test_defaults_with_unknown_keys_are_dropped_known_ones_applied():
+    base = load_scene(_tiny_dict())
+    row = bp.Row("r", "single", ("render.msaa=2",),
+                 ("effects.no_such_effect='none'", "effects.shadows='deep'"))
+    scene, why = bp.resolve_row(base, row)
+    assert why is None
+    assert scene.effects.shadows == "deep" and scene.render.msaa == 2
+
+
+def test_every_row_names_a_reference():
+    assert [r.name for r in bp.ROWS] == ["single", "single_shadowed", "dual", "dual_shadowed"]
+    assert {r.reference for r in bp.ROWS} <= set(bp.REFERENCES)
+    assert {r.name: r.reference for r in bp.ROWS} == {
+        "single": "single", "single_shadowed": "single_shadowed", "dual": "full",
+        "dual_shadowed": "full"}
+
+
+def test_bundled_name_is_a_bundled_scene():
+    assert bp._scene_source("bundled:backlit") == "bundled:scenes/backlit.toml"
+    assert bp._scene_source("bundled:scenes/x.toml") == "bundled:scenes/x.toml"
+
+
+# --- the run without Mitsuba: a fake reference, the cache, the table ----------------------
+
+
+class _FakeReference:
+    def __init__(self, scene, bounces):
+        h, w = scene.render.height, scene.render.width
+        self.hdr = np.zeros((h, w, 4), np.float32)
+        self.hdr[h // 2, :, :] = (0.01 * bounces, 0.02, 0.03, 0.5)
+        self.timings = {"total": 0.5}
+
+
+@pytest.fixture
+def fake_mitsuba(monkeypatch):
+    import marschner_wgpu.pathtrace as pt
+
+    calls = []
+
+    def fake(scene, *, model, spp, bounces, shadows, radius):
+        calls.append((bounces, shadows))
+        return _FakeReference(scene, bounces)
+
+    monkeypatch.setattr(pt, "require_mitsuba", lambda: None)
+    monkeypatch.setattr(pt, "reference_render", fake)
+    return calls
+
+
+def test_cached_rerun_renders_only_ours_and_keeps_na_rows(fake_mitsuba, renderer, tmp_path):
+    rows = [bp.ROWS[0], bp.Row("future", "full", ("effects.no_such_effect='dual'",))]
+    kw = dict(source=_tiny_dict(), melanins=(1.3,), size=32, spp=4, rows=rows,
+              cache_dir=tmp_path, renderer=renderer)
+    first = bp.bench_pathtrace(**kw)
+    assert sorted(fake_mitsuba) == [(2, False), (2, True), (32, True)]
+    assert len(list(tmp_path.glob("*.npy"))) == 3
+    second = bp.bench_pathtrace(**kw)
+    assert len(fake_mitsuba) == 3, "a cached reference was rendered again"
+    assert all(r["cached"] for r in second["references"])
+    assert [r["row"] for r in second["rows"]] == ["single", "future"]
+    ok, na = second["rows"]
+    assert ok["status"] == "ok" and na["status"].startswith("n/a: ")
+    assert ok["ratio"] == first["rows"][0]["ratio"]
+    table = bp.format_table(second)
+    assert "n/a: " in table and "future" in table and "(cached)" in table
+    # the fake's image mean, by hand: one row of 32 pixels at 0.02 (g) over 32 × 32
+    (full,) = [r for r in second["references"] if r["reference"] == "full"]
+    assert full["image_mean"][1] == pytest.approx(0.02 / 32)
+
+
+def test_missing_mitsuba_is_one_line(monkeypatch, capsys):
+    import marschner_wgpu.pathtrace as pt
+    from marschner_wgpu.cli import main
+    from marschner_wgpu.extras import MissingDependencyError
+
+    def missing():
+        raise MissingDependencyError("marschner-wgpu reference needs mitsuba, which is not "
+                                     "installed: pip install 'marschner-wgpu[reference]'")
+
+    monkeypatch.setattr(pt, "require_mitsuba", missing)
+    assert main(["bench", "pathtrace", "--size", "16"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "marschner-wgpu[reference]" in err
+
+
+def test_registered_with_help(capsys):
+    from marschner_wgpu.cli import main
+    from marschner_wgpu.cli.bench import BENCHES
+
+    assert BENCHES["pathtrace"] == "marschner_wgpu.bench.pathtrace:run_bench_pathtrace"
+    with pytest.raises(SystemExit) as e:
+        main(["bench", "pathtrace", "--help"])
+    assert e.value.code == 0 and "--melanin" in capsys.readouterr().out
+
+
+# --- with Mitsuba: issue 16's CI band -----------------------------------------------------
+
+#: Issue 16's bands loosened for a small, noisy run (96², 32 spp, 300 strands).
+CI_RADIANCE_BAND, CI_CHROMA_BAND = 0.35, 0.15
+
+
+@pytest.fixture(scope="module")
+def dual_run(renderer):
+    require_module("mitsuba", "pip install 'marschner-wgpu[reference]'")
+    rows = [r for r in bp.ROWS if r.name == "dual_shadowed"]
+    return bp.bench_pathtrace(melanins=(0.3, 1.3), size=96, spp=32, strands=300, rows=rows,
+                              cache_dir=None, renderer=renderer)
+
+
+@pytest.mark.parametrize("melanin", [0.3, 1.3])
+def test_dual_shadowed_within_ci_band(dual_run, melanin):
+    (row,) = [r for r in dual_run["rows"] if r["melanin"] == melanin]
+    assert row["status"] == "ok", f"dual_shadowed at melanin {melanin}: {row['status']}"
+    ratio, chroma = row["ratio"], row["chroma_error"]
+    assert all(abs(r - 1.0) <= CI_RADIANCE_BAND for r in ratio), (
+        f"melanin {melanin}: image-mean ours / Mitsuba full = "
+        f"{[round(r, 3) for r in ratio]}, outside ±{CI_RADIANCE_BAND:.0%}")
+    assert all(abs(e) <= CI_CHROMA_BAND and math.isfinite(e) for e in chroma), (
+        f"melanin {melanin}: chromaticity error r/g, b/g = "
+        f"{[f'{e:+.1%}' for e in chroma]}, outside {CI_CHROMA_BAND:.0%}")
