@@ -49,8 +49,9 @@ import numpy as np
 
 __all__ = ["CHROMA_BAND", "FORCED", "MELANINS", "RADIANCE_BAND", "REFERENCES", "ROWS",
            "REFERENCE_NOTES_FULL_OVER_SINGLE", "Reference", "Row", "bench_pathtrace",
-           "default_cache_dir", "format_table", "image_metrics", "reference_key",
-           "resolve_row", "run_bench_pathtrace"]
+           "chromaticity", "compare_metrics", "default_cache_dir", "format_table",
+           "image_metrics", "melanin_override", "reference_inputs", "reference_key",
+           "resolve_row", "run_bench_pathtrace", "scene_source"]
 
 #: ``--melanin`` default: blond, brown, black (eumelanin concentration [C16]).
 MELANINS = (0.3, 1.3, 8.0)
@@ -119,7 +120,8 @@ ROWS: list[Row] = [
 # --- the metric ------------------------------------------------------------------------
 
 
-def _chroma(m: Sequence[float]) -> tuple[float, float]:
+def chromaticity(m: Sequence[float]) -> tuple[float, float]:
+    """(r/g, b/g) of a mean; NaN where g is 0."""
     return (m[0] / m[1], m[2] / m[1]) if m[1] else (math.nan, math.nan)
 
 
@@ -143,7 +145,7 @@ def image_metrics(hdr: np.ndarray) -> dict[str, Any]:
     hair_mean = coverage_mean(loaded, mask, black)
     coverage = (float(loaded.alpha.mean()) if loaded.alpha is not None else float(mask.mean()))
     return {"image_mean": image_mean, "hair_mean": tuple(hair_mean),
-            "chroma": _chroma(image_mean), "coverage": coverage}
+            "chroma": chromaticity(image_mean), "coverage": coverage}
 
 
 def _ratio(a: Sequence[float], b: Sequence[float]) -> tuple[float, ...]:
@@ -295,14 +297,15 @@ def resolve_row(scene: Any, row: Row) -> tuple[Any, str | None]:
         return None, f"n/a: {first}"
 
 
-def _melanin_overrides(melanin: float) -> str:
+def melanin_override(melanin: float) -> str:
+    """``material.sigma_a=[…]``: σ_a of ``MarschnerParams.from_melanin(melanin)``."""
     from marschner_wgpu.model.params import MarschnerParams
 
     sigma = MarschnerParams.from_melanin(melanin).sigma_a
     return f"material.sigma_a=[{', '.join(repr(float(s)) for s in sigma)}]"
 
 
-def _scene_source(source: Any) -> Any:
+def scene_source(source: Any) -> Any:
     """``bundled:NAME`` (no folder, no suffix) names ``bundled:scenes/NAME.toml``; anything
     else is passed to ``load_scene`` as it is."""
     if isinstance(source, str) and source.startswith("bundled:") and "/" not in source \
@@ -346,7 +349,7 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
     base = [f"render.width={int(size)}", f"render.height={int(size)}",
             *([f"hair.strands={int(strands)}"] if strands is not None else []),
             *overrides, *FORCED]
-    src = default_scene_path() if source is None else _scene_source(source)
+    src = default_scene_path() if source is None else scene_source(source)
     if renderer is None:
         from marschner_wgpu.render import Renderer
 
@@ -356,7 +359,7 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
     model = None
     hair_seen: Any = None
     for melanin in melanins:
-        scene = load_scene(src, overrides=[*base, _melanin_overrides(melanin)])
+        scene = load_scene(src, overrides=[*base, melanin_override(melanin)])
         hair_table = scene.to_dict()["hair"], scene.to_dict()["head"]
         if model is None or hair_table != hair_seen:
             model, hair_seen = scene.hair_model(), hair_table

@@ -43,7 +43,7 @@ def test_image_mean_is_over_every_pixel_and_hair_mean_per_covered_area():
 
 
 def _m(rgb):
-    return {"image_mean": rgb, "hair_mean": rgb, "chroma": (rgb[0] / rgb[1], rgb[2] / rgb[1])}
+    return {"image_mean": rgb, "hair_mean": rgb, "chroma": bp.chromaticity(rgb)}
 
 
 @pytest.mark.parametrize(("ours", "radiance_inside", "chroma_inside"), [
@@ -69,7 +69,7 @@ def test_ratio_and_chroma_error_values():
 
 def test_melanin_override_is_from_melanin():
     """σ_a = c·(0.419, 0.697, 1.37) [C16] per unit radius."""
-    scene = load_scene(_tiny_dict(), overrides=[bp._melanin_overrides(0.3)])
+    scene = load_scene(_tiny_dict(), overrides=[bp.melanin_override(0.3)])
     assert scene.material.params.sigma_a == pytest.approx((0.1257, 0.2091, 0.411))
 
 
@@ -151,11 +151,11 @@ def test_row_with_unknown_key_is_na_with_the_scene_errors_first_line():
 
 def test_defaults_with_unknown_keys_are_dropped_known_ones_applied():
     base = load_scene(_tiny_dict())
-    row = bp.Row("r", "single", ("render.msaa=2",),
+    row = bp.Row("r", "single", ("render.lut_size=64",),
                  ("effects.no_such_effect='none'", "effects.shadows='deep'"))
     scene, why = bp.resolve_row(base, row)
     assert why is None
-    assert scene.effects.shadows == "deep" and scene.render.msaa == 2
+    assert scene.effects.shadows == "deep" and scene.render.lut_size == 64
 
 
 def test_every_row_names_a_reference():
@@ -167,8 +167,8 @@ def test_every_row_names_a_reference():
 
 
 def test_bundled_name_is_a_bundled_scene():
-    assert bp._scene_source("bundled:backlit") == "bundled:scenes/backlit.toml"
-    assert bp._scene_source("bundled:scenes/x.toml") == "bundled:scenes/x.toml"
+    assert bp.scene_source("bundled:backlit") == "bundled:scenes/backlit.toml"
+    assert bp.scene_source("bundled:scenes/x.toml") == "bundled:scenes/x.toml"
 
 
 # --- the run without Mitsuba: a fake reference, the cache, the table ----------------------
