@@ -335,6 +335,7 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
     "n/a: …" line.
     """
     from marschner_wgpu.pathtrace import require_mitsuba
+    from marschner_wgpu.pathtrace.mitsuba_scene import strand_radii
     from marschner_wgpu.scene import default_scene_path, load_scene
 
     require_mitsuba()  # before any work: one line naming the extra
@@ -364,6 +365,7 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
         if model is None or hair_table != hair_seen:
             model, hair_seen = scene.hair_model(), hair_table
         radius = _scene_radius(scene)
+        radius_used = float(strand_radii(model, radius).mean()) if model.n_points else 0.0
         ref_metrics: dict[str, dict[str, Any]] = {}
         for name in wanted:
             hdr, seconds, cached = _cached_reference(scene, model, REFERENCES[name], spp,
@@ -371,7 +373,8 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
             m = image_metrics(hdr)
             ref_metrics[name] = m
             refs.append({"melanin": melanin, "reference": name, **m, "seconds": seconds,
-                         "cached": cached, "note": REFERENCES[name].note})
+                         "cached": cached, "radius": radius_used,
+                         "note": REFERENCES[name].note})
         for r in rows:
             ours_scene, why = resolve_row(scene, r)
             entry: dict[str, Any] = {"melanin": melanin, "row": r.name,
@@ -390,6 +393,7 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
     settings = {"scene": str(src), "melanins": list(melanins), "size": int(size),
                 "spp": int(spp), "strands": strands, "overrides": list(overrides),
                 "forced": list(FORCED), "n_strands": int(model.n_strands) if model else 0,
+                "radius": radius_used if melanins else None,
                 "cache": None if cache_dir is None else str(cache_dir),
                 "mitsuba": _mitsuba_version()}
     return {"settings": settings, "references": refs, "rows": out_rows}
@@ -405,8 +409,10 @@ def _f(xs: Sequence[float], fmt: str = ".4g") -> str:
 def format_table(result: dict[str, Any]) -> str:
     """The plain-text table of :func:`bench_pathtrace`'s result."""
     s = result["settings"]
+    radius = "" if s.get("radius") is None else f" (Mitsuba's mean radius {s['radius']:.3g})"
     lines = [f"ours vs Mitsuba, {s['scene']}, {s['size']}², {s['spp']} spp, "
-             f"{s['n_strands']} strands, Mitsuba {s['mitsuba']}; forced {' '.join(s['forced'])}"
+             f"{s['n_strands']} strands{radius}, Mitsuba {s['mitsuba']}; "
+             f"forced {' '.join(s['forced'])}"
              + (f"; --set {' '.join(s['overrides'])}" if s["overrides"] else ""),
              "image mean = Σ linear rgb / pixel count (black background: includes coverage); "
              "hair mean = per covered area (reference only)",
