@@ -293,8 +293,11 @@ def resolve_row(scene: Any, row: Row) -> tuple[Any, str | None]:
     try:
         return load_scene(scene, overrides=overrides), None
     except SceneError as e:
-        first = (str(e).strip().splitlines() or ["SceneError"])[0]
-        return None, f"n/a: {first}"
+        return None, f"n/a: {_first_line(e)}"
+
+
+def _first_line(e: Exception) -> str:
+    return (str(e).strip().splitlines() or [type(e).__name__])[0]
 
 
 def melanin_override(melanin: float) -> str:
@@ -331,9 +334,11 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
     scene). ``cache_dir``: where reference images are kept (None: no cache). Returns
     ``{"settings", "references", "rows"}``: one reference dict per (melanin, reference) with
     its metrics, seconds and whether it was cached; one row dict per (melanin, row) with
-    ``status`` "ok" (ours' metrics, the comparison of :func:`compare_metrics`, ``ms``) or the
-    "n/a: …" line.
+    ``status`` "ok" (ours' metrics, the comparison of :func:`compare_metrics`, ``ms``), the
+    "n/a: …" line of :func:`resolve_row`, or "error: <first line>" when our renderer refused
+    the row's scene (a ``MarschnerError``: the other rows still run).
     """
+    from marschner_wgpu.errors import MarschnerError
     from marschner_wgpu.pathtrace import require_mitsuba
     from marschner_wgpu.pathtrace.mitsuba_scene import strand_radii
     from marschner_wgpu.scene import default_scene_path, load_scene
@@ -382,15 +387,20 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
             if ours_scene is None:
                 out_rows.append({**entry, "status": why})
                 continue
-            renderer.render_hair(model, ours_scene)  # warm: pipelines, LUT bake
-            t0 = time.perf_counter()
-            hdr = renderer.render_hair(model, ours_scene).hdr
-            ms = (time.perf_counter() - t0) * 1e3
+            try:
+                renderer.render_hair(model, ours_scene)  # warm: pipelines, LUT bake
+                t0 = time.perf_counter()
+                hdr = renderer.render_hair(model, ours_scene).hdr
+                ms = (time.perf_counter() - t0) * 1e3
+            except MarschnerError as e:  # e.g. a plan that refuses the combination
+                out_rows.append({**entry, "status": f"error: {_first_line(e)}"})
+                continue
             ours = image_metrics(hdr)
             out_rows.append({**entry, "status": "ok", "ours": ours,
                              "mitsuba": ref_metrics[r.reference],
                              **compare_metrics(ours, ref_metrics[r.reference]), "ms": ms})
-    settings = {"scene": str(src), "melanins": list(melanins), "size": int(size),
+    label = str(src) if isinstance(src, (str, os.PathLike)) else f"<{type(src).__name__}>"
+    settings = {"scene": label, "melanins": list(melanins), "size": int(size),
                 "spp": int(spp), "strands": strands, "overrides": list(overrides),
                 "forced": list(FORCED), "n_strands": int(model.n_strands) if model else 0,
                 "radius": radius_used if melanins else None,

@@ -218,6 +218,26 @@ def test_cached_rerun_renders_only_ours_and_keeps_na_rows(fake_mitsuba, renderer
     assert full["image_mean"][1] == pytest.approx(0.02 / 32)
 
 
+def test_a_refused_row_is_an_error_line_and_the_others_run(fake_mitsuba, tmp_path):
+    """Our renderer raising a MarschnerError for one row's scene marks that row
+    "error: <first line>"; the next row is still measured."""
+    from marschner_wgpu.errors import RenderError
+
+    class Renderer:
+        def render_hair(self, model, scene):
+            if scene.effects.shadows == "deep":
+                raise RenderError("deep shadows refused here\nsecond line")
+            return _FakeReference(scene, 2)
+
+    rows = [bp.Row("refused", "single", ("effects.shadows='deep'",)),
+            bp.Row("fine", "single", ("effects.shadows='none'",))]
+    out = bp.bench_pathtrace(_tiny_dict(), melanins=(1.3,), size=16, spp=1, rows=rows,
+                             cache_dir=None, renderer=Renderer())
+    refused, fine = out["rows"]
+    assert refused["status"] == "error: deep shadows refused here"
+    assert fine["status"] == "ok" and fine["ratio"] == pytest.approx((1.0, 1.0, 1.0))
+
+
 def test_missing_mitsuba_is_one_line(monkeypatch, capsys):
     import marschner_wgpu.pathtrace as pt
     from marschner_wgpu.cli import main
