@@ -45,9 +45,11 @@ __all__ = [
     "DUAL_THETA_R",
     "GUARDS",
     "dual_backscatter",
+    "dual_environment",
     "dual_forward_spread",
     "dual_longitudinal",
     "dual_response",
+    "dual_rows_at",
     "dual_table",
     "dual_texel_centers",
 ]
@@ -262,3 +264,38 @@ def dual_response(sin_theta_i, sin_theta_r, cos_theta_d, n_strands, single, at_t
     sg = np.minimum(sg / c2, ref.S_MAX)
     s = np.asarray(single, dtype=np.float64)
     return direct * (s + d_b * f_back(0.0)) + scattered * (sg + d_b * f_back(sf2))
+
+
+def dual_environment(sky, a_f, a_b, a_b_sum, n_strands, d_b=DENSITY_BACK):
+    """Radiance toward the eye from a uniform sky of radiance ``sky`` around the fibre (the
+    scene's ``ambient_color``), per channel, (..., 3); the table rows are taken at θ = θ_r.
+
+        L_env = L_sky · (ā_f + ā_b + d_b Ā_b)(θ_r) · e^(−n (1 − ā_f(θ_r)))
+
+    By reciprocity ∫ S(ω_i → ω_r) cos θ_i dω_i over every incident direction is the fibre's
+    albedo toward θ_r, ā_f + ā_b (the table's rows at θ_r); d_b Ā_b adds the local
+    backscatter of the hair around the point, as for a light. The sky reaching a point inside
+    the hair is attenuated as the light's forward-scattered part is, e^(−n(1 − ā_f))
+    (``dual_forward_spread``'s total), with n the strand count toward the first light (0
+    without shadow maps): a proxy for how deep the point sits, since the sky has no shadow map
+    of its own (docs/model.md, "Environment light").
+    """
+    n = np.maximum(np.asarray(n_strands, dtype=np.float64), 0.0)[..., None]
+    a_f = np.asarray(a_f, dtype=np.float64)
+    albedo = a_f + np.asarray(a_b, dtype=np.float64) + d_b * np.asarray(a_b_sum,
+                                                                          dtype=np.float64)
+    return np.asarray(sky, dtype=np.float64) * albedo * np.exp(-n * (1.0 - a_f))
+
+
+#: Rows read at θ_i and at θ_d by the shading point (``mw_dual_sample``).
+ROWS_AT_THETA_I = ("a_f", "A_b", "delta_b", "sigma_b", "beta_f")
+ROWS_AT_THETA_D = ("NG_R", "NG_TT", "NG_TRT")
+
+
+def dual_rows_at(table, theta, keys=DUAL_ROWS):
+    """The rows ``keys`` of ``table`` (``dual_table``) at θ (radians, any shape), linear
+    between column centres and clamped at the end columns, as the shader's sampler reads
+    lut_dual: {key: (..., 3)}."""
+    th = np.asarray(theta, dtype=np.float64)
+    return {k: np.stack([np.interp(th, table["theta"], table[k][:, c]) for c in range(3)],
+                        axis=-1) for k in keys}

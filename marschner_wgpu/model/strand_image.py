@@ -19,6 +19,7 @@ import numpy as np
 
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.model import reference as ref
+from marschner_wgpu.model import dual
 
 if TYPE_CHECKING:
     from marschner_wgpu.scene import Scene
@@ -80,10 +81,12 @@ def cpu_strand_image(scene: Scene, covered: np.ndarray) -> np.ndarray:
     world point p = the ray through the pixel centre at z = 0, T = +x,
     V = (eye − p)/|eye − p|, L and E from the scene's single directional light,
     (sin θ_i, sin θ_r, cos φ, cos θ_d) from :func:`reference.hair_angles`,
-    L_o = S(θ_i, θ_r, φ)·E·cos θ_i + k_d·cos θ_i·diffuse_color·E + ambient_color (white hair,
-    [CS] fillers as ``mw_hair_shading.wgsl``), S from :func:`reference.scattering` (all three
-    lobes). ``scene.effects`` switches the terms: S when ``lobes`` is not empty, the diffuse and
-    ambient fillers when ``diffuse`` and ``ambient`` are on. Then sRGB(2^EV · L_o); elsewhere
+    L_o = S(θ_i, θ_r, φ)·E·cos θ_i + k_d·cos θ_i·diffuse_color·E + L_env (white hair, the
+    [CS] diffuse filler and the environment term as ``bind_hair.wgsl``), S from
+    :func:`reference.scattering` (all three lobes), replaced by ``dual.dual_response`` at n = 0
+    with ``effects.multiple_scattering = "dual"``, L_env = ``dual.dual_environment`` at n = 0.
+    ``scene.effects`` switches the terms: S when ``lobes`` is not empty, the diffuse and
+    ambient terms when ``diffuse`` and ``ambient`` are on. Then sRGB(2^EV · L_o); elsewhere
     the background colour.
 
     Raises
@@ -113,14 +116,23 @@ def cpu_strand_image(scene: Scene, covered: np.ndarray) -> np.ndarray:
     cos_i = ref.safe_sqrt(1.0 - ang[:, 0] ** 2)
     out = np.zeros((len(p), 3))
     fx = scene.effects
+    ti, tr = ref.safe_asin(ang[:, 0]), ref.safe_asin(ang[:, 1])
+    table = dual.dual_table(m.params) if (fx.multiple_scattering == "dual" or
+                                          fx.ambient) else None
     if fx.lobes:
-        s = ref.scattering(ref.safe_asin(ang[:, 0]), ref.safe_asin(ang[:, 1]),
-                           ref.safe_acos(ang[:, 2]), m.params)
+        s = ref.scattering(ti, tr, ref.safe_acos(ang[:, 2]), m.params)
+        if fx.multiple_scattering == "dual":  # unshadowed: n = 0
+            s = dual.dual_response(ang[:, 0], ang[:, 1], ang[:, 3], np.zeros(len(p)), s,
+                                   dual.dual_rows_at(table, ti, dual.ROWS_AT_THETA_I),
+                                   dual.dual_rows_at(table, 0.5 * (tr - ti),
+                                                     dual.ROWS_AT_THETA_D), m.params)
         out += s * E * cos_i[:, None]
     if fx.diffuse:
         out += m.diffuse_strength * cos_i[:, None] * np.asarray(m.diffuse_color) * E
-    if fx.ambient:
-        out += np.asarray(m.ambient_color)
+    if fx.ambient:  # the environment term, unshadowed (n = 0)
+        rows = dual.dual_rows_at(table, tr, ("a_f", "a_b", "A_b"))
+        out += dual.dual_environment(m.ambient_color, rows["a_f"], rows["a_b"], rows["A_b"],
+                                     np.zeros(len(p)))
     img = np.empty((h, w, 3))
     img[...] = np.asarray(r.background, dtype=np.float64)
     img[rr, cc] = out

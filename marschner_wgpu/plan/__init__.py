@@ -550,8 +550,11 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
                               "diffuse_strength and colour" if diffuse else
                               _why_not_diffuse(fx, n_lights, m, shading)))
     ambient = fx.ambient and max(m.ambient_color) > 0 and shading != "flat"
-    decisions.append(Decision("ambient", ambient, "effects.ambient with non-zero "
-                              "ambient_color" if ambient else
+    decisions.append(Decision("ambient", ambient, (
+        "environment: a uniform sky of radiance ambient_color × the fibre's albedo toward "
+        "the eye (dual table) × the forward transmittance along the first light"
+        if marschner else "effects.ambient with non-zero ambient_color (Kajiya–Kay filler "
+        "ambient_color·c)") if ambient else
                               ("off in effects" if not fx.ambient else
                                "ambient_color is black" if shading != "flat" else
                                "flat shading")))
@@ -587,10 +590,12 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     if uses_lut:
         luts = [f"M_{lobe}" for lobe in lobes] + ["cos_theta_d"] + [f"N_{lobe}" for lobe in
                                                                        lobes]
-    if ms.enabled:
+    # The dual table: read by dual scattering and by the environment (ambient) term.
+    dual_table = ms.enabled or (ambient and marschner)
+    if dual_table:
         luts += [f"dual_{q}" for q in DUAL_ROWS]
     passes = (["bake_m", "bake_n"] if uses_lut else []) + (
-        ["bake_dual"] if ms.enabled else []) + list(shadow.passes) + (
+        ["bake_dual"] if dual_table else []) + list(shadow.passes) + (
         ["head"] if head else []) + (["hair_oit", "oit_composite"] if oit else ["hair"]) + [
         "tonemap"]
     lobe_consts = {f"MW_LOBE_{lobe}": lobe in lobes for lobe in LOBES}
@@ -605,7 +610,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
             "MW_SUPERSAMPLE": int(r.supersample),
             "MW_N_AXIS_PHI": r.n_axis == "phi",
         }
-    if ms.enabled:
+    if dual_table:
         constants["bake_dual"] = {"MW_TRT_CAUSTIC": params.trt == "caustic",
                                   "MW_ABSORPTION_PAPER": params.absorption == "paper",
                                   "MW_DUAL_THETA_R": DUAL_THETA_R, "MW_DUAL_PHI": DUAL_PHI}

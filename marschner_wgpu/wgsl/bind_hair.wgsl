@@ -17,7 +17,8 @@
 //   @group(1) @binding(1) lut_n      texture_2d_array<f32>  (mw_lut.wgsl layout)
 //   @group(1) @binding(2) lut_sampler sampler (clamp-to-edge; linear or nearest)
 //   @group(1) @binding(3) lut_dual   texture_2d<f32>  dual-scattering table (mw_dual.wgsl;
-//                         read with MW_MULTIPLE_SCATTERING only, a zero dummy otherwise)
+//                         read with MW_MULTIPLE_SCATTERING, or MW_AMBIENT with Marschner
+//                         shading; a zero dummy otherwise)
 //   @group(2) @binding(0) shadow_frames  uniform MwShadows (mw_shadow.wgsl; MW_SHADOWS ≠ 0)
 //   @group(2) @binding(1) shadow_maps    texture_2d_array<f32>  opacity planes, 4 per layer
 //   @group(2) @binding(2) shadow_first_depth texture_depth_2d_array  head depth, z₀ (MW_SHADOWS 2)
@@ -33,7 +34,11 @@
 //                   3 analytic Marschner, no LUT (+ diffuse + ambient)
 //   MW_LOBE_R, MW_LOBE_TT, MW_LOBE_TRT   lobe weights w_p ∈ {0, 1} of the specular
 //   MW_RGB          the N LUT holds RGB N_TT/N_TRT (two layers)
-//   MW_DIFFUSE, MW_AMBIENT               add the filler terms
+//   MW_DIFFUSE      add the Kajiya–Kay filler (the seed's look; off by default)
+//   MW_AMBIENT      add the ambient term: with Marschner shading (2, 3) the environment
+//                   term mw_dual_environment (ambient_color = a uniform sky's radiance, times
+//                   the fibre's albedo from lut_dual, attenuated by the first light's
+//                   forward transmittance); with Kajiya–Kay (1) the filler ambient_color·c
 //   MW_LIGHT_COUNT  lights evaluated (≤ MW_MAX_LIGHTS)
 //   MW_PER_VERTEX   shade at the vertices and interpolate (shading_rate "vertex")
 //   MW_N_AXIS_PHI   LUT path: the N LUT's first axis is φ/π (n_axis "phi"), not cos φ
@@ -104,26 +109,20 @@ fn hair_radiance(p: vec3f, t: vec3f, c: vec3f, axis: vec3f) -> vec3f {
     let hp = mw_hair_params(hair_material);
     let absorption = select(MW_ABSORB_CHORD, MW_ABSORB_PAPER, MW_ABSORPTION_PAPER);
     var out = vec3f(0.0);
-    if (MW_AMBIENT) {
-        out += mw_ambient_radiance(frame.ambient_color, c);
-    }
+    // n of the first light: the environment term's depth proxy (mw_dual_environment).
+    var n_first = 0.0;
     for (var i = 0u; i < min(MW_LIGHT_COUNT, MW_MAX_LIGHTS); i++) {
         var ls = mw_light_at(lights.lights[i], p);
-        // n: expected strands crossed toward the light; t_direct = its direct transmittance.
+        // n: expected strands crossed toward the light; t_direct = e^(−n), its direct
+        // transmittance.
         var n_strands = 0.0;
-        var t_direct = 1.0;
         if (MW_SHADOWS != 0u) {
-            if (MW_MULTIPLE_SCATTERING) {
-                n_strands = mw_shadow_light_strands(
-                    shadow_maps, shadow_sampler, shadow_first_depth, shadow_frames.lights[i], p,
-                    MW_SHADOW_LAYERS, MW_SHADOWS == 2u);
-                t_direct = exp(-n_strands);
-            } else {
-                t_direct = mw_shadow_light_transmittance(
-                    shadow_maps, shadow_sampler, shadow_first_depth, shadow_frames.lights[i], p,
-                    MW_SHADOW_LAYERS, MW_SHADOWS == 2u);
-            }
+            n_strands = mw_shadow_light_strands(
+                shadow_maps, shadow_sampler, shadow_first_depth, shadow_frames.lights[i], p,
+                MW_SHADOW_LAYERS, MW_SHADOWS == 2u);
         }
+        let t_direct = exp(-n_strands);
+        n_first = select(n_first, n_strands, i == 0u);
         let angles = mw_hair_angles(ls.dir, view, tangent);
         var S = vec3f(0.0);
         if (MW_SHADING == 2u) {
@@ -157,6 +156,14 @@ fn hair_radiance(p: vec3f, t: vec3f, c: vec3f, axis: vec3f) -> vec3f {
         if (MW_DIFFUSE) {
             out += mw_diffuse_radiance(angles.x, ls.irradiance * t_direct, frame.diffuse_color,
                                        frame.diffuse_strength, c);
+        }
+    }
+    if (MW_AMBIENT) {
+        if (MW_SHADING >= 2u) {
+            out += mw_dual_environment(lut_dual, lut_sampler, frame.ambient_color,
+                                       mw_safe_asin(dot(view, tangent)), n_first);
+        } else {
+            out += mw_ambient_radiance(frame.ambient_color, c);
         }
     }
     return min(out, vec3f(MW_HDR_MAX));

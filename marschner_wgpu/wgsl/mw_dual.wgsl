@@ -147,3 +147,18 @@ fn mw_dual_response(sin_theta_i: f32, sin_theta_r: f32, cos_theta_d: f32, n_stra
     return sp.direct * (single + MW_DUAL_DENSITY_BACK * back0) +
         sp.scattered * (sg + MW_DUAL_DENSITY_BACK * back_s);
 }
+
+// Radiance toward the eye from a uniform sky of radiance `sky` (the scene's ambient_color)
+// (reference twin: dual.dual_environment), the table rows read at θ = θ_r:
+//   L_env = L_sky·(ā_f + ā_b + d_b Ā_b)(θ_r)·e^(−n(1 − ā_f(θ_r))):
+// the fibre's albedo toward θ_r by reciprocity (∫ S cos θ_i dω_i = ā_f + ā_b), its local
+// backscatter, and the forward transmittance of the n strands in front along the first
+// light (0 without shadow maps), a proxy for the point's depth in the hair.
+fn mw_dual_environment(t: texture_2d<f32>, s: sampler, sky: vec3f, theta_r: f32,
+                       n_strands: f32) -> vec3f {
+    let a_f = mw_dual_row(t, s, theta_r, 0u);
+    let a_b = mw_dual_row(t, s, theta_r, 1u);
+    let a_b_sum = mw_dual_row(t, s, theta_r, 2u);
+    let albedo = a_f + a_b + MW_DUAL_DENSITY_BACK * a_b_sum;
+    return sky * albedo * exp(-max(n_strands, 0.0) * (vec3f(1.0) - a_f));
+}

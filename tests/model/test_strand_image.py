@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from marschner_wgpu import reference as ref
+from marschner_wgpu.model import dual
 from marschner_wgpu.model import strand_image as si
 from marschner_wgpu.scene import assets_dir, load_scene
 
@@ -62,8 +63,10 @@ def test_uncovered_pixels_are_the_background():
 
 def test_covered_pixel_is_the_reference_shading_quantised():
     """One pixel by hand: p on z = 0 through its centre, T = +x, V toward the eye; L_o =
-    S·E·cos θ_i + k_d·cos θ_i·diffuse·E + ambient, sRGB, 8 bits."""
-    scene = _scene("effects.diffuse=true", "effects.ambient=true", "render.exposure=0.5")
+    S·E·cos θ_i + k_d·cos θ_i·diffuse·E + L_sky·(ā_f + ā_b + d_b Ā_b)(θ_r), sRGB, 8 bits
+    (single scattering: multiple_scattering off)."""
+    scene = _scene("effects.diffuse=true", "effects.ambient=true", "render.exposure=0.5",
+                   "effects.multiple_scattering='none'")
     r, c = 5, 17
     covered = np.zeros((H, W), dtype=bool)
     covered[r, c] = True
@@ -79,8 +82,11 @@ def test_covered_pixel_is_the_reference_shading_quantised():
     S = ref.scattering(math.asin(s_i), math.asin(s_r), math.acos(c_phi), m.params)
     cos_i = math.sqrt(1 - s_i * s_i)
     E = si.STRAND_E
-    lo = S * E * cos_i + m.diffuse_strength * cos_i * np.asarray(m.diffuse_color) * E \
-        + np.asarray(m.ambient_color)
+    table = dual.dual_table(m.params)
+    a = {k: np.array([np.interp(math.asin(s_r), table["theta"], table[k][:, ch])
+                      for ch in range(3)]) for k in ("a_f", "a_b", "A_b")}
+    env = np.asarray(m.ambient_color) * (a["a_f"] + a["a_b"] + dual.DENSITY_BACK * a["A_b"])
+    lo = S * E * cos_i + m.diffuse_strength * cos_i * np.asarray(m.diffuse_color) * E + env
     want = np.round(si.srgb_encode(lo * 2 ** 0.5) * 255) / 255
     np.testing.assert_allclose(img[r, c], want, atol=1e-12)
     assert np.abs(S).max() > 0  # the specular term is part of this pixel
@@ -99,7 +105,9 @@ def test_effects_switch_the_terms():
     amb = si.cpu_strand_image(_scene("effects.lobes=[]", "effects.diffuse=false",
                                      "effects.ambient=true"), covered)
     m = _scene().material
-    np.testing.assert_allclose(amb[3, 4], np.round(si.srgb_encode(m.ambient_color) * 255) / 255)
+    # The environment term only: a uniform sky times the fibre's albedo, below the sky itself.
+    assert (amb[3, 4] > 0).all()
+    assert (amb[3, 4] < np.round(si.srgb_encode(m.ambient_color) * 255) / 255).all()
 
 
 def test_one_directional_light_is_required():

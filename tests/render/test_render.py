@@ -23,6 +23,7 @@ from marschner_wgpu import gpu, lut
 from marschner_wgpu import reference as ref
 from marschner_wgpu.errors import DeviceError
 from marschner_wgpu.hair import HairModel
+from marschner_wgpu.model import dual
 from marschner_wgpu.lut import sampling
 from marschner_wgpu.render import (
     Renderer,
@@ -91,7 +92,12 @@ def _expected(p, scene, s_fn, fill: bool = True):
     diffuse = m.diffuse_strength * cos_i[:, None] * np.asarray(m.diffuse_color) * PHYS_E
     if not fill:
         return spec
-    return spec + diffuse + np.asarray(m.ambient_color)
+    # The environment term at n = 0 (no shadows), the dual rows read at θ_r like lut_dual.
+    rows = dual.dual_rows_at(dual.dual_table(m.params), np.arcsin(ang[:, 1]),
+                             ("a_f", "a_b", "A_b"))
+    env = dual.dual_environment(m.ambient_color, rows["a_f"], rows["a_b"], rows["A_b"],
+                                np.zeros(len(p)))
+    return spec + diffuse + env
 
 
 def test_physics_strand_matches_reference(renderer):
