@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from marschner_wgpu.hair import HairModel
-from marschner_wgpu.model import reference as ref
 from marschner_wgpu.model import dual
+from marschner_wgpu.model import reference as ref
 
 if TYPE_CHECKING:
     from marschner_wgpu.scene import Scene

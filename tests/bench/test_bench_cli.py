@@ -11,7 +11,8 @@ from marschner_wgpu.cli.bench import BENCHES
 
 
 def test_every_documented_kind_is_registered():
-    assert set(BENCHES) == {"bake", "render", "effects", "shadows", "accuracy", "furnace", "pathtrace"}
+    assert set(BENCHES) == {"bake", "render", "effects", "shadows", "accuracy", "furnace",
+                            "pathtrace"}
 
 
 @pytest.mark.parametrize("kind", sorted(BENCHES))

@@ -23,8 +23,8 @@ from marschner_wgpu import gpu, lut
 from marschner_wgpu import reference as ref
 from marschner_wgpu.errors import DeviceError
 from marschner_wgpu.hair import HairModel
-from marschner_wgpu.model import dual
 from marschner_wgpu.lut import sampling
+from marschner_wgpu.model import dual
 from marschner_wgpu.render import (
     Renderer,
     RenderError,
