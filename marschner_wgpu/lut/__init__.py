@@ -1,6 +1,7 @@
 """The LUT file contract (``docs/lut-format.md``): axes, the NumPy reference bake, npz I/O.
 
-Format version 2. Every axis of n texels over a range [a, b] holds its values at
+Format version 3 (version 2 still read: 3 only adds the optional dual-scattering table).
+Every axis of n texels over a range [a, b] holds its values at
 x_i = a + (b − a)·i/(n − 1): the texel centres include both end points, so no value in the
 range is ever clamped to a centre it does not belong to. With the axis fraction
 t = (x − a)/(b − a) ∈ [0, 1] the texture coordinate is u = (t(n − 1) + ½)/n (texel i's
@@ -22,8 +23,12 @@ Arrays (float32): ``theta_i`` (W_m,), ``theta_r`` (H_m,), ``M`` (H_m, W_m, 4) wi
 [M_R, M_TT, M_TRT, cos_theta_d]; ``cos_phi`` (W_n,), ``cos_theta_d`` (H_n,), ``N_R``
 (H_n, W_n), ``N_TT`` and ``N_TRT`` (H_n, W_n, C); ``params_json``, ``format_version``,
 ``n_axis``; a φ-axis file also holds ``phi`` (W_n,). Rows index the second axis, columns the
-first. ``cos_phi`` always holds cos φ of each column. Version-1 files (centres (i + ½)/n on
-sin θ axes) are refused with the command that bakes them again.
+first. ``cos_phi`` always holds cos φ of each column. A version-3 file may also hold the
+dual-scattering table (``lut_dual``, ``model.dual``): ``dual`` (9, W_d, 4), one row per
+``dual.DUAL_ROWS`` quantity (r, g, b, alpha 0), columns at θ = π(i/(W_d − 1) − ½), and
+``dual_theta`` (W_d,) those centres (``dual.dual_texel_centers``); both or neither. Version-2
+files (no dual table) are read as they are; version-1 files (centres (i + ½)/n on sin θ
+axes) are refused with the command that bakes them again.
 """
 
 from __future__ import annotations
@@ -40,11 +45,14 @@ import numpy as np
 from marschner_wgpu import vocabulary as vocab
 from marschner_wgpu.errors import ArgumentError, LutFormatError, ParamsError
 from marschner_wgpu.files import atomic_write
+from marschner_wgpu.model import dual as dual_model
 from marschner_wgpu.model import reference as ref
 from marschner_wgpu.model.params import MarschnerParams
 
 __all__ = [
+    "DUAL_KEYS",
     "FORMAT_VERSION",
+    "READ_VERSIONS",
     "REBAKE_COMMAND",
     "LUT_SIZE_MIN",
     "LUT_SIZE_MAX",
@@ -67,6 +75,7 @@ __all__ = [
     "N_AXES",
     "N_AXIS_UNMARKED",
     "check_n_axis",
+    "bake_dual_numpy",
     "bake_numpy",
     "save_luts",
     "load_luts",
@@ -74,11 +83,19 @@ __all__ = [
     "check_size",
 ]
 
-#: Version of the npz contract written by new bakes, and the only one read (docs/lut-format.md).
-#: 2: texel centres on the axis end points, M indexed by θ; 1: centres (i + ½)/n, M by sin θ.
-FORMAT_VERSION = 2
-#: How to make a version-2 file from the parameters of an older one (in the refusal message).
+#: Version of the npz contract written by new bakes (docs/lut-format.md). 3: version 2 plus
+#: the optional dual-scattering table (``DUAL_KEYS``); 2: texel centres on the axis end
+#: points, M indexed by θ; 1: centres (i + ½)/n, M by sin θ (refused).
+FORMAT_VERSION = 3
+#: The versions :func:`load_luts` reads (a version-2 file is a version-3 file without dual).
+READ_VERSIONS = (2, 3)
+#: How to make a current file from the parameters of an older one (in the refusal message).
 REBAKE_COMMAND = "marschner-wgpu bake -o {path} [--params FILE.json] [--set KEY=VALUE ...]"
+#: How to make a file with the dual-scattering table (in the messages that need one).
+REBAKE_DUAL_COMMAND = ("marschner-wgpu bake --dual -o {path} [--params FILE.json] "
+                       "[--set KEY=VALUE ...]")
+#: The optional keys of a version-3 file: the dual-scattering table and its θ axis.
+DUAL_KEYS = ("dual", "dual_theta")
 #: Texels per axis, inclusive (``vocabulary``; kept here for importers).
 LUT_SIZE_MIN = vocab.LUT_SIZE_MIN
 LUT_SIZE_MAX = vocab.LUT_SIZE_MAX
@@ -265,11 +282,26 @@ def bake_n_numpy(params: MarschnerParams, size: int, supersample: int = 1,
     return out
 
 
+def bake_dual_numpy(params: MarschnerParams, size: int = dual_model.DUAL_SIZE
+                    ) -> dict[str, np.ndarray]:
+    """``dual`` (rows, size, 4) and ``dual_theta`` (size,) from the float64
+    ``dual.dual_table``: row r holds ``dual.DUAL_ROWS[r]`` in r, g, b; alpha 0 (as
+    ``entry_bake_dual.wgsl`` writes it), float64."""
+    t = dual_model.dual_table(params, size)
+    table = np.zeros((len(dual_model.DUAL_ROWS), size, 4))
+    for r, name in enumerate(dual_model.DUAL_ROWS):
+        table[r, :, :3] = t[name]
+    return {"dual": table, "dual_theta": t["theta"]}
+
+
 def bake_numpy(params: MarschnerParams, m_size: int = vocab.DEFAULT_LUT_SIZE,
                n_size: int = vocab.DEFAULT_LUT_SIZE, supersample: int = 1,
-               n_axis: str = vocab.DEFAULT_N_AXIS) -> dict[str, np.ndarray]:
+               n_axis: str = vocab.DEFAULT_N_AXIS, *, dual: bool = False
+               ) -> dict[str, np.ndarray]:
     """The whole LUT set of the npz contract, computed by the float64 reference and stored as
-    float32 (values clamped to ``LUT_VALUE_MAX``); ``n_axis`` as :func:`bake_n_numpy`.
+    float32 (values clamped to ``LUT_VALUE_MAX``); ``n_axis`` as :func:`bake_n_numpy`;
+    ``dual`` adds the dual-scattering table (:func:`bake_dual_numpy`, ``dual.DUAL_SIZE``
+    columns).
 
     Raises ``ArgumentError`` for a size, supersample or N axis out of range."""
     if not isinstance(params, MarschnerParams):
@@ -281,7 +313,9 @@ def bake_numpy(params: MarschnerParams, m_size: int = vocab.DEFAULT_LUT_SIZE,
     out: dict[str, Any] = {}
     out.update(bake_m_numpy(params, m_size))
     out.update(bake_n_numpy(params, n_size, supersample, n_axis))
-    for k in ("M", "N_R", "N_TT", "N_TRT"):
+    if dual:
+        out.update(bake_dual_numpy(params))
+    for k in ("M", "N_R", "N_TT", "N_TRT", *(("dual",) if dual else ())):
         out[k] = np.minimum(out[k], ref.LUT_VALUE_MAX)
     with np.errstate(under="ignore"):  # tails below f32's range are stored as 0
         arrays = {k: np.asarray(v, dtype=np.float32) for k, v in out.items()}
@@ -319,25 +353,27 @@ def _check_version(arrays: dict[str, Any], source: str) -> None:
         raise LutFormatError(f"{source}: missing key 'format_version' (expected keys: "
                              f"{', '.join(_EXPECTED_KEYS)})")
     fv = np.asarray(arrays["format_version"])
+    readable = " or ".join(str(v) for v in READ_VERSIONS)
     if fv.shape != () or not np.issubdtype(fv.dtype, np.integer):
         raise LutFormatError(f"{source}: unknown format_version {fv.tolist()!r} (expected the "
-                             f"integer {FORMAT_VERSION})")
-    if 1 <= int(fv) < FORMAT_VERSION:
+                             f"integer {readable})")
+    if 1 <= int(fv) < READ_VERSIONS[0]:
         raise LutFormatError(
             f"{source}: format_version {int(fv)} is an older LUT layout that this version no "
-            f"longer reads (texel centres (i + ½)/n, M indexed by sin θ; version "
-            f"{FORMAT_VERSION} puts texel centres on the axis end points and indexes M by θ, "
+            f"longer reads (texel centres (i + ½)/n, M indexed by sin θ; versions "
+            f"{readable} put texel centres on the axis end points and index M by θ, "
             f"docs/lut-format.md): bake it again with the parameters in its params_json, "
             f"{REBAKE_COMMAND.format(path=source)}")
-    if int(fv) != FORMAT_VERSION:
+    if int(fv) not in READ_VERSIONS:
         raise LutFormatError(f"{source}: unknown format_version {int(fv)} (expected "
-                             f"{FORMAT_VERSION})")
+                             f"{readable})")
 
 
 def validate_luts(arrays: dict[str, np.ndarray], source: str = "<arrays>") -> MarschnerParams:
     """Check version, keys, dtypes, shapes, axes, finiteness; return the parameters it holds.
 
-    A version-1 file is refused with :data:`REBAKE_COMMAND`; version 2 requires ``n_axis``."""
+    A version-1 file is refused with :data:`REBAKE_COMMAND`; versions 2 and 3 require
+    ``n_axis``; the dual table (:data:`DUAL_KEYS`, version 3 only) is checked when present."""
     def fail(msg: str) -> LutFormatError:
         return LutFormatError(f"{source}: {msg}")
 
@@ -402,11 +438,53 @@ def validate_luts(arrays: dict[str, np.ndarray], source: str = "<arrays>") -> Ma
         if not np.allclose(arrays[k], centres, rtol=0, atol=1e-6):
             raise fail(f"{k} does not hold the texel centres of docs/lut-format.md (format "
                        f"version {FORMAT_VERSION}: end points included)")
+    _validate_dual(arrays, fail)
     return params
 
 
+def _validate_dual(arrays: dict[str, Any], fail: Any) -> None:
+    """The optional dual table: both keys or neither, version 3 only, float32, ``dual``
+    (len(DUAL_ROWS), W, 4) with LUT_SIZE_MIN <= W <= LUT_SIZE_MAX, ``dual_theta`` (W,) the
+    centres ``dual.dual_texel_centers(W)``, every texel finite."""
+    present = [k for k in DUAL_KEYS if k in arrays]
+    if not present:
+        return
+    if int(np.asarray(arrays["format_version"])) < 3:
+        raise fail(f"holds {present[0]!r} but format_version is "
+                   f"{int(np.asarray(arrays['format_version']))}: the dual-scattering table "
+                   f"(keys {', '.join(DUAL_KEYS)}) is part of format version 3")
+    if len(present) != len(DUAL_KEYS):
+        have, lack = present[0], next(k for k in DUAL_KEYS if k not in arrays)
+        raise fail(f"holds {have!r} but not {lack!r}: the dual-scattering table needs both "
+                   f"keys ({', '.join(DUAL_KEYS)})")
+    for k in DUAL_KEYS:
+        a = np.asarray(arrays[k])
+        if a.dtype != np.float32:
+            raise fail(f"{k} has dtype {a.dtype}, expected float32")
+    table, theta = np.asarray(arrays["dual"]), np.asarray(arrays["dual_theta"])
+    rows = len(dual_model.DUAL_ROWS)
+    if (table.ndim != 3 or table.shape[0] != rows or table.shape[2] != 4
+            or not LUT_SIZE_MIN <= table.shape[1] <= LUT_SIZE_MAX):
+        raise fail(f"dual has shape {table.shape}, expected ({rows}, W, 4) (rows "
+                   f"{', '.join(dual_model.DUAL_ROWS)}; W θ columns, {LUT_SIZE_MIN} <= W <= "
+                   f"{LUT_SIZE_MAX}; r, g, b, alpha)")
+    if theta.shape != (table.shape[1],):
+        raise fail(f"dual_theta has shape {theta.shape}, expected ({table.shape[1]},) (one per "
+                   "dual column)")
+    for k, a in (("dual", table), ("dual_theta", theta)):
+        bad = ~np.isfinite(a)
+        if bad.any():
+            idx = tuple(int(i) for i in np.argwhere(bad)[0])
+            where = f" (row {dual_model.DUAL_ROWS[idx[0]]})" if k == "dual" else ""
+            raise fail(f"{k} has a non-finite texel {float(a[idx])!r} at index {idx}{where}")
+    if not np.allclose(theta, dual_model.dual_texel_centers(theta.shape[0]), rtol=0,
+                       atol=1e-6):
+        raise fail("dual_theta does not hold the texel centres π(i/(W − 1) − ½) of "
+                   "docs/lut-format.md (lut_dual)")
+
+
 def lut_n_axis(arrays: dict[str, Any], source: str = "<arrays>") -> str:
-    """The N axis of LUT arrays: the 0-d string ``n_axis``, which every version-2 file holds
+    """The N axis of LUT arrays: the 0-d string ``n_axis``, which every version-2 or 3 file holds
     (:func:`validate_luts` requires it). Arrays without it (built by hand, not a file) are
     taken as cos φ (:data:`N_AXIS_UNMARKED`, the convention of v0.1 files; not the default of
     new bakes, which is ``vocabulary.DEFAULT_N_AXIS``)."""
@@ -483,6 +561,29 @@ def load_luts(path: str | os.PathLike) -> dict[str, Any]:
     return arrays
 
 
+#: Pixel height of one ``lut_dual`` row in its preview image.
+DUAL_PREVIEW_BAND = 8
+
+
+def _write_dual_preview(prefix: Path, table: np.ndarray) -> tuple[Path, dict[str, Any]]:
+    import imageio.v3 as iio
+
+    band = DUAL_PREVIEW_BAND
+    img = np.zeros((table.shape[0] * band, table.shape[1], 3))
+    meta: dict[str, dict[str, Any]] = {}
+    p = prefix.with_name(f"{prefix.name}_dual.png")
+    for r, name in enumerate(dual_model.DUAL_ROWS):
+        a = np.abs(table[r, :, :3])
+        top = float(a.max()) if a.size else 0.0
+        scale = 1.0 / top if top > 0 else 1.0
+        img[r * band:(r + 1) * band] = np.clip(a * scale, 0.0, 1.0)[None]
+        meta[f"dual_{name}"] = {"file": p.name, "scale": float(f"{scale:.6g}"),
+                                "band": [r * band, band]}
+    with atomic_write(p) as tmp:
+        iio.imwrite(tmp, np.round(img * 255.0).astype(np.uint8), extension=".png")
+    return p, meta
+
+
 def write_previews(path_prefix: str | os.PathLike, arrays: dict[str, np.ndarray]
                    ) -> list[Path]:
     """Write a preview PNG of each channel, scaled for the eye: value·scale clipped to [0, 1],
@@ -491,8 +592,12 @@ def write_previews(path_prefix: str | os.PathLike, arrays: dict[str, np.ndarray]
     The names are stable, ``<prefix>_<channel>.png`` (``luts_M_R.png``), so baking again
     replaces the previews instead of adding files; each file is written atomically. The
     scales, to read an image back as numbers, are in ``<prefix>_previews.json``:
-    ``{"M_R": {"file": "luts_M_R.png", "scale": 0.0219}, …}``. Returns the paths written,
-    the JSON last.
+    ``{"M_R": {"file": "luts_M_R.png", "scale": 0.0219}, …}``. Arrays with the dual table
+    (``dual``) add one image ``<prefix>_dual.png``: its rows (``dual.DUAL_ROWS``, top to
+    bottom) as bands of :data:`DUAL_PREVIEW_BAND` pixels, r, g, b, each row scaled by
+    1/max |value| (δ̄_b can be negative: |value| is shown); the JSON names each row
+    ``dual_<row>`` with its file, scale and ``band`` (top pixel row, height). Returns the
+    paths written, the JSON last.
     """
     import imageio.v3 as iio
 
@@ -517,6 +622,10 @@ def write_previews(path_prefix: str | os.PathLike, arrays: dict[str, np.ndarray]
             iio.imwrite(tmp, img8, extension=".png")
         written.append(p)
         meta[name] = {"file": p.name, "scale": float(f"{scale:.6g}")}
+    if arrays.get("dual") is not None:
+        p, dual_meta = _write_dual_preview(prefix, np.asarray(arrays["dual"], np.float64))
+        written.append(p)
+        meta.update(dual_meta)
     mp = prefix.with_name(f"{prefix.name}_previews.json")
     with atomic_write(mp) as tmp:
         tmp.write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")

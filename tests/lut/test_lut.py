@@ -59,7 +59,7 @@ def test_bake_numpy_layout_and_values(small):
     assert a["N_TT"].shape == (24, 24, 3) and a["N_TRT"].shape == (24, 24, 3)
     for k in ("M", "N_R", "N_TT", "N_TRT", "theta_i", "theta_r", "cos_phi"):
         assert a[k].dtype == np.float32
-    assert int(a["format_version"]) == lut.FORMAT_VERSION == 2
+    assert int(a["format_version"]) == lut.FORMAT_VERSION == 3
     # rows index θ_r, columns θ_i; the corner texels sit on θ = ±90° (grazing)
     for i, j in ((5, 20), (0, 31), (31, 0), (31, 31)):
         # the float64 centres (the stored axes are their float32 roundings)
@@ -129,7 +129,7 @@ def _corrupt(tmp_path, arrays, name="bad.npz", **changes):
     ("change", "message"),
     [
         (dict(N_TT=None), "missing key 'N_TT'"),
-        (dict(format_version=np.array(3, np.int32)), "unknown format_version 3 (expected 2)"),
+        (dict(format_version=np.array(4, np.int32)), "unknown format_version 4 (expected 2 or 3)"),
         (dict(format_version=np.array(0, np.int32)), "unknown format_version 0"),
         (dict(theta_i=None), "missing key 'theta_i'"),
         (dict(n_axis=None), "missing key 'n_axis'"),
