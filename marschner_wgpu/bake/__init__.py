@@ -14,7 +14,7 @@ LUT (see ``wgsl/bind_bake.wgsl`` and ``docs/lut-format.md``).
 Caches
 ------
 - Results: a bake is cached by (``params.content_hash``, sizes, format, supersample, lobes,
-  N axis, dual table size or 0);
+  N axis, dual table size or 0; a dual-only bake, ``mn=False``, keys its sizes as 0);
   a second identical request returns the same :class:`Luts` and records no GPU work
   (``gpu.stats.dispatches`` does not move). The cache holds the last :data:`CACHE_SIZE` bakes.
 - Pipelines: :func:`marschner_wgpu.gpu.compute_pipeline` caches them by (source, entry point,
@@ -99,6 +99,11 @@ class Luts:
     dual_texture, dual_view : GPUTexture, GPUTextureView or None
         ``lut_dual`` (:attr:`dual_size` × 9 rows, ``mw_dual.wgsl``) when baked with
         ``dual=True``, else None.
+    mn : bool
+        False for a dual-only bake (``bake_luts(..., dual=True, mn=False)``, the analytic
+        path with multiple scattering): ``m_texture`` and ``n_texture`` are then
+        ``LUT_SIZE_MIN``² placeholders of zeros (bound, never sampled), and
+        :meth:`to_numpy` refuses.
     """
 
     params: MarschnerParams
@@ -116,6 +121,7 @@ class Luts:
     dual_texture: Any = None
     dual_view: Any = None
     dual_size: int = 0
+    mn: bool = True
     _arrays: dict[str, np.ndarray] | None = field(default=None, repr=False)
 
     @property
@@ -132,8 +138,13 @@ class Luts:
         """The arrays of the npz contract (:mod:`marschner_wgpu.lut`), read back once and cached.
 
         N arrays are reassembled from the texture layout; a disabled lobe's arrays hold 0.
-        Returns the same dict on every call: copy it before modifying.
+        Returns the same dict on every call: copy it before modifying. ``ArgumentError`` for a
+        dual-only bake (``mn=False``), which has no M and N to read.
         """
+        if not self.mn:
+            raise ArgumentError("these Luts hold lut_dual only (bake_luts(..., mn=False)): "
+                                "there are no M and N LUTs to read back or save; bake with "
+                                "mn=True (the default) for the arrays of the npz contract")
         if self._arrays is None:
             self._arrays = self._read_back()
         return self._arrays
@@ -216,7 +227,7 @@ def bake_uncached(params: MarschnerParams, m_size: int, n_size: int, fmt: str,
                   dual_size: int = 0) -> Luts:
     """Record the bake with :class:`LutBakePass` and submit it, bypassing the cache; arguments
     already checked by :func:`check_args` (benchmarks: ``which`` = "M" or "N" bakes one LUT,
-    leaving the other texture uninitialised)."""
+    leaving the other texture uninitialised; "" bakes neither, a dual-only bake)."""
     req = BakeRequest(params, m_size, n_size, fmt, supersample, lobes, n_axis, workgroup, which,
                       dual_size)
     encoder = gpu.get_device().create_command_encoder(label="lut bake")
@@ -231,14 +242,15 @@ def bake_uncached(params: MarschnerParams, m_size: int, n_size: int, fmt: str,
                 n_view=n_tex.create_view(dimension="2d-array"), n_axis=n_axis,
                 dual_texture=rec.dual_texture, dual_size=dual_size,
                 dual_view=(rec.dual_texture.create_view(dimension="2d")
-                           if rec.dual_texture is not None else None))
+                           if rec.dual_texture is not None else None), mn=bool(which))
 
 
 def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE,
               n_size: int = vocabulary.DEFAULT_LUT_SIZE,
               format: str = vocabulary.DEFAULT_LUT_FORMAT, supersample: int = 1,
               device: Any = None, lobes: Iterable[str] = LOBES, *, cache: bool = True,
-              n_axis: str = vocabulary.DEFAULT_N_AXIS, dual: bool = False) -> Luts:
+              n_axis: str = vocabulary.DEFAULT_N_AXIS, dual: bool = False,
+              mn: bool = True) -> Luts:
     """Bake (or fetch from the cache) the M and N LUTs of ``params`` on the GPU, and with
     ``dual`` the dual-scattering table ``lut_dual``.
 
@@ -267,6 +279,10 @@ def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE
     dual : bool
         Also bake ``lut_dual`` (``dual.DUAL_SIZE`` θ texels, ``entry_bake_dual.wgsl``; the
         plan's ``bake_dual`` pass); part of the cache key.
+    mn : bool
+        False (with ``dual``) bakes ``lut_dual`` alone: no M or N dispatch, ``m_texture`` and
+        ``n_texture`` ``LUT_SIZE_MIN``² placeholders of zeros, sizes, supersample and lobes
+        ignored (the analytic path with multiple scattering, which samples no M/N LUT).
 
     Returns
     -------
@@ -276,8 +292,9 @@ def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE
     Raises
     ------
     ArgumentError
-        A size, format, supersample, lobe name or N axis out of range, or a foreign device
-        (``ArgumentError`` is a ``MarschnerError`` and a ``ValueError``).
+        A size, format, supersample, lobe name or N axis out of range, ``mn=False`` without
+        ``dual``, or a foreign device (``ArgumentError`` is a ``MarschnerError`` and a
+        ``ValueError``).
     """
     m, n, fmt, k, lob = check_args(params, m_size, n_size, format, supersample, lobes)
     axis = lut.check_n_axis(n_axis)
@@ -285,13 +302,21 @@ def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE
         raise ArgumentError("device must be marschner_wgpu.gpu.get_device() (one device per "
                          "process; pipelines and textures live on it), got another device")
     dual_size = dual_model.DUAL_SIZE if dual else 0
-    key = (params.content_hash, m, n, fmt, k, lob, axis, dual_size)
+    if not mn:
+        if not dual:
+            raise ArgumentError("bake_luts(mn=False) bakes the dual table alone: expected "
+                                "dual=True with it (mn=False, dual=False would bake nothing)")
+        m = n = vocabulary.LUT_SIZE_MIN  # placeholders, never sampled
+        k, lob = 1, ()
+    which = "MN" if mn else ""
+    # a dual-only bake's sizes are keyed as 0: no M/N bake of any size is the same entry
+    key = (params.content_hash, m if mn else 0, n if mn else 0, fmt, k, lob, axis, dual_size)
     with _cache_lock:
         if cache and key in _cache:
             _cache.move_to_end(key)
             return _cache[key]
         result = bake_uncached(params, m, n, fmt, k, lob, key, n_axis=axis,
-                               dual_size=dual_size)
+                               dual_size=dual_size, which=which)
         _cache[key] = result
         _cache.move_to_end(key)
         while len(_cache) > CACHE_SIZE:

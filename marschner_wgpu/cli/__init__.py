@@ -36,7 +36,6 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from marschner_wgpu import vocabulary
 from marschner_wgpu.errors import MarschnerError, MarschnerWarning, ParamsError, UsageError
 
 __all__ = ["SUBCOMMANDS", "UsageError", "build_parser", "main", "params_from_args",
@@ -48,7 +47,7 @@ PROG = "marschner-wgpu"
 SUBCOMMANDS: list[tuple[str, str, str]] = [
     ("info", "print the wgpu adapter, features and limits in use", "marschner_wgpu.cli:_info"),
     ("bake", "bake the M and N lookup textures to a .npz (+ preview PNGs)",
-     "marschner_wgpu.cli:_bake"),
+     "marschner_wgpu.cli.bake:configure"),
     ("render", "render a scene to a PNG (or a turntable GIF)",
      "marschner_wgpu.cli.render:configure"),
     ("bench", "run a benchmark and print its table (bake, render, effects, shadows, accuracy, "
@@ -259,71 +258,3 @@ def _fallback_text(info: dict[str, Any]) -> str:
     if info.get("lavapipe"):
         return "yes (software rasteriser: slow, but the golden images are made on it)"
     return "yes (software rasteriser: slow)"
-
-
-# --- bake -----------------------------------------------------------------------------------
-
-
-def _bake(parser: argparse.ArgumentParser) -> Runner:
-    parser.add_argument("--backend", choices=("gpu", "numpy"), default="gpu",
-                        help="gpu: WGSL compute bake (default); numpy: float64 reference bake")
-    size = vocabulary.DEFAULT_LUT_SIZE
-    parser.add_argument("--m-size", type=positive_int, default=size,
-                        help=f"texels per axis of the M LUT (default {size})")
-    parser.add_argument("--n-size", type=positive_int, default=size,
-                        help=f"texels per axis of the N LUT (default {size})")
-    parser.add_argument("--format", choices=vocabulary.LUT_FORMATS, default=None,
-                        help="GPU texture format (gpu backend only; default "
-                             f"{vocabulary.DEFAULT_LUT_FORMAT})")
-    parser.add_argument("--supersample", type=positive_int, default=1,
-                        help="samples per texel axis (default 1: the texel centre)")
-    parser.add_argument("--n-axis", choices=vocabulary.N_AXES,
-                        default=vocabulary.DEFAULT_N_AXIS,
-                        help=f"N LUT column axis (default {vocabulary.DEFAULT_N_AXIS}, as "
-                             "scenes' render.n_axis; docs/lut-format.md)")
-    add_params_arguments(parser)
-    parser.add_argument("-o", "--output", type=Path, default=Path("luts.npz"),
-                        help="output .npz (default luts.npz); previews are written beside it "
-                             "(<name>_<channel>.png, replaced on each bake)")
-    return _run_bake
-
-
-def _run_bake(args: argparse.Namespace) -> int:
-    from marschner_wgpu.files import check_output
-
-    params = params_from_args(args)
-    out: Path = args.output
-    check_output(out, "npz", what="-o", stdout=True)  # folder, suffix, '-': before the bake
-
-    if args.backend == "numpy":
-        if args.format is not None:
-            raise UsageError("--format applies to --backend gpu only (the numpy backend "
-                             "bakes in float64 and stores what docs/lut-format.md specifies)")
-        from marschner_wgpu import lut
-
-        arrays = lut.bake_numpy(params, m_size=args.m_size, n_size=args.n_size,
-                                supersample=args.supersample, n_axis=args.n_axis)
-        lut.save_luts(out, arrays, params)  # validates, then writes atomically
-    else:
-        try:
-            from marschner_wgpu.bake import bake_luts
-        except ModuleNotFoundError as e:
-            if e.name != "marschner_wgpu.bake":
-                raise
-            raise MarschnerError("the GPU baker (marschner_wgpu.bake) is not available in "
-                                 "this installation; use --backend numpy") from None
-        from marschner_wgpu import gpu, lut
-        from marschner_wgpu.files import atomic_write
-
-        luts = bake_luts(params, m_size=args.m_size, n_size=args.n_size,
-                         format=args.format or vocabulary.DEFAULT_LUT_FORMAT,
-                         supersample=args.supersample,
-                         device=gpu.get_device(), n_axis=args.n_axis)
-        with atomic_write(out) as tmp:  # whatever Luts.save does, `out` is never half-written
-            luts.save(tmp)
-        arrays = lut.load_luts(out)
-    previews = lut.write_previews(out.with_suffix(""), arrays)
-    print(f"wrote {out}")
-    for p in previews:
-        print(f"wrote {p}")
-    return 0

@@ -10,10 +10,11 @@ from typing import Any
 
 import numpy as np
 
-from marschner_wgpu.errors import MarschnerError
+from marschner_wgpu.errors import ArgumentError, MarschnerError
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.device import get_device, import_wgpu
 from marschner_wgpu.lut import lut_n_axis
+from marschner_wgpu.model.dual import DUAL_ROWS
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.model.reference import LUT_VALUE_MAX
 from marschner_wgpu.vocabulary import check_lut_format
@@ -49,9 +50,12 @@ def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
 
     Returns an object with ``m_texture``, ``n_texture``, ``m_view`` (2d), ``n_view``
     (2d-array), ``format``, ``rgb``, ``n_layers``, ``n_axis`` (the arrays' optional
-    ``n_axis``; a file without one has a cos φ axis) and ``params`` (the material the arrays
+    ``n_axis``; a file without one has a cos φ axis), ``params`` (the material the arrays
     were baked for: ``load_luts``'s ``params`` or the ``params_json`` of ``bake_numpy``;
-    None when neither is there).
+    None when neither is there) and, when the arrays hold the dual-scattering table
+    ``dual`` (len(DUAL_ROWS), W, 4) (a format-3 file, ``bake_numpy(..., dual=True)``,
+    ``Luts.to_numpy()``), ``dual_texture``/``dual_view`` (W × 9) and ``dual_size`` W; else
+    None, None and 0. ``ArgumentError`` for a ``dual`` of another shape.
     """
     wgpu = import_wgpu()
     format = check_lut_format(format)
@@ -94,6 +98,11 @@ def luts_from_arrays(arrays: Mapping[str, np.ndarray], device: Any = None,
     dual_tex, dual_size = None, 0
     if arrays.get("dual") is not None:
         dual = np.asarray(arrays["dual"], dtype=np.float64)
+        if dual.ndim != 3 or dual.shape[0] != len(DUAL_ROWS) or dual.shape[2] != 4 \
+                or dual.shape[1] < 2:
+            raise ArgumentError(f"the LUT arrays' dual has shape {dual.shape}, expected "
+                                f"({len(DUAL_ROWS)}, W, 4) with W >= 2 (rows "
+                                f"{', '.join(DUAL_ROWS)}; r, g, b, alpha)")
         dual_tex, dual_size = upload("lut_dual (host)", dual[None]), dual.shape[1]
     return HostLuts(m_texture=m_tex, n_texture=n_tex, m_view=m_tex.create_view(dimension="2d"),
                     n_view=n_tex.create_view(dimension="2d-array"), format=format, rgb=rgb,

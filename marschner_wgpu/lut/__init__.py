@@ -54,6 +54,7 @@ __all__ = [
     "FORMAT_VERSION",
     "READ_VERSIONS",
     "REBAKE_COMMAND",
+    "REBAKE_DUAL_COMMAND",
     "LUT_SIZE_MIN",
     "LUT_SIZE_MAX",
     "texel_centers_fraction",

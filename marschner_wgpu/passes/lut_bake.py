@@ -46,7 +46,8 @@ def n_layers(rgb: bool, lobes: tuple[str, ...]) -> int:
 class BakeRequest:
     """What to bake (already validated by ``bake_luts``). ``which`` ("M", "N" or "MN")
     exists for the benchmark's per-dispatch profile; a partial bake leaves the other texture
-    uninitialised."""
+    uninitialised. "" with ``dual_size`` bakes ``lut_dual`` alone (``bake_luts(...,
+    mn=False)``: the textures of M and N are created, zero-initialised, never written)."""
 
     params: MarschnerParams
     m_size: int

@@ -65,7 +65,7 @@ from marschner_wgpu.gpu.structs import MAX_LIGHTS
 from marschner_wgpu.gpu.textures import HostLuts, lut_bind_group, luts_from_arrays
 from marschner_wgpu.gpu.uniforms import frame_record, light_records, marschner_params_array
 from marschner_wgpu.hair import HairModel, grow_strands
-from marschner_wgpu.lut import load_luts
+from marschner_wgpu.lut import REBAKE_DUAL_COMMAND, load_luts
 from marschner_wgpu.passes import PASS_CLASSES, Frame, FrameResources, ShadowMapPass
 from marschner_wgpu.plan.drawn import check_finite_points, drawn_hair_bounds, plan_drawn
 from marschner_wgpu.render.result import RenderResult
@@ -140,7 +140,10 @@ class Renderer:
         or :func:`~marschner_wgpu.lut.bake_numpy` (uploaded as rgba16float), or the path of
         a LUT ``.npz`` (loaded with ``load_luts``, then uploaded). The plan still decides
         whether they are sampled; when their material parameters differ from a scene's, the
-        first such render gives a :class:`LutMaterialWarning`.
+        first such render gives a :class:`LutMaterialWarning`. A plan with dual scattering
+        (pass ``bake_dual``) needs their dual table (``Luts`` baked with ``dual=True``, a
+        format-3 file or arrays with ``dual``): without one its render is a ``RenderError``
+        naming the bake command (the table is not baked behind the caller's LUTs).
 
     Raises
     ------
@@ -331,13 +334,23 @@ class Renderer:
         if not any(p in plan.passes for p in LUT_PASSES):
             return self._dummy()
         luts = self.luts_override
+        dual = "bake_dual" in plan.passes
         if luts is None:
+            # the analytic path with dual scattering samples lut_dual only: no M/N bake
             luts = bake_luts(plan.params, m_size=plan.lut_size, n_size=plan.lut_size,
                              format=plan.lut_format, supersample=plan.supersample,
-                             lobes=plan.bake_lobes, n_axis=plan.n_axis,
-                             dual="bake_dual" in plan.passes)
+                             lobes=plan.bake_lobes, n_axis=plan.n_axis, dual=dual,
+                             mn="bake_m" in plan.passes)
         else:
             self._warn_lut_material(luts, plan.params)
+            if dual and getattr(luts, "dual_view", None) is None:
+                raise RenderError(
+                    "the plan runs dual scattering (effects.multiple_scattering = 'dual', "
+                    "pass bake_dual) but the LUTs given to Renderer(luts=...) have no dual "
+                    "table (lut_dual; a format-2 file or arrays without 'dual'): bake them "
+                    "again with it, " + REBAKE_DUAL_COMMAND.format(path="LUTS.npz")
+                    + " or bake_luts(..., dual=True), or render with "
+                    "effects.multiple_scattering = 'none'")
         if getattr(luts, "n_axis", N_AXIS_UNMARKED) != plan.n_axis:
             raise RenderError(f"the LUTs index N by {getattr(luts, 'n_axis', N_AXIS_UNMARKED)!r} "
                               f"but render.n_axis = {plan.n_axis!r}: bake or load LUTs "
