@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from support.probe import bundled_scene
 
 from marschner_wgpu import MarschnerParams
@@ -36,20 +37,67 @@ def test_none_turns_everything_dual_off():
 
 
 def test_none_bakes_and_runs_nothing_dual(renderer):
+    """With the cache cleared, a "none" LUT render records exactly the M and N dispatches
+    (``gpu.stats``: only bakes dispatch) and the same scene with "dual" one more (bake_dual)."""
     from support.probe import physics_setup
 
+    from marschner_wgpu import gpu
     from marschner_wgpu.bake import clear_cache
 
-    model, scene, _, _ = physics_setup(64, diffuse=False)
-    scene_none = bundled_scene("physics_strand", 'effects.multiple_scattering="none"',
-                               "render.shading=lut", "render.lut_size=64",
-                               "render.width=64", "render.height=64")
-    clear_cache()
-    result = renderer.render_hair(model, scene_none)
-    assert "bake_dual" not in result.plan.passes
-    from marschner_wgpu.bake import _cache  # noqa: PLC2701 (the test inspects the cache)
+    model, _, _, _ = physics_setup(64, diffuse=False)
+    base = ("render.shading=lut", "render.lut_size=64", "render.width=64", "render.height=64",
+            "effects.auto_cull=false")
+    counts = {}
+    for mode in ("none", "dual"):
+        scene = bundled_scene("physics_strand", f'effects.multiple_scattering="{mode}"', *base)
+        clear_cache()
+        before = gpu.stats.dispatches
+        result = renderer.render_hair(model, scene)
+        counts[mode] = gpu.stats.dispatches - before
+        assert ("bake_dual" in result.plan.passes) == (mode == "dual")
+    assert counts == {"none": 2, "dual": 3}
 
-    assert all(luts.dual_texture is None for luts in _cache.values())
+
+def test_analytic_dual_bakes_the_dual_table_alone(renderer):
+    """Analytic shading samples no M/N LUT: with dual on, the render records one dispatch
+    (bake_dual, no M/N bake of no lobes) and draws the same bytes as with LUTs whose M and N
+    were baked (the earlier, wasted bake)."""
+    from support.probe import physics_setup
+
+    from marschner_wgpu import gpu
+    from marschner_wgpu.bake import bake_luts, clear_cache
+    from marschner_wgpu.render import Renderer
+
+    model, _, _, _ = physics_setup(64, diffuse=False)
+    scene = bundled_scene("physics_strand", 'effects.multiple_scattering="dual"',
+                          "render.shading=analytic", "render.lut_size=64", "render.width=64",
+                          "render.height=64", "effects.auto_cull=false")
+    clear_cache()
+    before = gpu.stats.dispatches
+    result = renderer.render_hair(model, scene)
+    assert gpu.stats.dispatches - before == 1
+    plan = result.plan
+    assert "bake_dual" in plan.passes and "bake_m" not in plan.passes
+    full = bake_luts(plan.params, m_size=plan.lut_size, n_size=plan.lut_size,
+                     format=plan.lut_format, lobes=(), n_axis=plan.n_axis, dual=True)
+    assert full.mn
+    other = Renderer(luts=full).render_hair(model, scene)
+    np.testing.assert_array_equal(other.hdr, result.hdr)
+    assert result.hdr.any()
+
+
+def test_dual_only_luts_refuse_a_readback_and_need_dual(device):
+    from marschner_wgpu.bake import bake_luts
+    from marschner_wgpu.errors import ArgumentError
+
+    p = MarschnerParams()
+    only = bake_luts(p, dual=True, mn=False)
+    assert not only.mn and only.dual_view is not None and only.m_size == 16
+    assert bake_luts(p, m_size=32, dual=True, mn=False) is only  # sizes are not its key
+    with pytest.raises(ArgumentError, match="lut_dual only"):
+        only.to_numpy()
+    with pytest.raises(ArgumentError, match="expected dual=True"):
+        bake_luts(p, mn=False)
 
 
 def test_kajiya_kay_has_no_dual():
