@@ -168,12 +168,12 @@ def test_save_round_trip(device, tmp_path):
 
 @pytest.mark.parametrize("n_axis", lut.N_AXES)
 def test_to_numpy_holds_the_format_2_axes(device, n_axis):
-    """Luts.to_numpy writes format_version 2 with the axes of docs/lut-format.md: θ centres
+    """Luts.to_numpy writes format_version 3 with the axes of docs/lut-format.md: θ centres
     from −90° to +90° on both M axes (no sin θ keys), φ or cos φ columns and cos θ_d rows from
     end point to end point, as lut.bake_numpy does."""
     a = bake.bake_luts(MarschnerParams(eta=1.57), 16, 24, n_axis=n_axis).to_numpy()
     want = lut.bake_numpy(MarschnerParams(eta=1.57), 16, 24, n_axis=n_axis)
-    assert int(a["format_version"]) == lut.FORMAT_VERSION == 2 and str(a["n_axis"]) == n_axis
+    assert int(a["format_version"]) == lut.FORMAT_VERSION == 3 and str(a["n_axis"]) == n_axis
     assert "sin_theta_i" not in a and "sin_theta_r" not in a
     for k in ("theta_i", "theta_r", "cos_phi", "cos_theta_d", *(("phi",) * (n_axis == "phi"))):
         assert a[k].dtype == np.float32 and np.array_equal(a[k], want[k]), k
