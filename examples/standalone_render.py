@@ -4,7 +4,7 @@ This is what another wgpu app does to reuse the shaders: it needs only
 
 - the plain ``.wgsl`` files (``marschner_wgpu/wgsl/`` in the repository and in a wheel),
   composed by following their ``// requires:`` headers (:func:`compose`, 20 lines below);
-- a LUT file written by ``marschner-wgpu bake -o luts.npz`` (format: ``docs/lut-format.md``);
+- a LUT file written by ``marschner-wgpu bake --dual -o luts.npz`` (format: ``docs/lut-format.md``);
 - ``wgpu`` and ``numpy``.
 
 Passes: ``entry_hair_lines.wgsl`` (line strips, LUT Marschner + ambient, into an rgba16float
@@ -16,7 +16,7 @@ library). The script exits with status 1 if the HDR image holds a non-finite val
 
 Usage::
 
-    marschner-wgpu bake --m-size 64 --n-size 64 -o luts.npz
+    marschner-wgpu bake --dual --m-size 64 --n-size 64 -o luts.npz
     python examples/standalone_render.py luts.npz -o strands.png [--size 160] [--hdr hdr.npy]
 """
 
@@ -205,7 +205,8 @@ def write_png(path: Path, rgba: np.ndarray) -> None:
 # ---- LUTs: npz arrays → the GPU texture layout of mw_lut.wgsl --------------------------------
 
 def lut_textures(device, wgpu, npz: Path):
-    """(lut_m view, lut_n view, rgb) as rgba16float textures (filterable in core WebGPU)."""
+    """(lut_m view, lut_n view, lut_dual view, rgb) as rgba16float textures (filterable in
+    core WebGPU)."""
     z = np.load(npz)
     m = z["M"]                                     # (H_m, W_m, 4)
     n_r, n_tt, n_trt = z["N_R"], z["N_TT"], z["N_TRT"]  # (H, W), (H, W, C), (H, W, C)
@@ -225,7 +226,20 @@ def lut_textures(device, wgpu, npz: Path):
         device.queue.write_texture({"texture": tex}, data.tobytes(),
                                    {"bytes_per_row": w * 8, "rows_per_image": h}, (w, h, layers))
         views.append(tex.create_view(dimension="2d" if label == "lut_m" else "2d-array"))
-    return views[0], views[1], rgb
+    # lut_dual (mw_dual.wgsl): 9 rows × W columns over θ, read by the environment (ambient)
+    # term and by dual scattering; in files baked with --dual (format 3).
+    if "dual" not in z:
+        raise SystemExit(f"{npz}: no dual-scattering table: bake with "
+                         "'marschner-wgpu bake --dual -o luts.npz'")
+    dual = z["dual"]                               # (9, W, 4)
+    rows, w, _ = dual.shape
+    tex = device.create_texture(label="lut_dual", size=(w, rows, 1), format="rgba16float",
+                                usage=wgpu.TextureUsage.TEXTURE_BINDING
+                                | wgpu.TextureUsage.COPY_DST)
+    data = np.ascontiguousarray(np.clip(dual, -65504.0, 65504.0).astype(np.float16))
+    device.queue.write_texture({"texture": tex}, data.tobytes(),
+                               {"bytes_per_row": w * 8, "rows_per_image": rows}, (w, rows, 1))
+    return views[0], views[1], tex.create_view(), rgb
 
 
 def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
@@ -234,7 +248,7 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
     adapter = wgpu.gpu.request_adapter_sync(power_preference="high-performance")
     device = adapter.request_device_sync()
     hair_code, tone_code = compose("entry_hair_lines.wgsl"), compose("entry_tonemap.wgsl")
-    m_view, n_view, rgb = lut_textures(device, wgpu, npz)
+    m_view, n_view, dual_view, rgb = lut_textures(device, wgpu, npz)
     sampler = device.create_sampler(label="lut sampler", mag_filter="linear",
                                     min_filter="linear", address_mode_u="clamp-to-edge",
                                     address_mode_v="clamp-to-edge")
@@ -294,7 +308,7 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
         {"binding": i, "resource": {"buffer": b}} for i, b in enumerate(ubuf)])
     g1 = device.create_bind_group(layout=hair.get_bind_group_layout(1), entries=[
         {"binding": 0, "resource": m_view}, {"binding": 1, "resource": n_view},
-        {"binding": 2, "resource": sampler}])
+        {"binding": 2, "resource": sampler}, {"binding": 3, "resource": dual_view}])
     # Group 2: self-shadowing (mw_shadow.wgsl), read only when MW_SHADOWS ≠ 0: 1×1 dummies.
     shadow_maps = device.create_texture(label="shadow planes (unused)", size=(1, 1, 1),
                                         format="rgba16float", usage=tu.TEXTURE_BINDING)

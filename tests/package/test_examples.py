@@ -35,8 +35,8 @@ def _env() -> dict[str, str]:
 def cli_luts(tmp_path_factory) -> Path:
     """A small RGB LUT npz written by ``marschner-wgpu bake`` (the GPU bake)."""
     out = tmp_path_factory.mktemp("luts") / "luts.npz"
-    r = subprocess.run([sys.executable, "-m", "marschner_wgpu", "bake", "--m-size", "32",
-                        "--n-size", "32", "-o", str(out)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "marschner_wgpu", "bake", "--dual", "--m-size",
+                        "32", "--n-size", "32", "-o", str(out)], capture_output=True, text=True,
                        timeout=120, env=_env())
     assert r.returncode == 0, f"marschner-wgpu bake failed:\n{r.stdout}{r.stderr}"
     return out
