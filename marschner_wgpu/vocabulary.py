@@ -114,7 +114,7 @@ SHADING_CODES = {"flat": 0, "kajiya-kay": 1, "lut": 2, "analytic": 3}
 #: Scene ``render.shading_rate`` values (scene, plan, render).
 SHADING_RATES = ("fragment", "vertex")
 #: Scene ``effects.shadows`` values (scene, plan, passes.shadow_maps).
-SHADOW_MODES = ("none", "opacity", "deep")
+SHADOW_MODES = ("auto", "none", "opacity", "deep")
 
 
 # ---- checks --------------------------------------------------------------------------------

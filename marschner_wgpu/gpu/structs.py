@@ -13,8 +13,8 @@ FRAME_DTYPE                ``MwFrame``              ``mw_hair_shading.wgsl`` 192
 LIGHT_DTYPE                ``MwLight``              ``mw_hair_shading.wgsl`` 32
 LIGHTS_DTYPE               ``MwLights``             ``mw_hair_shading.wgsl`` 32·MAX_LIGHTS
 TONEMAP_DTYPE              ``MwTonemap``            ``entry_tonemap.wgsl``  16
-SHADOW_LIGHT_DTYPE         ``MwShadowLight``        ``mw_shadow.wgsl``      80
-SHADOWS_DTYPE              ``MwShadows``            ``mw_shadow.wgsl``      80·MAX_LIGHTS
+SHADOW_LIGHT_DTYPE         ``MwShadowLight``        ``mw_shadow.wgsl``      96
+SHADOWS_DTYPE              ``MwShadows``            ``mw_shadow.wgsl``      96·MAX_LIGHTS
 ========================== ======================== ======================= ==========
 
 ``MAX_LIGHTS`` is ``MW_MAX_LIGHTS`` of ``mw_constants.wgsl``, the size of both light arrays.

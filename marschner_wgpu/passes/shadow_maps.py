@@ -17,21 +17,31 @@ import numpy as np
 from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.errors import DeviceError
 from marschner_wgpu.gpu import layouts
-from marschner_wgpu.gpu.geometry import ALPHA_BUFFER, HAIR_POSITION_BUFFER, HEAD_POSITION_BUFFER
+from marschner_wgpu.gpu.geometry import (ALPHA_BUFFER, HAIR_POSITION_BUFFER, HEAD_POSITION_BUFFER,
+                                         VERTEX_STRIDE)
 from marschner_wgpu.gpu.structs import MAX_LIGHTS, SHADOW_LIGHT_DTYPE
 from marschner_wgpu.passes.frame import ADDITIVE_BLEND, Frame
-from marschner_wgpu.plan.shadows import light_frame
+from marschner_wgpu.plan.shadows import light_frame, shadow_strand_radius
 
-__all__ = ["DEPTH_FORMAT", "OPACITY_FORMAT", "ShadowMapPass", "shadow_light_records"]
+__all__ = ["DEPTH_FORMAT", "HAIR_COVERAGE_BUFFER", "OPACITY_FORMAT", "ShadowMapPass",
+           "shadow_light_records"]
 
 OPACITY_FORMAT = "rgba16float"
 DEPTH_FORMAT = "depth32float"
 OPACITY_SHADER = "entry_shadow_opacity.wgsl"
 DEPTH_SHADER = "entry_shadow_deep.wgsl"
+#: The hair vertex buffer read by ``vs_shadow_hair``: position (location 0, offset 0) and unit
+#: tangent (location 2, offset 12) for each fragment's coverage (alpha is location 1).
+HAIR_COVERAGE_BUFFER = {"array_stride": VERTEX_STRIDE, "step_mode": "vertex", "attributes": [
+    {"format": "float32x3", "offset": 0, "shader_location": 0},
+    {"format": "float32x3", "offset": 12, "shader_location": 2}]}
 
 
-def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any]) -> np.ndarray:
-    """``MwShadowLight`` records of the scene's lights (``SHADOW_LIGHT_DTYPE``, MAX_LIGHTS)."""
+def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any],
+                         strand_radius: float = 0.0) -> np.ndarray:
+    """``MwShadowLight`` records of the scene's lights (``SHADOW_LIGHT_DTYPE``, MAX_LIGHTS);
+    ``strand_radius`` (world units) is the one radius of every strand this frame
+    (:func:`marschner_wgpu.plan.shadows.shadow_strand_radius`)."""
     fx = scene.effects
     layers = int(plan.constants["shadow_opacity"]["MW_SHADOW_LAYERS"])
     per_light = (layers + 3) // 4
@@ -45,6 +55,8 @@ def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any]) -> np.n
         out[i]["view_proj"] = frame.wgsl_matrix()
         out[i]["layer_depth"] = spacing
         out[i]["kappa"] = fx.shadow_kappa
+        out[i]["strand_radius"] = strand_radius
+        out[i]["texel_size"] = frame.texel_size(fx.shadow_resolution)
         out[i]["layer_base"] = i * per_light
         out[i]["depth_layer"] = 2 * i  # head depth; hair z₀ in 2i + 1
     return out
@@ -147,7 +159,7 @@ class ShadowMapPass:
             module = gpu.shader_module(src, OPACITY_SHADER)
             layout = device.create_pipeline_layout(label="ShadowMapPass.opacity",
                                                    bind_group_layouts=[self.pass_layout])
-            buffers = [HAIR_POSITION_BUFFER, ALPHA_BUFFER(1)] if hair else [HEAD_POSITION_BUFFER]
+            buffers = [HAIR_COVERAGE_BUFFER, ALPHA_BUFFER(1)] if hair else [HEAD_POSITION_BUFFER]
             return device.create_render_pipeline(
                 label=f"ShadowMapPass opacity ({'hair' if hair else 'head'})", layout=layout,
                 vertex={"module": module, "entry_point": "vs_shadow_hair" if hair else
@@ -200,10 +212,11 @@ class ShadowMapPass:
                               "device's texture limits: lower effects.shadow_resolution")
         pf = frame.resources.slot(self, _PerFrame)
         self._textures(pf, size, n * per_light, 2 * n if deep else 0)
-        records = shadow_light_records(scene, plan, frame.bounds)
+        hair = frame.hair
+        records = shadow_light_records(scene, plan, frame.bounds,
+                                       shadow_strand_radius(hair.model if hair else None))
         q = gpu.get_device().queue
         q.write_buffer(pf.shadows_buf, 0, records.tobytes())
-        hair = frame.hair
         alpha = hair.alpha(scene.material.opacity) if hair else []
         head = frame.head
         consts = plan.constants["shadow_opacity"]

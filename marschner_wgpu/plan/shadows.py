@@ -11,11 +11,14 @@ References
 [GG2]  Nguyen & Donnelly, GPU Gems 2 ch. 23, "Hair Animation and Rendering in the Nalu Demo".
 [YK08] Yuksel & Keyser, "Deep Opacity Maps", Computer Graphics Forum 27(2), 2008.
 [MB13] McGuire & Bavoil, "Weighted Blended Order-Independent Transparency", JCGT 2(2), 2013.
+[Z08]  Zinke et al., "Dual Scattering Approximation for Fast Multiple Scattering in Hair",
+       SIGGRAPH 2008.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -23,14 +26,19 @@ import numpy as np
 from marschner_wgpu.errors import SceneError
 
 __all__ = [
+    "AUTO_MODE",
+    "COVERAGE_DIR_MIN",
     "DEFAULT_LAYERS",
     "FRAME_MARGIN",
     "HEAD_OPACITY",
+    "VISIBLE_MIN",
     "SHADOW_CODES",
     "LightFrame",
     "ShadowPlan",
     "light_frame",
+    "line_coverage",
     "plan_shadows",
+    "shadow_strand_radius",
     "plan_transparency",
     "strand_alpha",
     "strand_alpha_min",
@@ -42,8 +50,18 @@ SHADOW_CODES = {"none": 0, "opacity": 1, "deep": 2}
 #: layers, one RGBA target [YK08].
 DEFAULT_LAYERS = {"opacity": 16, "deep": 4}
 #: MW_SHADOW_HEAD_OPACITY of ``wgsl/mw_shadow.wgsl``: one head fragment counts as this many
-#: opaque strands.
+#: strand crossings, and the largest n a receiver is given.
 HEAD_OPACITY = 8192.0
+#: MW_SHADOW_VISIBLE_MIN of ``wgsl/mw_shadow.wgsl``: deep maps, the smallest visible fraction
+#: of the 2×2 footprint below which a receiver is behind the head.
+VISIBLE_MIN = 1.0e-6
+#: MW_COVERAGE_DIR_MIN of ``wgsl/mw_coverage.wgsl``: floor of f = max(|d_x|, |d_y|) (a unit
+#: 2D vector has f ≥ 1/√2; the floor acts only on d = 0, a strand along the light).
+COVERAGE_DIR_MIN = 0.70710678
+#: The mode ``effects.shadows = "auto"`` picks when it applies (:func:`plan_shadows`).
+AUTO_MODE = "deep"
+#: Shadings ``"auto"`` shadows (the calibrated n is Marschner's: dual scattering needs it).
+AUTO_SHADINGS = ("lut", "analytic")
 #: Relative margin added around the bounds in light space.
 FRAME_MARGIN = 0.01
 
@@ -59,20 +77,60 @@ class ShadowPlan(NamedTuple):
     pass_constants: dict[str, dict[str, bool | int | float]]
 
 
+def line_coverage(width_px: Any, dir_px: Any) -> np.ndarray:
+    """Float64 twin of ``mw_line_coverage`` (``wgsl/mw_coverage.wgsl``): the fraction of a
+    pixel (texel) one 1-px line fragment of a strand of projected width ``width_px`` covers,
+    ``clip(w / f, 0, 1)`` with f = max(|d_x|, |d_y|, COVERAGE_DIR_MIN) for the unit screen
+    direction ``dir_px`` (…, 2) of the strand: one fragment per major-axis pixel, so Σ
+    fragments × coverage = w·L for a strand of screen length L.
+
+    >>> float(line_coverage(0.1, [1.0, 0.0])), round(float(line_coverage(0.1, [0.6, 0.8])), 6)
+    (0.1, 0.125)
+    """
+    d = np.asarray(dir_px, dtype=np.float64)
+    f = np.maximum(np.maximum(np.abs(d[..., 0]), np.abs(d[..., 1])), COVERAGE_DIR_MIN)
+    return np.clip(np.asarray(width_px, dtype=np.float64) / f, 0.0, 1.0)
+
+
+def shadow_strand_radius(model: Any) -> float:
+    """The one strand radius (world units) the shadow pass gives every strand this frame
+    (``MwShadowLight.strand_radius``): the median of ``model.point_radius()`` when the model
+    has it, else of ``point_thickness() / 2``; 0 for a model without points.
+
+    Per-vertex radii replace this value in one place, ``vs_shadow_hair`` of
+    ``wgsl/entry_shadow_opacity.wgsl`` (its ``radius``).
+    """
+    if model is None or not model.n_points:
+        return 0.0
+    radius = getattr(model, "point_radius", None)
+    r = (np.asarray(radius(), dtype=np.float64) if callable(radius)
+         else 0.5 * np.asarray(model.point_thickness(), dtype=np.float64))
+    return float(np.median(r))
+
+
 def plan_shadows(scene: Any, shading: str) -> ShadowPlan:
     """Decide ``effects.shadows`` for ``scene`` rendered with ``shading``.
+
+    ``"auto"`` (the default) is deep opacity maps (:data:`AUTO_MODE`) when every light is
+    directional and the shading is Marschner's (``lut``, ``analytic``), else ``"none"`` with
+    the reason.
 
     Raises
     ------
     SceneError
-        Shadows are requested and a light is a point light (not supported).
+        Shadows are requested explicitly and a light is a point light (not supported).
     """
     fx = scene.effects
     mode = fx.shadows
     if mode == "none":
         return ShadowPlan("none", "effects.shadows = 'none'", 0, (), {}, {})
+    auto = mode == "auto"
     for i, light in enumerate(scene.lights):
         if light.type != "directional":
+            if auto:
+                return ShadowPlan("none", f"effects.shadows = 'auto': lights[{i}] is a point "
+                                  "light, which has no shadow frame (directional lights only)",
+                                  0, (), {}, {})
             raise SceneError(
                 f"effects.shadows = {mode!r} supports directional lights only: lights[{i}] is "
                 "a point light (no perspective shadow frame is implemented); use a "
@@ -83,12 +141,23 @@ def plan_shadows(scene: Any, shading: str) -> ShadowPlan:
     if shading == "flat":
         return ShadowPlan("none", f"effects.shadows = {mode!r} but flat shading has no "
                           "lights", 0, (), {}, {})
+    if auto and shading not in AUTO_SHADINGS:
+        return ShadowPlan("none", f"effects.shadows = 'auto': shading {shading!r} is not "
+                          "Marschner's (set effects.shadows = 'deep' or 'opacity' to shadow "
+                          "it)", 0, (), {}, {})
+    if auto:
+        mode = AUTO_MODE
     layers = fx.shadow_layers or DEFAULT_LAYERS[mode]
     n = len(scene.lights)
     what = ("opacity shadow maps [KN01, GG2]" if mode == "opacity" else
             f"deep opacity maps [YK08] over {fx.shadow_deep_depth:g} scene units")
-    reason = (f"{what}: {layers} planes per light, {n} directional light(s), "
-              f"{fx.shadow_resolution}² texels, κ = {fx.shadow_kappa:g}")
+    how = ("effects.shadows = 'auto': every light is directional and the shading is "
+           f"Marschner's ({shading}); " if auto else "")
+    kappa = ("" if fx.shadow_kappa == 1.0 else
+             f", n scaled by effects.shadow_kappa = {fx.shadow_kappa:g}")
+    reason = (f"{how}{what}: {layers} planes per light, {n} directional light(s), "
+              f"{fx.shadow_resolution}² texels, T = exp(−n) with n the strands crossed "
+              f"(strand radius over texel size){kappa}")
     passes = ("shadow_depth", "shadow_opacity") if mode == "deep" else ("shadow_opacity",)
     pass_constants: dict[str, dict[str, bool | int | float]] = {
         "shadow_opacity": {"MW_SHADOW_LAYERS": layers, "MW_SHADOW_DEEP": mode == "deep"}}
@@ -142,7 +211,8 @@ class LightFrame:
     ``view_proj`` (4×4 float64, row-major, column vectors) maps world points to x, y ∈
     [−1, 1] (texture u = (1 + x)/2, v = (1 − y)/2) and depth z ∈ [0, 1], growing away from
     the light; ``right``, ``up``, ``forward`` (= −L) are its unit axes; ``depth_range`` is
-    the world length that z = 0 … 1 spans.
+    the world length that z = 0 … 1 spans, ``extent`` the world length that x = −1 … 1 spans
+    (the same along y: square texels, of world size ``extent / resolution``).
     """
 
     view_proj: np.ndarray
@@ -150,6 +220,11 @@ class LightFrame:
     up: np.ndarray
     forward: np.ndarray
     depth_range: float
+    extent: float
+
+    def texel_size(self, resolution: int) -> float:
+        """World size s of one texel of a ``resolution``² map of this frame."""
+        return self.extent / resolution
 
     def wgsl_matrix(self) -> np.ndarray:
         """The 16 float32 of a column-major WGSL ``mat4x4f``."""
@@ -163,7 +238,9 @@ class LightFrame:
 
 def light_frame(to_light: Any, bounds_lo: Any, bounds_hi: Any) -> LightFrame:
     """The light-space frame of a directional light (unit vector ``to_light`` = L) that
-    encloses the box ``bounds_lo``–``bounds_hi`` with a relative margin ``FRAME_MARGIN``."""
+    encloses the box ``bounds_lo``–``bounds_hi`` with a relative margin ``FRAME_MARGIN``; its
+    u and v extents are equal (the larger of the two), so texels are square and a strand's
+    width in texels is 2r/s whatever its direction."""
     L = np.asarray(to_light, dtype=np.float64)
     f = -L / np.linalg.norm(L)
     hint = np.array([0.0, 1.0, 0.0]) if abs(f[1]) < 0.9 else np.array([0.0, 0.0, 1.0])
@@ -179,6 +256,12 @@ def light_frame(to_light: Any, bounds_lo: Any, bounds_hi: Any) -> LightFrame:
         a0, a1 = float(a.min()), float(a.max())
         pad = FRAME_MARGIN * (a1 - a0) + 1e-6 * max(1.0, abs(a0), abs(a1))
         rows.append((axis, a0 - pad, a1 + pad))
+    # square texels: u and v span the larger of the two extents, centred
+    half = 0.5 * max(rows[0][2] - rows[0][1], rows[1][2] - rows[1][1])
+    for i in (0, 1):
+        axis, a0, a1 = rows[i]
+        mid = 0.5 * (a0 + a1)
+        rows[i] = (axis, mid - half, mid + half)
     m = np.zeros((4, 4))
     for i, (axis, a0, a1) in enumerate(rows[:2]):
         m[i, :3] = 2.0 * axis / (a1 - a0)
@@ -187,4 +270,5 @@ def light_frame(to_light: Any, bounds_lo: Any, bounds_hi: Any) -> LightFrame:
     m[2, :3] = axis / (a1 - a0)
     m[2, 3] = -a0 / (a1 - a0)
     m[3, 3] = 1.0
-    return LightFrame(view_proj=m, right=r, up=u, forward=f, depth_range=a1 - a0)
+    return LightFrame(view_proj=m, right=r, up=u, forward=f, depth_range=a1 - a0,
+                      extent=2.0 * half)

@@ -306,8 +306,11 @@ class Effects:
     diffuse: bool = dataclasses.field(default=True, metadata=check_with(boolean))
     ambient: bool = dataclasses.field(default=True, metadata=check_with(boolean))
     auto_cull: bool = dataclasses.field(default=True, metadata=check_with(boolean))
+    #: Hair self-shadowing: "auto" (deep opacity maps when every light is directional and the
+    #: shading is Marschner's, else none: marschner_wgpu.plan.shadows), "none", "opacity",
+    #: "deep".
     shadows: str = dataclasses.field(
-        default="none", metadata=check_with(choice(*V.SHADOW_MODES))
+        default="auto", metadata=check_with(choice(*V.SHADOW_MODES))
     )
     #: Side of each light's square shadow maps, texels (marschner_wgpu.passes.shadow_maps).
     shadow_resolution: int = dataclasses.field(default=512, metadata=check_with(integer(16, 4096)))
@@ -315,8 +318,9 @@ class Effects:
     shadow_layers: int | None = dataclasses.field(
         default=None, metadata=check_with(optional(choice(4, 8, 12, 16)))
     )
-    #: κ, the optical thickness of one opaque strand fragment: T = exp(−κ·Σα).
-    shadow_kappa: float = dataclasses.field(default=0.5, metadata=check_with(real(0.01, 10.0)))
+    #: κ, a calibration factor of the strand count n in front of a receiver (T = exp(−κ·n));
+    #: 1 is physical: n counts the strands a light ray crosses (strand radius over texel size).
+    shadow_kappa: float = dataclasses.field(default=1.0, metadata=check_with(real(0.01, 10.0)))
     #: Total depth of the deep opacity layers behind the first hair, scene units.
     shadow_deep_depth: float = dataclasses.field(
         default=0.25, metadata=check_with(real(0.0, COORD_MAX, lo_open=True))

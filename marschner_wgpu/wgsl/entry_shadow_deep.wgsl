@@ -8,7 +8,8 @@
 //
 // Bindings
 //   @group(0) @binding(0) shadow_light  uniform MwShadowLight (this pass's light)
-// Vertex buffer 0: hair stride 36 or head stride 24, @location(0) position float32x3 at 0.
+// Vertex buffer 0: the hair vertex (gpu.geometry.VERTEX_STRIDE) or the head's (stride 24),
+// @location(0) position float32x3 at offset 0.
 
 @group(0) @binding(0) var<uniform> shadow_light: MwShadowLight;
 

@@ -3,15 +3,16 @@
 // entry_shadow_opacity.wgsl — entry file of the light-space opacity pass (one render pass per
 // shadowed light): hair line strips and the head's triangles, no depth test, additive
 // blending (one, one) into up to four rgba16float targets = K ≤ 16 cumulative opacity planes
-// O_k (mw_shadow.wgsl). Opacity maps [KN01, GG2]: z₀ = 0; deep opacity maps [YK08]: z₀ is
+// O_k (mw_shadow.wgsl): each hair fragment adds α·c, its expected strand crossings. Opacity maps [KN01, GG2]: z₀ = 0; deep opacity maps [YK08]: z₀ is
 // read from the first-hair-depth map written by entry_shadow_deep.wgsl, and the head is not drawn
 // (it has its own depth map).
 //
 // Bindings
 //   @group(0) @binding(0) shadow_light  uniform MwShadowLight (this pass's light)
 //   @group(0) @binding(1) first_depth   texture_depth_2d_array (deep: z₀; else a dummy)
-// Vertex buffers, hair (vs_shadow_hair): buffer 0 stride 36 (render.VERTEX_STRIDE),
-// @location(0) position float32x3 at offset 0; buffer 1 stride 4, @location(1) α float32.
+// Vertex buffers, hair (vs_shadow_hair): buffer 0 the hair vertex (stride
+// gpu.geometry.VERTEX_STRIDE), @location(0) position float32x3 at offset 0, @location(2) unit
+// tangent float32x3 at offset 12; buffer 1 stride 4, @location(1) α float32.
 // Head (vs_shadow_head): buffer 0 stride 24, @location(0) position float32x3 at offset 0.
 //
 // Override constants (marschner_wgpu.plan, key "shadow_opacity"):
@@ -26,7 +27,7 @@ override MW_SHADOW_DEEP: bool = false;
 
 struct ShadowVertexOut {
     @builtin(position) clip: vec4f,
-    @location(0) alpha: f32,  // the fragment's opacity α (head: MW_SHADOW_HEAD_OPACITY)
+    @location(0) alpha: f32,  // α·c, strand crossings per fragment (head: MW_SHADOW_HEAD_OPACITY)
 }
 
 // Four rgba16float targets: planes 1–4, 5–8, 9–12, 13–16 (targets beyond K/4 are absent).
@@ -37,11 +38,16 @@ struct ShadowPlanes {
     @location(3) p3: vec4f,
 }
 
+// A hair vertex adds α·c to the planes (c: mw_shadow_strand_coverage, interpolated along the
+// segment). The radius is one per frame (MwShadowLight.strand_radius); a per-vertex radius
+// replaces `radius` here and nothing else.
 @vertex
-fn vs_shadow_hair(@location(0) position: vec3f, @location(1) alpha: f32) -> ShadowVertexOut {
+fn vs_shadow_hair(@location(0) position: vec3f, @location(1) alpha: f32,
+                  @location(2) tangent: vec3f) -> ShadowVertexOut {
+    let radius = shadow_light.strand_radius;
     var out: ShadowVertexOut;
     out.clip = shadow_light.view_proj * vec4f(position, 1.0);
-    out.alpha = clamp(alpha, 0.0, 1.0);
+    out.alpha = clamp(alpha, 0.0, 1.0) * mw_shadow_strand_coverage(shadow_light, radius, tangent);
     return out;
 }
 

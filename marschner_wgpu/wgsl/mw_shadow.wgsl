@@ -1,12 +1,15 @@
-// requires: mw_constants.wgsl
+// requires: mw_constants.wgsl, mw_coverage.wgsl
 //
 // mw_shadow.wgsl — hair self-shadowing from opacity shadow maps [KN01, GG2] and deep opacity
 // maps [YK08], per directional light: light-space mapping, the plane mask that the
-// light-space pass accumulates, and the receiver's opacity lookup and transmittance.
+// light-space pass accumulates with each strand fragment's coverage, and the receiver's strand
+// count n and transmittance exp(−n).
 //
 // References: [KN01] Kim & Neumann, "Opacity Shadow Maps", EGWR 2001;
 //             [GG2]  Nguyen & Donnelly, GPU Gems 2 ch. 23 (16 opacity slices, Nalu);
-//             [YK08] Yuksel & Keyser, "Deep Opacity Maps", Eurographics 2008.
+//             [YK08] Yuksel & Keyser, "Deep Opacity Maps", Eurographics 2008;
+//             [Z08]  Zinke et al., "Dual Scattering Approximation for Fast Multiple
+//                    Scattering in Hair", SIGGRAPH 2008 (n, the strands in front).
 //
 // Definitions
 //   z      light-space depth in [0, 1] (MwShadowLight.view_proj's clip z, orthographic: depth
@@ -21,28 +24,52 @@
 //          behind it; a receiver beyond b_K sees O_K, the first K·Δ of hair).
 //          Stored cumulatively, four planes per rgba16float array layer: plane k in layer
 //          (k − 1)/4, channel (k − 1) mod 4 (so no prefix sum is needed).
-//   α      a strand fragment's opacity (material.opacity·(1 − transparency)). Opacity maps:
-//          the head counts as MW_SHADOW_HEAD_OPACITY per fragment, opaque for every allowed
-//          κ; deep maps: the head is a depth map, a receiver behind it (z − Δ ≥ z_head) is
-//          unlit.
+//   α      a strand fragment's opacity (material.opacity·(1 − transparency)).
+//   c      a strand fragment's coverage of its texel (mw_shadow_strand_coverage): the line is
+//          1 texel wide, the strand 2r/s texels (r its radius, s the texel's world size; the
+//          frame is square, so s is the same along u and v), one fragment per major-axis
+//          texel: c = mw_line_coverage(2r/s, d), d the unit texel-space direction of the
+//          strand's tangent. Σ fragments × c = 2r·L/s², the strand's projected area in texels.
+//   O_k    = Σ α·c over the strand fragments of this texel with z < b_k; O_0 = 0: the expected
+//          number of strands a light ray through the texel crosses before plane k. Deep maps
+//          drop fragments past the last plane (so no receiver is shadowed by itself or by hair
+//          behind it; a receiver beyond b_K sees O_K, the first K·Δ of hair).
+//          Stored cumulatively, four planes per rgba16float array layer: plane k in layer
+//          (k − 1)/4, channel (k − 1) mod 4 (so no prefix sum is needed).
+//          Opacity maps: the head counts as MW_SHADOW_HEAD_OPACITY strands per fragment;
+//          deep maps: the head is a depth map, a receiver behind it (z − Δ ≥ z_head) is unlit.
 //   O(z)   the piecewise-linear interpolation of O_k between planes; the receiver reads
 //          O(z − Δ), one plane spacing toward the light, so that its own fragment (and
 //          anything behind it) never shadows it; fragments more than 2Δ in front count fully.
-//   T      = exp(−κ·O(z − Δ)): the transmittance applied to the light's direct terms.
-//          n strand fragments of opacity α in front give T = exp(−κ·n·α).
+//   n      = κ·O(z − Δ), capped at MW_SHADOW_HEAD_OPACITY (mw_shadow_light_strands): strand
+//          crossings between the receiver and the light, what dual scattering [Z08] needs;
+//          κ (MwShadowLight.kappa, effects.shadow_kappa) is a calibration factor, 1 = physical.
+//   T      = exp(−n) (mw_shadow_light_transmittance): the transmittance applied to the light's
+//          direct terms. Strands crossing a ray independently (a Poisson count of mean n)
+//          leave it unblocked with probability exp(−n).
 
-// Opacity of one head fragment, in strand units: κ ≥ 0.01 gives T ≤ exp(−81.9) < 1e-35.
-// Two to four head fragments per texel stay below f16's 65504.
+// Opacity of one head fragment, in strand crossings, and the largest n: exp(−8192·κ) = 0 in
+// f32 for every allowed κ ≥ 0.01 (T ≤ exp(−81.9) < 1e-35). Two to four head fragments per
+// texel stay below f16's 65504.
 const MW_SHADOW_HEAD_OPACITY: f32 = 8192.0;
+
+// Deep maps: the smallest visible fraction V of the 2×2 filter footprint (texels in front of
+// the head, bilinearly weighted) for which n = Ō − ln V is evaluated; below it the receiver
+// is behind the head (n = MW_SHADOW_HEAD_OPACITY). exp(−n) ≤ 1e-6 there anyway.
+const MW_SHADOW_VISIBLE_MIN: f32 = 1.0e-6;
 
 // One light's shadow frame (uniform; host layout gpu.structs.SHADOW_LIGHT_DTYPE, generated
 // from this struct).
 struct MwShadowLight {
-    view_proj: mat4x4f,  // world → light clip: x, y ∈ [−1, 1], z ∈ [0, 1] (orthographic)
-    layer_depth: f32,    // Δ, plane spacing in light clip z
-    kappa: f32,          // κ, optical thickness per unit of O
-    layer_base: u32,     // first array layer of this light's opacity maps
-    depth_layer: u32,    // deep maps: head depth in this array layer, z₀ in the next one
+    view_proj: mat4x4f,   // world → light clip: x, y ∈ [−1, 1], z ∈ [0, 1] (orthographic)
+    layer_depth: f32,     // Δ, plane spacing in light clip z
+    kappa: f32,           // κ, calibration factor of n (1 = physical)
+    layer_base: u32,      // first array layer of this light's opacity maps
+    depth_layer: u32,     // deep maps: head depth in this array layer, z₀ in the next one
+    strand_radius: f32,   // r, world units: one radius per frame (the model's median)
+    texel_size: f32,      // s, world size of one (square) shadow-map texel
+    _pad0: f32,           // padding to a 16-byte row
+    _pad1: f32,
 }
 
 // Every light's shadow frame (uniform); entries at and above the light count are unused.
@@ -92,9 +119,22 @@ fn mw_shadow_opacity(maps: texture_2d_array<f32>, s: sampler, uv: vec2f, layer_b
     return o;
 }
 
-// T = exp(−κ·O), O ≥ 0 (κ·O capped at 88, where exp underflows f32 anyway: no inf, no NaN).
-fn mw_shadow_transmittance(kappa: f32, opacity: f32) -> f32 {
-    return exp(-min(max(kappa, 0.0) * max(opacity, 0.0), 88.0));
+// T = exp(−n), n ≥ 0 (n capped at 88, where exp underflows f32 anyway: no inf, no NaN).
+fn mw_shadow_transmittance(n: f32) -> f32 {
+    return exp(-min(max(n, 0.0), 88.0));
+}
+
+// Coverage c of one line fragment of a strand of radius r (world units) with world tangent
+// t: the strand's width 2r/s in texels and the unit texel-space direction d of t (the xy of
+// view_proj·t, whose two axes have the same scale: square texels). A tangent along the light
+// has no direction (|xy| = 0): d = 0 and mw_line_coverage's floor gives c = min(1, √2·2r/s);
+// such a strand's segments are degenerate lines, which draw no fragment on lavapipe
+// (docs/shadows.md), so it adds nothing, where its true shadow is its cross-section πr²/s².
+fn mw_shadow_strand_coverage(light: MwShadowLight, radius: f32, tangent: vec3f) -> f32 {
+    let xy = (light.view_proj * vec4f(tangent, 0.0)).xy;
+    let len = length(xy);
+    let d = select(vec2f(0.0), xy / max(len, 1.0e-30), len > 0.0);
+    return mw_line_coverage(2.0 * max(radius, 0.0) / light.texel_size, d);  // host: s > 0
 }
 
 // Texel of uv in a size×size map (clamped to the map).
@@ -119,19 +159,22 @@ fn mw_shadow_opacity_texel(maps: texture_2d_array<f32>, texel: vec2i, layer_base
     return o;
 }
 
-// Deep opacity maps [YK08], filtered by hand: T = Σ_i b_i·v_i·exp(−κ·O_i(z − Δ)) over the 2×2
-// texels i around uv with bilinear weights b_i, each texel's planes starting at its own z₀
-// (first_depth layer depth_layer + 1), and v_i = 1 when z − Δ < z_head,i (head depth, layer
-// depth_layer), else 0: the head is opaque. Filtering O across texels with different z₀ (a
-// hardware sampler) would mix planes that start at different depths.
-fn mw_shadow_deep_transmittance(maps: texture_2d_array<f32>,
-                                first_depth: texture_depth_2d_array, light: MwShadowLight,
-                                uv: vec2f, z: f32, layers: u32) -> f32 {
+// Deep opacity maps [YK08], filtered by hand: n = Ō − ln V over the 2×2 texels i around uv,
+// bilinear weights b_i, with v_i = 1 when z − Δ < z_head,i (head depth, layer depth_layer),
+// else 0 (the head is opaque), V = Σ b_i·v_i and Ō = Σ b_i·v_i·O_i(z − Δ) / V, each texel's
+// planes starting at its own z₀ (first_depth layer depth_layer + 1). So exp(−n) = V·exp(−Ō):
+// the head's edge is filtered as a visible fraction and the hair's O linearly, as the
+// sampler filters it in opacity maps; V < MW_SHADOW_VISIBLE_MIN gives n =
+// MW_SHADOW_HEAD_OPACITY. Filtering O across texels with different z₀ (a hardware sampler)
+// would mix planes that start at different depths.
+fn mw_shadow_deep_strands(maps: texture_2d_array<f32>, first_depth: texture_depth_2d_array,
+                          light: MwShadowLight, uv: vec2f, z: f32, layers: u32) -> f32 {
     let size = vec2i(textureDimensions(first_depth).xy);
     let x = uv * vec2f(size) - vec2f(0.5);
     let x0 = floor(x);
     let fr = x - x0;
-    var t = 0.0;
+    var vis = 0.0;
+    var ob = 0.0;
     for (var k = 0u; k < 4u; k++) {
         let off = vec2i(i32(k & 1u), i32(k >> 1u));
         let texel = clamp(vec2i(x0) + off, vec2i(0), size - vec2i(1));
@@ -140,34 +183,46 @@ fn mw_shadow_deep_transmittance(maps: texture_2d_array<f32>,
         let z0 = textureLoad(first_depth, texel, i32(light.depth_layer + 1u), 0);
         let d = max(light.layer_depth, 1.0e-12);
         let o = mw_shadow_opacity_texel(maps, texel, light.layer_base, layers, (z - z0) / d - 1.0);
-        let lit = select(0.0, 1.0, z - d < z_head);
-        t += b * lit * mw_shadow_transmittance(light.kappa, o);
+        let bv = b * select(0.0, 1.0, z - d < z_head);
+        vis += bv;
+        ob += bv * o;
     }
-    return t;
+    let seen = vis >= MW_SHADOW_VISIBLE_MIN;
+    let vs = max(vis, MW_SHADOW_VISIBLE_MIN);
+    return select(MW_SHADOW_HEAD_OPACITY, ob / vs - log(vs), seen);
 }
 
-// Transmittance toward one light at world point p (for the hair pass): opacity maps
-// T = exp(−κ·O(z − Δ)) (sampler-filtered, z₀ = 0, the head inside O); deep maps
-// mw_shadow_deep_transmittance. 1 off the map.
+// n, the strands between world point p and one light (the head: MW_SHADOW_HEAD_OPACITY), for
+// the hair pass and dual scattering [Z08]: opacity maps κ·O(z − Δ) (sampler-filtered, z₀ = 0,
+// the head inside O); deep maps κ·mw_shadow_deep_strands; capped at MW_SHADOW_HEAD_OPACITY;
+// 0 off the map.
 //
 // No early return: the lookups always run (at uv clamped onto the map, so every texel and
-// coordinate is in range) and select() picks 1 off the map. A divergent `return` before
+// coordinate is in range) and select() picks 0 off the map. A divergent `return` before
 // the texture lookups, with the caller's light loop running more than once
 // (MW_LIGHT_COUNT ≥ 2), crashed Mesa 22.3 lavapipe's shader compiler (SIGSEGV in
 // libvulkan_lvp.so at the first draw, killing the process) for the sampled opacity path;
-// tests/test_shadows.py::test_multi_light_shadows_subprocess guards this.
+// tests/render/test_shadows.py::test_multi_light_shadows_subprocess guards this.
+fn mw_shadow_light_strands(maps: texture_2d_array<f32>, s: sampler,
+                           first_depth: texture_depth_2d_array, light: MwShadowLight,
+                           p: vec3f, layers: u32, deep: bool) -> f32 {
+    let c = mw_shadow_coords(light, p);
+    let uv = clamp(c.xy, vec2f(0.0), vec2f(1.0));
+    var o = 0.0;
+    if (deep) {
+        o = mw_shadow_deep_strands(maps, first_depth, light, uv, c.z, layers);
+    } else {
+        o = mw_shadow_opacity(maps, s, uv, light.layer_base, layers, c.z, light.layer_depth);
+    }
+    let n = min(max(light.kappa, 0.0) * max(o, 0.0), MW_SHADOW_HEAD_OPACITY);
+    return select(0.0, n, mw_shadow_on_map(c.xy));
+}
+
+// Transmittance toward one light at world point p: T = exp(−n), n from
+// mw_shadow_light_strands; 1 off the map.
 fn mw_shadow_light_transmittance(maps: texture_2d_array<f32>, s: sampler,
                                  first_depth: texture_depth_2d_array, light: MwShadowLight,
                                  p: vec3f, layers: u32, deep: bool) -> f32 {
-    let c = mw_shadow_coords(light, p);
-    let uv = clamp(c.xy, vec2f(0.0), vec2f(1.0));
-    var t = 1.0;
-    if (deep) {
-        t = mw_shadow_deep_transmittance(maps, first_depth, light, uv, c.z, layers);
-    } else {
-        let o = mw_shadow_opacity(maps, s, uv, light.layer_base, layers, c.z,
-                                  light.layer_depth);
-        t = mw_shadow_transmittance(light.kappa, o);
-    }
-    return select(1.0, t, mw_shadow_on_map(c.xy));
+    return mw_shadow_transmittance(
+        mw_shadow_light_strands(maps, s, first_depth, light, p, layers, deep));
 }

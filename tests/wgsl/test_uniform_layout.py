@@ -207,8 +207,9 @@ def test_docstring_examples(module):
 # --- the package's uniforms (literal offsets: a change to a WGSL struct shows up here) --------
 
 LIGHT = _expect(["vector", "kind", "radiance", "_pad0"], [V3, U, V3, F], [0, 12, 16, 28], 32)
-SHADOW_LIGHT = _expect(["view_proj", "layer_depth", "kappa", "layer_base", "depth_layer"],
-                       [M4, F, F, U, U], [0, 64, 68, 72, 76], 80)
+SHADOW_LIGHT = _expect(["view_proj", "layer_depth", "kappa", "layer_base", "depth_layer",
+                        "strand_radius", "texel_size", "_pad0", "_pad1"],
+                       [M4, F, F, U, U, F, F, F, F], [0, 64, 68, 72, 76, 80, 84, 88, 92], 96)
 EXPECTED = {
     "MARSCHNER_PARAMS_DTYPE": _expect(
         ["sigma_a", "eta", "alpha", "glint_scale", "beta", "caustic_width", "caustic_fade",
@@ -224,7 +225,7 @@ EXPECTED = {
     "TONEMAP_DTYPE": _expect(["exposure_scale", "_pad0", "_pad1", "_pad2"], [F, F, F, F],
                              [0, 4, 8, 12], 16),
     "SHADOW_LIGHT_DTYPE": SHADOW_LIGHT,
-    "SHADOWS_DTYPE": _expect(["lights"], [(SHADOW_LIGHT, (8,))], [0], 640),
+    "SHADOWS_DTYPE": _expect(["lights"], [(SHADOW_LIGHT, (8,))], [0], 768),
 }
 
 
