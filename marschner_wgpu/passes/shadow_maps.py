@@ -35,13 +35,22 @@ DEPTH_SHADER = "entry_shadow_deep.wgsl"
 HAIR_COVERAGE_BUFFER = {"array_stride": VERTEX_STRIDE, "step_mode": "vertex", "attributes": [
     {"format": "float32x3", "offset": 0, "shader_location": 0},
     {"format": "float32x3", "offset": 12, "shader_location": 2}]}
+#: Side of the target of the line-rule probe (:meth:`ShadowMapPass.line_rule`), texels: eight
+#: parallel 45° lines, each spanning half of it along each axis, at sub-texel offsets k/8.
+LINE_PROBE_SIZE = 128
+LINE_PROBE_LINES = 8
+#: Fragments per major-axis texel of a 45° line above which the device draws rectangular lines
+#: (line_rule 1: √2, one fragment per texel of length) rather than by the diamond-exit rule
+#: (1): their geometric mean.
+LINE_RULE_THRESHOLD = 2.0 ** 0.25
 
 
 def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any],
-                         strand_radius: float = 0.0) -> np.ndarray:
+                         strand_radius: float = 0.0, line_rule: int = 0) -> np.ndarray:
     """``MwShadowLight`` records of the scene's lights (``SHADOW_LIGHT_DTYPE``, MAX_LIGHTS);
     ``strand_radius`` (world units) is the one radius of every strand this frame
-    (:func:`marschner_wgpu.plan.shadows.shadow_strand_radius`)."""
+    (:func:`marschner_wgpu.plan.shadows.shadow_strand_radius`), ``line_rule`` the device's
+    (:meth:`ShadowMapPass.line_rule`)."""
     fx = scene.effects
     layers = int(plan.constants["shadow_opacity"]["MW_SHADOW_LAYERS"])
     per_light = (layers + 3) // 4
@@ -57,6 +66,7 @@ def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any],
         out[i]["kappa"] = fx.shadow_kappa
         out[i]["strand_radius"] = strand_radius
         out[i]["texel_size"] = frame.texel_size(fx.shadow_resolution)
+        out[i]["line_rule"] = line_rule
         out[i]["layer_base"] = i * per_light
         out[i]["depth_layer"] = 2 * i  # head depth; hair z₀ in 2i + 1
     return out
@@ -102,6 +112,7 @@ class ShadowMapPass:
             mag_filter="linear", min_filter="linear", mipmap_filter="nearest")
         self._dummy: tuple[Any, ...] | None = None
         self._dummy_lock = threading.Lock()  # one pass object serves every thread's frames
+        self._line_rule: int | None = None
 
     # ---- GPU objects -------------------------------------------------------------------
 
@@ -134,6 +145,72 @@ class ShadowMapPass:
                                     usage=wgpu.BufferUsage.UNIFORM)
             self._dummy = (maps, depth, buf, self.receiver_group(buf, maps, depth))
         return self._dummy[3]
+
+    def line_rule(self) -> int:
+        """How this device rasterises 1-px lines (``MwShadowLight.line_rule``): 1 when a line
+        draws one fragment per texel of its length (rectangular lines; lavapipe), 0 when one
+        per major-axis texel (the diamond-exit rule). Measured once, with the hair opacity
+        pipeline itself: eight 45° strands at sub-texel offsets k/8 (a single line through
+        texel corners draws the same fragments under both rules), each fragment adding 0.5,
+        read back and counted."""
+        with self._dummy_lock:
+            if self._line_rule is None:
+                self._line_rule = self._measure_line_rule()
+            return self._line_rule
+
+    def _measure_line_rule(self) -> int:
+        wgpu = gpu.import_wgpu()
+        dev = gpu.get_device()
+        n = LINE_PROBE_SIZE
+        rec = np.zeros(1, dtype=SHADOW_LIGHT_DTYPE)
+        rec[0]["view_proj"] = np.eye(4, dtype=np.float32).reshape(16)  # world = light clip
+        rec[0]["layer_depth"] = 1.0
+        rec[0]["kappa"] = 1.0
+        rec[0]["strand_radius"] = 0.25  # 2r/s = 0.5 with s = 1 and d = (1, 0): c = 0.5
+        rec[0]["texel_size"] = 1.0
+        rec[0]["line_rule"] = 1
+        k = LINE_PROBE_LINES
+        span = 0.5 * n  # texels along each axis
+        clip = 2.0 / n  # clip units per texel
+        verts = np.zeros((2 * k, VERTEX_STRIDE // 4), dtype=np.float32)
+        for j in range(k):
+            y0 = -0.9 + j * (span / k + 1.0 / k) * clip
+            verts[2 * j:2 * j + 2, 0:3] = [[-0.9, y0, 0.5], [-0.9 + span * clip,
+                                                          y0 + span * clip, 0.5]]
+        verts[:, 3:6] = [1.0, 0.0, 0.0]
+        indices = np.full(3 * k, 0xFFFFFFFF, dtype=np.uint32)
+        indices[0::3], indices[1::3] = np.arange(0, 2 * k, 2), np.arange(1, 2 * k, 2)
+        bu = wgpu.BufferUsage
+        bufs = [dev.create_buffer_with_data(label=f"ShadowMapPass.line probe {name}",
+                                            data=data.tobytes(), usage=usage)
+                for name, data, usage in (
+                    ("light", rec, bu.UNIFORM), ("vertices", verts, bu.VERTEX),
+                    ("alpha", np.ones(2 * k, np.float32), bu.VERTEX),
+                    ("indices", indices, bu.INDEX))]
+        tu = wgpu.TextureUsage
+        target = dev.create_texture(label="ShadowMapPass.line probe", size=(n, n, 1),
+                                    format=OPACITY_FORMAT,
+                                    usage=tu.RENDER_ATTACHMENT | tu.COPY_SRC)
+        depth = dev.create_texture(label="ShadowMapPass.line probe depth (unused)",
+                                   size=(1, 1, 1), format=DEPTH_FORMAT,
+                                   usage=tu.TEXTURE_BINDING)
+        group = dev.create_bind_group(label="ShadowMapPass.line probe", layout=self.pass_layout,
+                                      entries=[{"binding": 0, "resource": {"buffer": bufs[0]}},
+                                               {"binding": 1, "resource": depth.create_view(
+                                                   dimension="2d-array")}])
+        encoder = dev.create_command_encoder(label="ShadowMapPass.line probe")
+        rp = encoder.begin_render_pass(label="ShadowMapPass line probe", color_attachments=[{
+            "view": target.create_view(), "load_op": "clear", "store_op": "store",
+            "clear_value": (0.0, 0.0, 0.0, 0.0)}])
+        rp.set_pipeline(self.opacity_pipeline({"MW_SHADOW_LAYERS": 4, "MW_SHADOW_DEEP": False},
+                                              hair=True, targets=1))
+        rp.set_bind_group(0, group)
+        gpu.draw_indexed(rp, bufs[1:3], bufs[3], len(indices))
+        rp.end()
+        gpu.submit(encoder.finish())
+        fragments = float(gpu.read_texture(target)[..., 0].sum()) / 0.5
+        per_texel = fragments / (k * span)
+        return int(per_texel > LINE_RULE_THRESHOLD)
 
     def _textures(self, pf: _PerFrame, size: int, layers: int, depth_layers: int) -> None:
         config = (size, layers, depth_layers)
@@ -214,7 +291,8 @@ class ShadowMapPass:
         self._textures(pf, size, n * per_light, 2 * n if deep else 0)
         hair = frame.hair
         records = shadow_light_records(scene, plan, frame.bounds,
-                                       shadow_strand_radius(hair.model if hair else None))
+                                       shadow_strand_radius(hair.model if hair else None),
+                                       self.line_rule())
         q = gpu.get_device().queue
         q.write_buffer(pf.shadows_buf, 0, records.tobytes())
         alpha = hair.alpha(scene.material.opacity) if hair else []

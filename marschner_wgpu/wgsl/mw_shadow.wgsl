@@ -27,9 +27,13 @@
 //   α      a strand fragment's opacity (material.opacity·(1 − transparency)).
 //   c      a strand fragment's coverage of its texel (mw_shadow_strand_coverage): the line is
 //          1 texel wide, the strand 2r/s texels (r its radius, s the texel's world size; the
-//          frame is square, so s is the same along u and v), one fragment per major-axis
-//          texel: c = mw_line_coverage(2r/s, d), d the unit texel-space direction of the
-//          strand's tangent. Σ fragments × c = 2r·L/s², the strand's projected area in texels.
+//          frame is square, so s is the same along u and v). A rasteriser that draws one
+//          fragment per major-axis texel (the diamond-exit rule): c = mw_line_coverage(2r/s, d),
+//          d the unit texel-space direction of the strand's tangent; one that draws lines as
+//          1-texel-wide rectangles (lavapipe: one fragment per texel of length, measured once
+//          per device, MwShadowLight.line_rule = 1): c = mw_line_coverage(2r/s, (1, 0)) =
+//          min(1, 2r/s). Either way Σ fragments × c = 2r·L/s², the strand's projected area
+//          in texels (L its projected length).
 //   O_k    = Σ α·c over the strand fragments of this texel with z < b_k; O_0 = 0: the expected
 //          number of strands a light ray through the texel crosses before plane k. Deep maps
 //          drop fragments past the last plane (so no receiver is shadowed by itself or by hair
@@ -68,8 +72,9 @@ struct MwShadowLight {
     depth_layer: u32,     // deep maps: head depth in this array layer, z₀ in the next one
     strand_radius: f32,   // r, world units: one radius per frame (the model's median)
     texel_size: f32,      // s, world size of one (square) shadow-map texel
+    line_rule: u32,       // fragments of a 1-px line: 0 one per major-axis texel (diamond
+                          // exit), 1 one per texel of length (rectangular lines: lavapipe)
     _pad0: f32,           // padding to a 16-byte row
-    _pad1: f32,
 }
 
 // Every light's shadow frame (uniform); entries at and above the light count are unused.
@@ -126,14 +131,16 @@ fn mw_shadow_transmittance(n: f32) -> f32 {
 
 // Coverage c of one line fragment of a strand of radius r (world units) with world tangent
 // t: the strand's width 2r/s in texels and the unit texel-space direction d of t (the xy of
-// view_proj·t, whose two axes have the same scale: square texels). A tangent along the light
-// has no direction (|xy| = 0): d = 0 and mw_line_coverage's floor gives c = min(1, √2·2r/s);
-// such a strand's segments are degenerate lines, which draw no fragment on lavapipe
-// (docs/shadows.md), so it adds nothing, where its true shadow is its cross-section πr²/s².
+// view_proj·t, whose two axes have the same scale: square texels), or d = (1, 0) for a
+// rasteriser of rectangular lines (line_rule 1). A tangent along the light has no direction
+// (|xy| = 0): d = 0 and mw_line_coverage's floor gives c = min(1, √2·2r/s); such a strand's
+// segments are degenerate lines, which draw no fragment on lavapipe (docs/shadows.md), so it
+// adds nothing, where its true shadow is its cross-section πr²/s² of one texel.
 fn mw_shadow_strand_coverage(light: MwShadowLight, radius: f32, tangent: vec3f) -> f32 {
     let xy = (light.view_proj * vec4f(tangent, 0.0)).xy;
     let len = length(xy);
-    let d = select(vec2f(0.0), xy / max(len, 1.0e-30), len > 0.0);
+    let unit = select(xy / max(len, 1.0e-30), vec2f(1.0, 0.0), light.line_rule == 1u);
+    let d = select(vec2f(0.0), unit, len > 0.0);
     return mw_line_coverage(2.0 * max(radius, 0.0) / light.texel_size, d);  // host: s > 0
 }
 
