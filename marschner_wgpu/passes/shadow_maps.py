@@ -308,6 +308,7 @@ class ShadowMapPass:
             self._encode_opacity(encoder, pf, i, per_light, head if not deep else None,
                                  groups, alpha, consts)
         frame.outputs["shadow_maps"] = (pf.maps, pf.depth)
+        frame.outputs["shadow_lights"] = records
         frame.shadow_group = pf.groups["receiver"]
 
     def _encode_depth(self, encoder: Any, pf: _PerFrame, i: int, head: Any,

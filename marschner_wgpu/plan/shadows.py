@@ -39,6 +39,7 @@ __all__ = [
     "line_coverage",
     "plan_shadows",
     "shadow_strand_radius",
+    "strand_coverage",
     "plan_transparency",
     "strand_alpha",
     "strand_alpha_min",
@@ -90,6 +91,23 @@ def line_coverage(width_px: Any, dir_px: Any) -> np.ndarray:
     d = np.asarray(dir_px, dtype=np.float64)
     f = np.maximum(np.maximum(np.abs(d[..., 0]), np.abs(d[..., 1])), COVERAGE_DIR_MIN)
     return np.clip(np.asarray(width_px, dtype=np.float64) / f, 0.0, 1.0)
+
+
+def strand_coverage(view_proj: Any, radius: float, texel_size: float, tangent: Any,
+                    line_rule: int = 0) -> np.ndarray:
+    """Float64 twin of ``mw_shadow_strand_coverage`` (``wgsl/mw_shadow.wgsl``): the coverage c
+    of one shadow-map line fragment of a strand of ``radius`` with world ``tangent`` (…, 3) in
+    the light frame ``view_proj`` (4×4, row-major) of texel size ``texel_size``:
+    :func:`line_coverage` of 2r/s along the unit texel-space direction of the tangent, or
+    along (1, 0) when ``line_rule`` is 1 (rectangular lines); d = 0 for a tangent along the
+    light (no projected direction)."""
+    t = np.asarray(tangent, dtype=np.float64)
+    xy = t @ np.asarray(view_proj, dtype=np.float64)[:2, :3].T
+    length = np.linalg.norm(xy, axis=-1, keepdims=True)
+    unit = np.broadcast_to([1.0, 0.0], xy.shape) if line_rule == 1 else xy / np.where(
+        length > 0.0, length, 1.0)
+    d = np.where(length > 0.0, unit, 0.0)
+    return line_coverage(2.0 * max(float(radius), 0.0) / texel_size, d)
 
 
 def shadow_strand_radius(model: Any) -> float:

@@ -1,0 +1,97 @@
+"""wgsl/mw_coverage.wgsl and the coverage of wgsl/mw_shadow.wgsl against their float64 twins
+(marschner_wgpu.plan.shadows.line_coverage, strand_coverage), edges included: the cap at 1,
+a zero width, every direction octant, and a strand along the light (no projected direction,
+where MW_COVERAGE_DIR_MIN acts)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from support.probe import F32_EPS, probe_rows
+
+from marschner_wgpu import wgsl
+from marschner_wgpu.plan.shadows import (COVERAGE_DIR_MIN, line_coverage, light_frame,
+                                         strand_coverage)
+from marschner_wgpu.wgsl.layout import const_value
+
+pytestmark = pytest.mark.gpu
+
+#: One f32 division and a clamp: 2 ulp relative.
+COVERAGE_RTOL = 2 * F32_EPS
+
+
+def test_coverage_dir_min_is_the_wgsl_constant():
+    assert const_value("MW_COVERAGE_DIR_MIN", "mw_coverage.wgsl") == pytest.approx(
+        COVERAGE_DIR_MIN, rel=F32_EPS)
+    assert COVERAGE_DIR_MIN == pytest.approx(1.0 / math.sqrt(2.0), rel=1e-8)
+    assert wgsl.requirements("mw_shadow.wgsl")[-1] == "mw_coverage.wgsl"
+
+
+def _dirs() -> np.ndarray:
+    a = np.linspace(0.0, 2.0 * math.pi, 17)
+    unit = np.stack([np.cos(a), np.sin(a)], axis=1)
+    return np.concatenate([unit, [[0.0, 0.0], [1e-9, 0.0], [COVERAGE_DIR_MIN, COVERAGE_DIR_MIN]]])
+
+
+def test_line_coverage_matches_its_twin_at_the_edges():
+    widths = np.array([0.0, 0.05, 0.14, 0.5, COVERAGE_DIR_MIN, 1.0, 2.0, -0.1])
+    w, d = (x.reshape(-1, x.shape[-1]) for x in np.broadcast_arrays(
+        widths[:, None, None], _dirs()[None, :, :]))
+    w = w[:, 0]
+    rows = np.zeros((len(w), 4))
+    rows[:, 0], rows[:, 1:3] = w, d
+    got = probe_rows("o[0] = vec4f(mw_line_coverage(a.x, a.yz), 0.0, 0.0, 0.0);", rows,
+                     requires="mw_coverage.wgsl")[:, 0, 0]
+    want = line_coverage(rows[:, 0].astype(np.float32), rows[:, 1:3].astype(np.float32))
+    np.testing.assert_allclose(got, want, rtol=COVERAGE_RTOL, atol=0.0)
+    # literal cases: horizontal w, diagonal √2·w, capped at 1, zero direction (a strand
+    # along the light) √2·w by the floor, negative width 0
+    assert float(line_coverage(0.1, [1.0, 0.0])) == pytest.approx(0.1)
+    assert float(line_coverage(0.1, [-0.6, 0.8])) == pytest.approx(0.125)
+    assert float(line_coverage(0.1, [math.sqrt(0.5)] * 2)) == pytest.approx(0.1 * math.sqrt(2))
+    assert float(line_coverage(0.9, [math.sqrt(0.5)] * 2)) == 1.0
+    assert float(line_coverage(0.1, [0.0, 0.0])) == pytest.approx(0.1 / COVERAGE_DIR_MIN)
+    assert float(line_coverage(-0.1, [1.0, 0.0])) == 0.0
+
+
+def _coverage_probe(frame, radius: float, s: float, line_rule: int, tangents) -> np.ndarray:
+    m = frame.view_proj.astype(np.float32)
+    mat = ", ".join(f"vec4f({m[0, j]:.9g}, {m[1, j]:.9g}, {m[2, j]:.9g}, {m[3, j]:.9g})"
+                    for j in range(4))
+    body = (f"let light = MwShadowLight(mat4x4f({mat}), 0.25, 1.0, 0u, 0u, {radius:.9g}, "
+            f"{s:.9g}, {line_rule}u, 0.0);\n"
+            "    o[0] = vec4f(mw_shadow_strand_coverage(light, light.strand_radius, a.xyz));")
+    rows = np.zeros((len(tangents), 4))
+    rows[:, :3] = tangents
+    return probe_rows(body, rows, requires="mw_shadow.wgsl")[:, 0, 0]
+
+
+@pytest.mark.parametrize("line_rule", [0, 1])
+def test_strand_coverage_matches_its_twin_including_a_strand_along_the_light(line_rule):
+    L = np.array([-1.0, 1.0, 1.5]) / np.linalg.norm([-1.0, 1.0, 1.5])
+    frame = light_frame(L, np.full(3, -1.0), np.full(3, 1.0))
+    s = frame.texel_size(512)
+    radius = 0.07 * s  # 2r/s = 0.14, the default head's c
+    a = np.linspace(0.0, math.pi, 9)
+    tangents = np.concatenate([
+        np.outer(np.cos(a), frame.right) + np.outer(np.sin(a), frame.up),  # ⊥ the light
+        [(frame.right + frame.forward) / math.sqrt(2.0)]])
+    got = _coverage_probe(frame, radius, s, line_rule, tangents)
+    want = strand_coverage(frame.view_proj, float(np.float32(radius)), float(np.float32(s)),
+                           tangents, line_rule)
+    # the tangent's projection in f32 (a few ulp of the matrix product) moves f by as much
+    np.testing.assert_allclose(got, want, rtol=1e-5)
+    w = 2.0 * radius / s
+    np.testing.assert_allclose(want[:9], w if line_rule else
+                               w / np.maximum(np.abs(np.cos(a)), np.abs(np.sin(a))), rtol=1e-6)
+    # a strand along the light (a light along an axis, so that the tangent's projection is
+    # exactly 0 in f32 too; nearly along it, f32 rounding gives the projection some direction
+    # and c lies in [w, √2·w]): d = 0, c = w/MW_COVERAGE_DIR_MIN. Its lines are degenerate
+    # and draw no fragment (tests/render/test_shadows.py).
+    axis = light_frame([0.0, 1.0, 0.0], np.full(3, -1.0), np.full(3, 1.0))
+    along = _coverage_probe(axis, radius, s, line_rule, [[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])
+    np.testing.assert_allclose(along, w / COVERAGE_DIR_MIN, rtol=1e-6)
+    np.testing.assert_allclose(strand_coverage(axis.view_proj, radius, s, [0.0, 1.0, 0.0],
+                                               line_rule), w / COVERAGE_DIR_MIN, rtol=1e-12)
