@@ -1,13 +1,15 @@
 """Self-shadowing (marschner_wgpu.shadows, wgsl/mw_shadow.wgsl): a known answer for both
 modes, the plan's passes and constants, draw counts, finiteness and goldens.
 
-Known answer: a target strand lies directly below a uniform layer of n strand fragments
-(five parallel strands per layer, one per light-space texel row, exactly on the rows'
-centres, so every texel around the target holds n fragments and the filtered lookup is exact)
-lit from straight above. The model (mw_shadow.wgsl) predicts that the light's direct term on
-the target is multiplied by T = exp(−κ·n·α), α the strands' opacity. Kajiya–Kay shading
-without ambient: the pixel is k_d·cos θ_i·diffuse_color·E, all direct, so shadowed /
-unshadowed = T. Renders ≤ 128², shadow maps 128².
+Known answer: a target strand lies directly below a uniform stack of n layers of strands of
+known radius r (five parallel strands per layer, one per light-space texel row, exactly on the
+rows' centres, so every texel around the target holds n fragments and the filtered lookup is
+exact) lit from straight above. Each fragment covers c = min(1, 2r/s) of its texel (s the
+texel's world size; the strands run along a texel axis), so the model (mw_shadow.wgsl)
+predicts that the light's direct term on the target is multiplied by T = exp(−κ·Σ α·c) =
+exp(−κ·n·α·c), α the strands' opacity, κ = 1 unless the scene sets effects.shadow_kappa.
+Kajiya–Kay shading without ambient: the pixel is k_d·cos θ_i·diffuse_color·E, all direct, so
+shadowed / unshadowed = T. Renders ≤ 128², shadow maps 128².
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ from marschner_wgpu.scene import load_scene
 
 SIZE = 96
 MAP = 128
-KAPPA = 0.35
+#: Coverage of one strand fragment in the known-answer stack: 2r/s.
+COVERAGE = 0.3
 
 
 def _scene(*overrides: str):
@@ -35,13 +38,17 @@ def _scene(*overrides: str):
         f"render.width={SIZE}", f"render.height={SIZE}", *overrides])
 
 
+def _frame():
+    return light_frame([0.0, 1.0, 0.0], np.full(3, -1.0), np.full(3, 1.0))
+
+
 def _layered_model(n: int, target_y: float = 0.0) -> HairModel:
     """Anchors fixing the bounds to [−1, 1]³, n layers of five strands at y = 0.5 + 0.02·m on
     the centres of light-space rows j_c − 2 … j_c + 2, and the target strand at y = target_y
-    on row j_c; every strand runs along x."""
+    on row j_c; every strand runs along x, of radius COVERAGE·s/2."""
     anchors = [np.array([[-1.0, -1.0, -1.0], [-0.95, -1.0, -1.0]]),
                np.array([[1.0, 1.0, 1.0], [0.95, 1.0, 1.0]])]
-    frame = light_frame([0.0, 1.0, 0.0], np.full(3, -1.0), np.full(3, 1.0))
+    frame = _frame()
     m = frame.view_proj
     assert np.allclose(frame.up, [0, 0, 1]), "the test assumes the light's v axis is world z"
 
@@ -60,16 +67,17 @@ def _layered_model(n: int, target_y: float = 0.0) -> HairModel:
     strands.append(np.stack([xt, np.full_like(xt, target_y), np.full_like(xt, row_z(jc))],
                             axis=1))
     return HairModel(points=np.concatenate(strands).astype(np.float32),
-                     counts=[len(s) for s in strands])
+                     counts=[len(s) for s in strands],
+                     default_thickness=COVERAGE * frame.texel_size(MAP))
 
 
-def _sheet_scene(mode: str, opacity: float = 1.0):
+def _sheet_scene(mode: str, opacity: float = 1.0, kappa: float = 1.0):
     return _scene("render.shading=kajiya-kay", "render.msaa=1", "head.enabled=false",
                   "effects.ambient=false", "render.background=[0, 0, 0]",
                   "camera.eye=[0, 0, 3]", "camera.target=[0, 0, 0]", "camera.fov_deg=20",
                   "lights[0].direction=[0, 1, 0]", "lights[0].intensity=2",
                   f"effects.shadows={mode}", f"effects.shadow_resolution={MAP}",
-                  f"effects.shadow_kappa={KAPPA}", f"material.opacity={opacity}")
+                  f"effects.shadow_kappa={kappa}", f"material.opacity={opacity}")
 
 
 def _target_pixels(hdr: np.ndarray) -> np.ndarray:
@@ -78,26 +86,95 @@ def _target_pixels(hdr: np.ndarray) -> np.ndarray:
 
 
 # Tolerance: 1 % relative. Error sources: rgba16float HDR values (≈5e-4 relative, in both
-# renders), f32 exp, and f16 opacity planes (n·α exact in f16 here). Measured on lavapipe:
-# below 1e-3 for every case.
+# renders), f32 exp, and f16 opacity planes (α·c = 0.3·α is not exact in f16: ≤ 2.5e-4 relative
+# per fragment, and of n·α·c ≤ 0.9 in T). Measured on lavapipe: below 1e-3 for every case.
 KNOWN_ANSWER_RTOL = 0.01
 
 
 @pytest.mark.parametrize("mode", ["opacity", "deep"])
-@pytest.mark.parametrize(("n", "alpha"), [(1, 1.0), (3, 1.0), (2, 0.5)])
-def test_known_answer_transmittance(renderer, mode, n, alpha):
+@pytest.mark.parametrize(("n", "alpha", "kappa"), [(1, 1.0, 1.0), (3, 1.0, 1.0), (2, 0.5, 1.0),
+                                                   (3, 1.0, 0.5)])
+def test_known_answer_transmittance(renderer, mode, n, alpha, kappa):
     model = _layered_model(n)
     lit = renderer.render_hair(model, _sheet_scene("none", alpha))
-    shadowed = renderer.render_hair(model, _sheet_scene(mode, alpha))
+    shadowed = renderer.render_hair(model, _sheet_scene(mode, alpha, kappa))
     assert ("shadow_opacity" in shadowed.plan.passes) and (
         ("shadow_depth" in shadowed.plan.passes) == (mode == "deep"))
     a, b = _target_pixels(lit.hdr), _target_pixels(shadowed.hdr)
     assert len(a) > 0.3 * SIZE and len(a) == len(b)  # the target spans a third of the row
-    want = math.exp(-KAPPA * n * alpha)
+    want = math.exp(-kappa * n * alpha * COVERAGE)
     ratio = b.sum(axis=0) / a.sum(axis=0)
     np.testing.assert_allclose(ratio, want, rtol=KNOWN_ANSWER_RTOL)
     # pixel by pixel as well (the layer is uniform along the target)
     np.testing.assert_allclose(b, a * want, rtol=KNOWN_ANSWER_RTOL, atol=2e-3)
+
+
+def test_device_line_rule(device):
+    """The shadow pass measures how this device rasterises 1-px lines (fragments per texel of
+    a 45° line: √2 rectangular, 1 diamond-exit); Mesa lavapipe draws rectangular lines."""
+    from marschner_wgpu.passes import ShadowMapPass
+
+    rule = ShadowMapPass().line_rule()
+    assert rule in (0, 1)
+    if gpu.is_lavapipe():
+        assert rule == 1
+
+
+#: Σ O over the map against Σ 2r·L⊥/s² (L⊥ the length across the light): each strand's two
+#: ends lose up to half a fragment each (a line's last texel is not drawn), ≈ 1 of 50 per
+#: strand here; measured on lavapipe 0.972–0.996.
+AREA_RTOL = 0.04
+
+
+@pytest.mark.parametrize("angle_deg", [0.0, 30.0, 43.0, 60.0, 90.0])
+def test_shadow_map_holds_each_strands_projected_area(renderer, angle_deg):
+    """Eight strands across the light at angle_deg to the light-space u axis: the last plane,
+    summed over the map, is the strands' projected area in texels, 2r·L/s² (the coverage
+    corrects for the rasteriser's fragments per unit length at every angle). The strands sit
+    at sub-texel offsets k/8: a rectangular-line rasteriser draws a 45° line through texel
+    corners with one fragment per major-axis texel and one half a texel off with two, so
+    only the mean over offsets is the length. Hair has random offsets; a strand at 43°
+    drifts through them along its length (at exactly 45°, eight offsets measured 1.065)."""
+    frame = _frame()
+    s = frame.texel_size(MAP)
+    a = math.radians(angle_deg)
+    d = math.cos(a) * frame.right + math.sin(a) * frame.up
+    t = np.linspace(-0.4, 0.4, 17)[:, None]
+    strands = [np.array([[-1.0, -1.0, -1.0], [-1.0, -1.0, -0.999]]),
+               np.array([[1.0, 1.0, 1.0], [1.0, 1.0, 0.999]])]  # anchors, along the light's v
+    step = (frame.up if abs(math.cos(a)) >= abs(math.sin(a)) - 1e-9 else frame.right)
+    strands += [(k - 3.5) * (6.0 + 1.0 / 8.0) * s * step + t * d + [0.0, 0.3, 0.0]
+                for k in range(8)]
+    radius = 0.05 * s
+    model = HairModel(points=np.concatenate(strands).astype(np.float32),
+                      counts=[len(x) for x in strands], default_thickness=2 * radius)
+    res = renderer.render_hair(model, _sheet_scene("opacity"))
+    maps, _ = res.outputs["shadow_maps"]
+    last = gpu.read_texture(maps)[3, :, :, 3].astype(np.float64)  # plane 16: every fragment
+    drawn = sum(np.linalg.norm(np.diff(x, axis=0), axis=1).sum() for x in strands[2:])
+    want = 2.0 * radius * drawn / s**2
+    got = last[4:-4, 4:-4].sum()  # without the anchors in the corners
+    np.testing.assert_allclose(got, want, rtol=AREA_RTOL)
+
+
+def test_strand_along_the_light_casts_no_shadow(renderer):
+    """The edge of mw_shadow_strand_coverage: a strand exactly along the light projects to a
+    point; its degenerate lines draw no fragment on lavapipe (measured), so it adds nothing
+    (its true shadow, the cross-section πr²/s² of one texel, is lost: docs/shadows.md)."""
+    anchors = [np.array([[-1.0, -1.0, -1.0], [-0.95, -1.0, -1.0]]),
+               np.array([[1.0, 1.0, 1.0], [0.95, 1.0, 1.0]])]
+    ys = np.linspace(0.2, 0.6, 9)
+    vertical = np.stack([np.full_like(ys, 0.1), ys, np.full_like(ys, 0.1)], axis=1)
+    model = HairModel(points=np.concatenate([*anchors, vertical]).astype(np.float32),
+                      counts=[2, 2, 9], default_thickness=0.3 * _frame().texel_size(MAP))
+    res = renderer.render_hair(model, _sheet_scene("opacity"))
+    maps, _ = res.outputs["shadow_maps"]
+    last = gpu.read_texture(maps)[3, :, :, 3]
+    assert np.isfinite(last).all()
+    if gpu.is_lavapipe():
+        assert last[8:-8, 8:-8].max() == 0.0
+    else:  # another rasteriser may draw a fragment per degenerate segment: c ≤ √2·2r/s each
+        assert last[8:-8, 8:-8].max() <= 8 * math.sqrt(2) * 0.3 + 1e-3
 
 
 @pytest.mark.parametrize("mode", ["opacity", "deep"])
@@ -137,7 +214,7 @@ def test_head_is_opaque_to_light(renderer, mode):
 
 
 def test_plan_passes_and_constants():
-    none = build_plan(_scene())
+    none = build_plan(_scene("effects.shadows=none"))
     assert not {"shadow_depth", "shadow_opacity"} & set(none.passes)
     assert "MW_SHADOWS" not in none.constants["hair"]
     opac = build_plan(_scene("effects.shadows=opacity"))
@@ -172,7 +249,7 @@ def test_shadow_passes_do_not_run_when_off(renderer):
     counts = {}
     for mode in ("none", "opacity", "deep"):
         scene = base.with_overrides([f"effects.shadows={mode}"])
-        renderer.render(scene)  # warm (bake, pipelines)
+        renderer.render(scene)  # warm (bake, pipelines, the shadow pass's line-rule probe)
         before = gpu.stats.draws
         res = renderer.render(scene)
         counts[mode] = gpu.stats.draws - before
@@ -184,7 +261,8 @@ def test_shadow_passes_do_not_run_when_off(renderer):
 
 def test_shadows_darken_the_default_scene_and_stay_finite(renderer):
     """No NaN/Inf; shadows only remove light (ratio ≤ 1 up to f16 rounding) and remove some."""
-    lit = renderer.render(_scene("render.msaa=1", "effects.shadow_resolution=128"))
+    lit = renderer.render(_scene("render.msaa=1", "effects.shadow_resolution=128",
+                                 "effects.shadows=none"))
     for mode in ("opacity", "deep"):
         res = renderer.render(_scene("render.msaa=1", f"effects.shadows={mode}",
                                      "effects.shadow_resolution=128"))
