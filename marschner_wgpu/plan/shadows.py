@@ -47,9 +47,12 @@ __all__ = [
 
 #: MW_SHADOWS values of the hair pass.
 SHADOW_CODES = {"none": 0, "opacity": 1, "deep": 2}
-#: Planes per light when ``effects.shadow_layers`` is absent: 16 as in Nalu [GG2]; 4 deep
-#: layers, one RGBA target [YK08].
-DEFAULT_LAYERS = {"opacity": 16, "deep": 4}
+#: Planes per light when ``effects.shadow_layers`` is absent: 16 as in Nalu [GG2]; 16 deep
+#: layers too (not [YK08]'s 4), chosen by measurement: on the default head the one-plane bias
+#: Δ = shadow_deep_depth/K hides the hair nearest each receiver, and the mean transmittance at
+#: hair points over a ray-cast count of strands was +31 % (K = 4), +21 % (8), +14 % (16)
+#: too bright at r = 3.5e-4 (docs/shadows.md), for +24 % frame time from 4 to 16 on lavapipe.
+DEFAULT_LAYERS = {"opacity": 16, "deep": 16}
 #: MW_SHADOW_HEAD_OPACITY of ``wgsl/mw_shadow.wgsl``: one head fragment counts as this many
 #: strand crossings, and the largest n a receiver is given.
 HEAD_OPACITY = 8192.0

@@ -46,7 +46,8 @@ def test_backlit_plan_two_lights_nothing_culled():
     p = build_plan(_scene("backlit"))
     assert p.lobes == ("R", "TT", "TRT") and p.culled == ()
     assert p.light_count == 2 and p.constants["hair"]["MW_LIGHT_COUNT"] == 2
-    assert p.passes == ("bake_m", "bake_n", "head", "hair", "tonemap")
+    assert p.passes == ("bake_m", "bake_n", "shadow_depth", "shadow_opacity", "head", "hair",
+                        "tonemap")  # effects.shadows = "auto": two directional lights
     # every enabled lobe's bound is recorded in its decision, and is above the threshold
     for lobe in ("R", "TT", "TRT"):
         d = _decision(p, f"lobe {lobe}")
@@ -65,7 +66,8 @@ def test_physics_strand_plan_analytic_no_bake_no_fillers():
     p = build_plan(_scene("physics_strand"))
     assert p.shading == "analytic" and p.constants["hair"]["MW_SHADING"] == 3
     assert p.lobes == ("R", "TT", "TRT")  # analytic evaluates the lobes, auto_cull off
-    assert p.luts == () and p.passes == ("hair", "tonemap") and "bake_n" not in p.constants
+    assert p.luts == () and "bake_n" not in p.constants
+    assert p.passes == ("shadow_depth", "shadow_opacity", "hair", "tonemap")  # shadows "auto"
     assert not p.diffuse and not p.ambient and not p.head_pass
     assert _decision(p, "diffuse").reason == "off in effects"
     assert _decision(p, "head pass").reason == "head.enabled = false"
@@ -225,7 +227,7 @@ def test_no_lobes_means_no_bake_dispatch(renderer, overrides):
 
 
 def test_head_disabled_draws_one_fewer(renderer):
-    scene = _scene("default", *SMALL, "render.msaa=1")
+    scene = _scene("default", *SMALL, "render.msaa=1", "effects.shadows=none")
     renderer.render(scene)  # warm: bake and pipelines
     with_head, d_on = _delta(lambda: renderer.render(scene))
     no_head, d_off = _delta(lambda: renderer.render(scene.with_overrides(["head.enabled=false"])))

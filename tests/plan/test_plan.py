@@ -24,14 +24,16 @@ def plan_of(d, **kw):
 def test_default_plan_runs_everything():
     p = plan_of({})
     assert p.lobes == ("R", "TT", "TRT") and p.culled == ()
-    assert p.passes == ("bake_m", "bake_n", "head", "hair", "tonemap")
+    assert p.passes == ("bake_m", "bake_n", "shadow_depth", "shadow_opacity", "head", "hair",
+                        "tonemap")  # effects.shadows = "auto": deep opacity maps
     assert p.luts == ("M_R", "M_TT", "M_TRT", "cos_theta_d", "N_R", "N_TT", "N_TRT")
     assert p.rgb and p.diffuse and p.ambient and p.head_pass and p.msaa == 4
     assert p.constants["hair"] == {
         "MW_SHADING": 2, "MW_LOBE_R": True, "MW_LOBE_TT": True, "MW_LOBE_TRT": True,
         "MW_RGB": True, "MW_DIFFUSE": True, "MW_AMBIENT": True, "MW_LIGHT_COUNT": 1,
         "MW_PER_VERTEX": False, "MW_N_AXIS_PHI": True, "MW_TRT_CAUSTIC": True,
-        "MW_ABSORPTION_PAPER": False, "MW_ECCENTRIC": False}
+        "MW_ABSORPTION_PAPER": False, "MW_ECCENTRIC": False, "MW_SHADOWS": 2,
+        "MW_SHADOW_LAYERS": 16}
     assert p.constants["bake_n"]["MW_TRT_CAUSTIC"] is True
     assert p.constants["bake_n"]["MW_SUPERSAMPLE"] == 1
 

@@ -227,7 +227,7 @@ def test_plan_passes_and_constants():
     deep = build_plan(_scene("effects.shadows=deep"))
     assert deep.passes[:4] == ("bake_m", "bake_n", "shadow_depth", "shadow_opacity")
     assert deep.constants["hair"]["MW_SHADOWS"] == 2
-    assert deep.constants["shadow_opacity"]["MW_SHADOW_LAYERS"] == 4
+    assert deep.constants["shadow_opacity"]["MW_SHADOW_LAYERS"] == 16
     assert build_plan(_scene("effects.shadows=deep", "effects.shadow_layers=8")
                       ).constants["hair"]["MW_SHADOW_LAYERS"] == 8
     d = {x.effect: x for x in deep.decisions}["shadows"]

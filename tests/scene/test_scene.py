@@ -90,7 +90,7 @@ def test_empty_scene_defaults(fake_assets):
     assert r.exposure == 0.0 and r.exposure_scale == 1.0
     e = s.effects
     assert e.lobes == ("R", "TT", "TRT") and e.lobe_mask == 0b111
-    assert e.diffuse and e.ambient and e.auto_cull and e.shadows == "none"
+    assert e.diffuse and e.ambient and e.auto_cull and e.shadows == "auto"
 
 
 def test_minimal_and_default_toml_equal_the_builtin_defaults(fake_assets):
