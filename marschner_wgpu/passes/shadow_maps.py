@@ -17,8 +17,12 @@ import numpy as np
 from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.errors import DeviceError
 from marschner_wgpu.gpu import layouts
-from marschner_wgpu.gpu.geometry import (ALPHA_BUFFER, HAIR_POSITION_BUFFER, HEAD_POSITION_BUFFER,
-                                         VERTEX_STRIDE)
+from marschner_wgpu.gpu.geometry import (
+    ALPHA_BUFFER,
+    HAIR_POSITION_BUFFER,
+    HEAD_POSITION_BUFFER,
+    VERTEX_STRIDE,
+)
 from marschner_wgpu.gpu.structs import MAX_LIGHTS, SHADOW_LIGHT_DTYPE
 from marschner_wgpu.passes.frame import ADDITIVE_BLEND, Frame
 from marschner_wgpu.plan.shadows import light_frame, shadow_strand_radius

@@ -12,8 +12,12 @@ import pytest
 from support.probe import F32_EPS, probe_rows
 
 from marschner_wgpu import wgsl
-from marschner_wgpu.plan.shadows import (COVERAGE_DIR_MIN, line_coverage, light_frame,
-                                         strand_coverage)
+from marschner_wgpu.plan.shadows import (
+    COVERAGE_DIR_MIN,
+    light_frame,
+    line_coverage,
+    strand_coverage,
+)
 from marschner_wgpu.wgsl.layout import const_value
 
 pytestmark = pytest.mark.gpu
