@@ -31,9 +31,10 @@ FLOOR = 0.01
 @pytest.mark.parametrize("name", ["default", "backlit"])
 def test_paper_mode_renders_the_former_goldens(renderer, golden, name):
     """These PNGs are the goldens of tests/render/test_render.py from before the change of
-    default (render_<name>_256.png then): the paper mode is untouched."""
+    default (render_<name>_256.png then): the paper mode is untouched. Those images had no
+    shadows (effects.shadows became "auto" later, issue 16), so they are rendered without."""
     result = renderer.render(bundled_scene(name, "render.width=256", "render.height=256",
-                                           PAPER))
+                                           PAPER, "effects.shadows=none"))
     assert result.plan.params.longitudinal == "paper"
     golden(f"render_{name}_paper_256", result.image)
 
