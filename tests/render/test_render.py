@@ -189,7 +189,7 @@ def test_head_occludes_hair(renderer):
     model = HairModel(points=np.concatenate(strands), counts=[len(s) for s in strands])
     empty = HairModel(points=np.zeros((0, 3)), counts=np.zeros(0, dtype=np.uint32))
     base = _scene("default", "render.width=96", "render.height=96", "render.msaa=1",
-                  "render.background=[0, 0, 0]")
+                  "render.background=[0, 0, 0]", "effects.shadows=none")  # no cast shadow
     with_hair = renderer.render_hair(model, base)
     head_only = renderer.render_hair(empty, base)
     no_head = renderer.render_hair(model, base.with_overrides(["head.enabled=false"]))
