@@ -233,17 +233,3 @@ fn mw_shadow_light_transmittance(maps: texture_2d_array<f32>, s: sampler,
     return mw_shadow_transmittance(
         mw_shadow_light_strands(maps, s, first_depth, light, p, layers, deep));
 }
-
-// Floor on the transmittance in mw_shadow_light_strands: n ≤ −ln(1e-20) ≈ 46 strands (light
-// that deep is black either way: e^(−46) and ā_f^46 < 1e-4 for ā_f ≤ 0.8).
-const MW_SHADOW_STRANDS_T_MIN: f32 = 1.0e-20;
-
-// Expected number of strands crossed toward the light, n, with direct transmittance e^(−n)
-// (the dual scattering's input, mw_dual.wgsl). In this model n = κ·O = −ln T of
-// mw_shadow_light_transmittance (T floored at MW_SHADOW_STRANDS_T_MIN); 0 off the map.
-fn mw_shadow_light_strands(maps: texture_2d_array<f32>, s: sampler,
-                           first_depth: texture_depth_2d_array, light: MwShadowLight,
-                           p: vec3f, layers: u32, deep: bool) -> f32 {
-    let t = mw_shadow_light_transmittance(maps, s, first_depth, light, p, layers, deep);
-    return -log(max(t, MW_SHADOW_STRANDS_T_MIN));
-}
