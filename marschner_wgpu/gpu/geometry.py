@@ -1,8 +1,11 @@
 """Geometry buffers shared by the passes: the hair vertex layout, chunking, strip indices,
 per-point alpha, and the head mesh.
 
-Hair vertices are 48 bytes (position, unit tangent root → tip, colour, the cross-section
-major axis of :func:`marschner_wgpu.hair.cross_section.vertex_axes`; float32x3 each). Strands
+Hair vertices are 52 bytes (position, unit tangent root → tip, colour, the cross-section
+major axis of :func:`marschner_wgpu.hair.cross_section.vertex_axes`, float32x3 each at byte
+offsets 0, 12, 24, 36; the strand radius in scene units, float32 at 48). The vertex and index
+buffers are also storage buffers: the ribbon pass reads them by vertex pulling
+(``wgsl/entry_hair_ribbon.wgsl``). Strands
 are grouped into chunks whose vertex and index buffers each fit ``min(max-buffer-size,
 max-storage-buffer-binding-size)``; indices are line strips with the restart index 0xFFFFFFFF
 between strands. A strand larger than a chunk, or a model larger than the renderer's
@@ -27,6 +30,7 @@ from marschner_wgpu.errors import DeviceError, RenderError
 from marschner_wgpu.gpu.device import get_device, import_wgpu
 from marschner_wgpu.hair import HairModel, load_head_mesh, vertex_normals
 from marschner_wgpu.hair.cross_section import vertex_axes
+from marschner_wgpu.plan.primitive import point_radius
 from marschner_wgpu.plan.shadows import strand_alpha
 
 __all__ = [
@@ -46,8 +50,11 @@ __all__ = [
     "strip_indices",
 ]
 
-#: Bytes per hair vertex: position, tangent, colour, cross-section axis (float32x3 each).
-VERTEX_STRIDE = 48
+#: Bytes per hair vertex: position, tangent, colour, cross-section axis (float32x3 each), radius
+#: (float32). Position at offset 0 and tangent at 12 (the light-space passes read those).
+VERTEX_STRIDE = 52
+#: Byte offset of the radius (``@location(4)`` of ``bind_hair.wgsl``).
+RADIUS_OFFSET = 48
 #: Bytes per head vertex: position, normal (float32x3 each).
 HEAD_STRIDE = 24
 #: Line-strip restart index between strands.
@@ -61,10 +68,10 @@ PASS_POINTS = 1 << 18
 #: Bytes of vertex and index data uploaded between two waits (:class:`_Uploader`).
 FLUSH_BYTES = 32 << 20
 
-#: Vertex buffer layout of the camera hair passes (locations 0–3).
+#: Vertex buffer layout of the camera hair passes (locations 0–4).
 HAIR_BUFFER = {"array_stride": VERTEX_STRIDE, "step_mode": "vertex", "attributes": [
-    {"format": "float32x3", "offset": 12 * k, "shader_location": k}
-    for k in range(VERTEX_STRIDE // 12)]}
+    *({"format": "float32x3", "offset": 12 * k, "shader_location": k} for k in range(4)),
+    {"format": "float32", "offset": RADIUS_OFFSET, "shader_location": 4}]}
 #: The same buffer read for positions only (light-space passes, location 0).
 HAIR_POSITION_BUFFER = {"array_stride": VERTEX_STRIDE, "step_mode": "vertex", "attributes": [
     {"format": "float32x3", "offset": 0, "shader_location": 0}]}
@@ -83,9 +90,20 @@ def ALPHA_BUFFER(location: int) -> dict[str, Any]:  # noqa: N802  (a layout, lik
         {"format": "float32", "offset": 0, "shader_location": location}]}
 
 
+def _point_radius(model: HairModel) -> np.ndarray:
+    """(N,) float32 strand radius of every point, scene units: the one place the vertex data
+    reads it (``plan.primitive.point_radius``: ``HairModel.point_radius()`` where the model
+    has it, else half the HAIR thickness).
+
+    LEAD: once ``HairModel.point_radius()`` (issue 17, the radius helper) is merged, this and
+    ``plan.primitive.point_radius`` become ``model.point_radius()``.
+    """
+    return point_radius(model)
+
+
 def hair_vertex_data(model: HairModel, strands: tuple[int, int] | None = None) -> np.ndarray:
-    """(N, 12) float32 vertex data of ``model``: position, unit tangent (root → tip), colour,
-    unit cross-section major axis ⊥ tangent.
+    """(N, 13) float32 vertex data of ``model``: position, unit tangent (root → tip), colour,
+    unit cross-section major axis ⊥ tangent, radius (scene units).
 
     ``strands = (lo, hi)``: only the rows of strands ``lo … hi − 1`` (the same values as in
     the full array), so that :class:`HairGeometry` builds the buffers block by block.
@@ -110,11 +128,17 @@ def hair_vertex_data(model: HairModel, strands: tuple[int, int] | None = None) -
             bad = int(np.flatnonzero(~finite)[0])
             raise RenderError(f"hair {name}[{pa + bad}] = {arr[bad].tolist()} is not finite: "
                               "expected finite coordinates for every point")
-    out = np.empty((pb - pa, 12), dtype=np.float32)
+    radius = np.asarray(_point_radius(model)[pa:pb], dtype=np.float32)
+    if radius.size and not (np.isfinite(radius).all() and float(radius.min()) >= 0.0):
+        bad = int(np.flatnonzero(~(np.isfinite(radius) & (radius >= 0)))[0])
+        raise RenderError(f"hair radius[{pa + bad}] = {float(radius[bad])!r}: expected a "
+                          "finite radius ≥ 0 for every point")
+    out = np.empty((pb - pa, VERTEX_STRIDE // 4), dtype=np.float32)
     out[:, 0:3] = points
     out[:, 3:6] = model.tangents((lo, hi))
     out[:, 6:9] = colors
     out[:, 9:12] = vertex_axes(model, (lo, hi))
+    out[:, 12] = radius
     return out
 
 
@@ -261,15 +285,17 @@ class HairGeometry:
     def _upload(self, device: Any, wgpu: Any, uploader: _Uploader,
                 c: Chunk) -> tuple[Any, Any, int]:
         """Vertex and index buffer of chunk ``c``, written block by block (COPY_SRC: tests read
-        them back)."""
+        them back; STORAGE: the ribbon pass pulls its vertices from them)."""
         model = self.model
         usage = wgpu.BufferUsage
         vb = device.create_buffer(
             label=f"HairGeometry.vertices [{c.strand_lo}:{c.strand_hi}]",
-            size=c.vertex_bytes, usage=usage.VERTEX | usage.COPY_DST | usage.COPY_SRC)
+            size=c.vertex_bytes,
+            usage=usage.VERTEX | usage.STORAGE | usage.COPY_DST | usage.COPY_SRC)
         ib = device.create_buffer(
             label=f"HairGeometry.indices [{c.strand_lo}:{c.strand_hi}]",
-            size=c.index_count * 4, usage=usage.INDEX | usage.COPY_DST | usage.COPY_SRC)
+            size=c.index_count * 4,
+            usage=usage.INDEX | usage.STORAGE | usage.COPY_DST | usage.COPY_SRC)
         off = model.offsets
         restart = np.full(1, RESTART_INDEX, dtype=np.uint32)
         v_at = i_at = 0
@@ -311,7 +337,8 @@ class HairGeometry:
         return len(self.draws)
 
     def alpha(self, opacity: float) -> list[Any]:
-        """One float32 alpha vertex buffer per chunk: ``opacity·(1 − transparency)``."""
+        """One float32 alpha buffer per chunk (vertex and storage): ``opacity·(1 −
+        transparency)``."""
         key = float(opacity)
         bufs = self._alpha.get(key)
         if bufs is None:
@@ -320,7 +347,8 @@ class HairGeometry:
             bufs = [get_device().create_buffer_with_data(
                 label=f"HairGeometry.alpha [{c.strand_lo}:{c.strand_hi}]",
                 data=np.ascontiguousarray(alpha[c.point_lo:c.point_hi]).tobytes(),
-                usage=wgpu.BufferUsage.VERTEX) for c in self.chunks]
+                usage=wgpu.BufferUsage.VERTEX | wgpu.BufferUsage.STORAGE)
+                for c in self.chunks]
             self._alpha = {key: bufs}  # one opacity at a time
         return bufs
 

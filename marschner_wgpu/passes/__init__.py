@@ -8,10 +8,13 @@ plan pass name(s)      class                           what it records
                                                        ``bake_luts``, cached, before the frame)
 ``shadow_depth``,      :class:`.shadow_maps.ShadowMapPass`  per light: deep-map depth pre-passes,
 ``shadow_opacity``                                     then the opacity planes
-``head``               :class:`.head.HeadPass`         the opaque head mesh (Lambert + ambient)
-``hair``               :class:`.hair.HairPass`         opaque hair line strips
-``hair_oit``,          :class:`.oit.OitPass`           transparent hair: weighted blended OIT and
-``oit_composite``                                      its composite over the opaque image
+``head``,              :class:`.head.HeadPass`         the opaque head mesh (Lambert + ambient);
+``head_depth``                                         its depth alone, single-sampled (MSAA)
+``hair``               :class:`.hair.HairPass`         opaque unweighted 1-px line strips (the
+                                                       benchmark's pre-coverage baseline only)
+``hair_oit``,          :class:`.oit.OitPass`           the hair, coverage-weighted lines or
+``oit_composite``                                      ribbons, by weighted blended OIT, and its
+                                                       composite over the opaque image
 ``tonemap``            :class:`.tonemap.TonemapPass`   HDR → sRGB rgba8unorm
 =====================  ==============================  ==========================================
 
@@ -35,7 +38,7 @@ __all__ = ["PASS_CLASSES", "Frame", "FrameResources", "HairPass", "HeadPass", "L
 PASS_CLASSES = {
     "bake_m": LutBakePass, "bake_n": LutBakePass,
     "shadow_depth": ShadowMapPass, "shadow_opacity": ShadowMapPass,
-    "head": HeadPass, "hair": HairPass,
+    "head": HeadPass, "head_depth": HeadPass, "hair": HairPass,
     "hair_oit": OitPass, "oit_composite": OitPass,
     "tonemap": TonemapPass,
 }

@@ -40,7 +40,11 @@ ADDITIVE_BLEND = {"color": {"src_factor": "one", "dst_factor": "one", "operation
 
 class FrameResources:
     """The per-frame GPU objects of one (width, height, msaa): camera targets, the MwFrame /
-    MwLights / MwMarschnerParams uniforms with their bind group, and a slot per pass."""
+    MwLights / MwMarschnerParams uniforms with their bind group, and a slot per pass.
+
+    The hair is drawn single-sampled whatever ``msaa`` (its anti-aliasing is its coverage,
+    ``docs/coverage.md``): under MSAA ``hair_depth_view`` is a single-sample depth target that
+    the ``head_depth`` pass fills with the head's depth; at 1× it is the camera depth."""
 
     def __init__(self, width: int, height: int, msaa: int) -> None:
         wgpu = gpu.import_wgpu()
@@ -66,7 +70,11 @@ class FrameResources:
         self.color_view = color.create_view()
         self.depth_view = depth.create_view()
         self.ldr_view = self.ldr.create_view()
-        self._keep = (color, depth)
+        hair_depth = depth if msaa == 1 else dev.create_texture(
+            label="Frame.hair_depth", size=(width, height, 1), format=DEPTH_FORMAT,
+            usage=tu.RENDER_ATTACHMENT)
+        self.hair_depth_view = self.depth_view if msaa == 1 else hair_depth.create_view()
+        self._keep = (color, depth, hair_depth)
         u = wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST
         self.frame_buf = dev.create_buffer(label="Frame.MwFrame", size=FRAME_DTYPE.itemsize,
                                            usage=u)
@@ -129,6 +137,7 @@ class Frame:
     shadow_group: Any
     outputs: dict[str, Any] = dataclasses.field(default_factory=dict)
     _cleared: bool = False
+    _hair_depth_written: bool = False
 
     @property
     def msaa(self) -> int:
@@ -166,6 +175,25 @@ class Frame:
                                           depth_stencil_attachment=self.depth_attachment())
         self._cleared = True
         return rpass
+
+    def hair_depth_attachment(self, write: bool = False, keep: bool = True) -> dict[str, Any]:
+        """The single-sample depth attachment of the hair passes (see
+        :class:`FrameResources`): loaded once written (by the camera passes at 1×, by
+        ``head_depth`` under MSAA), else cleared to 1. ``write``: the caller writes it (the
+        head-depth pass); ``keep``: store it for a later pass."""
+        res = self.resources
+        written = self._cleared if res.hair_depth_view is res.depth_view else (
+            self._hair_depth_written)
+        att: dict[str, Any] = {"view": res.hair_depth_view,
+                               "depth_store_op": "store" if keep else "discard"}
+        if written:
+            att["depth_load_op"] = "load"
+        else:
+            att["depth_load_op"] = "clear"
+            att["depth_clear_value"] = 1.0
+        if write:
+            self._hair_depth_written = True
+        return att
 
     def ensure_cleared(self, encoder: Any) -> None:
         """Clear the camera targets to the background if no camera pass has run yet (a frame

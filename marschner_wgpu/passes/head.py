@@ -1,4 +1,6 @@
-"""``head``: the opaque head mesh (``entry_head_mesh.wgsl``: Lambert + ambient), depth write."""
+"""``head``: the opaque head mesh (``entry_head_mesh.wgsl``: Lambert + ambient), depth write;
+``head_depth``: the head's depth alone into the single-sample depth target of the hair passes
+(``Frame.hair_depth_attachment``), when the camera targets are multisampled."""
 
 from __future__ import annotations
 
@@ -15,7 +17,8 @@ SHADER = "entry_head_mesh.wgsl"
 
 
 class HeadPass:
-    """Draws ``frame.head`` into the camera targets (no-op without a head)."""
+    """Draws ``frame.head`` into the camera targets and, for ``head_depth``, its depth into
+    the hair's single-sample depth (no-op without a head)."""
 
     def pipeline(self, msaa: int) -> Any:
         src = wgsl.source(SHADER)
@@ -36,6 +39,24 @@ class HeadPass:
             )
         return gpu.render_pipeline(("head_mesh", gpu.source_hash(src), msaa), factory)
 
+    def depth_pipeline(self) -> Any:
+        """The head's depth only (vertex stage of ``vs_head``, no colour), single-sampled."""
+        src = wgsl.source(SHADER)
+
+        def factory(device: Any) -> Any:
+            module = gpu.shader_module(src, SHADER)
+            layout = device.create_pipeline_layout(label="HeadPass.depth",
+                                                   bind_group_layouts=[layouts.frame_layout()])
+            return device.create_render_pipeline(
+                label="HeadPass (head_depth)", layout=layout,
+                vertex={"module": module, "entry_point": "vs_head", "buffers": [HEAD_BUFFER]},
+                primitive={"topology": "triangle-list", "cull_mode": "none"},
+                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
+                               "depth_compare": "less"},
+                multisample={"count": 1},
+            )
+        return gpu.render_pipeline(("head_depth", gpu.source_hash(src)), factory)
+
     def encode(self, encoder: Any, frame: Frame) -> None:
         head = frame.head
         if head is None:
@@ -45,3 +66,11 @@ class HeadPass:
         rpass.set_bind_group(0, frame.resources.frame_group)
         gpu.draw_indexed(rpass, [head.vertices], head.indices, head.index_count)
         rpass.end()
+        if "head_depth" in frame.plan.passes:
+            dpass = encoder.begin_render_pass(
+                label="HeadPass.depth", color_attachments=[],
+                depth_stencil_attachment=frame.hair_depth_attachment(write=True))
+            dpass.set_pipeline(self.depth_pipeline())
+            dpass.set_bind_group(0, frame.resources.frame_group)
+            gpu.draw_indexed(dpass, [head.vertices], head.indices, head.index_count)
+            dpass.end()

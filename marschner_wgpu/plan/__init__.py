@@ -60,6 +60,7 @@ import numpy as np
 from marschner_wgpu import vocabulary
 from marschner_wgpu.model import reference as ref
 from marschner_wgpu.model.params import MarschnerParams
+from marschner_wgpu.plan.primitive import plan_primitive
 from marschner_wgpu.plan.shadows import plan_shadows, plan_transparency
 
 __all__ = [
@@ -132,6 +133,9 @@ class EffectPlan:
     culled: tuple[Culled, ...]
     decisions: tuple[Decision, ...]
     params: MarschnerParams
+    #: "line" or "ribbon" (plan.primitive), and the projected strand widths it was chosen by.
+    primitive: str = "line"
+    strand_width_px: tuple[float, float] | None = None
 
     @property
     def bake_lobes(self) -> tuple[str, ...]:
@@ -156,6 +160,9 @@ class EffectPlan:
             "msaa": self.msaa,
             "shading": self.shading,
             "shading_rate": self.shading_rate,
+            "primitive": self.primitive,
+            "strand_width_px": (None if self.strand_width_px is None
+                                else list(self.strand_width_px)),
             "lut": {"size": self.lut_size, "format": self.lut_format,
                     "filter": self.lut_filter, "n_axis": self.n_axis,
                     "supersample": self.supersample},
@@ -476,13 +483,15 @@ def output_bound_8bit(radiance: np.ndarray, exposure_scale: float) -> float:
 
 
 def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
-               shading: str | None = None, strand_alpha_min: float | None = None
-               ) -> EffectPlan:
+               shading: str | None = None, strand_alpha_min: float | None = None,
+               radius_range: tuple[float, float] | None = None) -> EffectPlan:
     """Decide every effect of ``scene`` (a ``scene.Scene``).
 
     ``hair_bounds`` (min, max corners) lets point lights be bounded for culling.
     ``strand_alpha_min``: the smallest strand-point alpha of the hair model
     (``shadows.strand_alpha``); without it only ``material.opacity`` decides transparency.
+    ``radius_range``: the smallest and largest point radius (``primitive.radius_range``), for
+    ``render.primitive = "auto"`` (without it, or without bounds, auto draws lines).
     ``shading`` overrides ``scene.render.shading``; it also accepts ``"flat"`` (a flat-colour
     baseline, used by the benchmarks).
     """
@@ -565,6 +574,12 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     decisions.append(Decision("shadows", shadow.mode != "none", shadow.reason))
     oit, oit_reason = plan_transparency(scene, strand_alpha_min)
     decisions.append(Decision("transparency", oit, oit_reason))
+    prim = plan_primitive(scene, radius_range, hair_bounds)
+    decisions.append(Decision("primitive", True, f"{prim.primitive}: {prim.reason}; fragments "
+                              "weighted by coverage, blended by weighted blended OIT [MB13]"))
+    # The hair is single-sampled (coverage is its anti-aliasing): under MSAA its depth test
+    # needs a single-sample depth of the head.
+    head_depth = head and r.msaa > 1
 
     decisions.append(Decision("longitudinal", marschner, _longitudinal_reason(params, shading)))
     uses_lut = shading == "lut" and bool(lobes)
@@ -580,8 +595,8 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         luts = [f"M_{lobe}" for lobe in lobes] + ["cos_theta_d"] + [f"N_{lobe}" for lobe in
                                                                        lobes]
     passes = (["bake_m", "bake_n"] if uses_lut else []) + list(shadow.passes) + (
-        ["head"] if head else []) + (["hair_oit", "oit_composite"] if oit else ["hair"]) + [
-        "tonemap"]
+        ["head"] if head else []) + (["head_depth"] if head_depth else []) + [
+        "hair_oit", "oit_composite", "tonemap"]
     lobe_consts = {f"MW_LOBE_{lobe}": lobe in lobes for lobe in LOBES}
     constants: dict[str, dict[str, bool | int | float]] = {}
     if uses_lut:
@@ -609,8 +624,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         **shadow.hair_constants,
     }
     constants.update(shadow.pass_constants)
-    if oit:
-        constants["hair_oit"] = dict(constants["hair"])
+    constants["hair_oit"] = dict(constants["hair"])
     return EffectPlan(
         lobes=tuple(lobes), requested_lobes=tuple(fx.lobes), rgb=rgb, trt_mode=params.trt,
         absorption=params.absorption, diffuse=diffuse, ambient=ambient, head_pass=head,
@@ -618,7 +632,8 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         lut_format=r.lut_format, lut_filter=r.lut_filter, n_axis=r.n_axis,
         supersample=r.supersample, shadows=shadow.mode, light_count=n_lights,
         passes=tuple(passes), luts=tuple(luts), constants=constants, culled=tuple(culled),
-        decisions=tuple(decisions), params=params,
+        decisions=tuple(decisions), params=params, primitive=prim.primitive,
+        strand_width_px=prim.width_px,
     )
 
 

@@ -1,5 +1,5 @@
 """The plan of a scene as it will be drawn: what the plan learns from the hair model (its
-drawn bounds and smallest strand alpha) added to :func:`marschner_wgpu.plan.build_plan`.
+drawn bounds, smallest strand alpha and radius range) added to :func:`marschner_wgpu.plan.build_plan`.
 
 The renderer and ``render --explain --dry-run`` both plan through :func:`plan_drawn`, so the
 plan printed without a device is the plan rendered.
@@ -14,6 +14,7 @@ import numpy as np
 from marschner_wgpu.errors import RenderError
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.plan import EffectPlan, build_plan
+from marschner_wgpu.plan.primitive import radius_range
 from marschner_wgpu.plan.shadows import strand_alpha_min
 from marschner_wgpu.scene import scene_hair_model
 
@@ -45,7 +46,8 @@ def plan_drawn(scene: Any, model: HairModel, shading: str | None = None) -> Effe
     bounding point-light irradiance (adding the head could only loosen the bound).
     """
     return build_plan(scene, hair_bounds=drawn_hair_bounds(model), shading=shading,
-                      strand_alpha_min=strand_alpha_min(model))
+                      strand_alpha_min=strand_alpha_min(model),
+                      radius_range=radius_range(model))
 
 
 def plan_for(scene: Any, hair_model: HairModel | None = None, *,

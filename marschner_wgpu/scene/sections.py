@@ -274,6 +274,10 @@ class RenderSettings:
     supersample: int = dataclasses.field(
         default=1, metadata=check_with(integer(1, V.SUPERSAMPLE_MAX))
     )
+    #: How strands are rasterised (``marschner_wgpu.plan.primitive.PRIMITIVES``).
+    primitive: str = dataclasses.field(
+        default="auto", metadata=check_with(choice("auto", "line", "ribbon"))
+    )
 
     def __post_init__(self) -> None:
         validate(self)

@@ -1,10 +1,12 @@
-// requires: mw_hair_shading.wgsl, mw_shadow.wgsl
+// requires: mw_hair_shading.wgsl, mw_shadow.wgsl, mw_coverage.wgsl
 //
 // bind_hair.wgsl — bindings, override constants and the shared vertex and shading helpers of
-// the two hair passes: entry_hair_lines.wgsl (opaque, vs_hair / fs_hair) and
-// entry_hair_oit.wgsl (transparent, vs_hair_oit / fs_hair_oit). Not a library file: it
-// declares bindings. An entry point cannot be called from another, so the stages' bodies live
-// here as hair_vertex and hair_fragment_radiance, each entry file wrapping them.
+// the hair passes: entry_hair_oit.wgsl (line strips weighted by coverage, vs_hair_oit /
+// fs_hair_oit), entry_hair_ribbon.wgsl (camera-facing ribbons, vs_hair_ribbon /
+// fs_hair_ribbon) and entry_hair_lines.wgsl (opaque unweighted 1-px lines, vs_hair / fs_hair:
+// the pre-coverage baseline of the benchmark). Not a library file: it declares bindings. An
+// entry point cannot be called from another, so the stages' bodies live here as hair_vertex,
+// hair_raster and hair_fragment_radiance, each entry file wrapping them.
 //
 // References: [M03], [GG2], [CS], [SPEC] — see mw_hair_shading.wgsl.
 //
@@ -20,10 +22,14 @@
 //   @group(2) @binding(1) shadow_maps    texture_2d_array<f32>  opacity planes, 4 per layer
 //   @group(2) @binding(2) shadow_first_depth texture_depth_2d_array  head depth, z₀ (MW_SHADOWS 2)
 //   @group(2) @binding(3) shadow_sampler sampler (linear, clamp-to-edge)
-// Vertex buffer 0 (stride 48 bytes): @location(0) position, @location(1) tangent (unit,
+//   @group(3) @binding(0) strand_raster  uniform MwStrandRaster (mw_coverage.wgsl; read by
+//                         hair_raster only: the coverage-weighted passes)
+// Vertex buffer 0 (stride 52 bytes): @location(0) position, @location(1) tangent (unit,
 // root → tip), @location(2) colour, @location(3) axis (unit major axis of the cross section,
 // ⊥ tangent; marschner_wgpu.hair.cross_section.vertex_axes; read by MW_SHADING = 3 with MW_ECCENTRIC
-// only, any value otherwise) — float32x3 each, object space.
+// only, any value otherwise) — float32x3 each, object space; @location(4) radius (float32,
+// scene units; marschner_wgpu.gpu.geometry). entry_hair_ribbon.wgsl reads the same 13 floats
+// per point from a storage buffer.
 //
 // Override constants (set by marschner_wgpu.plan.build_plan, keys "hair" and "hair_oit"):
 //   MW_SHADING      0 flat colour (diffuse_color·c), 1 Kajiya–Kay (diffuse + ambient only),
@@ -67,12 +73,14 @@ override MW_SHADOW_LAYERS: u32 = 16u;
 @group(2) @binding(1) var shadow_maps: texture_2d_array<f32>;
 @group(2) @binding(2) var shadow_first_depth: texture_depth_2d_array;
 @group(2) @binding(3) var shadow_sampler: sampler;
+@group(3) @binding(0) var<uniform> strand_raster: MwStrandRaster;
 
 struct HairVertexIn {
     @location(0) position: vec3f,  // object space
     @location(1) tangent: vec3f,   // unit, root → tip, object space
     @location(2) color: vec3f,     // hair colour c (linear RGB)
     @location(3) axis: vec3f,      // cross-section major axis, object space
+    @location(4) radius: f32,      // strand radius r, scene units
 }
 
 struct HairVertexOut {
@@ -81,6 +89,10 @@ struct HairVertexOut {
     @location(1) tangent: vec3f,   // world-space tangent (renormalised per fragment)
     @location(2) color: vec3f,     // c, or the shaded radiance when MW_PER_VERTEX
     @location(3) axis: vec3f,      // world-space major axis (orthogonalised per fragment)
+    // Coverage (hair_raster; zero in the unweighted pass), screen-linear, pixels (y down):
+    @location(4) @interpolate(linear) screen_px: vec2f,  // a point of the centreline
+    @location(5) @interpolate(linear) dir_px: vec2f,     // the strand's screen direction
+    @location(6) @interpolate(linear) width_px: f32,     // projected width w = 2r·focal/depth
 }
 
 // Radiance of the hair at world point p with world tangent t (any length), colour c and
@@ -148,6 +160,18 @@ fn hair_vertex(v: HairVertexIn) -> HairVertexOut {
     if (MW_PER_VERTEX) {
         out.color = hair_radiance(world, tangent, v.color, out.axis);
     }
+    return out;
+}
+
+// The coverage varyings of a vertex at a centreline point (hair_vertex's `h`, radius r
+// in scene units): its pixel position, the world tangent's screen direction and the projected
+// width (mw_coverage.wgsl).
+fn hair_raster(h: HairVertexOut, radius: f32) -> HairVertexOut {
+    var out = h;
+    let vp = strand_raster.viewport;
+    out.screen_px = mw_clip_to_px(h.clip, vp);
+    out.dir_px = mw_clip_dir_to_px(h.clip, frame.view_proj * vec4f(h.tangent, 0.0), vp);
+    out.width_px = mw_strand_width_px(radius, h.clip.w, strand_raster.focal_px);
     return out;
 }
 
