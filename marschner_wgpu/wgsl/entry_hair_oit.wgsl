@@ -30,7 +30,10 @@ struct HairOitVertexOut {
 @vertex
 fn vs_hair_oit(v: HairVertexIn, @location(7) alpha: f32) -> HairOitVertexOut {
     let h = hair_raster(hair_vertex(v), v.radius);
-    return HairOitVertexOut(h.clip, h.world, h.tangent, h.color, h.axis, h.screen_px, h.dir_px,
+    // The vertex on the sub-pixel grid, where the rasteriser puts it (mw_snap_px).
+    let px = mw_snap_px(h.screen_px);
+    let clip = mw_px_to_clip(px, h.clip, strand_raster.viewport);
+    return HairOitVertexOut(clip, h.world, h.tangent, h.color, h.axis, px, h.dir_px,
                             h.width_px, clamp(alpha, 0.0, 1.0));
 }
 

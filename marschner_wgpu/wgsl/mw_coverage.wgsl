@@ -113,6 +113,26 @@ fn mw_clip_dir_to_px(clip: vec4f, clip_dir: vec4f, viewport: vec2f) -> vec2f {
     return vec2f(0.5 * d.x, -0.5 * d.y) * viewport;
 }
 
+// Sub-pixel grid (steps per pixel) that line vertices are snapped to: 8 bits, the sub-pixel
+// precision of lavapipe and of D3D-class GPUs (Vulkan subPixelPrecisionBits), so that the
+// rasteriser sees a vertex exactly where the shader does and a strand running exactly along
+// pixel edges is split by its tie rule and by mw_line_fragment_coverage's alike. (A coarser
+// grid would bend short segments: 1/32 px on a 0.25-px segment is 7°.)
+const MW_COVERAGE_SUBPIXEL: f32 = 256.0;
+
+// `px` rounded to the MW_COVERAGE_SUBPIXEL grid (exact in f32 below 2^19 pixels).
+fn mw_snap_px(px: vec2f) -> vec2f {
+    return round(px * MW_COVERAGE_SUBPIXEL) / MW_COVERAGE_SUBPIXEL;
+}
+
+// Clip coordinates with clip's z and w whose framebuffer position is `px` (inverse of
+// mw_clip_to_px).
+fn mw_px_to_clip(px: vec2f, clip: vec4f, viewport: vec2f) -> vec4f {
+    let t = px / viewport;
+    let ndc = vec2f(2.0 * t.x - 1.0, 1.0 - 2.0 * t.y);
+    return vec4f(ndc * clip.w, clip.z, clip.w);
+}
+
 // Projected width (pixels) of a strand of radius r at clip w (the view depth): 2r·focal/w.
 fn mw_strand_width_px(radius: f32, clip_w: f32, focal_px: f32) -> f32 {
     return 2.0 * max(radius, 0.0) * focal_px / max(clip_w, MW_COVERAGE_CLIP_W_MIN);
