@@ -10,7 +10,7 @@ import pytest
 import marschner_wgpu.gpu.geometry as geometry
 import marschner_wgpu.hair.model as model_module
 from marschner_wgpu import gpu
-from marschner_wgpu.gpu.geometry import HairGeometry, hair_vertex_data, strip_indices
+from marschner_wgpu.gpu.geometry import VERTEX_STRIDE, HairGeometry, hair_vertex_data, strip_indices
 from marschner_wgpu.hair import generate_hair
 from marschner_wgpu.render import Renderer
 from marschner_wgpu.scene import load_scene
@@ -27,7 +27,7 @@ def test_streamed_buffers_hold_the_whole_arrays(device, monkeypatch, chunk_bytes
     vertices = hair_vertex_data(model)
     assert (len(geo) > 1) == (chunk_bytes < 1 << 30)
     for c, (vb, ib, n) in zip(geo.chunks, geo.draws, strict=True):
-        got_v = gpu.read_buffer(vb, np.float32).reshape(-1, 12)
+        got_v = gpu.read_buffer(vb, np.float32).reshape(-1, VERTEX_STRIDE // 4)
         assert np.array_equal(got_v, vertices[c.point_lo:c.point_hi])
         want_i = strip_indices(model.counts[c.strand_lo:c.strand_hi])
         assert n == want_i.size

@@ -24,7 +24,10 @@ def plan_of(d, **kw):
 def test_default_plan_runs_everything():
     p = plan_of({})
     assert p.lobes == ("R", "TT", "TRT") and p.culled == ()
-    assert p.passes == ("bake_m", "bake_n", "head", "hair", "tonemap")
+    # The hair is single-sampled and coverage-weighted (issue 17): under MSAA the head's depth
+    # is drawn again, single-sampled, for the hair's depth test.
+    assert p.passes == ("bake_m", "bake_n", "head", "head_depth", "hair_oit", "oit_composite", "tonemap")
+    assert p.primitive == "line" and p.strand_width_px is None  # no model: width unknown
     assert p.luts == ("M_R", "M_TT", "M_TRT", "cos_theta_d", "N_R", "N_TT", "N_TRT")
     assert p.rgb and p.diffuse and p.ambient and p.head_pass and p.msaa == 4
     assert p.constants["hair"] == {
@@ -40,7 +43,7 @@ def test_only_requested_lobes_are_baked_and_compiled():
     p = plan_of({"effects": {"lobes": ["R", "TT"]}})
     assert p.lobes == ("R", "TT")
     assert p.luts == ("M_R", "M_TT", "cos_theta_d", "N_R", "N_TT")
-    for name in ("bake_m", "bake_n", "hair"):
+    for name in ("bake_m", "bake_n", "hair", "hair_oit"):
         assert p.constants[name]["MW_LOBE_TRT"] is False
         assert p.constants[name]["MW_LOBE_TT"] is True
     assert any(d.effect == "lobe TRT" and not d.enabled and "effects.lobes" in d.reason
@@ -74,7 +77,7 @@ def test_no_lights_means_no_specular_no_diffuse_no_bake():
 
 def test_head_off_and_kajiya_kay():
     p = plan_of({"head": {"enabled": False}, "render": {"shading": "kajiya-kay"}})
-    assert p.passes == ("hair", "tonemap") and p.luts == () and p.lobes == ()
+    assert p.passes == ("hair_oit", "oit_composite", "tonemap") and p.luts == () and p.lobes == ()
     assert p.constants["hair"]["MW_SHADING"] == 1
 
 

@@ -141,7 +141,7 @@ def test_plan_passes_and_constants():
     assert not {"shadow_depth", "shadow_opacity"} & set(none.passes)
     assert "MW_SHADOWS" not in none.constants["hair"]
     opac = build_plan(_scene("effects.shadows=opacity"))
-    assert opac.passes.index("shadow_opacity") < opac.passes.index("hair")
+    assert opac.passes.index("shadow_opacity") < opac.passes.index("hair_oit")
     assert "shadow_depth" not in opac.passes
     assert opac.constants["hair"]["MW_SHADOWS"] == 1
     assert opac.constants["hair"]["MW_SHADOW_LAYERS"] == 16

@@ -30,7 +30,9 @@ def _strand(transparency=None) -> HairModel:
 
 def test_plan_decides_transparency():
     opaque = build_plan(_scene())
-    assert "hair" in opaque.passes and "hair_oit" not in opaque.passes
+    # Every strand goes through OIT since issue 17 (coverage is fractional); the decision
+    # still says whether the strands themselves are transparent.
+    assert "hair" not in opaque.passes and "hair_oit" in opaque.passes
     assert not {x.effect: x for x in opaque.decisions}["transparency"].enabled
     half = build_plan(_scene("material.opacity=0.5"))
     assert half.passes[-3:] == ("hair_oit", "oit_composite", "tonemap")
@@ -74,11 +76,11 @@ def test_per_point_transparency_from_the_hair_model(renderer):
 
 
 def test_opaque_transparency_array_renders_exactly_as_before(renderer):
-    """A model with an all-zero transparency array is opaque: the plain hair pass, same
-    pixels as a model without the array."""
+    """A model with an all-zero transparency array is opaque: same pixels as a model without
+    the array."""
     plain = renderer.render_hair(_strand(), _scene("render.msaa=4"))
     zeros = renderer.render_hair(_strand(np.zeros(13)), _scene("render.msaa=4"))
-    assert "hair_oit" not in zeros.plan.passes
+    assert not {x.effect: x for x in zeros.plan.decisions}["transparency"].enabled
     np.testing.assert_array_equal(plain.hdr, zeros.hdr)
 
 

@@ -29,7 +29,8 @@ def _strip_comments(text: str) -> str:
 
 
 def test_the_expected_files_exist():
-    for name in [*BAKE_FILES, "bind_hair.wgsl", "entry_hair_lines.wgsl", "entry_hair_oit.wgsl"]:
+    for name in [*BAKE_FILES, "bind_hair.wgsl", "entry_hair_lines.wgsl", "entry_hair_oit.wgsl",
+                 "entry_hair_ribbon.wgsl", "mw_coverage.wgsl", "mw_oit.wgsl"]:
         assert name in FILES
 
 
@@ -76,11 +77,16 @@ def test_entry_points_and_bindings_kept_their_names_and_numbers():
 
     assert points(["entry_hair_lines.wgsl"]) == {"vs_hair", "fs_hair"}
     assert points(["entry_hair_oit.wgsl"]) == {"vs_hair_oit", "fs_hair_oit"}
+    assert points(["entry_hair_ribbon.wgsl"]) == {"vs_hair_ribbon", "fs_hair_ribbon"}
     hair = {("0", "0", "frame"), ("0", "1", "lights"), ("0", "2", "hair_material"),
             ("1", "0", "lut_m"), ("1", "1", "lut_n"), ("1", "2", "lut_sampler"),
             ("2", "0", "shadow_frames"), ("2", "1", "shadow_maps"),
             ("2", "2", "shadow_first_depth"), ("2", "3", "shadow_sampler")}
+    # Group 3 (issue 17): the coverage passes' MwStrandRaster, and the ribbon's storage.
+    hair |= {("3", "0", "strand_raster")}
     assert bindings("entry_hair_lines.wgsl") == bindings("entry_hair_oit.wgsl") == hair
+    assert bindings("entry_hair_ribbon.wgsl") == hair | {
+        ("3", "1", "ribbon_points"), ("3", "2", "ribbon_indices"), ("3", "3", "ribbon_alpha")}
     assert bindings("entry_bake_m.wgsl") == bindings("entry_bake_n.wgsl") == {
         ("0", "0", "mw_bake_params"), ("0", "1", "mw_bake_out")}
 
