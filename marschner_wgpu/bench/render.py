@@ -12,6 +12,12 @@ figure is the median of ``repeats`` frames after two warm-up frames (pipeline cr
 lavapipe's first-use compile; the LUTs are baked in the warm-up). ``ratio`` is the frame time
 over the flat-colour frame time of the same row. On a shared CPU adapter timings vary ±40 %
 between runs: compare ratios within one run.
+
+``--primitives`` (:func:`bench_primitives`, issue 17): the same strands with LUT shading at
+one size and MSAA, drawn three ways: ``unweighted`` — the opaque 1-px line strips of before
+coverage (plan pass ``hair``, multisampled with the scene's MSAA, depth-written), ``line`` —
+coverage-weighted single-sampled line strips through weighted blended OIT, ``ribbon`` —
+camera-facing quads by vertex pulling through the same OIT; ratios are over ``unweighted``.
 """
 
 from __future__ import annotations
@@ -21,7 +27,8 @@ from typing import Any
 
 from marschner_wgpu.bench.common import emit, int_list, median_ms
 
-__all__ = ["SHADINGS", "bench_render", "format_table", "run_bench_render"]
+__all__ = ["PRIMITIVE_ROWS", "SHADINGS", "bench_primitives", "bench_render", "format_table",
+           "format_primitives_table", "run_bench_render"]
 
 #: (column name, plan shading, render.shading_rate)
 SHADINGS = (
@@ -77,6 +84,82 @@ def bench_render(strands: tuple[int, ...] = (10_000, 50_000), sizes: tuple[int, 
     return rows
 
 
+#: Columns of :func:`bench_primitives`: name and what is drawn.
+PRIMITIVE_ROWS = (("unweighted", "opaque 1-px lines, MSAA (before issue 17)"),
+                  ("line", "coverage-weighted lines, OIT"),
+                  ("ribbon", "coverage-weighted ribbons, OIT"))
+
+
+def unweighted_plan(plan: Any) -> Any:
+    """``plan`` with the hair drawn as before coverage: the opaque ``hair`` pass in place of
+    ``head_depth``, ``hair_oit`` and ``oit_composite``."""
+    import dataclasses
+
+    drop = ("head_depth", "hair_oit", "oit_composite")
+    passes = [p for p in plan.passes if p not in drop]
+    passes.insert(passes.index("tonemap"), "hair")
+    return dataclasses.replace(plan, passes=tuple(passes))
+
+
+def bench_primitives(strands: tuple[int, ...] = (10_000, 100_000), size: int = 512,
+                     msaa: int = 4, repeats: int = 5) -> list[dict[str, Any]]:
+    """One dict per strand count: ``strands, vertices, size, msaa, width_px`` (the projected
+    width range) and, per :data:`PRIMITIVE_ROWS` name p, ``<p>_ms`` and ``<p>_ratio`` (to
+    ``unweighted``)."""
+    from marschner_wgpu.hair import generate_hair
+    from marschner_wgpu.plan.drawn import plan_for
+    from marschner_wgpu.render import Renderer
+    from marschner_wgpu.scene import load_scene
+
+    if repeats < 1:
+        raise ValueError(f"repeats = {repeats!r}: expected ≥ 1")
+    renderer = Renderer()
+    rows = []
+    for n in strands:
+        model = generate_hair(n, "straight", scalp="sphere", seed=0, segments=31)
+        row: dict[str, Any] = {"strands": n, "vertices": model.n_points, "size": size,
+                               "msaa": msaa}
+        for name, _ in PRIMITIVE_ROWS:
+            scene = load_scene({
+                "camera": {"eye": [0.0, 0.0, 4.0], "target": [0.0, 0.2, 0.0]},
+                "lights": [{"direction": [-1.0, 1.0, 1.5], "intensity": 3.0}],
+                "head": {"enabled": False},
+                "render": {"width": size, "height": size, "msaa": msaa,
+                           "primitive": "ribbon" if name == "ribbon" else "line"},
+                "effects": {"auto_cull": False}})
+            plan = plan_for(scene, model)
+            row["width_px"] = plan.strand_width_px
+            if name == "unweighted":
+                plan = unweighted_plan(plan)
+
+            def frame(scene: Any = scene, plan: Any = plan, model: Any = model) -> None:
+                renderer.render_hair(model, scene, hdr=False, plan=plan)
+
+            for _ in range(2):
+                frame()
+            row[f"{name}_ms"] = median_ms(frame, repeats)
+        for name, _ in PRIMITIVE_ROWS:
+            row[f"{name}_ratio"] = row[f"{name}_ms"] / row["unweighted_ms"]
+        rows.append(row)
+    return rows
+
+
+def format_primitives_table(rows: list[dict[str, Any]], device: str = "") -> str:
+    """A Markdown table of :func:`bench_primitives` rows."""
+    head = ("| strands | vertices | size | MSAA | width px | "
+            + " | ".join(f"{name} ms (×unweighted)" for name, _ in PRIMITIVE_ROWS) + " |")
+    lines = [f"Hair primitive frame time, LUT shading, median, wall clock to blocking "
+             f"readback{device}", "", head, "|" + "---:|" * (5 + len(PRIMITIVE_ROWS))]
+    for r in rows:
+        w = r.get("width_px")
+        width = "?" if w is None else f"{w[0]:.2g}–{w[1]:.2g}"
+        cells = " | ".join(f"{r[n + '_ms']:.1f} ({r[n + '_ratio']:.2f})"
+                           for n, _ in PRIMITIVE_ROWS)
+        lines.append(f"| {r['strands']} | {r['vertices']} | {r['size']}² | {r['msaa']}× | "
+                     f"{width} | {cells} |")
+    return "\n".join(lines)
+
+
 def format_table(rows: list[dict[str, Any]], device: str = "") -> str:
     """A Markdown table of :func:`bench_render` rows."""
     cols = [name for name, _, _ in SHADINGS]
@@ -103,7 +186,15 @@ def run_bench_render(argv: list[str]) -> int:
     p.add_argument("--msaa", type=int_list, default=(1, 4))
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
+    p.add_argument("--primitives", action="store_true",
+                   help="instead: unweighted lines vs coverage-weighted lines vs ribbons at "
+                        "--strands (default 10k and 100k), the first --sizes (512) and the "
+                        "last --msaa (4)")
     a = p.parse_args(argv)
+    if a.primitives:
+        strands = a.strands if a.strands != (10_000, 50_000) else (10_000, 100_000)
+        rows = bench_primitives(strands, a.sizes[0], a.msaa[-1], a.repeats)
+        return emit(rows, a.json, format_primitives_table)
     if a.quick:
         a.strands, a.sizes = (10_000,), (256, 512)
     rows = bench_render(a.strands, a.sizes, a.msaa, a.repeats)

@@ -1,5 +1,6 @@
 """The plan of a scene as it will be drawn: what the plan learns from the hair model (its
-drawn bounds, smallest strand alpha and radius range) added to :func:`marschner_wgpu.plan.build_plan`.
+drawn bounds, smallest strand alpha and radius range) added to
+:func:`marschner_wgpu.plan.build_plan`.
 
 The renderer and ``render --explain --dry-run`` both plan through :func:`plan_drawn`, so the
 plan printed without a device is the plan rendered.

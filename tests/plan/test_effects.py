@@ -46,7 +46,8 @@ def test_backlit_plan_two_lights_nothing_culled():
     p = build_plan(_scene("backlit"))
     assert p.lobes == ("R", "TT", "TRT") and p.culled == ()
     assert p.light_count == 2 and p.constants["hair"]["MW_LIGHT_COUNT"] == 2
-    assert p.passes == ("bake_m", "bake_n", "head", "head_depth", "hair_oit", "oit_composite", "tonemap")
+    assert p.passes == ("bake_m", "bake_n", "head", "head_depth", "hair_oit",
+                        "oit_composite", "tonemap")
     # every enabled lobe's bound is recorded in its decision, and is above the threshold
     for lobe in ("R", "TT", "TRT"):
         d = _decision(p, f"lobe {lobe}")
@@ -65,7 +66,8 @@ def test_physics_strand_plan_analytic_no_bake_no_fillers():
     p = build_plan(_scene("physics_strand"))
     assert p.shading == "analytic" and p.constants["hair"]["MW_SHADING"] == 3
     assert p.lobes == ("R", "TT", "TRT")  # analytic evaluates the lobes, auto_cull off
-    assert p.luts == () and p.passes == ("hair_oit", "oit_composite", "tonemap") and "bake_n" not in p.constants
+    assert p.luts == () and "bake_n" not in p.constants
+    assert p.passes == ("hair_oit", "oit_composite", "tonemap")
     assert not p.diffuse and not p.ambient and not p.head_pass
     assert _decision(p, "diffuse").reason == "off in effects"
     assert _decision(p, "head pass").reason == "head.enabled = false"

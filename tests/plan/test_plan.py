@@ -26,7 +26,8 @@ def test_default_plan_runs_everything():
     assert p.lobes == ("R", "TT", "TRT") and p.culled == ()
     # The hair is single-sampled and coverage-weighted (issue 17): under MSAA the head's depth
     # is drawn again, single-sampled, for the hair's depth test.
-    assert p.passes == ("bake_m", "bake_n", "head", "head_depth", "hair_oit", "oit_composite", "tonemap")
+    assert p.passes == ("bake_m", "bake_n", "head", "head_depth", "hair_oit",
+                        "oit_composite", "tonemap")
     assert p.primitive == "line" and p.strand_width_px is None  # no model: width unknown
     assert p.luts == ("M_R", "M_TT", "M_TRT", "cos_theta_d", "N_R", "N_TT", "N_TRT")
     assert p.rgb and p.diffuse and p.ambient and p.head_pass and p.msaa == 4
