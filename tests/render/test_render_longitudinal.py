@@ -30,8 +30,9 @@ FLOOR = 0.01
 @pytest.mark.golden
 @pytest.mark.parametrize("name", ["default", "backlit"])
 def test_paper_mode_renders_the_former_goldens(renderer, golden, name):
-    """These PNGs are the goldens of tests/render/test_render.py from before the change of
-    default (render_<name>_256.png then): the paper mode is untouched."""
+    """These PNGs were the goldens of tests/render/test_render.py from before the change of
+    default (render_<name>_256.png then): the paper mode is untouched. Regenerated for issue 17
+    (strands weighted by their coverage), as those were."""
     result = renderer.render(bundled_scene(name, "render.width=256", "render.height=256",
                                            PAPER))
     assert result.plan.params.longitudinal == "paper"

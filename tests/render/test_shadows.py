@@ -64,7 +64,11 @@ def _layered_model(n: int, target_y: float = 0.0) -> HairModel:
 
 
 def _sheet_scene(mode: str, opacity: float = 1.0):
+    # render.primitive=line: these HairModels keep the HAIR default thickness 1 (r = 0.5, far
+    # wider than a pixel), so lines cap each strand at one pixel (α = 1) as before issue 17,
+    # and the strands do not overlap on screen.
     return _scene("render.shading=kajiya-kay", "render.msaa=1", "head.enabled=false",
+                  "render.primitive=line",
                   "effects.ambient=false", "render.background=[0, 0, 0]",
                   "camera.eye=[0, 0, 3]", "camera.target=[0, 0, 0]", "camera.fov_deg=20",
                   "lights[0].direction=[0, 1, 0]", "lights[0].intensity=2",
@@ -164,7 +168,7 @@ def test_plan_passes_and_constants():
 
 
 def test_shadow_passes_do_not_run_when_off(renderer):
-    """gpu.stats: shadows off draws head + hair chunks + tonemap only; opacity adds one head
+    """gpu.stats: shadows off draws head + hair chunks + OIT composite + tonemap only; opacity adds one head
     and one hair draw per light; deep adds head depth, hair depth and hair opacity (its head
     is a depth map, not in the opacity planes)."""
     base = _scene("render.msaa=1", "hair.strands=200", "render.width=48", "render.height=48",
@@ -177,7 +181,7 @@ def test_shadow_passes_do_not_run_when_off(renderer):
         res = renderer.render(scene)
         counts[mode] = gpu.stats.draws - before
         assert np.isfinite(res.hdr).all()
-    assert counts["none"] == 1 + 1 + 1  # head, one hair chunk, tonemap
+    assert counts["none"] == 1 + 1 + 1 + 1  # head, one hair chunk, OIT composite, tonemap
     assert counts["opacity"] == counts["none"] + 2
     assert counts["deep"] == counts["none"] + 3
 
@@ -302,12 +306,14 @@ def test_multi_light_shadows_subprocess(device, tmp_path, mode, layers, extra):
     for v in r.values():
         assert np.isfinite(v).all()
     assert r["b"].sum() < 0.995 * r["b_lit"].sum()  # light b casts self-shadows
-    assert (r["b_lit"] - r["b"]).max() > 0.02
+    # Visibly: 2 % of the brightest unshadowed pixel (thin strands cover a fraction of theirs)
+    scale = r["b_lit"].max()
+    assert (r["b_lit"] - r["b"]).max() > 0.02 * scale
     for combo in ("ab", "abc"):
         want = sum(r[k] for k in combo)
         np.testing.assert_allclose(r[combo], want, rtol=5e-3, atol=5e-3, err_msg=combo)
     # and light b's shadow shows in the pair: unshadowed b does not fit
-    assert np.abs(r["ab"] - (r["a"] + r["b_lit"])).max() > 0.02
+    assert np.abs(r["ab"] - (r["a"] + r["b_lit"])).max() > 0.02 * scale
 
 
 _CRASH_MATRIX_CHILD = r"""
