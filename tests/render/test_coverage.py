@@ -145,3 +145,100 @@ def test_head_golden(renderer, golden, name):
 
     res = renderer.render(default_scene_path(), overrides=HEAD_GOLDENS[name])
     golden(name, res.image)
+
+
+# --- ribbons: joins, chunks; the head under MSAA --------------------------------------------
+
+def _arc_model(width_px, radius_px=24.0, segment_px=8.0):
+    """A quarter circle of radius_px pixels about the image centre, in segments of about
+    segment_px: every joint bends by segment/radius (≈ 20°). Returns the model and the
+    polyline in pixels."""
+    n = int(round(0.5 * math.pi * radius_px / segment_px))
+    a = np.linspace(0.0, 0.5 * math.pi, n + 1)
+    px = np.stack([0.5 * SIZE + radius_px * np.cos(a), 0.5 * SIZE - radius_px * np.sin(a)], -1)
+    world = np.stack([(px[:, 0] - 0.5 * SIZE) * UNIT, (0.5 * SIZE - px[:, 1]) * UNIT,
+                      np.zeros(len(a))], axis=-1)
+    model = HairModel(points=world, counts=[len(a)], default_thickness=width_px * UNIT)
+    return model, px
+
+
+def _distance_to_polyline(q, px):
+    """Distance of the points q (…, 2) to the polyline px (n, 2), and whether the nearest
+    point is an interior point of the polyline (not one of its two ends)."""
+    best = np.full(q.shape[:-1], np.inf)
+    t_best = np.zeros(q.shape[:-1])
+    for k in range(len(px) - 1):
+        a, b = px[k], px[k + 1]
+        ab = b - a
+        t = np.clip(((q - a) @ ab) / (ab @ ab), 0.0, 1.0)
+        dist = np.linalg.norm(q - (a + t[..., None] * ab), axis=-1)
+        closer = dist < best
+        best = np.where(closer, dist, best)
+        t_best = np.where(closer, k + t, t_best)
+    return best, (t_best > 0.5) & (t_best < len(px) - 1.5)
+
+
+def test_ribbon_joins_neither_overlap_nor_gap(renderer):
+    """A 6-px ribbon bent by ≈ 20° at each joint: every pixel whose footprint lies inside the
+    band is fully covered (a gap between two quads, as without the miter, leaves some below
+    1) and the sum is the band's area, w·(polyline length), up to the two ends."""
+    w = 6.0
+    model, px = _arc_model(w)
+    res = renderer.render_hair(model, _scene(1, "ribbon"))
+    img = res.hdr[..., 0].astype(np.float64)
+    lo = int(0.5 * SIZE - 40)
+    win = img[lo:lo + 80, lo + 40:lo + 120]
+    y, x = np.mgrid[lo:lo + 80, lo + 40:lo + 120] + 0.5
+    dist, interior = _distance_to_polyline(np.stack([x, y], axis=-1), px)
+    inner = interior & (dist < 0.5 * w - 0.8)      # the footprint (≤ ½√2 px) inside the band
+    assert inner.sum() > 100
+    np.testing.assert_allclose(win[inner], 1.0, atol=2e-3)  # rgba16float rounding
+    # A pixel centre inside the band covers at least half its footprint (a join without the
+    # miter leaves a wedge of uncovered pixels at its outer edge).
+    band = interior & (dist < 0.5 * w - 0.05)
+    assert win[band].min() > 0.45
+    length = float(np.linalg.norm(np.diff(px, axis=0), axis=1).sum())
+    # Ends: ≤ one column of w each (12 px² of the 226 px² band); a 20° join without a miter
+    # changes the area by ≈ h²·tan(10°) per joint.
+    assert img.sum() == pytest.approx(w * length, rel=0.06)
+    assert img.sum() == pytest.approx(win.sum())  # nothing outside the window
+
+
+def test_ribbons_are_the_same_in_chunks_and_passes(device):
+    """The ribbon draw indexes the chunk's storage buffers by segment: several chunks, and
+    several render passes per chunk (geometry.PASS_POINTS), draw the same image."""
+    from marschner_wgpu.render import Renderer
+
+    model, _, _ = _strands(3.0, 3.0)
+    scene = _scene(1, "ribbon")
+    whole = Renderer().render_hair(model, scene)
+    chunked = Renderer(max_chunk_bytes=16 * 1024)
+    res = chunked.render_hair(model, scene)
+    assert whole.stats["chunks"] == 1 and res.stats["chunks"] > 3
+    np.testing.assert_array_equal(whole.hdr, res.hdr)
+
+
+def test_head_hides_hair_behind_it_under_msaa(renderer):
+    """Under 4× MSAA the hair (single-sampled) is depth-tested against the head_depth pass."""
+    from marschner_wgpu.scene import default_scene_path, load_scene
+
+    xs = np.linspace(-2.0, 2.0, 41)
+    strands = [np.stack([xs, np.full_like(xs, y), np.full_like(xs, -1.6)], axis=1)
+               for y in np.linspace(-0.6, 0.9, 40)]
+    model = HairModel(points=np.concatenate(strands), counts=[len(s) for s in strands],
+                      default_thickness=0.02)
+    empty = HairModel(points=np.zeros((0, 3)), counts=np.zeros(0, dtype=np.uint32))
+    base = load_scene(default_scene_path(), overrides=[
+        "render.width=96", "render.height=96", "render.msaa=4", "render.background=[0, 0, 0]"])
+    with_hair = renderer.render_hair(model, base)
+    head_only = renderer.render_hair(empty, base)
+    no_head = renderer.render_hair(model, base.with_overrides(["head.enabled=false"]))
+    assert "head_depth" in with_hair.plan.passes
+    head = head_only.hdr[..., :3].max(axis=2) > 0
+    # the head's interior (away from its anti-aliased silhouette)
+    interior = head & np.roll(head, 1, 0) & np.roll(head, -1, 0) & np.roll(head, 1, 1) & \
+        np.roll(head, -1, 1)
+    hair = no_head.hdr[..., :3].max(axis=2) > 0
+    assert (interior & hair).sum() > 50
+    np.testing.assert_array_equal(with_hair.hdr[interior], head_only.hdr[interior])
+    assert (with_hair.hdr[hair & ~head] > 0).any()
