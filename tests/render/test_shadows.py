@@ -169,8 +169,8 @@ def test_plan_passes_and_constants():
 
 def test_shadow_passes_do_not_run_when_off(renderer):
     """gpu.stats: shadows off draws head + hair chunks + OIT composite + tonemap only;
-    opacity adds one head and one hair draw per light; deep adds head depth, hair depth and hair opacity (its head
-    is a depth map, not in the opacity planes)."""
+    opacity adds one head and one hair draw per light; deep adds head depth, hair depth and
+    hair opacity (its head is a depth map, not in the opacity planes)."""
     base = _scene("render.msaa=1", "hair.strands=200", "render.width=48", "render.height=48",
                   "effects.shadow_resolution=64")
     counts = {}
