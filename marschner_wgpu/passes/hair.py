@@ -1,6 +1,10 @@
-"""``hair``: opaque hair line strips (``entry_hair_lines.wgsl``) with LUT, analytic,
-Kajiya–Kay or flat shading as the plan's constants say; groups 0–2 from
-:mod:`marschner_wgpu.gpu.layouts`."""
+"""``hair``: opaque, unweighted 1-px hair line strips (``entry_hair_lines.wgsl``) with LUT,
+analytic, Kajiya–Kay or flat shading as the plan's constants say, at ``render.msaa``, depth
+written; groups 0–2 from :mod:`marschner_wgpu.gpu.layouts`.
+
+Since issue 17 the plan draws the hair with :class:`marschner_wgpu.passes.oit.OitPass`
+(coverage-weighted lines or ribbons); this pass is the hair as drawn before, run only from a
+plan that names it (``bench render --primitives``: ``bench.render.unweighted_plan``)."""
 
 from __future__ import annotations
 
