@@ -150,10 +150,12 @@ def pack_struct(code: str, name: str, values: dict) -> bytes:
 # ---- scene: a few strands, camera, light --------------------------------------------------
 
 def make_strands(count: int = 24, points: int = 32) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (position, tangent, colour, cross-section axis: float32 × 12) and uint32 strip
-    indices with primitive restart: strands hanging from a row of roots, curving in a
-    deterministic wave. The axis (bind_hair.wgsl @location(3)) is read only by the eccentric
-    analytic path; any vector will do for LUT shading (here: T × z, ⊥ the tangent)."""
+    """Vertices (position, tangent, colour, cross-section axis: float32 × 12, radius: float32)
+    and uint32 strip indices with primitive restart: strands hanging from a row of roots,
+    curving in a deterministic wave. The axis (bind_hair.wgsl @location(3)) is read only by the
+    eccentric analytic path; any vector will do for LUT shading (here: T × z, ⊥ the tangent).
+    The radius (@location(4)) is read only by the coverage-weighted passes, not by
+    entry_hair_lines.wgsl."""
     verts, idx = [], []
     for s in range(count):
         x0 = -0.8 + 1.6 * s / (count - 1)
@@ -166,7 +168,8 @@ def make_strands(count: int = 24, points: int = 32) -> tuple[np.ndarray, np.ndar
         axis = np.cross(tan, [0.0, 0.0, 1.0])
         axis /= np.linalg.norm(axis, axis=1, keepdims=True)
         base = s * points
-        verts.append(np.concatenate([p, tan, col, axis], axis=1))
+        radius = np.full((points, 1), 0.002)
+        verts.append(np.concatenate([p, tan, col, axis, radius], axis=1))
         idx.extend([*range(base, base + points), RESTART])
     return np.concatenate(verts).astype(np.float32), np.asarray(idx, dtype=np.uint32)
 
@@ -266,11 +269,12 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
     hair = device.create_render_pipeline(
         label="hair", layout="auto",
         vertex={"module": hair_mod, "entry_point": "vs_hair", "constants": {"MW_RGB": rgb},
-                "buffers": [{"array_stride": 48, "step_mode": "vertex", "attributes": [
+                "buffers": [{"array_stride": 52, "step_mode": "vertex", "attributes": [
                     {"format": f4x3, "offset": 0, "shader_location": 0},
                     {"format": f4x3, "offset": 12, "shader_location": 1},
                     {"format": f4x3, "offset": 24, "shader_location": 2},
-                    {"format": f4x3, "offset": 36, "shader_location": 3}]}]},
+                    {"format": f4x3, "offset": 36, "shader_location": 3},
+                    {"format": "float32", "offset": 48, "shader_location": 4}]}]},
         primitive={"topology": "line-strip", "strip_index_format": "uint32"},
         depth_stencil={"format": "depth24plus", "depth_write_enabled": True,
                        "depth_compare": "less"},
