@@ -32,6 +32,7 @@ from marschner_wgpu import MarschnerParams
 from marschner_wgpu import reference as ref
 from marschner_wgpu.errors import HairFileError
 from marschner_wgpu.hair import HairModel, decode_hair, encode_hair
+from marschner_wgpu.wgsl.layout import const_value
 
 CASE_IDS = [c.name for c in CASES]
 CONT_CASES = [c for c in CASES if c.continuity]
@@ -393,7 +394,8 @@ def test_render_case_directions_finite_nonnegative_bounded(renderer, case, shadi
 
 @pytest.mark.parametrize("shading", SHADINGS)
 def test_render_huge_irradiance_clamps_in_the_f16_target(renderer, shading):
-    """§12.9 at the render: S·E far above 65504 is clamped to MW_HDR_MAX, never inf. The plain
+    """§12.9 at the render: S·E far above 65504 is clamped (MW_HDR_MAX, and MW_OIT_RADIANCE_MAX
+    for the OIT-blended hair), never inf. The plain
     TRT caustic (S·cos θ_i ≈ 4.9 in the reference) under the largest accepted irradiance."""
     case = {c.name: c for c in CASES}["trt_caustic_plain"]
     L, V, T = case.arrays()
@@ -402,7 +404,9 @@ def test_render_huge_irradiance_clamps_in_the_f16_target(renderer, shading):
     result = render_path(renderer, model, scene)
     hdr = result.hdr[..., :3].astype(np.float64)
     assert np.isfinite(hdr).all() and (hdr >= 0).all() and (hdr <= 65504.0).all()
-    assert hdr.max() == 65504.0
+    # The hair is blended by weighted blended OIT since issue 17 (coverage), which clamps a
+    # fragment's radiance at MW_OIT_RADIANCE_MAX so that its f16 sums stay finite.
+    assert hdr.max() == const_value("MW_OIT_RADIANCE_MAX", "mw_oit.wgsl")
     assert result.image[..., :3].max() == 255
 
 

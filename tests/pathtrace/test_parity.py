@@ -15,9 +15,10 @@ ambient filler, no shadows, one pixel per strand (msaa 1). The reference: single
 ``max_depth`` 2 for the strand (a lone fibre casts no shadow on itself: the ``hair`` BSDF's
 back side is null), the unshadowed integrator for many strands (ours has no shadows).
 
-Radiance is compared per covered area: ours over the pixels its lines cover (found with a
-render lit by ambient only), the reference's film radiance over its coverage (alpha), so a
-fibre narrower than a pixel counts at its own radiance. Luminance of the means.
+Radiance is compared per covered area: ours summed over the image over our coverage (a
+render lit by ambient 1 only: each pixel is the fraction the strands cover, issue 17), the
+reference's film radiance over its coverage (alpha), so a fibre narrower than a pixel counts
+at its own radiance. Luminance of the means. Our strand has the reference's radius.
 
 The band depends on ``params.longitudinal`` (``getattr(params, "longitudinal", "paper")``):
 
@@ -67,7 +68,7 @@ pytestmark = pytest.mark.usefixtures("mitsuba")
 def _strand() -> HairModel:
     y = np.linspace(-1.6, 1.6, 161)  # root at the bottom: T = +y
     return HairModel(points=np.stack([np.full_like(y, STRAND_X), y, np.zeros_like(y)], 1),
-                     counts=[len(y)])
+                     counts=[len(y)], default_thickness=2 * STRAND_RADIUS)
 
 
 def _parity_scene(**tables):
@@ -99,12 +100,12 @@ CASES = {
 
 
 def _ours(renderer, scene, model):
-    """Our HDR and the mask of the pixels our lines cover (a render lit by ambient only)."""
+    """Our HDR and our coverage per pixel (a render lit by ambient 1 only)."""
     hdr = renderer.render_hair(model, scene).hdr
     lit = scene.with_overrides({"lights": [], "effects.ambient": True,
                                 "material.ambient_color": [1.0, 1.0, 1.0]})
-    mask = renderer.render_hair(model, lit).hdr[..., :3].max(axis=-1) > 0
-    return hdr, mask
+    coverage = renderer.render_hair(model, lit).hdr[..., :3].astype(np.float64).mean(axis=-1)
+    return hdr, coverage
 
 
 _cache: dict = {}
@@ -112,7 +113,8 @@ _cache: dict = {}
 
 @pytest.fixture
 def pair(request, renderer):
-    """(scene, ours hdr, ours mask, reference result) of a case, rendered once per session."""
+    """(scene, ours hdr, ours coverage, reference result) of a case, rendered once per
+    session."""
     name = request.param
     if name not in _cache:
         if name == "many_strands":
@@ -125,8 +127,8 @@ def pair(request, renderer):
             scene, model = CASES[name](), _strand()
             ref = reference_render(scene, model=model, spp=SPP, bounces=2,
                                    radius=STRAND_RADIUS)
-        hdr, mask = _ours(renderer, scene, model)
-        _cache[name] = (scene, hdr, mask, ref)
+        hdr, coverage = _ours(renderer, scene, model)
+        _cache[name] = (scene, hdr, coverage, ref)
     return _cache[name]
 
 
@@ -151,8 +153,8 @@ def _peak_theta(profile: np.ndarray) -> float:
     return float(-c1 / (2 * c2))
 
 
-def _luminance_ratio(hdr, mask, ref) -> tuple[float, np.ndarray]:
-    ours = hdr[mask, :3].astype(np.float64).mean(axis=0)
+def _luminance_ratio(hdr, coverage, ref) -> tuple[float, np.ndarray]:
+    ours = hdr[..., :3].astype(np.float64).sum(axis=(0, 1)) / float(coverage.sum())
     theirs = ref.hdr[..., :3].astype(np.float64).sum(axis=(0, 1)) / float(ref.alpha.sum())
     return float(ours @ REC709) / float(theirs @ REC709), ours / theirs
 
@@ -165,8 +167,8 @@ def _band(scene) -> tuple[str, tuple[float, float]]:
 @pytest.mark.parametrize("pair", list(CASES), indirect=True)
 def test_strand_is_drawn_in_the_same_columns(pair):
     """Camera parity: the strand at x = 0.25 lands on the same pixel column in both."""
-    _, _, mask, ref = pair
-    ours_col = np.bincount(np.nonzero(mask)[1], minlength=W).argmax()
+    _, _, coverage, ref = pair
+    ours_col = np.average(np.arange(W), weights=coverage.sum(axis=0))
     ref_col = np.average(np.arange(W), weights=ref.alpha.sum(axis=0))
     assert abs(ours_col + 0.5 - (ref_col + 0.5)) <= 1.0, (ours_col, ref_col)
 
@@ -187,9 +189,9 @@ def test_strand_highlight_position(pair):
 
 @pytest.mark.parametrize("pair", [*CASES, "many_strands"], indirect=True)
 def test_single_scattering_radiance_band(pair):
-    scene, hdr, mask, ref = pair
+    scene, hdr, coverage, ref = pair
     mode, (lo, hi) = _band(scene)
-    ratio, per_channel = _luminance_ratio(hdr, mask, ref)
+    ratio, per_channel = _luminance_ratio(hdr, coverage, ref)
     assert lo <= ratio <= hi, (
         f"ours / Mitsuba = {ratio:.3f} (r, g, b: {np.round(per_channel, 3).tolist()}) is "
         f"outside [{lo}, {hi}] for longitudinal = {mode!r}")

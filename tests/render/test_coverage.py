@@ -204,18 +204,24 @@ def test_ribbon_joins_neither_overlap_nor_gap(renderer):
     assert img.sum() == pytest.approx(win.sum())  # nothing outside the window
 
 
-def test_ribbons_are_the_same_in_chunks_and_passes(device):
-    """The ribbon draw indexes the chunk's storage buffers by segment: several chunks, and
-    several render passes per chunk (geometry.PASS_POINTS), draw the same image."""
+@pytest.mark.parametrize("primitive", ["line", "ribbon"])
+def test_the_same_image_in_chunks_and_passes(device, monkeypatch, primitive):
+    """The ribbon draw indexes the chunk's storage buffers by segment (first vertex 6·first
+    index): several chunks, and several render passes per chunk (geometry.PASS_POINTS, the
+    OIT targets loaded from pass to pass), draw the same image as one draw."""
+    from marschner_wgpu.gpu import geometry
     from marschner_wgpu.render import Renderer
 
     model, _, _ = _strands(3.0, 3.0)
-    scene = _scene(1, "ribbon")
+    scene = _scene(1, primitive)
     whole = Renderer().render_hair(model, scene)
     chunked = Renderer(max_chunk_bytes=16 * 1024)
     res = chunked.render_hair(model, scene)
     assert whole.stats["chunks"] == 1 and res.stats["chunks"] > 3
     np.testing.assert_array_equal(whole.hdr, res.hdr)
+    monkeypatch.setattr(geometry, "PASS_POINTS", 1000)
+    passes = Renderer().render_hair(model, scene)
+    np.testing.assert_array_equal(whole.hdr, passes.hdr)
 
 
 def test_head_hides_hair_behind_it_under_msaa(renderer):
