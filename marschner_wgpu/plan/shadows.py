@@ -23,6 +23,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from marschner_wgpu.errors import SceneError
+from marschner_wgpu.model.coverage import COVERAGE_DIR_MIN, line_coverage
 
 __all__ = [
     "AUTO_MODE",
@@ -58,9 +59,6 @@ HEAD_OPACITY = 8192.0
 #: MW_SHADOW_VISIBLE_MIN of ``wgsl/mw_shadow.wgsl``: deep maps, the smallest visible fraction
 #: of the 2×2 footprint below which a receiver is behind the head.
 VISIBLE_MIN = 1.0e-6
-#: MW_COVERAGE_DIR_MIN of ``wgsl/mw_coverage.wgsl``: floor of f = max(|d_x|, |d_y|) (a unit
-#: 2D vector has f ≥ 1/√2; the floor acts only on d = 0, a strand along the light).
-COVERAGE_DIR_MIN = 0.70710678
 #: The mode ``effects.shadows = "auto"`` picks when it applies (:func:`plan_shadows`).
 AUTO_MODE = "deep"
 #: Shadings ``"auto"`` shadows (the calibrated n is Marschner's: dual scattering needs it).
@@ -78,21 +76,6 @@ class ShadowPlan(NamedTuple):
     passes: tuple[str, ...]
     hair_constants: dict[str, bool | int | float]
     pass_constants: dict[str, dict[str, bool | int | float]]
-
-
-def line_coverage(width_px: Any, dir_px: Any) -> np.ndarray:
-    """Float64 twin of ``mw_line_coverage`` (``wgsl/mw_coverage.wgsl``): the fraction of a
-    pixel (texel) one 1-px line fragment of a strand of projected width ``width_px`` covers,
-    ``clip(w / f, 0, 1)`` with f = max(|d_x|, |d_y|, COVERAGE_DIR_MIN) for the unit screen
-    direction ``dir_px`` (…, 2) of the strand: one fragment per major-axis pixel, so Σ
-    fragments × coverage = w·L for a strand of screen length L.
-
-    >>> float(line_coverage(0.1, [1.0, 0.0])), round(float(line_coverage(0.1, [0.6, 0.8])), 6)
-    (0.1, 0.125)
-    """
-    d = np.asarray(dir_px, dtype=np.float64)
-    f = np.maximum(np.maximum(np.abs(d[..., 0]), np.abs(d[..., 1])), COVERAGE_DIR_MIN)
-    return np.clip(np.asarray(width_px, dtype=np.float64) / f, 0.0, 1.0)
 
 
 def strand_coverage(view_proj: Any, radius: float, texel_size: float, tangent: Any,
