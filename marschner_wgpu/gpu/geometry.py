@@ -91,13 +91,9 @@ def ALPHA_BUFFER(location: int) -> dict[str, Any]:  # noqa: N802  (a layout, lik
 
 
 def _point_radius(model: HairModel) -> np.ndarray:
-    """(N,) float32 strand radius of every point, scene units: the one place the vertex data
-    reads it (``plan.primitive.point_radius``: ``HairModel.point_radius()`` where the model
-    has it, else half the HAIR thickness).
-
-    LEAD: once ``HairModel.point_radius()`` (issue 17, the radius helper) is merged, this and
-    ``plan.primitive.point_radius`` become ``model.point_radius()``.
-    """
+    """(N,) float32 strand radius of every point, scene units (tip taper included): the one
+    place the vertex data reads it (``HairModel.point_radius()`` through
+    ``plan.primitive.point_radius``, which the plan's width range uses too)."""
     return point_radius(model)
 
 

@@ -21,11 +21,12 @@ from marschner_wgpu.gpu.geometry import (
     ALPHA_BUFFER,
     HAIR_POSITION_BUFFER,
     HEAD_POSITION_BUFFER,
+    RADIUS_OFFSET,
     VERTEX_STRIDE,
 )
 from marschner_wgpu.gpu.structs import MAX_LIGHTS, SHADOW_LIGHT_DTYPE
 from marschner_wgpu.passes.frame import ADDITIVE_BLEND, Frame
-from marschner_wgpu.plan.shadows import light_frame, shadow_strand_radius
+from marschner_wgpu.plan.shadows import light_frame
 
 __all__ = ["DEPTH_FORMAT", "HAIR_COVERAGE_BUFFER", "OPACITY_FORMAT", "ShadowMapPass",
            "shadow_light_records"]
@@ -34,11 +35,13 @@ OPACITY_FORMAT = "rgba16float"
 DEPTH_FORMAT = "depth32float"
 OPACITY_SHADER = "entry_shadow_opacity.wgsl"
 DEPTH_SHADER = "entry_shadow_deep.wgsl"
-#: The hair vertex buffer read by ``vs_shadow_hair``: position (location 0, offset 0) and unit
-#: tangent (location 2, offset 12) for each fragment's coverage (alpha is location 1).
+#: The hair vertex buffer read by ``vs_shadow_hair``: position (location 0, offset 0), unit
+#: tangent (location 2, offset 12) and radius (location 3, ``RADIUS_OFFSET``) for each
+#: fragment's coverage (alpha is location 1): the camera's per-point radius, taper included.
 HAIR_COVERAGE_BUFFER = {"array_stride": VERTEX_STRIDE, "step_mode": "vertex", "attributes": [
     {"format": "float32x3", "offset": 0, "shader_location": 0},
-    {"format": "float32x3", "offset": 12, "shader_location": 2}]}
+    {"format": "float32x3", "offset": 12, "shader_location": 2},
+    {"format": "float32", "offset": RADIUS_OFFSET, "shader_location": 3}]}
 #: Side of the target of the line-rule probe (:meth:`ShadowMapPass.line_rule`), texels: eight
 #: parallel 45° lines, each spanning half of it along each axis, at sub-texel offsets k/8.
 LINE_PROBE_SIZE = 128
@@ -50,11 +53,10 @@ LINE_RULE_THRESHOLD = 2.0 ** 0.25
 
 
 def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any],
-                         strand_radius: float = 0.0, line_rule: int = 0) -> np.ndarray:
+                         line_rule: int = 0) -> np.ndarray:
     """``MwShadowLight`` records of the scene's lights (``SHADOW_LIGHT_DTYPE``, MAX_LIGHTS);
-    ``strand_radius`` (world units) is the one radius of every strand this frame
-    (:func:`marschner_wgpu.plan.shadows.shadow_strand_radius`), ``line_rule`` the device's
-    (:meth:`ShadowMapPass.line_rule`)."""
+    ``line_rule`` the device's (:meth:`ShadowMapPass.line_rule`). The strands' radii come
+    from the vertex buffer (per point, as in the camera passes)."""
     fx = scene.effects
     layers = int(plan.constants["shadow_opacity"]["MW_SHADOW_LAYERS"])
     per_light = (layers + 3) // 4
@@ -68,7 +70,6 @@ def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any],
         out[i]["view_proj"] = frame.wgsl_matrix()
         out[i]["layer_depth"] = spacing
         out[i]["kappa"] = fx.shadow_kappa
-        out[i]["strand_radius"] = strand_radius
         out[i]["texel_size"] = frame.texel_size(fx.shadow_resolution)
         out[i]["line_rule"] = line_rule
         out[i]["layer_base"] = i * per_light
@@ -170,7 +171,6 @@ class ShadowMapPass:
         rec[0]["view_proj"] = np.eye(4, dtype=np.float32).reshape(16)  # world = light clip
         rec[0]["layer_depth"] = 1.0
         rec[0]["kappa"] = 1.0
-        rec[0]["strand_radius"] = 0.25  # 2r/s = 0.5 with s = 1 and d = (1, 0): c = 0.5
         rec[0]["texel_size"] = 1.0
         rec[0]["line_rule"] = 1
         k = LINE_PROBE_LINES
@@ -182,6 +182,7 @@ class ShadowMapPass:
             verts[2 * j:2 * j + 2, 0:3] = [[-0.9, y0, 0.5], [-0.9 + span * clip,
                                                           y0 + span * clip, 0.5]]
         verts[:, 3:6] = [1.0, 0.0, 0.0]
+        verts[:, RADIUS_OFFSET // 4] = 0.25  # 2r/s = 0.5 with s = 1 and d = (1, 0): c = 0.5
         indices = np.full(3 * k, 0xFFFFFFFF, dtype=np.uint32)
         indices[0::3], indices[1::3] = np.arange(0, 2 * k, 2), np.arange(1, 2 * k, 2)
         bu = wgpu.BufferUsage
@@ -294,9 +295,7 @@ class ShadowMapPass:
         pf = frame.resources.slot(self, _PerFrame)
         self._textures(pf, size, n * per_light, 2 * n if deep else 0)
         hair = frame.hair
-        records = shadow_light_records(scene, plan, frame.bounds,
-                                       shadow_strand_radius(hair.model if hair else None),
-                                       self.line_rule())
+        records = shadow_light_records(scene, plan, frame.bounds, self.line_rule())
         q = gpu.get_device().queue
         q.write_buffer(pf.shadows_buf, 0, records.tobytes())
         alpha = hair.alpha(scene.material.opacity) if hair else []

@@ -58,16 +58,9 @@ class PrimitivePlan(NamedTuple):
 
 
 def point_radius(model: Any) -> np.ndarray:
-    """(N,) float32 strand radius of every point of ``model`` (scene units):
-    ``model.point_radius()`` where the model has it, else half its thickness (the HAIR format's
-    thickness is the diameter).
-
-    LEAD: simplify to ``model.point_radius()`` once ``HairModel.point_radius()`` is merged.
-    """
-    own = getattr(model, "point_radius", None)
-    if callable(own):
-        return np.asarray(own(), dtype=np.float32)
-    return (np.float32(0.5) * np.asarray(model.point_thickness(), dtype=np.float32))
+    """(N,) float32 strand radius of every point of ``model`` (scene units, tip taper
+    included): ``HairModel.point_radius()``."""
+    return np.asarray(model.point_radius(), dtype=np.float32)
 
 
 def radius_range(model: Any) -> tuple[float, float] | None:

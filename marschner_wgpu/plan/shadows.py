@@ -38,7 +38,6 @@ __all__ = [
     "light_frame",
     "line_coverage",
     "plan_shadows",
-    "shadow_strand_radius",
     "strand_coverage",
     "plan_transparency",
     "strand_alpha",
@@ -93,22 +92,6 @@ def strand_coverage(view_proj: Any, radius: float, texel_size: float, tangent: A
         length > 0.0, length, 1.0)
     d = np.where(length > 0.0, unit, 0.0)
     return line_coverage(2.0 * max(float(radius), 0.0) / texel_size, d)
-
-
-def shadow_strand_radius(model: Any) -> float:
-    """The one strand radius (world units) the shadow pass gives every strand this frame
-    (``MwShadowLight.strand_radius``): the median of ``model.point_radius()`` when the model
-    has it, else of ``point_thickness() / 2``; 0 for a model without points.
-
-    Per-vertex radii replace this value in one place, ``vs_shadow_hair`` of
-    ``wgsl/entry_shadow_opacity.wgsl`` (its ``radius``).
-    """
-    if model is None or not model.n_points:
-        return 0.0
-    radius = getattr(model, "point_radius", None)
-    r = (np.asarray(radius(), dtype=np.float64) if callable(radius)
-         else 0.5 * np.asarray(model.point_thickness(), dtype=np.float64))
-    return float(np.median(r))
 
 
 def plan_shadows(scene: Any, shading: str) -> ShadowPlan:

@@ -12,7 +12,8 @@
 //   @group(0) @binding(1) first_depth   texture_depth_2d_array (deep: z₀; else a dummy)
 // Vertex buffers, hair (vs_shadow_hair): buffer 0 the hair vertex (stride
 // gpu.geometry.VERTEX_STRIDE), @location(0) position float32x3 at offset 0, @location(2) unit
-// tangent float32x3 at offset 12; buffer 1 stride 4, @location(1) α float32.
+// tangent float32x3 at offset 12, @location(3) radius float32 at offset 48
+// (gpu.geometry.RADIUS_OFFSET); buffer 1 stride 4, @location(1) α float32.
 // Head (vs_shadow_head): buffer 0 stride 24, @location(0) position float32x3 at offset 0.
 //
 // Override constants (marschner_wgpu.plan, key "shadow_opacity"):
@@ -39,12 +40,10 @@ struct ShadowPlanes {
 }
 
 // A hair vertex adds α·c to the planes (c: mw_shadow_strand_coverage, interpolated along the
-// segment). The radius is one per frame (MwShadowLight.strand_radius); a per-vertex radius
-// replaces `radius` here and nothing else.
+// segment), from the vertex's own radius (the camera passes' radius, taper included).
 @vertex
 fn vs_shadow_hair(@location(0) position: vec3f, @location(1) alpha: f32,
-                  @location(2) tangent: vec3f) -> ShadowVertexOut {
-    let radius = shadow_light.strand_radius;
+                  @location(2) tangent: vec3f, @location(3) radius: f32) -> ShadowVertexOut {
     var out: ShadowVertexOut;
     out.clip = shadow_light.view_proj * vec4f(position, 1.0);
     out.alpha = clamp(alpha, 0.0, 1.0) * mw_shadow_strand_coverage(shadow_light, radius, tangent);

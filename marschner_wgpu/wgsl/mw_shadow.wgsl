@@ -70,11 +70,11 @@ struct MwShadowLight {
     kappa: f32,           // κ, calibration factor of n (1 = physical)
     layer_base: u32,      // first array layer of this light's opacity maps
     depth_layer: u32,     // deep maps: head depth in this array layer, z₀ in the next one
-    strand_radius: f32,   // r, world units: one radius per frame (the model's median)
     texel_size: f32,      // s, world size of one (square) shadow-map texel
     line_rule: u32,       // fragments of a 1-px line: 0 one per major-axis texel (diamond
                           // exit), 1 one per texel of length (rectangular lines: lavapipe)
     _pad0: f32,           // padding to a 16-byte row
+    _pad1: f32,           // padding to a 16-byte row
 }
 
 // Every light's shadow frame (uniform); entries at and above the light count are unused.

@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 
 from marschner_wgpu import SceneError
-from marschner_wgpu.hair import HairModel
 from marschner_wgpu.plan import build_plan
-from marschner_wgpu.plan.shadows import AUTO_MODE, light_frame, shadow_strand_radius
+from marschner_wgpu.plan.shadows import AUTO_MODE, light_frame
 from marschner_wgpu.scene import load_scene
 
 POINT = {"type": "point", "position": [0.0, 2.0, 2.0]}
@@ -87,10 +86,3 @@ def test_light_frame_texels_are_square():
         assert f.texel_size(512) == pytest.approx(f.extent / 512)
 
 
-def test_shadow_strand_radius_is_the_median_half_thickness():
-    pts = np.zeros((6, 3)) + np.arange(6)[:, None]
-    m = HairModel(points=pts, counts=[3, 3], thickness=[2e-3, 2e-3, 2e-3, 7e-4, 7e-4, 4e-3])
-    assert shadow_strand_radius(m) == pytest.approx(1e-3)
-    assert shadow_strand_radius(HairModel(points=pts, counts=[6], default_thickness=7e-4)
-                                ) == pytest.approx(3.5e-4)
-    assert shadow_strand_radius(None) == 0.0

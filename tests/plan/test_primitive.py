@@ -53,7 +53,7 @@ def test_focal_length_and_width_range_by_hand():
 def _strand(thickness):
     x = np.linspace(-1.0, 1.0, 9)
     return HairModel(points=np.stack([x, np.zeros_like(x), np.zeros_like(x)], axis=1),
-                     counts=[9], default_thickness=thickness)
+                     counts=[9], taper=0.0, default_thickness=thickness)
 
 
 def test_auto_draws_lines_up_to_one_over_root_two_pixels_then_ribbons():

@@ -73,7 +73,7 @@ def _strands(width_px, segment_px):
             dirs.append(u)
     assert k <= GRID * GRID
     model = HairModel(points=np.concatenate(points), counts=counts,
-                      default_thickness=width_px * UNIT)
+                      taper=0.0, default_thickness=width_px * UNIT)
     return model, cells, np.array(dirs)
 
 
@@ -158,7 +158,7 @@ def _arc_model(width_px, radius_px=24.0, segment_px=8.0):
     px = np.stack([0.5 * SIZE + radius_px * np.cos(a), 0.5 * SIZE - radius_px * np.sin(a)], -1)
     world = np.stack([(px[:, 0] - 0.5 * SIZE) * UNIT, (0.5 * SIZE - px[:, 1]) * UNIT,
                       np.zeros(len(a))], axis=-1)
-    model = HairModel(points=world, counts=[len(a)], default_thickness=width_px * UNIT)
+    model = HairModel(points=world, counts=[len(a)], taper=0.0, default_thickness=width_px * UNIT)
     return model, px
 
 
@@ -232,7 +232,7 @@ def test_head_hides_hair_behind_it_under_msaa(renderer):
     strands = [np.stack([xs, np.full_like(xs, y), np.full_like(xs, -1.6)], axis=1)
                for y in np.linspace(-0.6, 0.9, 40)]
     model = HairModel(points=np.concatenate(strands), counts=[len(s) for s in strands],
-                      default_thickness=0.02)
+                      taper=0.0, default_thickness=0.02)
     empty = HairModel(points=np.zeros((0, 3)), counts=np.zeros(0, dtype=np.uint32))
     base = load_scene(default_scene_path(), overrides=[
         "render.width=96", "render.height=96", "render.msaa=4", "render.background=[0, 0, 0]"])

@@ -68,7 +68,7 @@ def _layered_model(n: int, target_y: float = 0.0) -> HairModel:
                             axis=1))
     return HairModel(points=np.concatenate(strands).astype(np.float32),
                      counts=[len(s) for s in strands],
-                     default_thickness=COVERAGE * frame.texel_size(MAP))
+                     taper=0.0, default_thickness=COVERAGE * frame.texel_size(MAP))
 
 
 def _sheet_scene(mode: str, opacity: float = 1.0, kappa: float = 1.0):
@@ -151,7 +151,7 @@ def test_shadow_map_holds_each_strands_projected_area(renderer, angle_deg):
                 for k in range(8)]
     radius = 0.05 * s
     model = HairModel(points=np.concatenate(strands).astype(np.float32),
-                      counts=[len(x) for x in strands], default_thickness=2 * radius)
+                      counts=[len(x) for x in strands], taper=0.0, default_thickness=2 * radius)
     res = renderer.render_hair(model, _sheet_scene("opacity"))
     maps, _ = res.outputs["shadow_maps"]
     last = gpu.read_texture(maps)[3, :, :, 3].astype(np.float64)  # plane 16: every fragment
@@ -170,7 +170,7 @@ def test_strand_along_the_light_casts_no_shadow(renderer):
     ys = np.linspace(0.2, 0.6, 9)
     vertical = np.stack([np.full_like(ys, 0.1), ys, np.full_like(ys, 0.1)], axis=1)
     model = HairModel(points=np.concatenate([*anchors, vertical]).astype(np.float32),
-                      counts=[2, 2, 9], default_thickness=0.3 * _frame().texel_size(MAP))
+                      counts=[2, 2, 9], taper=0.0, default_thickness=0.3 * _frame().texel_size(MAP))
     res = renderer.render_hair(model, _sheet_scene("opacity"))
     maps, _ = res.outputs["shadow_maps"]
     last = gpu.read_texture(maps)[3, :, :, 3]

@@ -64,9 +64,9 @@ def _coverage_probe(frame, radius: float, s: float, line_rule: int, tangents) ->
     m = frame.view_proj.astype(np.float32)
     mat = ", ".join(f"vec4f({m[0, j]:.9g}, {m[1, j]:.9g}, {m[2, j]:.9g}, {m[3, j]:.9g})"
                     for j in range(4))
-    body = (f"let light = MwShadowLight(mat4x4f({mat}), 0.25, 1.0, 0u, 0u, {radius:.9g}, "
-            f"{s:.9g}, {line_rule}u, 0.0);\n"
-            "    o[0] = vec4f(mw_shadow_strand_coverage(light, light.strand_radius, a.xyz));")
+    body = (f"let light = MwShadowLight(mat4x4f({mat}), 0.25, 1.0, 0u, 0u, "
+            f"{s:.9g}, {line_rule}u, 0.0, 0.0);\n"
+            f"    o[0] = vec4f(mw_shadow_strand_coverage(light, {radius:.9g}, a.xyz));")
     rows = np.zeros((len(tangents), 4))
     rows[:, :3] = tangents
     return probe_rows(body, rows, requires="mw_shadow.wgsl")[:, 0, 0]
