@@ -173,7 +173,7 @@ class HairSpec:
     #: Fraction of each strand's length, at the tip, over which its radius tapers; 0: none.
     taper: float = dataclasses.field(default=DEFAULT_TAPER, metadata=check_with(real(0.0, 1.0)))
 
-    DEFAULTS = {"generator": "straight", "strands": 6000, "seed": 0, "scalp": "head"}
+    DEFAULTS = {"generator": "straight", "strands": 30000, "seed": 0, "scalp": "head"}
 
     def __post_init__(self) -> None:
         validate(self)
@@ -319,7 +319,7 @@ class Effects:
     """
 
     lobes: tuple[str, ...] = dataclasses.field(default=LOBES, metadata=check_with(_lobes))
-    diffuse: bool = dataclasses.field(default=True, metadata=check_with(boolean))
+    diffuse: bool = dataclasses.field(default=False, metadata=check_with(boolean))
     ambient: bool = dataclasses.field(default=True, metadata=check_with(boolean))
     auto_cull: bool = dataclasses.field(default=True, metadata=check_with(boolean))
     #: Hair self-shadowing: "auto" (deep opacity maps when every light is directional and the
@@ -342,9 +342,9 @@ class Effects:
         default=0.25, metadata=check_with(real(0.0, COORD_MAX, lo_open=True))
     )
     #: Multiple scattering: "dual" (dual scattering [Z08], when its bound says it shows) or
-    #: "none" (single scattering only; the default until the goldens are re-made with dual).
+    #: "none" (single scattering only).
     multiple_scattering: str = dataclasses.field(
-        default="none", metadata=check_with(choice("none", "dual"))
+        default="dual", metadata=check_with(choice("none", "dual"))
     )
 
     def __post_init__(self) -> None:
