@@ -54,9 +54,14 @@ __all__ = [
     "dual_texel_centers",
 ]
 
-#: Density factors of [Z08] §4.1/§4.3 ("≈ 0.7 matches most path-traced references"): d_f
-#: scales the forward-scattered (global) light, d_b the local backscatter.
-DENSITY_FORWARD = 0.7
+#: Density factors of [Z08] §4.1/§4.3: d_f scales the forward-scattered (global) light, d_b
+#: the local backscatter. [Z08] found ≈ 0.7 for its references; here d_f = 0.3 is calibrated
+#: against Mitsuba 3's full path tracing of the default head (30k strands, melanin 0.3 / 1.3 /
+#: 8: ``marschner-wgpu bench pathtrace``; 0.7 gave 1.76× the reference's radiance for blond,
+#: 0.3 gives 1.12–1.15×), because this project's n is the expected strand count of the deep
+#: maps with Poisson weights, not [Z08]'s count, and the factor does not carry over
+#: (docs/model.md). d_b keeps [Z08]'s 0.7 (the unshadowed backscatter is ≤ 18 % of S).
+DENSITY_FORWARD = 0.3
 DENSITY_BACK = 0.7
 #: θ texels of ``lut_dual`` (columns; centres on the end points, θ = π(i/(W − 1) − ½) as the
 #: M LUT's θ axis).

@@ -26,6 +26,7 @@ from marschner_wgpu.errors import SceneError
 from marschner_wgpu.model.coverage import COVERAGE_DIR_MIN, line_coverage
 
 __all__ = [
+    "RECEIVER_OFFSET",
     "AUTO_MODE",
     "COVERAGE_DIR_MIN",
     "DEFAULT_LAYERS",
@@ -58,6 +59,9 @@ HEAD_OPACITY = 8192.0
 #: MW_SHADOW_VISIBLE_MIN of ``wgsl/mw_shadow.wgsl``: deep maps, the smallest visible fraction
 #: of the 2×2 footprint below which a receiver is behind the head.
 VISIBLE_MIN = 1.0e-6
+#: MW_SHADOW_RECEIVER_OFFSET of ``wgsl/mw_shadow.wgsl``: the receiver reads the opacity
+#: O(z − ρΔ), ρ plane spacings toward the light (``docs/shadows.md``).
+RECEIVER_OFFSET = 0.5
 #: The mode ``effects.shadows = "auto"`` picks when it applies (:func:`plan_shadows`).
 AUTO_MODE = "deep"
 #: Shadings ``"auto"`` shadows (the calibrated n is Marschner's: dual scattering needs it).

@@ -29,7 +29,7 @@ const MW_DUAL_ONE_MINUS_AF2_MIN: f32 = 0.05;
 const MW_DUAL_ATTENUATION_MIN: f32 = 1.0e-8;
 const MW_DUAL_STRANDS_MIN: f32 = 1.0e-4;
 // Density factors d_f, d_b [Z08] (dual.DENSITY_FORWARD, dual.DENSITY_BACK).
-const MW_DUAL_DENSITY_FORWARD: f32 = 0.7;
+const MW_DUAL_DENSITY_FORWARD: f32 = 0.3;
 const MW_DUAL_DENSITY_BACK: f32 = 0.7;
 
 // The local backscatter [Z08] eqs. 14–17.

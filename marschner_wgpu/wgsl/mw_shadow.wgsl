@@ -43,9 +43,12 @@
 //          Opacity maps: the head counts as MW_SHADOW_HEAD_OPACITY strands per fragment;
 //          deep maps: the head is a depth map, a receiver behind it (z − Δ ≥ z_head) is unlit.
 //   O(z)   the piecewise-linear interpolation of O_k between planes; the receiver reads
-//          O(z − Δ), one plane spacing toward the light, so that its own fragment (and
-//          anything behind it) never shadows it; fragments more than 2Δ in front count fully.
-//   n      = κ·O(z − Δ), capped at MW_SHADOW_HEAD_OPACITY (mw_shadow_light_strands): strand
+//          O(z − ρΔ), ρ = MW_SHADOW_RECEIVER_OFFSET = ½ plane spacing toward the light: its
+//          own fragment adds at most α·c/2 to its own n, and hair more than (1 + ρ)Δ in front
+//          counts fully (ρ = 1 ignored every strand within Δ: lit share +15 % over a ray-cast
+//          count at 30k strands, docs/shadows.md; ½ matched the path tracer's shadowed/
+//          unshadowed ratio within 6 % on the default head, bench pathtrace).
+//   n      = κ·O(z − ρΔ), capped at MW_SHADOW_HEAD_OPACITY (mw_shadow_light_strands): strand
 //          crossings between the receiver and the light, what dual scattering [Z08] needs;
 //          κ (MwShadowLight.kappa, effects.shadow_kappa) is a calibration factor, 1 = physical.
 //   T      = exp(−n) (mw_shadow_light_transmittance): the transmittance applied to the light's
@@ -61,6 +64,9 @@ const MW_SHADOW_HEAD_OPACITY: f32 = 8192.0;
 // the head, bilinearly weighted) for which n = Ō − ln V is evaluated; below it the receiver
 // is behind the head (n = MW_SHADOW_HEAD_OPACITY). exp(−n) ≤ 1e-6 there anyway.
 const MW_SHADOW_VISIBLE_MIN: f32 = 1.0e-6;
+// Receiver offset ρ toward the light, in plane spacings Δ (see O(z) above;
+// plan.shadows.RECEIVER_OFFSET).
+const MW_SHADOW_RECEIVER_OFFSET: f32 = 0.5;
 
 // One light's shadow frame (uniform; host layout gpu.structs.SHADOW_LIGHT_DTYPE, generated
 // from this struct).
@@ -111,11 +117,11 @@ fn mw_shadow_plane_weights(t: f32, j: u32, layers: u32) -> vec4f {
     return select(vec4f(0.0), w, k <= vec4f(kk));
 }
 
-// O(z − Δ) at texture coordinates uv for a receiver at dz = z − z₀: the opacity in front of
+// O(z − ρΔ) at texture coordinates uv for a receiver at dz = z − z₀: the opacity in front of
 // the receiver, from `layers` planes stored in array layers layer_base … (filtered sampler).
 fn mw_shadow_opacity(maps: texture_2d_array<f32>, s: sampler, uv: vec2f, layer_base: u32,
                      layers: u32, dz: f32, layer_depth: f32) -> f32 {
-    let t = dz / max(layer_depth, 1.0e-12) - 1.0;
+    let t = dz / max(layer_depth, 1.0e-12) - MW_SHADOW_RECEIVER_OFFSET;
     var o = 0.0;
     for (var j = 0u; j < (layers + 3u) / 4u; j++) {
         let v = textureSampleLevel(maps, s, uv, i32(layer_base + j), 0.0);
@@ -189,7 +195,8 @@ fn mw_shadow_deep_strands(maps: texture_2d_array<f32>, first_depth: texture_dept
         let z_head = textureLoad(first_depth, texel, i32(light.depth_layer), 0);
         let z0 = textureLoad(first_depth, texel, i32(light.depth_layer + 1u), 0);
         let d = max(light.layer_depth, 1.0e-12);
-        let o = mw_shadow_opacity_texel(maps, texel, light.layer_base, layers, (z - z0) / d - 1.0);
+        let o = mw_shadow_opacity_texel(maps, texel, light.layer_base, layers,
+                                        (z - z0) / d - MW_SHADOW_RECEIVER_OFFSET);
         let bv = b * select(0.0, 1.0, z - d < z_head);
         vis += bv;
         ob += bv * o;

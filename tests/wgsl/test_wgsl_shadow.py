@@ -99,3 +99,11 @@ def test_strand_coverage_matches_its_twin_including_a_strand_along_the_light(lin
     np.testing.assert_allclose(along, w / COVERAGE_DIR_MIN, rtol=1e-6)
     np.testing.assert_allclose(strand_coverage(axis.view_proj, radius, s, [0.0, 1.0, 0.0],
                                                line_rule), w / COVERAGE_DIR_MIN, rtol=1e-12)
+
+
+def test_receiver_offset_is_the_same_in_wgsl_and_python():
+    """The receiver reads O(z − ρΔ): ρ is named once per language and held equal here."""
+    from marschner_wgpu.plan.shadows import RECEIVER_OFFSET
+    from marschner_wgpu.wgsl.layout import const_value
+
+    assert const_value("MW_SHADOW_RECEIVER_OFFSET", "mw_shadow.wgsl") == RECEIVER_OFFSET == 0.5
