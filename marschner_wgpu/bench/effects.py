@@ -63,8 +63,16 @@ VARIANTS: list[Variant] = [
     Variant("opacity shadows", ("effects.shadows='opacity'",),
             "16 opacity-map slices per light (issue 9)"),
     Variant("deep shadows", ("effects.shadows='deep'",),
-            "depth pass + 4 deep opacity layers per light (issue 9)"),
+            "depth pass + 16 deep opacity planes per light (issues 9, 16)"),
     Variant("transparent", ("material.opacity=0.5",), "weighted blended OIT (issue 9)"),
+    Variant("single", ("effects.multiple_scattering='none'", "effects.shadows='none'"),
+            "single scattering, unshadowed (issue 16's baseline)"),
+    Variant("dual", ("effects.multiple_scattering='dual'", "effects.shadows='none'"),
+            "dual scattering [Z08], n = 0: + lut_dual bake, local backscatter"),
+    Variant("single + shadows", ("effects.multiple_scattering='none'",
+                                 "effects.shadows='deep'"), "single scattering, deep maps"),
+    Variant("dual + shadows", ("effects.multiple_scattering='dual'", "effects.shadows='deep'"),
+            "dual scattering with the deep maps' strand count (the default)"),
 ]
 
 #: ``--quick``: two scenes, small frames and LUTs, so the whole run takes seconds.
