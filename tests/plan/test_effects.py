@@ -21,8 +21,16 @@ from marschner_wgpu.scene import assets_dir, load_scene
 
 SMALL = ("render.width=128", "render.height=128")
 BLACK = "material.sigma_a=[20.0, 30.0, 40.0]"  # very dark hair: TT and TRT invisible
-ALL_ON = ("effects.lobes=['R', 'TT', 'TRT']", "effects.diffuse=true", "effects.ambient=true",
-          "effects.auto_cull=false")
+# Every effect the default scene asks for, with automatic culling off. The Kajiya–Kay diffuse
+# filler is not among them: it is off by default (issue 16), dual scattering is its physical form.
+ALL_ON = ("effects.lobes=['R', 'TT', 'TRT']", "effects.ambient=true",
+          "effects.multiple_scattering='dual'", "effects.auto_cull=false")
+# Both readers of the dual table (dual scattering, the environment term) off, for tests about
+# the M/N bake of the lobes alone.
+NO_DUAL = ("effects.multiple_scattering='none'", "effects.ambient=false")
+# The dual table's LUT channels (docs/lut-format.md, lut_dual rows 0–8).
+DUAL_LUTS = ("dual_a_f", "dual_a_b", "dual_A_b", "dual_delta_b", "dual_sigma_b", "dual_beta_f",
+             "dual_NG_R", "dual_NG_TT", "dual_NG_TRT")
 
 
 def _scene(name: str, *overrides: str):
@@ -66,7 +74,8 @@ def test_physics_strand_plan_analytic_no_bake_no_fillers():
     p = build_plan(_scene("physics_strand"))
     assert p.shading == "analytic" and p.constants["hair"]["MW_SHADING"] == 3
     assert p.lobes == ("R", "TT", "TRT")  # analytic evaluates the lobes, auto_cull off
-    assert p.luts == () and "bake_n" not in p.constants
+    # no M/N LUT: dual scattering (the default, which this scene leaves on) bakes its table alone
+    assert p.luts == DUAL_LUTS and "bake_n" not in p.constants and "bake_m" not in p.constants
     assert p.passes == ("bake_dual", "shadow_depth", "shadow_opacity", "hair_oit",
                         "oit_composite", "tonemap")
     assert not p.diffuse and not p.ambient and not p.head_pass
@@ -76,10 +85,13 @@ def test_physics_strand_plan_analytic_no_bake_no_fillers():
 
 
 @pytest.mark.parametrize(("overrides", "effect", "reason"), [
-    (["material.diffuse_strength=0.0"], "diffuse", "diffuse_strength or diffuse_color is zero"),
-    (["material.diffuse_color=[0.0, 0.0, 0.0]"], "diffuse",
+    # the filler is off by default: each diffuse case asks for it, so its own reason shows
+    (["effects.diffuse=true", "material.diffuse_strength=0.0"], "diffuse",
      "diffuse_strength or diffuse_color is zero"),
-    (["lights=[]"], "diffuse", "the scene has no lights"),
+    (["effects.diffuse=true", "material.diffuse_color=[0.0, 0.0, 0.0]"], "diffuse",
+     "diffuse_strength or diffuse_color is zero"),
+    (["effects.diffuse=true", "lights=[]"], "diffuse", "the scene has no lights"),
+    ([], "diffuse", "off in effects"),
     (["material.ambient_color=[0.0, 0.0, 0.0]"], "ambient", "ambient_color is black"),
     (["effects.ambient=false"], "ambient", "off in effects"),
     (["render.shading='kajiya-kay'"], "lobe R", "shading 'kajiya-kay' has no Marschner lobes"),
@@ -111,7 +123,7 @@ MELANIN_8 = "material.sigma_a=[3.352, 5.576, 10.96]"  # MarschnerParams.from_mel
 def test_black_hair_culls_trt_only_by_the_lut_texel_bound():
     """Black hair (melanin 8) under the default light: the LUT texel bound drops TRT and keeps
     TT; the direction-free bound alone (analytic shading) drops nothing; +6 EV keeps all."""
-    dark = build_plan(_scene("default", MELANIN_8))
+    dark = build_plan(_scene("default", MELANIN_8, *NO_DUAL))
     assert dark.lobes == ("R", "TT") and [c.effect for c in dark.culled] == ["lobe TRT"]
     assert "LUT texel bound" in dark.culled[0].reason
     assert dark.luts == ("M_R", "M_TT", "cos_theta_d", "N_R", "N_TT")
@@ -192,7 +204,8 @@ def _used_luts(plan):
     luts, d = _delta(lambda: bake.bake_luts(plan.params, m_size=plan.lut_size,
                                             n_size=plan.lut_size, format=plan.lut_format,
                                             supersample=plan.supersample,
-                                            lobes=plan.bake_lobes, n_axis=plan.n_axis))
+                                            lobes=plan.bake_lobes, n_axis=plan.n_axis,
+                                            dual="bake_dual" in plan.passes))
     assert d["dispatches"] == 0, "expected the renderer's cached bake"
     return luts
 
@@ -202,7 +215,7 @@ def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name):
     bake.clear_cache()
     # auto_cull off: with format-2 LUTs the light-direction bound proves TT invisible here
     off = _scene(scene_name, *SMALL, "render.lut_size=64", "effects.lobes=['R', 'TT']",
-                 "effects.auto_cull=false")
+                 "effects.auto_cull=false", *NO_DUAL)
     res, d = _delta(lambda: renderer.render(off))
     assert d["dispatches"] == 2  # bake_m and bake_n ran
     assert res.plan.bake_lobes == ("R", "TT")
@@ -212,23 +225,31 @@ def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name):
     assert not a["N_TRT"].any() and not a["M"][..., 2].any()  # TRT channels never written
     assert a["N_TT"].max() > 0 and a["M"][..., 1].max() > 0
     full, d = _delta(lambda: renderer.render(off.with_overrides(ALL_ON)))
-    assert d["dispatches"] == 2
+    assert d["dispatches"] == 3  # bake_m, bake_n and bake_dual (ALL_ON reads the dual table)
     full_luts = _used_luts(full.plan)
     assert full_luts.n_layers == (2 if off.material.params.rgb else 1)
     assert full_luts.to_numpy()["N_TRT"].max() > 0
 
 
-@pytest.mark.parametrize("overrides", [["render.shading='kajiya-kay'"], ["lights=[]"]])
-def test_no_lobes_means_no_bake_dispatch(renderer, overrides):
+@pytest.mark.parametrize(("overrides", "dual_table"), [
+    (["render.shading='kajiya-kay'"], False),
+    # the Marschner environment (ambient) term still needs the dual table: one dispatch
+    (["lights=[]"], True),
+])
+def test_no_lobes_means_no_bake_dispatch(renderer, overrides, dual_table):
     bake.clear_cache()
     res, d = _delta(lambda: renderer.render(_scene("default", *SMALL, *overrides)))
-    assert d["dispatches"] == 0
-    assert "bake_m" not in res.plan.passes and res.plan.luts == ()
+    assert d["dispatches"] == (1 if dual_table else 0)
+    assert "bake_m" not in res.plan.passes and "bake_n" not in res.plan.passes
+    assert ("bake_dual" in res.plan.passes) == dual_table
+    assert res.plan.luts == (DUAL_LUTS if dual_table else ())
     assert res.image[..., :3].max() > 0  # still a picture (head, ambient)
 
 
 def test_head_disabled_draws_one_fewer(renderer):
-    scene = _scene("default", *SMALL, "render.msaa=1", "effects.shadows=none")
+    # 6000 strands × 32 points fit one hair pass (geometry.PASS_POINTS): one draw per chunk
+    scene = _scene("default", *SMALL, "render.msaa=1", "effects.shadows=none",
+                   "hair.strands=6000")
     renderer.render(scene)  # warm: bake and pipelines
     with_head, d_on = _delta(lambda: renderer.render(scene))
     no_head, d_off = _delta(lambda: renderer.render(scene.with_overrides(["head.enabled=false"])))

@@ -20,7 +20,7 @@ from marschner_wgpu.plan.multiple import dual_added_bound
 def test_dual_is_planned_when_asked():
     plan = build_plan(bundled_scene("default", 'effects.multiple_scattering="dual"'))
     assert "bake_dual" in plan.passes and plan.passes.index("bake_dual") < plan.passes.index(
-        "hair")
+        "hair_oit")
     assert "dual_A_b" in plan.luts and plan.constants["hair"]["MW_MULTIPLE_SCATTERING"] is True
     assert "bake_dual" in plan.constants
     assert "multiple scattering" in plan.explain()
@@ -29,11 +29,18 @@ def test_dual_is_planned_when_asked():
 
 
 def test_none_turns_everything_dual_off():
-    plan = build_plan(bundled_scene("default", 'effects.multiple_scattering="none"'))
+    """"none" with the environment term off (the table's other reader): no dual anything.
+    With the environment term on, its table is baked, but dual scattering stays off."""
+    plan = build_plan(bundled_scene("default", 'effects.multiple_scattering="none"',
+                                    "effects.ambient=false"))
     assert "bake_dual" not in plan.passes and "bake_dual" not in plan.constants
     assert not any(x.startswith("dual_") for x in plan.luts)
     assert "MW_MULTIPLE_SCATTERING" not in plan.constants["hair"]  # the WGSL default: false
     assert "- multiple scattering: effects.multiple_scattering = 'none'" in plan.explain()
+    env = build_plan(bundled_scene("default", 'effects.multiple_scattering="none"'))
+    assert env.ambient and "bake_dual" in env.passes and "dual_A_b" in env.luts
+    assert "MW_MULTIPLE_SCATTERING" not in env.constants["hair"]
+    assert not {d.effect: d for d in env.decisions}["multiple scattering"].enabled
 
 
 def test_none_bakes_and_runs_nothing_dual(renderer):

@@ -11,10 +11,17 @@ import pytest
 from marschner_wgpu import MarschnerParams, SceneError
 from marschner_wgpu import plan as planmod
 from marschner_wgpu import reference as ref
+from marschner_wgpu.model import dual
 from marschner_wgpu.plan import build_plan, lobe_radiance_bound
 from marschner_wgpu.scene import load_scene
 
 BLACK = [20.0, 30.0, 40.0]  # σ_a of very dark hair: TT and TRT are invisible
+#: The LUT channels of the dual table (docs/lut-format.md, lut_dual: rows 0–8), baked after the
+#: M and N channels whenever dual scattering or the environment (ambient) term runs.
+DUAL_LUTS = ("dual_a_f", "dual_a_b", "dual_A_b", "dual_delta_b", "dual_sigma_b", "dual_beta_f",
+             "dual_NG_R", "dual_NG_TT", "dual_NG_TRT")
+#: Both readers of the dual table off, for tests about the M/N channels of the lobes alone.
+NO_DUAL = {"multiple_scattering": "none", "ambient": False}
 
 
 def plan_of(d, **kw):
@@ -30,20 +37,25 @@ def test_default_plan_runs_everything():
     assert p.passes == ("bake_m", "bake_n", "bake_dual", "shadow_depth", "shadow_opacity",
                         "head", "head_depth", "hair_oit", "oit_composite", "tonemap")
     assert p.primitive == "line" and p.strand_width_px is None  # no model: width unknown
-    assert p.luts == ("M_R", "M_TT", "M_TRT", "cos_theta_d", "N_R", "N_TT", "N_TRT")
-    assert p.rgb and p.diffuse and p.ambient and p.head_pass and p.msaa == 4
+    assert p.luts == ("M_R", "M_TT", "M_TRT", "cos_theta_d", "N_R", "N_TT", "N_TRT") + DUAL_LUTS
+    # the Kajiya–Kay filler is off by default (issue 16: dual scattering is its physical form)
+    assert p.rgb and not p.diffuse and p.ambient and p.head_pass and p.msaa == 4
     assert p.constants["hair"] == {
         "MW_SHADING": 2, "MW_LOBE_R": True, "MW_LOBE_TT": True, "MW_LOBE_TRT": True,
-        "MW_RGB": True, "MW_DIFFUSE": True, "MW_AMBIENT": True, "MW_LIGHT_COUNT": 1,
+        "MW_RGB": True, "MW_DIFFUSE": False, "MW_AMBIENT": True, "MW_LIGHT_COUNT": 1,
         "MW_PER_VERTEX": False, "MW_N_AXIS_PHI": True, "MW_TRT_CAUSTIC": True,
         "MW_ABSORPTION_PAPER": False, "MW_ECCENTRIC": False, "MW_SHADOWS": 2,
-        "MW_SHADOW_LAYERS": 16}
+        "MW_SHADOW_LAYERS": 16, "MW_MULTIPLE_SCATTERING": True}
+    # the dual bake: the material's modes, and the quadrature of the float64 table it mirrors
+    assert p.constants["bake_dual"] == {"MW_TRT_CAUSTIC": True, "MW_ABSORPTION_PAPER": False,
+                                        "MW_DUAL_THETA_R": dual.DUAL_THETA_R,
+                                        "MW_DUAL_PHI": dual.DUAL_PHI}
     assert p.constants["bake_n"]["MW_TRT_CAUSTIC"] is True
     assert p.constants["bake_n"]["MW_SUPERSAMPLE"] == 1
 
 
 def test_only_requested_lobes_are_baked_and_compiled():
-    p = plan_of({"effects": {"lobes": ["R", "TT"]}})
+    p = plan_of({"effects": {"lobes": ["R", "TT"], **NO_DUAL}})
     assert p.lobes == ("R", "TT")
     assert p.luts == ("M_R", "M_TT", "cos_theta_d", "N_R", "N_TT")
     for name in ("bake_m", "bake_n", "hair", "hair_oit"):
@@ -54,7 +66,7 @@ def test_only_requested_lobes_are_baked_and_compiled():
 
 
 def test_dark_hair_culls_tt_and_trt_with_recorded_bound():
-    p = plan_of({"material": {"sigma_a": BLACK}})
+    p = plan_of({"material": {"sigma_a": BLACK}, "effects": NO_DUAL})
     assert p.lobes == ("R",)
     assert [c.effect for c in p.culled] == ["lobe TT", "lobe TRT"]
     assert all(c.bound < planmod.CULL_THRESHOLD_8BIT for c in p.culled)
@@ -71,11 +83,15 @@ def test_brighter_exposure_keeps_what_darker_culls():
 
 
 def test_no_lights_means_no_specular_no_diffuse_no_bake():
-    p = plan_of({"lights": []})
+    """No lights: no lobe, no M/N bake; the environment term still runs and bakes the dual
+    table alone (it needs ā_f, ā_b, Ā_b), and dual scattering of no light is off."""
+    p = plan_of({"lights": [], "effects": {"diffuse": True}})
     assert p.lobes == () and not p.diffuse and p.ambient
-    assert "bake_m" not in p.passes and p.luts == ()
+    assert "bake_m" not in p.passes and "bake_n" not in p.passes
+    assert "bake_dual" in p.passes and p.luts == DUAL_LUTS
     assert p.constants["hair"]["MW_LIGHT_COUNT"] == 0
     assert "bake_n" not in p.constants
+    assert "MW_MULTIPLE_SCATTERING" not in p.constants["hair"]
 
 
 def test_head_off_and_kajiya_kay():

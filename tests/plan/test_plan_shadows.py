@@ -25,7 +25,7 @@ def test_auto_is_the_default_and_picks_deep_maps_for_marschner_under_directional
         assert load_scene({}).effects.shadows == "auto"
         assert p.shadows == AUTO_MODE == "deep"
         assert p.passes.index("shadow_depth") < p.passes.index("shadow_opacity") < (
-            p.passes.index("hair"))
+            p.passes.index("hair_oit"))
         assert p.constants["hair"]["MW_SHADOWS"] == 2
         d = _shadows(p)
         assert d.enabled and "effects.shadows = 'auto'" in d.reason
