@@ -43,6 +43,9 @@ from marschner_wgpu.scene.tables import SECTIONS
 
 REPO_ASSETS = Path(__file__).resolve().parents[2] / "marschner_wgpu" / "assets"
 BUNDLED_SCENES = sorted(p.name for p in (REPO_ASSETS / "scenes").glob("*.toml"))
+#: Most generated strands a bundled scene asks for: the default's 30 000 (issue 16: 0.2 s to
+#: generate, 960 000 points); more would make every test of a bundled scene slow on lavapipe.
+MAX_BUNDLED_STRANDS = 30_000
 
 
 @pytest.fixture(autouse=True)
@@ -77,8 +80,8 @@ def test_empty_scene_defaults(fake_assets):
     # front (+z, toward the eye), upper (+y), left (−x: the camera's right is +x)
     assert key.direction[0] < 0 < key.direction[1] and key.direction[2] > 0
     assert key.color == (1.0, 1.0, 1.0) and key.intensity > 0
-    assert s.hair == HairSpec(generator="straight", strands=6000, seed=0, scalp="head")
-    assert s.hair.file is None and s.hair.strands <= 10_000
+    assert s.hair == HairSpec(generator="straight", strands=30000, seed=0, scalp="head")
+    assert s.hair.file is None and s.hair.strands <= MAX_BUNDLED_STRANDS
     assert s.hair.segments is None and s.hair.length is None  # generate_hair's defaults
     assert s.head.mesh == fake_assets / "head" / "head.obj" and s.head.enabled
     assert s.material.params == MarschnerParams()
@@ -91,7 +94,8 @@ def test_empty_scene_defaults(fake_assets):
     assert r.exposure == 0.0 and r.exposure_scale == 1.0
     e = s.effects
     assert e.lobes == ("R", "TT", "TRT") and e.lobe_mask == 0b111
-    assert e.diffuse and e.ambient and e.auto_cull and e.shadows == "auto"
+    assert not e.diffuse and e.ambient and e.auto_cull and e.shadows == "auto"
+    assert e.multiple_scattering == "dual"
 
 
 def test_minimal_and_default_toml_equal_the_builtin_defaults(fake_assets):
@@ -119,7 +123,7 @@ def test_exposure_is_stops():
 def test_bundled_scene_loads(name):
     s = load_scene(REPO_ASSETS / "scenes" / name)
     assert s.source == REPO_ASSETS / "scenes" / name
-    assert s.hair.file is not None or s.hair.strands <= 10_000
+    assert s.hair.file is not None or s.hair.strands <= MAX_BUNDLED_STRANDS
     assert s.to_dict() == load_scene(s.to_dict()).to_dict()
 
 

@@ -20,7 +20,7 @@ def _raise_on_fp_errors():
 # Overrides
 def test_overrides_parse_toml_values_with_string_fallback(tmp_path, monkeypatch):
     (tmp_path / "x.hair").write_bytes(b"x")
-    path = write(tmp_path, "[head]\nenabled = false\n[hair]\nscalp = 'sphere'\n",
+    path = write(tmp_path, "[head]\nenabled = false\n[hair]\nscalp = 'sphere'\nstrands = 500\n",
                  name="scenes/s.toml")
     monkeypatch.chdir(tmp_path)
     s = load_scene(path, overrides=[
@@ -31,15 +31,17 @@ def test_overrides_parse_toml_values_with_string_fallback(tmp_path, monkeypatch)
     assert s.render.exposure == -1.5 and s.render.lut_format == "rgba32float"
     assert s.effects.lobes == ("R", "TT") and s.effects.lobe_mask == 0b011
     assert s.camera.eye == (0.0, 1.0, 3.0) and s.lights[0].intensity == 2.0
-    assert s.material.params.sigma_a == 0.5
+    assert s.material.params.sigma_a == 0.5 and s.hair.strands == 500
     # hair.file=x.hair is a bare string; override paths resolve against the working directory
     s2 = s.with_overrides(["hair.file=x.hair"])
     assert s2.hair.file == tmp_path / "x.hair" and s2.source == path
     assert s2.hair.generator is None  # the file replaced the generator keys
     assert s.with_overrides(["hair={file='x.hair'}"]).hair == s2.hair
-    # and a generator key switches back from the file to the generator
+    # and a generator key switches back from the file to the generator, whose keys the file
+    # dropped: strands is the built-in default again (pinned in test_scene.py), not the 500
     s3 = s2.with_overrides(["hair.generator=curly", "hair.scalp=sphere"])
-    assert s3.hair.file is None and s3.hair.generator == "curly" and s3.hair.strands == 6000
+    assert s3.hair.file is None and s3.hair.generator == "curly"
+    assert s3.hair.strands == load_scene({}).hair.strands != 500
 
 
 def test_override_errors(tmp_path):
