@@ -74,10 +74,9 @@ def test_physics_strand_plan_analytic_no_bake_no_fillers():
     p = build_plan(_scene("physics_strand"))
     assert p.shading == "analytic" and p.constants["hair"]["MW_SHADING"] == 3
     assert p.lobes == ("R", "TT", "TRT")  # analytic evaluates the lobes, auto_cull off
-    # no M/N LUT: dual scattering (the default, which this scene leaves on) bakes its table alone
-    assert p.luts == DUAL_LUTS and "bake_n" not in p.constants and "bake_m" not in p.constants
-    assert p.passes == ("bake_dual", "shadow_depth", "shadow_opacity", "hair_oit",
-                        "oit_composite", "tonemap")
+    # single scattering, unshadowed (the scene turns dual scattering and shadows off): no LUT
+    assert p.luts == () and "bake_n" not in p.constants and "bake_m" not in p.constants
+    assert p.passes == ("hair_oit", "oit_composite", "tonemap")
     assert not p.diffuse and not p.ambient and not p.head_pass
     assert _decision(p, "diffuse").reason == "off in effects"
     assert _decision(p, "head pass").reason == "head.enabled = false"
