@@ -53,3 +53,12 @@ def assert_valid(m: HairModel) -> None:
         assert a is None or (len(a) == m.n_points and np.isfinite(a).all())
     t = m.tangents()
     assert np.isfinite(t).all()
+
+
+#: HairModel keywords of a strand far wider than a pixel at the render tests' cameras (radius
+#: 0.25 scene units, no taper): drawn with ``render.primitive = "line"`` each line fragment
+#: covers its whole pixel (coverage capped at 1), so a pixel holds exactly one strand
+#: fragment's radiance, as the per-pixel float64 checks assume. Before issue 17 every
+#: ``HairModel(...)`` without a thickness drew this way (its default thickness 1.0 was taken
+#: as a width); it now means the physical default radius (``hair.model.DEFAULT_RADIUS``).
+LINE_WIDE = {"default_thickness": 0.5, "taper": 0.0}

@@ -27,6 +27,7 @@ import numpy as np
 from marschner_wgpu import MarschnerParams, gpu, lut, wgsl
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.vocabulary import LONGITUDINAL_MODES
+from support.hair_models import LINE_WIDE
 
 F32_EPS = float(np.finfo(np.float32).eps)  # 1.19e-7
 
@@ -320,7 +321,7 @@ def physics_setup(lut_size: int = 256, diffuse: bool = True):
     y0 = ndc_y * PHYS_EYE / f  # world y whose projection is row PHYS_ROW's centre
     x = np.linspace(-0.7, 0.7, 29)
     pts = np.stack([x, np.full_like(x, y0), np.zeros_like(x)], axis=1)
-    model = HairModel(points=pts, counts=[len(x)])
+    model = HairModel(points=pts, counts=[len(x)], **LINE_WIDE)
     fill = "true" if diffuse else "false"
     scene = bundled_scene(
         "physics_strand", f"render.width={PHYS_W}", f"render.height={PHYS_H}",
