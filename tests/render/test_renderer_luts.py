@@ -1,5 +1,9 @@
 """``Renderer(luts=...)``: each documented kind renders the same image, anything else is refused
-in ``__init__``, and LUTs of another material give one warning per Renderer."""
+in ``__init__``, and LUTs of another material give one warning per Renderer.
+
+The scene keeps the default effects (dual scattering and the environment term of
+``effects.ambient`` both sample ``lut_dual``), so every kind of LUTs here carries the
+dual-scattering table (``dual=True``) and the comparisons show it travels through each kind."""
 
 from __future__ import annotations
 
@@ -12,6 +16,7 @@ from marschner_wgpu import lut
 from marschner_wgpu.bake import bake_luts
 from marschner_wgpu.errors import ArgumentError, LutFormatError
 from marschner_wgpu.gpu.textures import HostLuts, luts_from_arrays
+from marschner_wgpu.model.dual import DUAL_SIZE
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.render import Renderer
 from marschner_wgpu.render.renderer import LutMaterialWarning
@@ -32,7 +37,7 @@ def scene():
 
 @pytest.fixture(scope="module")
 def arrays(scene):
-    return lut.bake_numpy(scene.material.params, SIZE, SIZE, n_axis="cos_phi")
+    return lut.bake_numpy(scene.material.params, SIZE, SIZE, n_axis="cos_phi", dual=True)
 
 
 @pytest.fixture(scope="module")
@@ -51,16 +56,24 @@ def _same(result, reference):
     assert np.array_equal(result.image, reference.image)
 
 
+def _has_dual(renderer):
+    """The LUTs the renderer was given kept the dual-scattering table."""
+    assert renderer.luts_override.dual_view is not None
+    assert renderer.luts_override.dual_size == DUAL_SIZE  # bake_numpy's default width
+
+
 def test_host_luts(device, arrays, scene, reference):
     host = luts_from_arrays(arrays)
     assert isinstance(host, HostLuts) and host.params == scene.material.params
     r = Renderer(luts=host)
+    _has_dual(r)
     assert r.luts_override is host
     _same(r.render(scene), reference)
 
 
 def test_dict_of_arrays(device, arrays, scene, reference):
     r = Renderer(luts=arrays)
+    _has_dual(r)
     assert isinstance(r.luts_override, HostLuts)
     _same(r.render(scene), reference)
 
@@ -68,6 +81,7 @@ def test_dict_of_arrays(device, arrays, scene, reference):
 def test_load_luts_dict(device, npz, scene, reference):
     loaded = lut.load_luts(npz)
     r = Renderer(luts=loaded)
+    _has_dual(r)
     assert r.luts_override.params == scene.material.params
     _same(r.render(scene), reference)
 
@@ -75,13 +89,14 @@ def test_load_luts_dict(device, npz, scene, reference):
 @pytest.mark.parametrize("as_str", [False, True], ids=["Path", "str"])
 def test_npz_path(device, npz, scene, reference, as_str):
     r = Renderer(luts=str(npz) if as_str else npz)
+    _has_dual(r)
     assert isinstance(r.luts_override, HostLuts)
     assert r.luts_override.n_axis == "cos_phi"
     _same(r.render(scene), reference)
 
 
 def test_gpu_bake(device, scene):
-    luts = bake_luts(scene.material.params, SIZE, SIZE, n_axis="cos_phi")
+    luts = bake_luts(scene.material.params, SIZE, SIZE, n_axis="cos_phi", dual=True)
     r = Renderer(luts=luts)
     assert r.luts_override is luts
     assert np.array_equal(r.render(scene).image, Renderer().render(scene).image)
@@ -108,7 +123,7 @@ def test_bad_npz_path_is_a_lut_format_error(device, tmp_path):
 
 def test_other_material_warns_once_per_renderer(device, scene):
     other = MarschnerParams(eta=1.8, sigma_a=scene.material.params.sigma_a)
-    r = Renderer(luts=lut.bake_numpy(other, SIZE, SIZE, n_axis="cos_phi"))
+    r = Renderer(luts=lut.bake_numpy(other, SIZE, SIZE, n_axis="cos_phi", dual=True))
     with pytest.warns(LutMaterialWarning, match=r"eta 1\.8 \(LUTs\) vs 1\.55 \(scene\)"):
         r.render(scene)
     with warnings.catch_warnings():
@@ -116,7 +131,8 @@ def test_other_material_warns_once_per_renderer(device, scene):
         r.render(scene)  # no second warning from this renderer
         r.render(scene.with_overrides(["material.eta=1.6"]))
     with pytest.warns(LutMaterialWarning):  # a new renderer warns again
-        Renderer(luts=lut.bake_numpy(other, SIZE, SIZE, n_axis="cos_phi")).render(scene)
+        again = lut.bake_numpy(other, SIZE, SIZE, n_axis="cos_phi", dual=True)
+        Renderer(luts=again).render(scene)
 
 
 def test_same_material_does_not_warn(device, arrays, scene):
