@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support.hair_models import LINE_WIDE
 from support.probe import (
     HARD_STRANDS,
     PHYS_E,
@@ -194,14 +195,18 @@ def test_camera_change_does_not_rebake(renderer):
 
 def test_head_occludes_hair(renderer):
     """Strands behind the head: where the head is, the pixels are the head's; outside it the
-    hair shows; without the head the same strands show through."""
+    hair shows; without the head the same strands show through. The strands are drawn as
+    lines of coverage 1 (``LINE_WIDE``, ``render.primitive=line``): a pixel holds whole
+    strand fragments, so the comparison is of shading, not of sub-pixel coverage."""
     xs = np.linspace(-2.0, 2.0, 9)
     strands = [np.stack([xs, np.full_like(xs, y), np.full_like(xs, -1.6)], axis=1)
                for y in np.linspace(-0.6, 0.9, 40)]
-    model = HairModel(points=np.concatenate(strands), counts=[len(s) for s in strands])
+    model = HairModel(points=np.concatenate(strands), counts=[len(s) for s in strands],
+                      **LINE_WIDE)
     empty = HairModel(points=np.zeros((0, 3)), counts=np.zeros(0, dtype=np.uint32))
     base = _scene("default", "render.width=96", "render.height=96", "render.msaa=1",
-                  "render.background=[0, 0, 0]", "effects.shadows=none")  # no cast shadow
+                  "render.background=[0, 0, 0]", "render.primitive=line",
+                  "effects.shadows=none")  # no cast shadow
     with_hair = renderer.render_hair(model, base)
     head_only = renderer.render_hair(empty, base)
     no_head = renderer.render_hair(model, base.with_overrides(["head.enabled=false"]))
@@ -260,8 +265,9 @@ def test_tonemap_applies_exposure_and_srgb(renderer):
 def test_flat_shading_is_diffuse_colour(renderer):
     from marschner_wgpu.plan import build_plan
 
+    # physics_strand draws lines; LINE_WIDE: each line fragment covers its pixel (coverage 1)
     scene = _scene("physics_strand", "render.width=32", "render.height=32")
-    model = HairModel(points=[[-0.5, 0.01, 0], [0.5, 0.01, 0]], counts=[2])
+    model = HairModel(points=[[-0.5, 0.01, 0], [0.5, 0.01, 0]], counts=[2], **LINE_WIDE)
     res = renderer.render_hair(model, scene, plan=build_plan(scene, shading="flat"))
     drawn = res.hdr[..., :3].max(axis=2) > 0
     assert drawn.sum() > 5
