@@ -89,7 +89,8 @@ class Luts:
         layer, as ``mw_sample_n`` expects).
     params : MarschnerParams
     key : tuple
-        The cache key (content hash, m_size, n_size, format, supersample, lobes, n_axis).
+        The cache key (content hash, m_size, n_size, format, supersample, lobes, n_axis,
+        dual table size or 0).
     format : str
         ``"rgba16float"`` or ``"rgba32float"``.
     n_axis : str

@@ -290,7 +290,8 @@ def test_phi_axis_bake_matches_numpy(device, pset, fmt):
     """Same tolerances as tests/test_bake.py (check_channel), every channel, 64²."""
     params = PARAM_SETS[pset]
     luts = bake.bake_luts(params, 64, 64, format=fmt, n_axis="phi")
-    assert luts.n_axis == "phi" and luts.key[-1] == "phi"
+    # the key ends (…, N axis, dual table size or 0): this bake has no dual table
+    assert luts.n_axis == "phi" and luts.key[-2:] == ("phi", 0)
     got = luts.to_numpy()
     want = lut.bake_numpy(params, 64, 64, n_axis="phi")
     for name, w in channels(want, params).items():
