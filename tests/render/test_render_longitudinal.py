@@ -32,11 +32,16 @@ FLOOR = 0.01
 def test_paper_mode_renders_the_former_goldens(renderer, golden, name):
     """These PNGs were the goldens of tests/render/test_render.py from before the change of
     default (render_<name>_256.png then): the paper mode is untouched. Those images had no
-    shadows (effects.shadows became "auto" later, issue 16), so they are rendered without;
-    regenerated for issue 17 (strands weighted by their coverage), as those were."""
+    shadows and single scattering only (effects.shadows became "auto" and
+    effects.multiple_scattering "dual" with issue 16), so they are rendered without both;
+    regenerated for issue 17 (strands weighted by their coverage; then the bundled scenes'
+    physical radius and strand counts), as those were."""
     result = renderer.render(bundled_scene(name, "render.width=256", "render.height=256",
-                                           PAPER, "effects.shadows=none"))
+                                           PAPER, "effects.shadows=none",
+                                           "effects.multiple_scattering=none"))
     assert result.plan.params.longitudinal == "paper"
+    # single scattering (the dual table is still baked: effects.ambient reads it)
+    assert not result.plan.constants["hair"].get("MW_MULTIPLE_SCATTERING", False)
     golden(f"render_{name}_paper_256", result.image)
 
 
