@@ -21,6 +21,7 @@ import pytest
 
 from marschner_wgpu import gpu
 from marschner_wgpu.hair import HairModel
+from marschner_wgpu.hair.model import DEFAULT_RADIUS
 from marschner_wgpu.plan import build_plan
 from marschner_wgpu.plan.shadows import light_frame, strand_alpha
 from marschner_wgpu.scene import load_scene
@@ -72,11 +73,12 @@ def _layered_model(n: int, target_y: float = 0.0) -> HairModel:
 
 
 def _sheet_scene(mode: str, opacity: float = 1.0, kappa: float = 1.0):
-    # render.primitive=line: these HairModels keep the HAIR default thickness 1 (r = 0.5, far
-    # wider than a pixel), so lines cap each strand at one pixel (α = 1) as before issue 17,
-    # and the strands do not overlap on screen.
-    return _scene("render.shading=kajiya-kay", "render.msaa=1", "head.enabled=false",
-                  "render.primitive=line",
+    # render.primitive=line: one fragment per pixel along each strand, weighted by its
+    # coverage (2r over the pixel's size, ≈ 0.3–0.65 px here, the same in both renders of a
+    # ratio), and the strands do not overlap on screen. effects.diffuse=true: Kajiya–Kay
+    # shading is the diffuse filler alone (off by default since issue 16).
+    return _scene("render.shading=kajiya-kay", "effects.diffuse=true", "render.msaa=1",
+                  "head.enabled=false", "render.primitive=line",
                   "effects.ambient=false", "render.background=[0, 0, 0]",
                   "camera.eye=[0, 0, 3]", "camera.target=[0, 0, 0]", "camera.fov_deg=20",
                   "lights[0].direction=[0, 1, 0]", "lights[0].intensity=2",
@@ -195,7 +197,12 @@ def test_no_self_shadowing_and_no_shadow_from_behind(renderer, mode):
 @pytest.mark.parametrize("mode", ["opacity", "deep"])
 def test_head_is_opaque_to_light(renderer, mode):
     """Strands under the head (seen from the light straight above) receive no direct light;
-    strands beside it are lit."""
+    strands beside it are lit, up to their own shadow: the strands have the physical default
+    radius r (``DEFAULT_RADIUS``, tapered) and the receiver reads O(z − Δ/2), so in "opacity"
+    mode (planes evenly over the whole depth range) a strand may shadow itself by up to
+    n = α·c/2 = r/s (docs/shadows.md), s ≥ the hair's 2.2-unit extent in x over MAP texels
+    (the frame encloses at least the hair); in "deep" mode the planes start at z₀, the
+    strand's own depth, and O(z₀ − Δ/2) = 0."""
     xs = np.linspace(-0.3, 0.3, 7)
     below = [np.stack([xs, np.full_like(xs, -1.6), np.full_like(xs, z)], axis=1)
              for z in (-0.1, 0.0, 0.1)]
@@ -203,7 +210,8 @@ def test_head_is_opaque_to_light(renderer, mode):
               for z in (-0.1, 0.0, 0.1)]
     model = HairModel(points=np.concatenate(below + beside).astype(np.float32),
                       counts=[7] * 6)
-    scene = _scene("render.shading=kajiya-kay", "render.msaa=1", "effects.ambient=false",
+    scene = _scene("render.shading=kajiya-kay", "effects.diffuse=true", "render.msaa=1",
+                   "effects.ambient=false",
                    "render.background=[0, 0, 0]", "lights[0].direction=[0, 1, 0]",
                    "camera.eye=[0.8, -1.6, 5]", "camera.target=[0.8, -1.6, 0]",
                    f"effects.shadows={mode}", f"effects.shadow_resolution={MAP}")
@@ -213,8 +221,15 @@ def test_head_is_opaque_to_light(renderer, mode):
     cols = np.arange(SIZE)[None, :].repeat(SIZE, 0)
     left, right = drawn & (cols < SIZE // 2), drawn & (cols >= SIZE // 2)
     assert left.sum() > 10 and right.sum() > 10
-    assert res.hdr[left][:, :3].max() < 1e-3  # below the head: black (no ambient)
-    np.testing.assert_allclose(res.hdr[right], lit.hdr[right], rtol=1e-3)
+    # below the head: black (no ambient; T < 1e-35)
+    assert res.hdr[left][:, :3].max() < 1e-3 * lit.hdr[left][:, :3].max()
+    got, want = res.hdr[right][:, :3], lit.hdr[right][:, :3]
+    if mode == "deep":
+        np.testing.assert_allclose(got, want, rtol=1e-3)
+    else:  # 1e-3: rgba16float rounding of both renders
+        self_shadow = math.exp(-DEFAULT_RADIUS / (2.2 / MAP))
+        assert (got <= want * (1 + 1e-3)).all()
+        assert (got >= want * self_shadow * (1 - 1e-3)).all()
 
 
 def test_plan_passes_and_constants():
@@ -229,7 +244,9 @@ def test_plan_passes_and_constants():
     assert opac.constants["shadow_opacity"] == {"MW_SHADOW_LAYERS": 16,
                                                 "MW_SHADOW_DEEP": False}
     deep = build_plan(_scene("effects.shadows=deep"))
-    assert deep.passes[:4] == ("bake_m", "bake_n", "shadow_depth", "shadow_opacity")
+    # the default scene scatters dual (issue 16): its table is baked before the shadow maps
+    assert deep.passes[:5] == ("bake_m", "bake_n", "bake_dual", "shadow_depth",
+                               "shadow_opacity")
     assert deep.constants["hair"]["MW_SHADOWS"] == 2
     assert deep.constants["shadow_opacity"]["MW_SHADOW_LAYERS"] == 16
     assert build_plan(_scene("effects.shadows=deep", "effects.shadow_layers=8")
@@ -263,15 +280,23 @@ def test_shadow_passes_do_not_run_when_off(renderer):
     assert counts["deep"] == counts["none"] + 3
 
 
-def test_shadows_darken_the_default_scene_and_stay_finite(renderer):
-    """No NaN/Inf; shadows only remove light (ratio ≤ 1 up to f16 rounding) and remove some."""
+@pytest.mark.parametrize("scattering", ["none", "dual"])
+def test_shadows_darken_the_default_scene_and_stay_finite(renderer, scattering):
+    """No NaN/Inf; shadows remove some light. Single scattering: shadows only remove light
+    (ratio ≤ 1 up to f16 rounding, pixel by pixel). Dual scattering (the default): only in
+    total, since the strands in front also forward-scatter light onto the receiver
+    (d_f·(e^(−n(1 − ā_f)) − e^(−n)) through a lobe widened by σ̄_f², MODEL-SPEC §13), which
+    can exceed the unshadowed single scattering away from its peaks (measured: up to 1.15×
+    at a few hundred of 9216 pixels)."""
+    ms = f"effects.multiple_scattering={scattering}"
     lit = renderer.render(_scene("render.msaa=1", "effects.shadow_resolution=128",
-                                 "effects.shadows=none"))
+                                 "effects.shadows=none", ms))
     for mode in ("opacity", "deep"):
         res = renderer.render(_scene("render.msaa=1", f"effects.shadows={mode}",
-                                     "effects.shadow_resolution=128"))
+                                     "effects.shadow_resolution=128", ms))
         assert np.isfinite(res.hdr).all()
-        assert (res.hdr[..., :3] <= lit.hdr[..., :3] * (1 + 2e-3) + 1e-4).all()
+        if scattering == "none":
+            assert (res.hdr[..., :3] <= lit.hdr[..., :3] * (1 + 2e-3) + 1e-4).all()
         assert res.hdr[..., :3].sum() < 0.99 * lit.hdr[..., :3].sum()
 
 
