@@ -369,7 +369,7 @@ def render(keys, shadows):
         "lights=[" + ", ".join(LIGHTS[k] for k in keys) + "]", f"effects.shadows='{shadows}'",
         f"effects.shadow_layers={layers}", "effects.ambient=false",
         "render.background=[0, 0, 0]", "render.width=64", "render.height=64",
-        "hair.strands=400", "effects.shadow_resolution=64", *extra])
+        "hair.strands=400", "hair.radius=0.01", "effects.shadow_resolution=64", *extra])
     return renderer.render(scene).hdr[..., :3]
 
 res = {k: render(k, mode) for k in ("a", "b", "c", "ab", "abc")}
@@ -404,7 +404,9 @@ def test_multi_light_shadows_subprocess(device, tmp_path, mode, layers, extra):
     linear in the lights, so render(a, b) = render(a) + render(b) and render(a, b, c) =
     render(a) + render(b) + render(c), with render(b) itself visibly darker than b
     unshadowed (a second light that read the first light's planes, or none, would break
-    the sums). Tolerance: rgba16float HDR rounding in each term (≈5e-4 relative)."""
+    the sums). Tolerance: rgba16float HDR rounding in each term (≈5e-4 relative).
+    The 400 strands have radius 0.01 (Σ r ≈ 4, the default 30 000 × 3.5e-4 ≈ 10): at the
+    physical radius 400 strands cast almost no shadow (b/b_lit = 0.9996 in total)."""
     r = _run_child(tmp_path, mode, layers, *extra)
     for v in r.values():
         assert np.isfinite(v).all()
