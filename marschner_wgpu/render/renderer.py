@@ -91,8 +91,10 @@ LONG_RENDER_POINTS = 10_000_000
 #: raster data of one pass of ``geometry.PASS_POINTS`` points) and ≈ 80 bytes per point: the
 #: model's float32 points (12; 24 while it is being built), its vertex, index and alpha
 #: buffers (56), heap the allocator keeps. Fitted to the peak above a ready process of the
-#: default scene: 1.92 M points 296 MB, 9.6 M points (300 000 strands) 857 MB.
-HOST_BYTES_FIXED_CPU = 192 << 20
+#: default scene (deep shadows, dual scattering, OIT; 128², 4× MSAA): 1.92 M points 366 MB,
+#: 9.6 M points (300 000 strands) 945 MB, i.e. 79 bytes per point and 222 MiB fixed, here
+#: with 256 MiB (10 % margin at 1.92 M points). Before issues 16–17: 296 MB and 857 MB.
+HOST_BYTES_FIXED_CPU = 256 << 20
 HOST_BYTES_PER_POINT_CPU = 80
 #: The same on a GPU adapter (the buffers are in GPU memory): staging and the model with its
 #: one-off copy while it is built.

@@ -60,8 +60,9 @@ def test_no_pipeline_grows_per_render():
 
 def test_large_model_peak_stays_within_the_estimate():
     """60 000 strands × 32 points (1.92 M points) at 128² with 4× MSAA: the peak resident
-    set above the process ready to render stays within ``estimate_host_bytes`` (192 MiB +
-    80 bytes per point on lavapipe: 338 MB; measured ≈ 300 MB). Before the streaming
+    set above the process ready to render stays within ``estimate_host_bytes`` (256 MiB +
+    80 bytes per point on lavapipe: 402 MB; measured ≈ 366 MB with the default deep shadows,
+    dual scattering and OIT, ≈ 300 MB before issues 16–17). Before the streaming
     upload and the bounded passes the same render took 698 MB (generator temporaries, the
     whole vertex array and its copies, lavapipe's binned primitives of one 1.9 M-point
     pass)."""
