@@ -131,8 +131,8 @@ def _lobe_grids(theta: float, params: MarschnerParams, n_theta_r: int, n_phi: in
         m = ref.longitudinal(ti, theta_r, params)  # (n_r, 3)
         theta_d = 0.5 * (theta_r - theta)
         n = ref.azimuthal(phi[None, :], theta_d[:, None], params)  # (n_r, n_phi, 3, C)
-    cos2 = np.maximum(np.cos(theta_d) ** 2, ref.COS2_THETA_D_MIN)[:, None, None, None]
-    sp = m[:, None, :, None] * n / cos2
+        cos2 = np.maximum(np.cos(theta_d) ** 2, ref.COS2_THETA_D_MIN)[:, None, None, None]
+        sp = m[:, None, :, None] * n / cos2  # below 1e-308 (tiny β, huge σ_a): 0, as in f32
     s = np.minimum(np.sum(sp, axis=-2), ref.S_MAX)
     return sp, s, w, phi
 
@@ -185,10 +185,11 @@ def dual_table(params: MarschnerParams, n: int = DUAL_SIZE, *, n_theta_r: int = 
         sp, s, w, _ = _lobe_grids(theta, params, n_theta_r, n_phi)
         c = s.shape[-1]
         wb, wf = w[:, :half, None], w[:, half:, None]
-        a_b = np.sum(s[:, :half] * wb, axis=(0, 1))
-        a_f = np.sum(s[:, half:] * wf, axis=(0, 1))
-        ab_p = np.sum(sp[:, :half] * wb[..., None], axis=(0, 1))  # (3 lobes, C)
-        af_p = np.sum(sp[:, half:] * wf[..., None], axis=(0, 1))
+        with np.errstate(under="ignore"):  # as in _lobe_grids
+            a_b = np.sum(s[:, :half] * wb, axis=(0, 1))
+            a_f = np.sum(s[:, half:] * wf, axis=(0, 1))
+            ab_p = np.sum(sp[:, :half] * wb[..., None], axis=(0, 1))  # (3 lobes, C)
+            af_p = np.sum(sp[:, half:] * wf[..., None], axis=(0, 1))
 
         def weighted(values, weights):
             return (np.sum(values[:, None] * weights, axis=0)

@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 import pytest
+from support.hair_models import LINE_WIDE
 from support.hard_cases import CASES, LUT_EDGE_SIZE, LUT_EDGES, m_peak, n_bound
 from support.probe import assert_close, azimuthal_gpu, f64, marschner_chain
 
@@ -32,6 +33,7 @@ from marschner_wgpu import MarschnerParams
 from marschner_wgpu import reference as ref
 from marschner_wgpu.errors import HairFileError
 from marschner_wgpu.hair import HairModel, decode_hair, encode_hair
+from marschner_wgpu.model import dual
 from marschner_wgpu.wgsl.layout import const_value
 
 CASE_IDS = [c.name for c in CASES]
@@ -361,7 +363,7 @@ def triple_scene(L, V, T, params, shading, intensity=RENDER_E):
         T = _unit(T + 0.02 * _unit(w))
     half = min(STRAND_HALF / float(np.linalg.norm(np.cross(T, V))), 0.5 * CAM_D)
     s = np.linspace(-half, half, 7)
-    model = HairModel(points=s[:, None] * T[None, :], counts=[len(s)])
+    model = HairModel(points=s[:, None] * T[None, :], counts=[len(s)], **LINE_WIDE)
     scene = _base_scene(shading, f"lights[0].direction={_vec(L)}",
                         f"lights[0].intensity={intensity}", f"camera.eye={_vec(CAM_D * V)}",
                         "camera.target=[0.0, 0.0, 0.0]", f"camera.fov_deg={CAM_FOV}",
@@ -370,26 +372,64 @@ def triple_scene(L, V, T, params, shading, intensity=RENDER_E):
     return model, scene
 
 
-def hdr_bound(intensity: float) -> np.ndarray:
-    """Per channel: S_MAX·E·cos θ_i + k_d·cos θ_i·diffuse·E + ambient (white hair, cos ≤ 1),
-    capped at the HDR target's MW_HDR_MAX = 65504; 2e-3 relative for f16 storage."""
-    b = ref.S_MAX * intensity + K_D * np.array(DIFFUSE) * intensity + np.array(AMBIENT)
+_dual_tables: dict[str, dict] = {}
+
+
+def _dual_table(params):
+    """The float64 dual table (``model.dual``) of these parameters (cached: ≈ 3 s each)."""
+    if params.content_hash not in _dual_tables:
+        _dual_tables[params.content_hash] = dual.dual_table(params)
+    return _dual_tables[params.content_hash]
+
+
+def environment(params, theta_r) -> np.ndarray:
+    """The environment term (``effects.ambient`` under Marschner shading, docs/model.md
+    "Environment light") of a fibre seen at θ_r under the uniform sky AMBIENT, unshadowed
+    (n = 0), from the float64 dual table: (..., 3)."""
+    theta_r = np.asarray(theta_r, dtype=np.float64)
+    rows = dual.dual_rows_at(_dual_table(params), theta_r, ("a_f", "a_b", "A_b"))
+    return dual.dual_environment(AMBIENT, rows["a_f"], rows["a_b"], rows["A_b"],
+                                 np.zeros(theta_r.shape))
+
+
+def hdr_bound(intensity: float, params) -> np.ndarray:
+    """Per channel: S_MAX·E·cos θ_i + k_d·cos θ_i·diffuse·E + the environment term at its
+    largest over θ_r (white hair, cos ≤ 1), capped at the HDR target's MW_HDR_MAX = 65504;
+    2e-3 relative for f16 storage. The environment term AMBIENT·(ā_f + ā_b + d_b Ā_b) can
+    exceed AMBIENT by the local backscatter d_b Ā_b."""
+    env = environment(params, dual.dual_texel_centers()).max(axis=0)
+    b = ref.S_MAX * intensity + K_D * np.array(DIFFUSE) * intensity + env
     return np.minimum(b * (1 + 2e-3), 65504.0)
+
+
+#: A drawn pixel holds at least this fraction of the environment term at the case's θ_r: the
+#: fragments see θ_r to within ≈ 0.5° (CAM_D), the dual rows are interpolated on a 64-texel
+#: axis, the HDR target is f16.
+ENV_DRAWN_FRACTION = 0.9
 
 
 @pytest.mark.parametrize("shading", SHADINGS)
 @pytest.mark.parametrize("case", CASES, ids=CASE_IDS)
 def test_render_case_directions_finite_nonnegative_bounded(renderer, case, shading):
     L, V, T = case.arrays()
+    theta_r = ref.safe_asin(ref.hair_angles(f64(L), f64(V), f64(T))[:, 1])
+    bound = hdr_bound(RENDER_E, case.params)
     for i in range(len(L)):
         model, scene = triple_scene(L[i], V[i], T[i], case.params, shading)
-        hdr = render_path(renderer, model, scene).hdr[..., :3].astype(np.float64)
+        result = render_path(renderer, model, scene)
+        # unshadowed (n = 0) and on lines, as environment() and the floor below assume
+        assert result.plan.ambient and result.plan.shadows == "none"
+        assert result.plan.primitive == "line"
+        hdr = result.hdr[..., :3].astype(np.float64)
         where = f"{case.name} triple {i} ({shading})"
         assert np.isfinite(hdr).all(), f"{where}: non-finite HDR"
         assert (hdr >= 0).all(), f"{where}: negative HDR {hdr.min()}"
-        assert (hdr <= hdr_bound(RENDER_E)).all(), f"{where}: HDR {hdr.max()} above bound"
-        # ambient alone makes every hair pixel ≥ 0.02: the strand was drawn
-        assert (hdr.max(axis=-1) >= 0.9 * min(AMBIENT)).sum() >= 3, f"{where}: nothing drawn"
+        assert (hdr <= bound).all(), f"{where}: HDR {hdr.max()} above bound {bound}"
+        # The environment term alone (unshadowed: physics_strand.toml) puts every hair pixel
+        # (coverage 1: LINE_WIDE, lines) near its value at the case's θ_r: the strand was drawn.
+        floor = ENV_DRAWN_FRACTION * environment(case.params, theta_r[i]).min()
+        assert floor > 0, f"{where}: no environment term to detect the strand by"
+        assert (hdr.max(axis=-1) >= floor).sum() >= 3, f"{where}: nothing drawn (< {floor:.3g})"
 
 
 @pytest.mark.parametrize("shading", SHADINGS)
@@ -427,7 +467,8 @@ DEGENERATE_STRANDS = {
 
 def _degenerate_model():
     strands = [np.array(v, dtype=np.float64) for v in DEGENERATE_STRANDS.values()]
-    return HairModel(points=np.concatenate(strands), counts=[len(s) for s in strands])
+    return HairModel(points=np.concatenate(strands), counts=[len(s) for s in strands],
+                     **LINE_WIDE)
 
 
 def test_degenerate_strand_tangents_are_unit_and_root_to_tip():
@@ -471,7 +512,8 @@ def test_degenerate_strands_render_finite(renderer, shading):
     scene = _base_scene(shading, "lights[0].direction=[0.0, 1.0, 0.3]",
                         f"lights[0].intensity={RENDER_E}", size=64)
     hdr = render_path(renderer, model, scene).hdr[..., :3].astype(np.float64)
-    assert np.isfinite(hdr).all() and (hdr >= 0).all() and (hdr <= hdr_bound(RENDER_E)).all()
+    bound = hdr_bound(RENDER_E, scene.material.params)
+    assert np.isfinite(hdr).all() and (hdr >= 0).all() and (hdr <= bound).all()
     assert (hdr.max(axis=-1) > 0).sum() > 20
     # A corrupt model (a HairModel validates, so simulate one) is refused, not drawn as NaN.
     corrupt = HairModel(points=[[0, 0, 0], [0, 1, 0]], counts=[2])
@@ -527,7 +569,7 @@ def _zigzag_render(renderer, pts, params):
         "effects.ambient=false", 'effects.lobes=["R"]', f"lights[0].direction={_vec(light)}",
         "lights[0].intensity=1.0", f"camera.eye=[0.0, 0.0, {ZZ_EYE}]",
         f"camera.fov_deg={ZZ_FOV}"])
-    hdr = renderer.render_hair(HairModel(points=pts, counts=[len(pts)]), scene).hdr
+    hdr = renderer.render_hair(HairModel(points=pts, counts=[len(pts)], **LINE_WIDE), scene).hdr
     return hdr[..., :3].astype(np.float64), light
 
 
