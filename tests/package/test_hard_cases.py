@@ -504,14 +504,21 @@ def test_non_finite_coordinates_are_a_clear_error(bad):
         decode_hair(bytes(data))
 
 
+@pytest.mark.parametrize("primitive", ["line", "ribbon"])
 @pytest.mark.parametrize("shading", SHADINGS)
-def test_degenerate_strands_render_finite(renderer, shading):
+def test_degenerate_strands_render_finite(renderer, shading, primitive):
+    """Lines, and the camera-facing ribbons of issue 17 (each quad is built from its
+    segment's screen direction and the miter with its neighbours: a zero-length segment or
+    an exact hairpin has no direction of its own)."""
     from marschner_wgpu.render import RenderError
 
     model = _degenerate_model()
     scene = _base_scene(shading, "lights[0].direction=[0.0, 1.0, 0.3]",
-                        f"lights[0].intensity={RENDER_E}", size=64)
-    hdr = render_path(renderer, model, scene).hdr[..., :3].astype(np.float64)
+                        f"lights[0].intensity={RENDER_E}", f"render.primitive={primitive}",
+                        size=64)
+    result = render_path(renderer, model, scene)
+    assert result.plan.primitive == primitive
+    hdr = result.hdr[..., :3].astype(np.float64)
     bound = hdr_bound(RENDER_E, scene.material.params)
     assert np.isfinite(hdr).all() and (hdr >= 0).all() and (hdr <= bound).all()
     assert (hdr.max(axis=-1) > 0).sum() > 20
