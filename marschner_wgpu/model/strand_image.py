@@ -24,7 +24,7 @@ from marschner_wgpu.model import reference as ref
 if TYPE_CHECKING:
     from marschner_wgpu.scene import Scene
 
-__all__ = ["STRAND_E", "STRAND_HALF", "STRAND_L", "cpu_strand_image", "srgb_encode",
+__all__ = ["STRAND_E", "STRAND_HALF", "STRAND_L", "STRAND_RADIUS", "cpu_strand_image", "srgb_encode",
            "strand_sheet"]
 
 #: Light of the strand scene (toward the light: above, a little behind and to the side, so
@@ -35,6 +35,12 @@ STRAND_E = 2.0
 STRAND_HALF = 0.7
 #: Points per strand (28 segments of 0.05).
 STRAND_POINTS = 29
+#: Radius of the sheet's strands (scene units, no tip taper): far wider than a pixel at the
+#: strand scene's camera, so a strand drawn with ``render.primitive = "line"`` covers each
+#: pixel of its row whole (coverage capped at 1, ``docs/coverage.md``) and the pixel holds
+#: exactly the fragment :func:`cpu_strand_image` shades. A model without a thickness would
+#: get the physical ``hair.model.DEFAULT_RADIUS`` and cover a few % of each pixel.
+STRAND_RADIUS = 0.25
 
 
 def strand_sheet(scene: Scene) -> tuple[HairModel, np.ndarray]:
@@ -44,7 +50,8 @@ def strand_sheet(scene: Scene) -> tuple[HairModel, np.ndarray]:
     Returns
     -------
     model : HairModel
-        ``render.height`` strands of :data:`STRAND_POINTS` points over ±:data:`STRAND_HALF`.
+        ``render.height`` strands of :data:`STRAND_POINTS` points over ±:data:`STRAND_HALF`,
+        radius :data:`STRAND_RADIUS`, no taper.
     ys : ndarray, (render.height,)
         World y of each row's strand: (1 − 2(row + ½)/H)·d/f, d = |eye − target|,
         f = 1/tan(fov/2).
@@ -57,7 +64,8 @@ def strand_sheet(scene: Scene) -> tuple[HairModel, np.ndarray]:
     x = np.linspace(-STRAND_HALF, STRAND_HALF, STRAND_POINTS)
     pts = np.concatenate([np.stack([x, np.full_like(x, y), np.zeros_like(x)], axis=1)
                           for y in ys])
-    return HairModel(points=pts, counts=np.full(len(ys), len(x))), ys
+    return HairModel(points=pts, counts=np.full(len(ys), len(x)),
+                     default_thickness=2.0 * STRAND_RADIUS, taper=0.0), ys
 
 
 def srgb_encode(x: Any) -> np.ndarray:
