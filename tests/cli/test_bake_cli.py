@@ -82,7 +82,9 @@ def test_render_from_a_saved_v3_file_equals_the_render_from_the_baked_luts(tmp_p
 @pytest.mark.gpu
 def test_a_dual_render_refuses_luts_without_the_table(tmp_path, device, capsys):
     """A format-2 style file (no dual) given to a render that runs dual scattering: a
-    RenderError naming the bake --dual command; the same file renders with dual off."""
+    RenderError naming the bake --dual command; the same file renders with dual off and the
+    environment light off (with Marschner shading ``effects.ambient`` reads the dual table
+    too, docs/model.md "Environment light")."""
     from marschner_wgpu.errors import RenderError
     from marschner_wgpu.render import Renderer
     from marschner_wgpu.scene import default_scene_path
@@ -94,7 +96,11 @@ def test_a_dual_render_refuses_luts_without_the_table(tmp_path, device, capsys):
         renderer.render(default_scene_path(), overrides=DUAL_SCENE)
     msg = str(ei.value)
     assert "marschner-wgpu bake --dual -o" in msg and "multiple_scattering" in msg, msg
+    with pytest.raises(RenderError):  # dual off, the environment light on: still the table
+        renderer.render(default_scene_path(), overrides=[
+            *DUAL_SCENE[:-2], 'effects.multiple_scattering="none"', "effects.ambient=true"])
     result = renderer.render(default_scene_path(), overrides=[
-        *DUAL_SCENE[:-2], 'effects.multiple_scattering="none"'])
+        *DUAL_SCENE[:-2], 'effects.multiple_scattering="none"', "effects.ambient=false"])
+    assert "bake_dual" not in result.plan.passes
     assert result.image[..., :3].any()
 

@@ -312,8 +312,10 @@ def test_bake_cli_defaults_are_the_vocabulary_defaults():
 
 @pytest.mark.gpu
 def test_luts_baked_with_cli_defaults_render_the_default_scene(tmp_path, device):
-    """``marschner-wgpu bake -o x.npz`` with every default, loaded and handed to a Renderer,
-    draws the default scene: the bake's N axis is the scene's (no n_axis refusal)."""
+    """``marschner-wgpu bake --dual -o x.npz`` with every other default, loaded and handed to
+    a Renderer, draws the default scene: the bake's N axis is the scene's (no n_axis
+    refusal). ``--dual``: the default scene runs dual scattering and the environment light,
+    which read the dual table (a bake without it is refused: tests/cli/test_bake_cli.py)."""
     import numpy as np
 
     from marschner_wgpu import load_luts
@@ -321,9 +323,9 @@ def test_luts_baked_with_cli_defaults_render_the_default_scene(tmp_path, device)
     from marschner_wgpu.scene import default_scene_path
 
     out = tmp_path / "x.npz"
-    assert cli.main(["bake", "-o", str(out)]) == 0
+    assert cli.main(["bake", "--dual", "-o", str(out)]) == 0
     arrays = load_luts(out)
-    assert str(arrays["n_axis"]) == "phi"
+    assert str(arrays["n_axis"]) == "phi" and "dual" in arrays
     result = Renderer(luts=luts_from_arrays(arrays)).render(
         default_scene_path(),
         overrides=["render.width=64", "render.height=64", "render.msaa=1", "hair.strands=50"])

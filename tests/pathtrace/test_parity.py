@@ -10,15 +10,17 @@ Scenes (``docs/reference.md``, "Parity test"):
   TT dominates, peaking where θ_i + θ_r = 2α_TT.
 - **many strands**: 300 straight strands on the sphere scalp (no head), the default key light.
 
-Ours: analytic shading (the LUT path is held to the analytic one elsewhere), no diffuse or
-ambient filler, no shadows, one pixel per strand (msaa 1). The reference: single scattering,
+Ours: analytic shading (the LUT path is held to the analytic one elsewhere), single scattering
+(``effects.multiple_scattering = "none"``), no diffuse filler or environment light, no shadows,
+one pixel per strand (msaa 1). The reference: single scattering,
 ``max_depth`` 2 for the strand (a lone fibre casts no shadow on itself: the ``hair`` BSDF's
 back side is null), the unshadowed integrator for many strands (ours has no shadows).
 
 Radiance is compared per covered area: ours summed over the image over our coverage (a
-render lit by ambient 1 only: each pixel is the fraction the strands cover, issue 17), the
+Kajiya–Kay render of white strands lit by ambient 1 only: each pixel is the fraction the
+strands cover, issue 17; with Marschner shading ambient is the environment light, not 1), the
 reference's film radiance over its coverage (alpha), so a fibre narrower than a pixel counts
-at its own radiance. Luminance of the means. Our strand has the reference's radius.
+at its own radiance. Luminance of the means. Our strands have the reference's radius, untapered.
 
 The band depends on ``params.longitudinal`` (``getattr(params, "longitudinal", "paper")``):
 
@@ -57,6 +59,8 @@ W, H, DIST, FOV = 64, 128, 2.0, 60.0
 #: The strand's radius: r/D = 0.015 keeps the reference's near-field perspective effect
 #: ≈ 2 % while the fibre is 3.3 pixels wide (≈ 200 samples per row at 64 spp).
 STRAND_RADIUS = 0.03
+#: Radius of the many strands (ours and the reference's).
+MANY_RADIUS = 0.002
 STRAND_X = 0.25
 SPP = 64
 REC709 = np.array([0.2126, 0.7152, 0.0722])
@@ -68,18 +72,19 @@ pytestmark = pytest.mark.usefixtures("mitsuba")
 def _strand() -> HairModel:
     y = np.linspace(-1.6, 1.6, 161)  # root at the bottom: T = +y
     return HairModel(points=np.stack([np.full_like(y, STRAND_X), y, np.zeros_like(y)], 1),
-                     counts=[len(y)], default_thickness=2 * STRAND_RADIUS)
+                     counts=[len(y)], default_thickness=2 * STRAND_RADIUS, taper=0.0)
 
 
 def _parity_scene(**tables):
-    """Ours without look terms: no filler, no ambient, no shadows, one pixel per strand."""
+    """Ours single scattering without look terms: no filler, no environment light, no shadows,
+    one pixel per strand."""
     base = {
         "head": {"enabled": False},
         "hair": {"generator": "straight", "strands": 1, "scalp": "sphere"},
         "material": {"diffuse_strength": 0.0, "ambient_color": [0.0, 0.0, 0.0]},
         "render": {"msaa": 1, "background": [0.0, 0.0, 0.0], "shading": "analytic"},
         "effects": {"diffuse": False, "ambient": False, "auto_cull": False,
-                    "shadows": "none"},
+                    "shadows": "none", "multiple_scattering": "none"},
     }
     for key, value in tables.items():
         base[key] = {**base.get(key, {}), **value} if isinstance(value, dict) else value
@@ -100,10 +105,12 @@ CASES = {
 
 
 def _ours(renderer, scene, model):
-    """Our HDR and our coverage per pixel (a render lit by ambient 1 only)."""
+    """Our HDR and our coverage per pixel (a Kajiya–Kay render of the white strands lit by
+    ambient 1 only: its ambient is the filler ambient_color·c, not the environment light)."""
     hdr = renderer.render_hair(model, scene).hdr
     lit = scene.with_overrides({"lights": [], "effects.ambient": True,
-                                "material.ambient_color": [1.0, 1.0, 1.0]})
+                                "material.ambient_color": [1.0, 1.0, 1.0],
+                                "render.shading": "kajiya-kay"})
     coverage = renderer.render_hair(model, lit).hdr[..., :3].astype(np.float64).mean(axis=-1)
     return hdr, coverage
 
@@ -118,11 +125,11 @@ def pair(request, renderer):
     name = request.param
     if name not in _cache:
         if name == "many_strands":
-            scene = _parity_scene(hair={"strands": 300},
+            scene = _parity_scene(hair={"strands": 300, "radius": MANY_RADIUS, "taper": 0.0},
                                   render={"width": 128, "height": 128})
             model = scene.hair_model()
             ref = reference_render(scene, model=model, spp=32, bounces=2, shadows=False,
-                                   radius=0.002)
+                                   radius=MANY_RADIUS)
         else:
             scene, model = CASES[name](), _strand()
             ref = reference_render(scene, model=model, spp=SPP, bounces=2,
