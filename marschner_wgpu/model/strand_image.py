@@ -24,8 +24,8 @@ from marschner_wgpu.model import reference as ref
 if TYPE_CHECKING:
     from marschner_wgpu.scene import Scene
 
-__all__ = ["STRAND_E", "STRAND_HALF", "STRAND_L", "STRAND_RADIUS", "cpu_strand_image", "srgb_encode",
-           "strand_sheet"]
+__all__ = ["STRAND_E", "STRAND_HALF", "STRAND_L", "STRAND_RADIUS", "cpu_strand_image",
+           "srgb_encode", "strand_sheet"]
 
 #: Light of the strand scene (toward the light: above, a little behind and to the side, so
 #: that R, TT and TRT all reach the camera) and its irradiance.
