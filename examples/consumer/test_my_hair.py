@@ -15,7 +15,10 @@ def my_hair(renderer):
     scene = {
         "render": {"width": 96, "height": 96, "msaa": 1},
         "camera": {"eye": [0.0, 0.4, 3.2]},
-        "hair": {"generator": "wavy", "strands": 600, "segments": 12, "seed": 7},
+        # 6000 strands of radius 0.0015 (about 4× the default 3.5e-4): reads as hair at 96²
+        # (the default 30 000 strands of a 70 µm fibre are slower on lavapipe)
+        "hair": {"generator": "wavy", "strands": 6000, "segments": 12, "seed": 7,
+                 "radius": 0.0015},
         "material": {"sigma_a": [0.2, 0.35, 0.7]},
     }
     return renderer.render(scene)
