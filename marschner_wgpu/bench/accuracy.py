@@ -93,6 +93,7 @@ import numpy as np
 
 from marschner_wgpu.bench.common import median_ms
 from marschner_wgpu.extras import install_hint, require
+from marschner_wgpu.hair.model import DEFAULT_RADIUS
 from marschner_wgpu.lut import sampling
 from marschner_wgpu.model.strand_image import STRAND_E, STRAND_L, cpu_strand_image, strand_sheet
 
@@ -519,7 +520,13 @@ class _Sweep:
             t0 = time.perf_counter()
             sc, model = self.scene(name, Config(), PT_OVERRIDES)
             spp = PT_SPP[0] if self.quick else PT_SPP[1]
-            self._pt_cache[name] = reference_render(sc, model=model, spp=spp, bounces=2)
+            # The strand sheet's strands are drawn as 1-px lines of radius STRAND_RADIUS
+            # (15 px: neighbours overlap and shadow each other in a path tracer, which
+            # traces the radius): the reference traces them as fibres of the physical
+            # default radius, far apart; both sides' means are per covered area.
+            radius = DEFAULT_RADIUS if self.specs[name].strand else None
+            self._pt_cache[name] = reference_render(sc, model=model, spp=spp, bounces=2,
+                                                    radius=radius)
             dt = time.perf_counter() - t0
             self.pt_seconds += dt
             self.log(f"    Mitsuba reference {name} ({spp} spp): {dt:.1f} s")

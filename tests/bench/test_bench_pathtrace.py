@@ -265,7 +265,11 @@ def test_registered_with_help(capsys):
 
 # --- with Mitsuba: issue 16's CI band -----------------------------------------------------
 
-#: Issue 16's bands loosened for a small, noisy run (96², 32 spp, 300 strands).
+#: Issue 16's bands loosened for a small, noisy run (96², 32 spp). The hair is the default
+#: scene's, 30 000 strands of the physical radius: d_f and the shadow receiver offset were
+#: calibrated on it (README: 1.09–1.13× at 256²). 300 strands (the run before issue 17) is
+#: hair 100× thinner optically, where dual scattering's dense-hair model overshoots
+#: (blond 1.65 / 1.49 / 1.28; measured 96², 32 spp: 30 000 strands 1.12–1.16×).
 CI_RADIANCE_BAND, CI_CHROMA_BAND = 0.35, 0.15
 
 
@@ -273,7 +277,7 @@ CI_RADIANCE_BAND, CI_CHROMA_BAND = 0.35, 0.15
 def dual_run(renderer):
     require_module("mitsuba", "pip install 'marschner-wgpu[reference]'")
     rows = [r for r in bp.ROWS if r.name == "dual_shadowed"]
-    return bp.bench_pathtrace(melanins=(0.3, 1.3), size=96, spp=32, strands=300, rows=rows,
+    return bp.bench_pathtrace(melanins=(0.3, 1.3), size=96, spp=32, strands=None, rows=rows,
                               cache_dir=None, renderer=renderer)
 
 
