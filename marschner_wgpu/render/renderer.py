@@ -346,13 +346,18 @@ class Renderer:
         else:
             self._warn_lut_material(luts, plan.params)
             if dual and getattr(luts, "dual_view", None) is None:
+                readers = [what for what, on in (
+                    ("dual scattering (effects.multiple_scattering = 'dual')",
+                     "MW_MULTIPLE_SCATTERING" in plan.constants.get("hair", {})),
+                    ("the environment term (effects.ambient)", plan.ambient)) if on]
                 raise RenderError(
-                    "the plan runs dual scattering (effects.multiple_scattering = 'dual', "
-                    "pass bake_dual) but the LUTs given to Renderer(luts=...) have no dual "
-                    "table (lut_dual; a format-2 file or arrays without 'dual'): bake them "
-                    "again with it, " + REBAKE_DUAL_COMMAND.format(path="LUTS.npz")
+                    f"the plan reads the dual table (pass bake_dual) for "
+                    f"{' and '.join(readers) or 'dual scattering'} but the LUTs given to "
+                    "Renderer(luts=...) have no dual table (lut_dual; a format-2 file or "
+                    "arrays without 'dual'): bake them again with it, "
+                    + REBAKE_DUAL_COMMAND.format(path="LUTS.npz")
                     + " or bake_luts(..., dual=True), or render with "
-                    "effects.multiple_scattering = 'none'")
+                    "effects.multiple_scattering = 'none' and effects.ambient = false")
         if getattr(luts, "n_axis", N_AXIS_UNMARKED) != plan.n_axis:
             raise RenderError(f"the LUTs index N by {getattr(luts, 'n_axis', N_AXIS_UNMARKED)!r} "
                               f"but render.n_axis = {plan.n_axis!r}: bake or load LUTs "

@@ -96,9 +96,11 @@ def test_a_dual_render_refuses_luts_without_the_table(tmp_path, device, capsys):
         renderer.render(default_scene_path(), overrides=DUAL_SCENE)
     msg = str(ei.value)
     assert "marschner-wgpu bake --dual -o" in msg and "multiple_scattering" in msg, msg
-    with pytest.raises(RenderError):  # dual off, the environment light on: still the table
+    with pytest.raises(RenderError) as ei:  # dual off, the environment on: still the table
         renderer.render(default_scene_path(), overrides=[
             *DUAL_SCENE[:-2], 'effects.multiple_scattering="none"', "effects.ambient=true"])
+    msg = str(ei.value)  # the error names the reader that needs the table
+    assert "the environment term (effects.ambient)" in msg and "dual scattering (" not in msg
     result = renderer.render(default_scene_path(), overrides=[
         *DUAL_SCENE[:-2], 'effects.multiple_scattering="none"', "effects.ambient=false"])
     assert "bake_dual" not in result.plan.passes
