@@ -98,6 +98,7 @@ from marschner_wgpu.lut import sampling
 from marschner_wgpu.model.strand_image import STRAND_E, STRAND_L, cpu_strand_image, strand_sheet
 
 __all__ = [
+    "QUICK_STRANDS",
     "BASE",
     "COLUMNS",
     "NOT_MEASURED",
@@ -128,6 +129,8 @@ NOT_MEASURED = "—"
 #: hair pixels are hair).
 PT_OVERRIDES = ("effects.diffuse=false", "effects.ambient=false",
                 "render.background=[0.0, 0.0, 0.0]", "head.enabled=false")
+#: Strands of the default and back-lit scenes under ``--quick`` (64² images).
+QUICK_STRANDS = 3000
 #: Samples per pixel of the path-traced reference: (--quick, full).
 PT_SPP = (16, 64)
 
@@ -283,6 +286,8 @@ def _scene_specs(quick: bool) -> dict[str, _SceneSpec]:
     size = 64 if quick else 256
     strand = 48 if quick else 128
     wh = (f"render.width={size}", f"render.height={size}")
+    if quick:  # CI: 64² images need no 30k-strand head (nor does Mitsuba's reference of it)
+        wh = (*wh, f"hair.strands={QUICK_STRANDS}")
     return {
         "default": _SceneSpec("default", "default.toml", wh),
         "backlit": _SceneSpec("backlit", "backlit.toml", wh),

@@ -131,7 +131,8 @@ def test_bound_is_above_the_reference_response():
 
 def test_black_hair_bound_measured():
     """Black hair (melanin 8): the bound is dominated by the grazing columns (θ = ±90°,
-    where R's Fresnel → 1 and ā_b ≈ 0.8 whatever the colour): 1.43 per unit irradiance,
-    ≈ 4.7e3 8-bit steps for E = 1 — dual is not culled for black hair by this bound."""
+    where R's Fresnel → 1 and ā_b ≈ 0.8 whatever the colour): 0.90 per unit irradiance with
+    d_f = 0.3 (1.43 with [Z08]'s 0.7), ≈ 3e3 8-bit steps for E = 1 — dual is not culled for
+    black hair by this bound (the cull threshold is 0.5 of a step)."""
     b = dual_added_bound(MarschnerParams.from_melanin(8.0))
-    assert 1.0 < b.max() < 2.0
+    assert 0.5 < b.max() < 2.0
