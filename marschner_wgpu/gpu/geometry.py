@@ -30,7 +30,6 @@ from marschner_wgpu.errors import DeviceError, RenderError
 from marschner_wgpu.gpu.device import get_device, import_wgpu
 from marschner_wgpu.hair import HairModel, load_head_mesh, vertex_normals
 from marschner_wgpu.hair.cross_section import vertex_axes
-from marschner_wgpu.plan.primitive import point_radius
 from marschner_wgpu.plan.shadows import strand_alpha
 
 __all__ = [
@@ -90,13 +89,6 @@ def ALPHA_BUFFER(location: int) -> dict[str, Any]:  # noqa: N802  (a layout, lik
         {"format": "float32", "offset": 0, "shader_location": location}]}
 
 
-def _point_radius(model: HairModel) -> np.ndarray:
-    """(N,) float32 strand radius of every point, scene units (tip taper included): the one
-    place the vertex data reads it (``HairModel.point_radius()`` through
-    ``plan.primitive.point_radius``, which the plan's width range uses too)."""
-    return point_radius(model)
-
-
 def hair_vertex_data(model: HairModel, strands: tuple[int, int] | None = None) -> np.ndarray:
     """(N, 13) float32 vertex data of ``model``: position, unit tangent (root → tip), colour,
     unit cross-section major axis ⊥ tangent, radius (scene units).
@@ -124,7 +116,7 @@ def hair_vertex_data(model: HairModel, strands: tuple[int, int] | None = None) -
             bad = int(np.flatnonzero(~finite)[0])
             raise RenderError(f"hair {name}[{pa + bad}] = {arr[bad].tolist()} is not finite: "
                               "expected finite coordinates for every point")
-    radius = np.asarray(_point_radius(model)[pa:pb], dtype=np.float32)
+    radius = np.asarray(model.point_radius()[pa:pb], dtype=np.float32)  # taper included
     if radius.size and not (np.isfinite(radius).all() and float(radius.min()) >= 0.0):
         bad = int(np.flatnonzero(~(np.isfinite(radius) & (radius >= 0)))[0])
         raise RenderError(f"hair radius[{pa + bad}] = {float(radius[bad])!r}: expected a "

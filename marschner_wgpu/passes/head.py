@@ -21,41 +21,32 @@ class HeadPass:
     the hair's single-sample depth (no-op without a head)."""
 
     def pipeline(self, msaa: int) -> Any:
-        src = wgsl.source(SHADER)
-
-        def factory(device: Any) -> Any:
-            module = gpu.shader_module(src, SHADER)
-            layout = device.create_pipeline_layout(label="HeadPass",
-                                                   bind_group_layouts=[layouts.frame_layout()])
-            return device.create_render_pipeline(
-                label="HeadPass (head_mesh)", layout=layout,
-                vertex={"module": module, "entry_point": "vs_head", "buffers": [HEAD_BUFFER]},
-                primitive={"topology": "triangle-list", "cull_mode": "none"},
-                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
-                               "depth_compare": "less"},
-                multisample={"count": msaa},
-                fragment={"module": module, "entry_point": "fs_head",
-                          "targets": [{"format": HDR_FORMAT}]},
-            )
-        return gpu.render_pipeline(("head_mesh", gpu.source_hash(src), msaa), factory)
+        """The head's colour and depth (``vs_head``/``fs_head``) at ``msaa`` samples."""
+        return self._pipeline(msaa, colour=True)
 
     def depth_pipeline(self) -> Any:
         """The head's depth only (vertex stage of ``vs_head``, no colour), single-sampled."""
+        return self._pipeline(1, colour=False)
+
+    def _pipeline(self, msaa: int, colour: bool) -> Any:
         src = wgsl.source(SHADER)
+        name = "head_mesh" if colour else "head_depth"
 
         def factory(device: Any) -> Any:
             module = gpu.shader_module(src, SHADER)
-            layout = device.create_pipeline_layout(label="HeadPass.depth",
-                                                   bind_group_layouts=[layouts.frame_layout()])
+            layout = device.create_pipeline_layout(
+                label="HeadPass" if colour else "HeadPass.depth",
+                bind_group_layouts=[layouts.frame_layout()])
+            fragment = ({"fragment": {"module": module, "entry_point": "fs_head",
+                                      "targets": [{"format": HDR_FORMAT}]}} if colour else {})
             return device.create_render_pipeline(
-                label="HeadPass (head_depth)", layout=layout,
+                label=f"HeadPass ({name})", layout=layout,
                 vertex={"module": module, "entry_point": "vs_head", "buffers": [HEAD_BUFFER]},
                 primitive={"topology": "triangle-list", "cull_mode": "none"},
                 depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
                                "depth_compare": "less"},
-                multisample={"count": 1},
-            )
-        return gpu.render_pipeline(("head_depth", gpu.source_hash(src)), factory)
+                multisample={"count": msaa}, **fragment)
+        return gpu.render_pipeline((name, gpu.source_hash(src), msaa), factory)
 
     def encode(self, encoder: Any, frame: Frame) -> None:
         head = frame.head

@@ -26,13 +26,14 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from marschner_wgpu.model.coverage import COVERAGE_DIR_MIN
+
 __all__ = [
     "LINE_MAX_WIDTH_PX",
     "PRIMITIVES",
     "PrimitivePlan",
     "focal_px",
     "plan_primitive",
-    "point_radius",
     "radius_range",
     "width_range",
 ]
@@ -41,7 +42,7 @@ __all__ = [
 PRIMITIVES = ("auto", "line", "ribbon")
 #: Widest strand (pixels) that ``auto`` draws as lines: the line coverage min(1, w/f) is exact
 #: for w ≤ f and f ≥ 1/√2 at every orientation (``MW_COVERAGE_DIR_MIN``).
-LINE_MAX_WIDTH_PX = 1.0 / math.sqrt(2.0)
+LINE_MAX_WIDTH_PX = COVERAGE_DIR_MIN
 #: Nearest view depth the width bound uses, as a fraction of the farthest (the camera's near
 #: plane is fitted no closer: ``scene.camera.NEAR_FAR_MIN_RATIO``).
 DEPTH_MIN_RATIO = 1.0e-3
@@ -57,17 +58,11 @@ class PrimitivePlan(NamedTuple):
     reason: str
 
 
-def point_radius(model: Any) -> np.ndarray:
-    """(N,) float32 strand radius of every point of ``model`` (scene units, tip taper
-    included): ``HairModel.point_radius()``."""
-    return np.asarray(model.point_radius(), dtype=np.float32)
-
-
 def radius_range(model: Any) -> tuple[float, float] | None:
     """(smallest, largest) point radius of ``model``, None without points."""
     if not model.n_points:
         return None
-    r = point_radius(model)
+    r = np.asarray(model.point_radius())  # scene units, tip taper included
     return float(r.min()), float(r.max())
 
 

@@ -88,9 +88,9 @@ def test_without_a_model_auto_draws_lines_and_says_the_width_is_unknown():
     assert "strand width unknown" in {d.effect: d.reason for d in p.decisions}["primitive"]
 
 
-def test_point_radius_is_half_the_thickness_unless_the_model_has_its_own():
+def test_radius_range_is_the_models_point_radius_range():
     m = _strand(0.5)
-    np.testing.assert_array_equal(prim.point_radius(m), np.full(9, 0.25, np.float32))
+    np.testing.assert_array_equal(m.point_radius(), np.full(9, 0.25, np.float32))
     assert prim.radius_range(m) == (0.25, 0.25)
 
     class WithRadius:
