@@ -27,7 +27,10 @@ pytestmark = pytest.mark.gpu
 SIZE = 32
 SCENE = {"render": {"width": 48, "height": 48, "msaa": 1, "lut_size": SIZE,
                     "n_axis": "cos_phi"},
-         "hair": {"strands": 150, "segments": 8}}
+         # strands ≈ 0.7 px wide (not the physical 3.5e-4, ≈ 0.01 px here, which would leave the
+         # image to the head and background): the LUTs must show for the comparisons to mean
+         # anything (test_the_luts_show_in_the_image)
+         "hair": {"strands": 150, "segments": 8, "radius": 0.02, "taper": 0.0}}
 
 
 @pytest.fixture(scope="module")
@@ -60,6 +63,17 @@ def _has_dual(renderer):
     """The LUTs the renderer was given kept the dual-scattering table."""
     assert renderer.luts_override.dual_view is not None
     assert renderer.luts_override.dual_size == DUAL_SIZE  # bake_numpy's default width
+
+
+def test_the_luts_show_in_the_image(device, scene, reference):
+    """LUTs of another material change the picture: an equality below would catch wrong LUTs."""
+    other = lut.bake_numpy(MarschnerParams.from_melanin(8.0), SIZE, SIZE, n_axis="cos_phi",
+                           dual=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LutMaterialWarning)
+        image = Renderer(luts=luts_from_arrays(other)).render(scene).image
+    changed = np.abs(image.astype(int) - reference.image.astype(int)).max(axis=-1) > 2
+    assert changed.sum() > 50, int(changed.sum())
 
 
 def test_host_luts(device, arrays, scene, reference):
