@@ -69,14 +69,15 @@ def test_golden(renderer, golden, name):
 
 def test_single_channel_and_rgb_luts_differ(renderer):
     """The single-channel scene uses a one-layer N LUT, its RGB variant two layers."""
-    single = renderer.render(_scene("single_channel", "render.width=64", "render.height=64"))
-    rgb = renderer.render(_scene("single_channel", "render.width=64", "render.height=64",
+    # Strands about a pixel wide (hair.radius): at the physical radius they are 0.03–0.06 px
+    # at 64² and the pixels hold mostly the head (coverage-weighted hair, issue 17).
+    wide = ("render.width=64", "render.height=64", "hair.radius=0.02", "hair.taper=0")
+    single = renderer.render(_scene("single_channel", *wide))
+    rgb = renderer.render(_scene("single_channel", *wide,
                                  "material.sigma_a=[0.5447, 0.9061, 1.781]"))
     assert single.plan.constants["hair"]["MW_RGB"] is False
     assert rgb.plan.constants["hair"]["MW_RGB"] is True
-    # At 64² the strands are 0.03–0.06 px wide (physical radius, coverage-weighted since
-    # issue 17): the LUTs' difference is small in radiance but shows in the 8-bit image.
-    assert np.abs(single.hdr - rgb.hdr).max() > 0.002
+    assert np.abs(single.hdr - rgb.hdr).max() > 0.01
     assert np.abs(single.image.astype(np.int16) - rgb.image.astype(np.int16)).max() >= 2
 
 
