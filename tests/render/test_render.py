@@ -219,9 +219,9 @@ def test_head_occludes_hair(renderer):
     visible = hair_mask & ~head_mask
     assert visible.sum() > 50
     # Where strands overlap, weighted blended OIT averages them with weights of their window
-    # depth, and the near/far planes move with the head's bounds: 2 % (measured 0.22 % with
-    # LINE_WIDE lines; 0.84 % with the 1-px lines before issue 17).
-    np.testing.assert_allclose(with_hair.hdr[visible], no_head.hdr[visible], rtol=0.02)
+    # depth, and the near/far planes move with the head's bounds: 0.5 % (measured 0.22 % with
+    # LINE_WIDE lines).
+    np.testing.assert_allclose(with_hair.hdr[visible], no_head.hdr[visible], rtol=0.005)
 
 
 def test_chunked_draw_matches_single_draw(renderer):
