@@ -157,7 +157,7 @@ def test_top_level_holds_only_the_foundation():
                "reference.py", "vocabulary.py"}
     assert set(files) <= allowed, sorted(set(files) - allowed)
     folders = sorted(p.name for p in PKG.iterdir() if p.is_dir() and p.name != "__pycache__")
-    assert folders == ["assets", "bake", "bench", "cli", "gpu", "hair", "lut", "model",
+    assert folders == ["assets", "bake", "bench", "cache", "cli", "gpu", "hair", "lut", "model",
                        "passes", "pathtrace", "plan", "render", "scene", "testing",
                        "wgsl"], folders
 
