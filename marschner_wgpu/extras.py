@@ -11,6 +11,8 @@ module              extra             needed by
 ``OpenEXR``         ``[exr]``         ``render --hdr x.exr``, ``RenderResult.save_hdr("x.exr")``
 ``mitsuba``         ``[reference]``   ``reference`` (``marschner_wgpu.pathtrace``: Mitsuba 3
                                       path-traced references)
+``pxr``             ``[usd]``         USD hair files (``hair.file = "x.usda"``,
+                                      ``HairModel.save("x.usda")``, ``hair convert``)
 ==================  ================  ========================================================
 """
 
@@ -30,6 +32,7 @@ EXTRAS: dict[str, tuple[str, str]] = {
     "imageio_ffmpeg": ("imageio-ffmpeg", "video"),
     "OpenEXR": ("OpenEXR", "exr"),
     "mitsuba": ("mitsuba", "reference"),
+    "pxr": ("usd-core", "usd"),
 }
 
 

@@ -9,6 +9,10 @@ Modules
 ``hairfile``
     The HAIR format [Y]: ``HAIR_FLAG_*``, the header, ``encode_hair``/``decode_hair`` and
     ``read_hair``/``write_hair``.
+``usd``
+    USD ``BasisCurves`` in and out through usd-core (the ``[usd]`` extra): ``read_usd``,
+    ``write_usd``, ``usd_stage_info`` (``docs/usd.md``). ``HairModel.load``/``save`` pick
+    HAIR or USD by the file's suffix.
 ``generate``
     ``sample_scalp``, ``grow_strands``, ``mesh_collider`` and ``generate_hair``.
 ``head``
@@ -59,6 +63,7 @@ from marschner_wgpu.hair.head import (
     vertex_normals,
 )
 from marschner_wgpu.hair.model import FALLBACK_TANGENT, PRIMITIVE_RESTART, HairModel
+from marschner_wgpu.hair.usd import USD_SUFFIXES, is_usd_path, read_usd, usd_stage_info, write_usd
 
 __all__ = [
     "DEFAULT_HAIR",
@@ -74,6 +79,7 @@ __all__ = [
     "PRIMITIVE_RESTART",
     "HairModel",
     "PathLike",
+    "USD_SUFFIXES",
     "Seed",
     "Style",
     "asset_path",
@@ -81,11 +87,15 @@ __all__ = [
     "encode_hair",
     "generate_hair",
     "grow_strands",
+    "is_usd_path",
     "load_default_hair",
     "load_head_mesh",
     "mesh_collider",
     "read_hair",
+    "read_usd",
     "sample_scalp",
+    "usd_stage_info",
     "vertex_normals",
     "write_hair",
+    "write_usd",
 ]

@@ -35,6 +35,7 @@ from marschner_wgpu.hair.model import (
     DEFAULT_THICKNESS,
     DEFAULT_TRANSPARENCY,
     HairModel,
+    register_format,
 )
 
 __all__ = [
@@ -359,3 +360,10 @@ def read_hair(source: PathLike | bytes | bytearray | memoryview) -> HairModel:
         return decode_hair(data)
     except HairFileError as e:
         raise HairFileError(f"{os.fspath(source)}: {e}") from None
+
+
+def _write_hair_file(path: PathLike, model: HairModel) -> None:
+    write_hair(path, model)
+
+
+register_format((".hair",), read_hair, _write_hair_file)

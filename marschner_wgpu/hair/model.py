@@ -19,7 +19,9 @@ Examples
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -37,6 +39,7 @@ __all__ = [
     "PRIMITIVE_RESTART",
     "TAPER_TIP_FRACTION",
     "HairModel",
+    "register_format",
     "unit_rows",
 ]
 
@@ -113,6 +116,30 @@ def _diameter(radius: float) -> float:
     if d == np.float32(DEFAULT_THICKNESS):
         d = np.nextafter(d, np.float32(2.0))
     return float(d)
+
+
+#: File suffix → (reader, writer) of the formats ``HairModel.load``/``save`` dispatch to; each
+#: format module registers itself (``hairfile``: ``.hair``; ``usd``: ``.usd*``) when the
+#: ``marschner_wgpu.hair`` package is imported, which any import of this module does first.
+FILE_FORMATS: dict[str, tuple[Callable[..., HairModel], Callable[..., Any]]] = {}
+
+
+def register_format(suffixes: Sequence[str], reader: Callable[..., HairModel],
+                    writer: Callable[..., Any]) -> None:
+    """Make ``HairModel.load(path)`` and ``save(path)`` use ``reader(path, **options)`` and
+    ``writer(path, model)`` for files ending in any of ``suffixes`` (lower case, dot first)."""
+    for suffix in suffixes:
+        FILE_FORMATS[suffix] = (reader, writer)
+
+
+def _format_of(path: str | os.PathLike[str], what: str) -> tuple[Callable[..., HairModel],
+                                                                  Callable[..., Any]]:
+    suffix = Path(path).suffix.lower()
+    if suffix not in FILE_FORMATS:
+        known = ", ".join(sorted(FILE_FORMATS))
+        raise ArgumentError(f"HairModel.{what}(): {os.fspath(path)!r} has no hair file "
+                            f"suffix; expected one of {known}")
+    return FILE_FORMATS[suffix]
 
 
 def unit_rows(v: np.ndarray) -> np.ndarray:
@@ -224,6 +251,42 @@ class HairModel:
         set_(self, "taper", _finite_scalar("taper", self.taper))
         if not 0.0 <= self.taper <= 1.0:
             raise ArgumentError(f"HairModel.taper = {self.taper} must be in [0, 1]")
+
+    # ---- files ---------------------------------------------------------------------------
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], **options: Any) -> HairModel:
+        """Read a hair file, its format picked by the suffix: ``.hair`` (``read_hair``) or
+        ``.usd``/``.usda``/``.usdc``/``.usdz`` (``read_usd``, which takes the ``prim`` and
+        ``time`` options; needs the ``[usd]`` extra).
+
+        Raises
+        ------
+        ArgumentError
+            An unknown suffix, or an option the format does not take.
+        HairFileError
+            The file is missing or malformed.
+        """
+        reader = _format_of(path, "load")[0]
+        given = {k: v for k, v in options.items() if v is not None}
+        if given and Path(path).suffix.lower() == ".hair":
+            raise ArgumentError(f"HairModel.load(): {', '.join(sorted(given))} appl"
+                                f"{'ies' if len(given) == 1 else 'y'} to USD files only, "
+                                f"not to {os.fspath(path)!r}")
+        return reader(path, **given)
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the model, in the format of the suffix: ``.hair`` (``write_hair``) or
+        ``.usda``/``.usdc``/``.usd`` (``write_usd``: one linear ``BasisCurves`` prim; needs
+        the ``[usd]`` extra). Written atomically; returns the path.
+
+        Raises
+        ------
+        ArgumentError
+            An unknown suffix, or a model the format cannot hold.
+        """
+        _format_of(path, "save")[1](path, self)
+        return Path(path)
 
     # ---- sizes ---------------------------------------------------------------------------
 

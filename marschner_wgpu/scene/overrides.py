@@ -27,7 +27,7 @@ from typing import Any
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.scene.assets import resolve_path
 from marschner_wgpu.scene.build import expect_table
-from marschner_wgpu.scene.sections import HAIR_GENERATOR_KEYS, default_lights
+from marschner_wgpu.scene.sections import HAIR_FILE_KEYS, HAIR_GENERATOR_KEYS, default_lights
 from marschner_wgpu.scene.tables import PATH_KEYS, SECTION_ORDER, SECTIONS, as_table
 
 __all__ = ["apply_overrides", "blame_overrides"]
@@ -72,7 +72,7 @@ def _set_override(raw: dict[str, Any], key: str, value: Any, label: str, text: s
         for other in (
             HAIR_GENERATOR_KEYS
             if sub == "file"
-            else ("file",)
+            else HAIR_FILE_KEYS
             if sub in HAIR_GENERATOR_KEYS
             else ()
         ):

@@ -13,7 +13,6 @@ from typing import Any
 
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.hair.generate import generate_hair
-from marschner_wgpu.hair.hairfile import read_hair
 from marschner_wgpu.hair.model import HairModel
 from marschner_wgpu.scene.build import section_kwargs
 from marschner_wgpu.scene.camera import Camera
@@ -127,9 +126,9 @@ class Scene:
                 )
 
     def hair_model(self) -> HairModel:
-        """The hair model this scene draws: ``read_hair(hair.file)`` when the hair comes from a
-        file, else ``generate_hair(**hair.generator_kwargs(head))``; either way with
-        ``hair.radius`` and ``hair.taper`` (a file's per-point thickness still wins per point,
+        """The hair model this scene draws: ``HairModel.load(hair.file)`` (HAIR or USD, with
+        ``hair.prim`` and ``hair.time``) when the hair comes from a file, else
+        ``generate_hair(**hair.generator_kwargs(head))``; either way with ``hair.radius`` and ``hair.taper`` (a file's per-point thickness still wins per point,
         its header's default thickness does not: ``docs/hair.md``, Radius).
 
         Read or generated on every call (uncached) and without a device; the renderer draws
@@ -141,7 +140,8 @@ class Scene:
             The hair file is missing or malformed.
         """
         if self.hair.from_file:
-            return read_hair(self.hair.file).with_radius(self.hair.radius, self.hair.taper)
+            return HairModel.load(self.hair.file, prim=self.hair.prim, time=self.hair.time
+                                  ).with_radius(self.hair.radius, self.hair.taper)
         return generate_hair(**self.hair.generator_kwargs(self.head))
 
 

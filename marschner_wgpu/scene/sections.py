@@ -18,7 +18,9 @@ import numpy as np
 from marschner_wgpu import vocabulary as V
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.hair.head import HEAD_MESH
+from marschner_wgpu.extras import require
 from marschner_wgpu.hair.model import DEFAULT_RADIUS, DEFAULT_TAPER
+from marschner_wgpu.hair.usd import is_usd_path
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.scene.assets import bundled_path
 from marschner_wgpu.scene.camera import unit_vector
@@ -40,6 +42,7 @@ from marschner_wgpu.scene.fields import (
 )
 
 __all__ = [
+    "HAIR_FILE_KEYS",
     "HAIR_GENERATOR_KEYS",
     "LOBES",
     "Effects",
@@ -128,6 +131,17 @@ HAIR_GENERATOR_KEYS = (
 )
 
 
+#: The keys of a hair file: a generator key drops them (``scene.overrides``).
+HAIR_FILE_KEYS = ("file", "prim", "time")
+
+
+def _prim_path(v: Any) -> str:
+    """Checker of ``hair.prim``: an absolute USD prim path."""
+    if not isinstance(v, str) or not v.startswith("/") or len(v) < 2:
+        raise Invalid('an absolute USD prim path such as "/groom/curves"')
+    return v
+
+
 @dataclasses.dataclass(frozen=True)
 class HairSpec:
     """Where the hair comes from: a ``.hair`` file or the procedural generator, and how thick
@@ -172,11 +186,21 @@ class HairSpec:
     )
     #: Fraction of each strand's length, at the tip, over which its radius tapers; 0: none.
     taper: float = dataclasses.field(default=DEFAULT_TAPER, metadata=check_with(real(0.0, 1.0)))
+    #: USD files only (docs/usd.md): the one BasisCurves prim to read, and the time code.
+    prim: str | None = dataclasses.field(default=None, metadata=check_with(optional(_prim_path)))
+    time: float | None = dataclasses.field(default=None, metadata=check_with(optional(real())))
 
     DEFAULTS = {"generator": "straight", "strands": 30000, "seed": 0, "scalp": "head"}
 
     def __post_init__(self) -> None:
         validate(self)
+        usd = self.file is not None and is_usd_path(self.file)
+        for key in ("prim", "time"):
+            if getattr(self, key) is not None and not usd:
+                raise fail(self, key, "a USD hair.file (.usd, .usda, .usdc, .usdz) with it",
+                           "no hair.file" if self.file is None else f"file {show(self.file)}")
+        if usd:  # a missing extra is one line now, before anything is read or rendered
+            require("pxr", f"hair.file {self.file}")
         if self.file is not None:
             for key in HAIR_GENERATOR_KEYS:
                 if getattr(self, key) is not None:

@@ -1,0 +1,554 @@
+"""USD hair: ``BasisCurves`` prims read into a ``HairModel``, and a ``HairModel`` written back
+as one linear ``BasisCurves`` prim, through Pixar's ``usd-core`` bindings (the ``[usd]`` extra;
+``pxr`` is imported inside each function, so this module is cheap to import).
+
+Reading (:func:`read_usd`): every ``BasisCurves`` prim of the stage, or the one named by
+``prim``, each in world space (its xformOps and its parents'); ``widths`` are diameters, used
+as given whatever their interpolation (as a HAIR file's per-point thickness: no taper); a prim
+without widths gets per-point thickness 0, "no thickness of its own", so the scene's
+``hair.radius`` and ``hair.taper`` apply to it. ``primvars:displayColor`` and
+``primvars:displayOpacity`` become colours and transparency. ``linear`` curves are taken as
+they are; ``cubic`` curves (``bezier``, ``bspline``, ``catmullRom``) are evaluated to
+polylines of :data:`CUBIC_STEPS` segments per cubic segment. Points stay in the stage's units;
+its ``metersPerUnit`` and up axis are reported (:func:`usd_stage_info`), not applied. Every
+rule, and what is ignored (normals, velocities, guides), is in ``docs/usd.md``.
+
+Writing (:func:`write_usd`): ``/hair``, a linear, non-periodic ``BasisCurves`` prim with the
+model's points and counts, ``widths`` (vertex) where the model has a per-point thickness, and
+``displayColor``/``displayOpacity`` (constant or vertex), so HAIR → USD → HAIR gives the same
+model back.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from marschner_wgpu.errors import ArgumentError, HairFileError
+from marschner_wgpu.extras import require
+from marschner_wgpu.hair.model import (
+    DEFAULT_COLOR,
+    DEFAULT_TRANSPARENCY,
+    HairModel,
+    register_format,
+)
+
+__all__ = [
+    "CUBIC_STEPS",
+    "USD_PRIM",
+    "USD_SUFFIXES",
+    "StageInfo",
+    "is_usd_path",
+    "read_usd",
+    "usd_stage_info",
+    "write_usd",
+]
+
+#: File suffixes read and written through usd-core (text, crate binary, either, zip package).
+USD_SUFFIXES = (".usd", ".usda", ".usdc", ".usdz")
+#: Polyline segments per cubic curve segment: each cubic segment is evaluated at
+#: t = 0, 1/8, …, 7/8 (and the curve's end), enough that a strand of the bundled heads' ≈ 16
+#: control points bends by under a degree per drawn segment.
+CUBIC_STEPS = 8
+#: Prim path :func:`write_usd` writes the strands to.
+USD_PRIM = "/hair"
+#: Prim purposes read by a whole-stage traversal (``guide`` and ``proxy`` curves are skipped).
+_DRAWN_PURPOSES = ("default", "render")
+#: Control points each cubic basis needs per segment step, and its weights at t.
+_CUBIC_VSTEP = {"bezier": 3, "bspline": 1, "catmullRom": 1}
+_INFO_BYTES = 88  # the HAIR header's info field, so a stage's text always fits there
+
+
+def _weights(basis: str, t: np.ndarray) -> np.ndarray:
+    """(len(t), 4) float64 weights of the four control points of a cubic segment at t."""
+    t = np.asarray(t, dtype=np.float64)[:, None]
+    s = 1.0 - t
+    if basis == "bezier":
+        cols = (s**3, 3.0 * t * s * s, 3.0 * t * t * s, t**3)
+    elif basis == "bspline":
+        cols = (s**3, 3.0 * t**3 - 6.0 * t * t + 4.0, -3.0 * t**3 + 3.0 * t * t + 3.0 * t + 1.0,
+                t**3)
+        cols = tuple(c / 6.0 for c in cols)
+    else:  # catmullRom
+        cols = (-t**3 + 2.0 * t * t - t, 3.0 * t**3 - 5.0 * t * t + 2.0,
+                -3.0 * t**3 + 4.0 * t * t + t, t**3 - t * t)
+        cols = tuple(0.5 * c for c in cols)
+    return np.concatenate(cols, axis=1)
+
+
+def is_usd_path(path: str | os.PathLike[str]) -> bool:
+    """True when ``path`` has one of :data:`USD_SUFFIXES` (any case)."""
+    return Path(path).suffix.lower() in USD_SUFFIXES
+
+
+@dataclasses.dataclass(frozen=True)
+class StageInfo:
+    """What a stage says about its units and which prims and time were read."""
+
+    path: str
+    meters_per_unit: float
+    up_axis: str
+    prims: tuple[str, ...]
+    time: float | None
+
+    def describe(self) -> str:
+        """One line for ``render --explain``."""
+        when = "default time" if self.time is None else f"time {self.time:g}"
+        return (f"hair: USD stage {self.path}: {len(self.prims)} BasisCurves prim(s) "
+                f"({', '.join(self.prims)}) at {when}; metersPerUnit {self.meters_per_unit:g}, "
+                f"upAxis {self.up_axis} (reported, not applied: the scene's camera frames "
+                "the points in the stage's own units)")
+
+
+def _open(path: str | os.PathLike[str]) -> Any:
+    Usd = require("pxr", f"reading the USD file {os.fspath(path)}").Usd
+    p = Path(path)
+    if not p.is_file():
+        raise HairFileError(f"cannot read USD file {os.fspath(path)!r}: no such file")
+    try:
+        stage = Usd.Stage.Open(str(p))
+    except Exception as e:  # pxr raises Tf.ErrorException, no subclass of ours
+        raise HairFileError(f"{os.fspath(path)}: not a readable USD stage: "
+                            f"{' '.join(str(e).split())[:200]}") from None
+    if stage is None:
+        raise HairFileError(f"{os.fspath(path)}: not a readable USD stage")
+    return stage
+
+
+def _curve_prims(stage: Any, path: str, prim: str | None) -> list[Any]:
+    from pxr import Sdf, Usd, UsdGeom
+
+    if prim is not None:
+        if not Sdf.Path.IsValidPathString(prim) or not prim.startswith("/"):
+            raise HairFileError(f"{path}: hair.prim {prim!r} is not an absolute prim path "
+                                "(expected e.g. \"/groom/curves\")")
+        p = stage.GetPrimAtPath(prim)
+        if not p or not p.IsValid():
+            raise HairFileError(f"{path}: no prim at {prim}")
+        if not p.IsA(UsdGeom.BasisCurves):
+            raise HairFileError(f"{path}: prim {prim} is a {p.GetTypeName() or 'typeless prim'}"
+                                ", not a BasisCurves prim")
+        return [p]
+    out = []
+    it = Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate))
+    for p in it:
+        if not p.IsA(UsdGeom.BasisCurves):
+            continue
+        img = UsdGeom.Imageable(p)
+        if img.ComputeVisibility() == UsdGeom.Tokens.invisible:
+            continue
+        if img.ComputePurpose() not in _DRAWN_PURPOSES:
+            continue
+        out.append(p)
+    if not out:
+        raise HairFileError(f"{path}: the stage has no (visible, drawn) BasisCurves prim")
+    return out
+
+
+def _time_code(time: float | None) -> Any:
+    from pxr import Usd
+
+    return Usd.TimeCode.Default() if time is None else Usd.TimeCode(float(time))
+
+
+def _get(attr: Any, time: float | None) -> Any:
+    """``attr``'s value at ``time``; without a time its default value, or where it has only
+    time samples, its first sample (``Usd.TimeCode.EarliestTime``)."""
+    from pxr import Usd
+
+    if not attr or not attr.HasAuthoredValue():
+        return None
+    value = attr.Get(_time_code(time))
+    if value is None and time is None and attr.GetNumTimeSamples():
+        value = attr.Get(Usd.TimeCode.EarliestTime())
+    return value
+
+
+@dataclasses.dataclass
+class _Curves:
+    """One prim's curves in world space: control points and per-interpolation primvars."""
+
+    name: str
+    points: np.ndarray  # (n, 3) float64
+    counts: np.ndarray  # (c,) int64
+    kind: str  # linear | cubic
+    basis: str
+    wrap: str
+    widths: tuple[np.ndarray, str] | None = None
+    color: tuple[np.ndarray, str] | None = None
+    opacity: tuple[np.ndarray, str] | None = None
+
+
+def _segments(c: _Curves) -> np.ndarray:
+    """(curves,) int64 segments per curve; raises where a curve has too few points."""
+    n = c.counts
+    periodic = c.wrap == "periodic"
+    if c.kind == "linear":
+        need, seg = (2 if periodic else 1), (n if periodic else n - 1)
+    elif c.basis == "bezier":
+        need = 3 if periodic else 4
+        bad = (n % 3 != 0) if periodic else ((n - 4) % 3 != 0)
+        if n.size and ((n < need) | bad).any():
+            i = int(np.flatnonzero((n < need) | bad)[0])
+            rule = "a multiple of 3" if periodic else "4, 7, 10, … (3k + 1, k ≥ 1)"
+            raise HairFileError(f"{c.name}: curve {i} has {int(n[i])} points; a {c.wrap} "
+                                f"bezier curve needs {rule}")
+        seg = n // 3 if periodic else (n - 4) // 3 + 1
+    else:
+        need = {"periodic": 3, "pinned": 2}.get(c.wrap, 4)
+        seg = {"periodic": n, "pinned": n - 1}.get(c.wrap, n - 3)
+    if n.size and (n < need).any():
+        i = int(np.flatnonzero(n < need)[0])
+        raise HairFileError(f"{c.name}: curve {i} has {int(n[i])} points; a {c.wrap} "
+                            f"{c.kind} {c.basis if c.kind == 'cubic' else ''} curve needs at "
+                            f"least {need}".replace("  ", " "))
+    return seg.astype(np.int64)
+
+
+def _expected(c: _Curves, interp: str, seg: np.ndarray) -> int:
+    n_curves, n_points = len(c.counts), len(c.points)
+    if interp == "constant":
+        return 1
+    if interp == "uniform":
+        return n_curves
+    if interp == "vertex" or c.kind == "linear":
+        return n_points
+    return int(seg.sum() + (0 if c.wrap == "periodic" else n_curves))  # cubic varying
+
+
+def _check_primvar(c: _Curves, label: str, pv: tuple[np.ndarray, str] | None,
+                   seg: np.ndarray) -> None:
+    if pv is None:
+        return
+    values, interp = pv
+    if interp not in ("constant", "uniform", "vertex", "varying"):
+        raise HairFileError(f"{c.name}: {label} has interpolation {interp!r}; expected "
+                            "constant, uniform, vertex or varying")
+    want = _expected(c, interp, seg)
+    if len(values) != want:
+        raise HairFileError(f"{c.name}: {label} has {len(values)} values; {interp} "
+                            f"interpolation on {len(c.counts)} {c.kind} curves of "
+                            f"{len(c.points)} points needs {want}")
+    if not np.isfinite(values).all():
+        i = int(np.flatnonzero(~np.isfinite(values.reshape(len(values), -1)).all(axis=1))[0])
+        raise HairFileError(f"{c.name}: {label}[{i}] is not finite: {values[i].tolist()}")
+
+
+def _evaluate(c: _Curves) -> dict[str, Any]:
+    """The polyline of every curve: points (m, 3), counts, and each primvar per point."""
+    seg = _segments(c)
+    for label, pv in (("widths", c.widths), ("primvars:displayColor", c.color),
+                      ("primvars:displayOpacity", c.opacity)):
+        _check_primvar(c, label, pv, seg)
+    n = c.counts
+    n_curves = len(n)
+    off = np.concatenate([[0], np.cumsum(n)])
+    periodic = c.wrap == "periodic"
+    steps = 1 if c.kind == "linear" else CUBIC_STEPS
+    # every evaluation: (curve, segment of that curve, t); each curve ends with one more
+    # point: its last segment at t = 1, or (periodic) its first at t = 0, closing the loop.
+    per_curve = seg * steps + 1
+    curve = np.repeat(np.arange(n_curves), per_curve)
+    local = np.arange(int(per_curve.sum())) - np.repeat(np.cumsum(per_curve) - per_curve,
+                                                         per_curve)
+    last = local == per_curve[curve] - 1
+    s_idx = np.where(last, 0 if periodic else seg[curve] - 1, local // steps)
+    t = np.where(last, 0.0 if periodic else 1.0, (local % steps) / steps)
+    if c.kind == "linear":
+        if periodic:  # the control points, each curve's first again at its end
+            vidx = off[curve] + np.where(last, 0, local)
+        else:
+            vidx = off[curve] + local
+        out = {"points": c.points[vidx], "counts": per_curve}
+        for key, pv in (("widths", c.widths), ("color", c.color), ("opacity", c.opacity)):
+            if pv is not None:
+                values, interp = pv
+                if interp == "constant":
+                    out[key] = np.repeat(values[:1], len(vidx), axis=0)
+                elif interp == "uniform":
+                    out[key] = values[curve]
+                else:
+                    out[key] = values[vidx]
+        return out
+    pts, pad_off = c.points, off
+    if c.wrap == "pinned" and c.basis != "bezier":
+        pts, pad_off = _pin(c.points, off)
+    npts = np.diff(pad_off)
+    vstep = _CUBIC_VSTEP[c.basis]
+    k = s_idx[:, None] * vstep + np.arange(4)
+    if periodic:
+        k %= npts[curve][:, None]
+    ctrl = pad_off[curve][:, None] + k  # (m, 4)
+    w = _weights(c.basis, t)
+    out = {"points": np.einsum("mk,mkd->md", w, pts[ctrl]), "counts": per_curve}
+    n_seg_vals = seg + (0 if periodic else 1)
+    voff = np.concatenate([[0], np.cumsum(n_seg_vals)])
+    v0 = voff[curve] + s_idx
+    v1 = voff[curve] + (s_idx + 1) % n_seg_vals[curve]
+    for key, pv in (("widths", c.widths), ("color", c.color), ("opacity", c.opacity)):
+        if pv is None:
+            continue
+        values, interp = pv
+        values = values.astype(np.float64)
+        if interp == "constant":
+            v = np.repeat(values[:1], len(t), axis=0)
+        elif interp == "uniform":
+            v = values[curve]
+        elif interp == "varying":
+            tt = t.reshape((-1,) + (1,) * (values.ndim - 1))
+            v = (1.0 - tt) * values[v0] + tt * values[v1]
+        else:
+            vv = _pin(values, off)[0] if pts is not c.points else values
+            v = np.einsum("mk,mk...->m...", w, vv[ctrl])
+        out[key] = v
+    return out
+
+
+def _pin(values: np.ndarray, off: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each curve's values with a phantom value reflected before its first and after its last
+    (P₋₁ = 2P₀ − P₁, Pₙ = 2Pₙ₋₁ − Pₙ₋₂: USD's ``pinned`` wrap), and the new offsets."""
+    first, last = off[:-1], off[1:] - 1
+    before = 2.0 * values[first] - values[first + 1]
+    after = 2.0 * values[last] - values[last - 1]
+    counts = np.diff(off) + 2
+    new_off = np.concatenate([[0], np.cumsum(counts)])
+    out = np.empty((int(new_off[-1]),) + values.shape[1:], dtype=np.float64)
+    inner = np.ones(len(out), dtype=bool)
+    inner[new_off[:-1]] = False
+    inner[new_off[1:] - 1] = False
+    out[inner] = values
+    out[new_off[:-1]] = before
+    out[new_off[1:] - 1] = after
+    return out, new_off
+
+
+def _primvar(prim: Any, name: str, time: float | None, dim: int) -> tuple[np.ndarray,
+                                                                           str] | None:
+    from pxr import UsdGeom
+
+    pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar(name)
+    if not pv or not pv.HasAuthoredValue():
+        return None
+    value = pv.ComputeFlattened(_time_code(time))
+    if value is None and time is None and pv.GetAttr().GetNumTimeSamples():
+        from pxr import Usd
+
+        value = pv.ComputeFlattened(Usd.TimeCode.EarliestTime())
+    if value is None:
+        return None
+    a = np.asarray(value, dtype=np.float64).reshape((-1, dim) if dim > 1 else (-1,))
+    return a, str(pv.GetInterpolation())
+
+
+def _read_prim(prim: Any, path: str, time: float | None) -> _Curves:
+    from pxr import UsdGeom
+
+    name = f"{path}: {prim.GetPath()}"
+    curves = UsdGeom.BasisCurves(prim)
+    points = _get(curves.GetPointsAttr(), time)
+    counts = _get(curves.GetCurveVertexCountsAttr(), time)
+    if points is None or len(points) == 0 or counts is None or len(counts) == 0:
+        raise HairFileError(f"{name}: the prim is empty (no points or no curveVertexCounts)")
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    n = np.asarray(counts, dtype=np.int64).reshape(-1)
+    if (n < 1).any():
+        i = int(np.flatnonzero(n < 1)[0])
+        raise HairFileError(f"{name}: curveVertexCounts[{i}] = {int(n[i])}; every curve needs "
+                            "at least one point")
+    if int(n.sum()) != len(p):
+        raise HairFileError(f"{name}: curveVertexCounts sum to {int(n.sum())} but points has "
+                            f"{len(p)} entries")
+    finite = np.isfinite(p).all(axis=1)
+    if not finite.all():
+        i = int(np.flatnonzero(~finite)[0])
+        raise HairFileError(f"{name}: points[{i}] is not finite: {p[i].tolist()}")
+    kind = str(curves.GetTypeAttr().Get())
+    basis = str(curves.GetBasisAttr().Get())
+    wrap = str(curves.GetWrapAttr().Get())
+    if kind not in ("linear", "cubic"):
+        raise HairFileError(f"{name}: curve type {kind!r}; expected linear or cubic")
+    if wrap not in ("nonperiodic", "periodic", "pinned"):
+        raise HairFileError(f"{name}: wrap {wrap!r}; expected nonperiodic, periodic or pinned")
+    if kind == "cubic" and basis not in _CUBIC_VSTEP:
+        raise HairFileError(f"{name}: cubic basis {basis!r} is not read (bezier, bspline and "
+                            "catmullRom are); convert the curves to linear (or one of those "
+                            "bases) in the tool that wrote them")
+    # world transform: USD matrices act on row vectors, p' = p · M
+    m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(_time_code(time)),
+                 dtype=np.float64)
+    if not np.allclose(m[:, 3], [0.0, 0.0, 0.0, 1.0], rtol=0.0, atol=0.0):
+        raise HairFileError(f"{name}: its world transform is projective (last column "
+                            f"{m[:, 3].tolist()}); expected an affine transform")
+    world = p @ m[:3, :3] + m[3, :3]
+    if not np.isfinite(world).all() or np.abs(world).max() > float(np.finfo(np.float32).max):
+        raise HairFileError(f"{name}: its points leave the float32 range in world space")
+    scale = float(abs(np.linalg.det(m[:3, :3]))) ** (1.0 / 3.0)
+    c = _Curves(name, world, n, kind, basis, wrap)
+    w = _get(curves.GetWidthsAttr(), time)
+    if w is not None and len(w):
+        widths = np.asarray(w, dtype=np.float64).reshape(-1)
+        if (widths < 0).any():
+            i = int(np.flatnonzero(widths < 0)[0])
+            raise HairFileError(f"{name}: widths[{i}] = {widths[i]} is negative")
+        c.widths = (widths * scale, str(curves.GetWidthsInterpolation()))
+    c.color = _primvar(prim, "displayColor", time, 3)
+    c.opacity = _primvar(prim, "displayOpacity", time, 1)
+    return c
+
+
+def _info_text(stage: Any) -> str:
+    text = " ".join(str(stage.GetRootLayer().documentation or "").split())
+    data = text.encode("utf-8")[:_INFO_BYTES]
+    return data.decode("utf-8", errors="ignore")
+
+
+def _load(path: str | os.PathLike[str], prim: str | None,
+          time: float | None) -> tuple[HairModel, StageInfo]:
+    from pxr import UsdGeom
+
+    label = os.fspath(path)
+    stage = _open(path)
+    prims = _curve_prims(stage, label, prim)
+    parts = [_evaluate(_read_prim(p, label, time)) for p in prims]
+    pts = np.concatenate([q["points"] for q in parts])
+    counts = np.concatenate([q["counts"] for q in parts])
+
+    def join(key: str, fill: Any, dim: int) -> np.ndarray | None:
+        if all(key not in q for q in parts):
+            return None
+        return np.concatenate([q[key] if key in q else
+                               np.full((len(q["points"]),) + ((dim,) if dim > 1 else ()), fill)
+                               for q in parts])
+
+    # a prim without widths: thickness 0, "none of its own" (hair.radius and the taper apply)
+    thickness = join("widths", 0.0, 1)
+    colors = join("color", DEFAULT_COLOR, 3)
+    opacity = join("opacity", 1.0 - DEFAULT_TRANSPARENCY, 1)
+    kw: dict[str, Any] = {}
+    uniform = len(prims) == 1
+    if colors is not None and uniform and parts[0]["color"] is not None and \
+            _interp(prims, "displayColor") == "constant":
+        kw["default_color"], colors = tuple(float(x) for x in np.float32(colors[0])), None
+    if opacity is not None and uniform and _interp(prims, "displayOpacity") == "constant":
+        kw["default_transparency"], opacity = float(np.float32(1.0 - opacity[0])), None
+    transparency = None if opacity is None else np.clip(1.0 - opacity, 0.0, None)
+    try:
+        model = HairModel(points=pts, counts=counts, thickness=thickness,
+                          transparency=transparency, colors=colors, info=_info_text(stage), **kw)
+    except ArgumentError as e:
+        raise HairFileError(f"{label}: {e}") from None
+    info = StageInfo(label, float(UsdGeom.GetStageMetersPerUnit(stage)),
+                     str(UsdGeom.GetStageUpAxis(stage)), tuple(str(p.GetPath()) for p in prims),
+                     time)
+    return model, info
+
+
+def _interp(prims: list[Any], name: str) -> str:
+    from pxr import UsdGeom
+
+    return str(UsdGeom.PrimvarsAPI(prims[0]).GetPrimvar(name).GetInterpolation())
+
+
+def read_usd(path: str | os.PathLike[str], prim: str | None = None,
+             time: float | None = None) -> HairModel:
+    """The strands of a USD stage's ``BasisCurves`` prims, in world space.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.usd``, ``.usda``, ``.usdc`` or ``.usdz`` file.
+    prim : str, optional
+        The absolute path of the one ``BasisCurves`` prim to read (the scene's ``hair.prim``);
+        by default every visible one whose purpose is ``default`` or ``render``, in stage
+        order.
+    time : float, optional
+        Time code to read time-sampled attributes at (``hair.time``); by default each
+        attribute's default value, or where it has only time samples, its first sample.
+
+    Raises
+    ------
+    MissingDependencyError
+        usd-core is not installed (``pip install 'marschner-wgpu[usd]'``).
+    HairFileError
+        The stage cannot be read, has no curves, or a prim is empty, has counts that do not
+        match its points or primvars, non-finite points, or a curve type it cannot take; the
+        message names the file and the prim.
+    """
+    return _load(path, prim, time)[0]
+
+
+def usd_stage_info(path: str | os.PathLike[str], prim: str | None = None,
+                   time: float | None = None) -> StageInfo:
+    """The stage's ``metersPerUnit``, up axis, and the prims :func:`read_usd` reads."""
+    stage = _open(path)
+    from pxr import UsdGeom
+
+    prims = _curve_prims(stage, os.fspath(path), prim)
+    return StageInfo(os.fspath(path), float(UsdGeom.GetStageMetersPerUnit(stage)),
+                     str(UsdGeom.GetStageUpAxis(stage)), tuple(str(p.GetPath()) for p in prims),
+                     time)
+
+
+def write_usd(path: str | os.PathLike[str], model: HairModel) -> None:
+    """Write ``model`` as one linear ``BasisCurves`` prim, :data:`USD_PRIM`, at ``path``
+    (``.usda`` text, ``.usdc``/``.usd`` binary crate; not ``.usdz``), written atomically.
+
+    ``widths`` (a diameter, vertex interpolation) only where the model has a per-point
+    thickness; ``displayColor`` and ``displayOpacity`` (1 − transparency) constant or per
+    point as the model holds them; ``model.info`` as the layer's documentation. The stage's
+    up axis is Y (every bundled asset is +y up) and ``metersPerUnit`` is left unset.
+
+    Raises
+    ------
+    ArgumentError
+        The model has no strands, or the suffix is not a writable USD one.
+    MissingDependencyError
+        usd-core is not installed.
+    """
+    if model.n_strands == 0:
+        raise ArgumentError("write_usd(): a USD hair file needs at least one strand")
+    out = Path(path)
+    suffix = out.suffix.lower()
+    if suffix not in (".usd", ".usda", ".usdc"):
+        raise ArgumentError(f"write_usd(): {os.fspath(path)!r}: expected a .usda, .usdc or "
+                            ".usd path (a .usdz package is not written)")
+    require("pxr", f"writing the USD file {os.fspath(path)}")
+    from pxr import Sdf, Usd, UsdGeom, Vt
+
+    from marschner_wgpu.files import atomic_write
+
+    stage = Usd.Stage.CreateInMemory()
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    stage.GetRootLayer().documentation = model.info
+    curves = UsdGeom.BasisCurves.Define(stage, USD_PRIM)
+    stage.SetDefaultPrim(curves.GetPrim())
+    curves.CreateTypeAttr(UsdGeom.Tokens.linear)
+    curves.CreateWrapAttr(UsdGeom.Tokens.nonperiodic)
+    curves.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(model.points)))
+    curves.CreateCurveVertexCountsAttr(Vt.IntArray.FromNumpy(model.counts.astype(np.int32)))
+    if model.thickness is not None:
+        curves.CreateWidthsAttr(Vt.FloatArray.FromNumpy(model.thickness))
+        curves.SetWidthsInterpolation(UsdGeom.Tokens.vertex)
+    api = UsdGeom.PrimvarsAPI(curves.GetPrim())
+    if model.colors is not None or model.default_color != DEFAULT_COLOR:
+        per_point = model.colors is not None
+        pv = api.CreatePrimvar("displayColor", Sdf.ValueTypeNames.Color3fArray,
+                               UsdGeom.Tokens.vertex if per_point else UsdGeom.Tokens.constant)
+        values = model.colors if per_point else np.float32([model.default_color])
+        pv.Set(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(values)))
+    if model.transparency is not None or model.default_transparency != DEFAULT_TRANSPARENCY:
+        per_point = model.transparency is not None
+        pv = api.CreatePrimvar("displayOpacity", Sdf.ValueTypeNames.FloatArray,
+                               UsdGeom.Tokens.vertex if per_point else UsdGeom.Tokens.constant)
+        t = model.transparency if per_point else np.float64([model.default_transparency])
+        pv.Set(Vt.FloatArray.FromNumpy((1.0 - t.astype(np.float64)).astype(np.float32)))
+    with atomic_write(out) as tmp:  # its name keeps the suffix, which picks the format
+        if not stage.GetRootLayer().Export(str(tmp)):
+            raise OSError(f"usd-core could not write {os.fspath(path)}")
+
+
+register_format(USD_SUFFIXES, read_usd, write_usd)
