@@ -59,6 +59,8 @@ SUBCOMMANDS: list[tuple[str, str, str]] = [
      "marschner_wgpu.cli.compare:configure"),
     ("wgsl", "print a composed, ready-to-paste WGSL module",
      "marschner_wgpu.cli.wgsl:configure"),
+    ("hair", "convert hair files between HAIR and USD, or print what one holds",
+     "marschner_wgpu.cli.hair:configure"),
 ]
 
 Runner = Callable[[argparse.Namespace], "int | None"]

@@ -1,16 +1,18 @@
-"""``marschner-wgpu bake``: bake the M and N lookup textures (and with ``--dual`` the
-dual-scattering table) to a LUT ``.npz`` (``docs/lut-format.md``, format 3) plus preview PNGs.
+"""``marschner-wgpu bake``: bake the M and N lookup textures and the dual-scattering table
+to a LUT ``.npz`` (``docs/lut-format.md``, format 3) plus preview PNGs.
 
 ::
 
     marschner-wgpu bake [-o luts.npz] [--backend gpu|numpy] [--m-size N] [--n-size N]
-                        [--format F] [--supersample K] [--n-axis phi|cos_phi] [--dual]
+                        [--format F] [--supersample K] [--n-axis phi|cos_phi] [--no-dual]
                         [--params FILE.json] [--set KEY=VALUE ...]
 
-``--dual`` adds ``dual`` and ``dual_theta`` (``dual.DUAL_SIZE`` θ columns): the GPU bake's
-``lut_dual`` (``entry_bake_dual.wgsl``) or, with ``--backend numpy``, the float64
-``dual.dual_table``; a render whose plan runs dual scattering needs them in the file it is
-given. The output is checked before the bake (``files.check_output``); the file is written
+The file holds ``dual`` and ``dual_theta`` (``dual.DUAL_SIZE`` θ columns) unless
+``--no-dual``: the GPU bake's ``lut_dual`` (``entry_bake_dual.wgsl``) or, with ``--backend
+numpy``, the float64 ``dual.dual_table``. A render whose plan runs dual scattering or the
+environment light needs them in the file it is given, and the default scene runs both, so a
+plain ``bake -o luts.npz`` writes what ``render --luts luts.npz`` of the default scene reads
+(``--dual``, once needed for that, is still accepted). The output is checked before the bake (``files.check_output``); the file is written
 atomically and read back with ``lut.load_luts`` before the previews are drawn. Cheap to
 import: wgpu and the bake are imported inside ``run``.
 """
@@ -45,9 +47,10 @@ def configure(parser: argparse.ArgumentParser):
                         default=vocabulary.DEFAULT_N_AXIS,
                         help=f"N LUT column axis (default {vocabulary.DEFAULT_N_AXIS}, as "
                              "scenes' render.n_axis; docs/lut-format.md)")
-    parser.add_argument("--dual", action="store_true",
-                        help="also bake the dual-scattering table (lut_dual; for scenes with "
-                             "effects.multiple_scattering = 'dual'; LUT format 3)")
+    parser.add_argument("--dual", action=argparse.BooleanOptionalAction, default=True,
+                        help="bake the dual-scattering table too (default; lut_dual, read by "
+                             "dual scattering and the environment light, which the default "
+                             "scene runs); --no-dual leaves it out")
     add_params_arguments(parser)
     parser.add_argument("-o", "--output", type=Path, default=Path("luts.npz"),
                         help="output .npz (default luts.npz); previews are written beside it "

@@ -4,15 +4,17 @@ or a turntable of N frames to a GIF/MP4.
 ::
 
     marschner-wgpu render [SCENE.toml] -o out.png [--hdr out.npy|out.exr] [--set KEY=VALUE ...]
-                          [--turntable N [--fps F]] [--explain] [--plan-json PLAN.json]
-                          [--dry-run] [--quiet]
+                          [--turntable N [--fps F]] [--luts LUTS.npz] [--explain]
+                          [--plan-json PLAN.json] [--dry-run] [--quiet]
 
 No scene: the bundled ``assets/scenes/default.toml``. ``--set`` values are TOML values
 (``render.width=256``, ``camera.eye=[0, 0.3, 4]``) or bare strings (``render.shading=lut``),
 applied as ``scene.load_scene`` overrides (errors name the ``--set``). ``--turntable N`` rotates
 the eye about the camera's up axis through the target in N equal steps and writes the frames
-with imageio (a GIF, or an MP4 with the ``[video]`` extra). Cheap to import: wgpu and the
-renderer are imported inside ``run``.
+with imageio (a GIF, or an MP4 with the ``[video]`` extra). ``--luts FILE`` renders with the
+LUTs of a ``bake`` file instead of baking (``Renderer(luts=FILE)``; read and checked before the
+GPU is asked for); LUTs baked for other material parameters than the scene's warn once, as the
+API does. Cheap to import: wgpu and the renderer are imported inside ``run``.
 
 Order: the scene is read, then every output is checked (``files.check_output``: folder,
 format, writer installed; ``-`` is standard output for the image (PNG) and the plan), then the
@@ -61,8 +63,12 @@ def configure(parser: argparse.ArgumentParser) -> Any:
                         help="render N frames around the target and write an animation")
     parser.add_argument("--fps", type=positive_float, default=20.0,
                         help="frames per second of a turntable (default 20)")
+    parser.add_argument("--luts", type=Path, default=None, metavar="LUTS.npz",
+                        help="render with these LUTs (a `marschner-wgpu bake` file) instead of "
+                             "baking; other material parameters than the scene's warn once")
     parser.add_argument("--explain", action="store_true",
-                        help="print the effect plan in words, then render (unless --dry-run)")
+                        help="print the effect plan in words (and a USD hair file's units and "
+                             "up axis), then render (unless --dry-run)")
     parser.add_argument("--plan-json", default=None, metavar="PLAN.json",
                         help="write the effect plan as JSON (atomically; '-': standard output)")
     parser.add_argument("--dry-run", action="store_true",
@@ -126,6 +132,11 @@ def run(args: argparse.Namespace) -> int:
     source = args.scene if args.scene is not None else default_scene_path()
     scene = load_scene(source, overrides=args.set_items or None, overrides_label="--set")
     image_out, hdr_out, plan_out = _check_outputs(args)
+    luts = None
+    if args.luts is not None:  # a missing or malformed file: one line before the GPU
+        from marschner_wgpu.lut import load_luts
+
+        luts = load_luts(args.luts)
     # Messages go to stderr when standard output carries an image or the plan.
     to_stdout = (image_out.is_stdout and not args.dry_run) or \
         (plan_out is not None and plan_out.is_stdout)
@@ -147,13 +158,19 @@ def run(args: argparse.Namespace) -> int:
         from marschner_wgpu.render import Renderer
 
         gpu.get_device()  # no usable adapter: one line now, before the hair is made
-        renderer = Renderer()
+        renderer = Renderer(luts=luts)
         with Progress("render", enabled=not args.quiet) as bar:
             bar.stage("loading hair")
             model = renderer.load_hair(scene)
     plan = plan_for(scene, model)  # camera-independent: one plan for every turntable frame
     if args.explain:
         print(plan.explain(), file=info)
+        if scene.hair.from_file:
+            from marschner_wgpu.hair.usd import is_usd_path, usd_stage_info
+
+            if is_usd_path(scene.hair.file):
+                print(usd_stage_info(scene.hair.file, scene.hair.prim, scene.hair.time)
+                      .describe(), file=info)
     if plan_out is not None:
         plan_out.write(plan.to_json() + "\n")
         if not plan_out.is_stdout:

@@ -32,6 +32,7 @@ from marschner_wgpu.errors import ArgumentError, HairFileError
 from marschner_wgpu.extras import require
 from marschner_wgpu.hair.model import (
     DEFAULT_COLOR,
+    DEFAULT_THICKNESS,
     DEFAULT_TRANSPARENCY,
     HairModel,
     register_format,
@@ -61,6 +62,10 @@ _DRAWN_PURPOSES = ("default", "render")
 #: Control points each cubic basis needs per segment step, and its weights at t.
 _CUBIC_VSTEP = {"bezier": 3, "bspline": 1, "catmullRom": 1}
 _INFO_BYTES = 88  # the HAIR header's info field, so a stage's text always fits there
+#: Prim customData key holding a model's ``default_thickness`` (a HAIR header field with no
+#: USD counterpart: not a width, since it is tapered and yields to ``hair.radius``), written
+#: only where it is not the placeholder 1.0, so HAIR → USD → HAIR gives the same bytes.
+DEFAULT_THICKNESS_KEY = "marschner_wgpu:defaultThickness"
 
 
 def _weights(basis: str, t: np.ndarray) -> np.ndarray:
@@ -429,6 +434,11 @@ def _load(path: str | os.PathLike[str], prim: str | None,
     colors = join("color", DEFAULT_COLOR, 3)
     opacity = join("opacity", 1.0 - DEFAULT_TRANSPARENCY, 1)
     kw: dict[str, Any] = {}
+    for p in prims:
+        d = p.GetCustomDataByKey(DEFAULT_THICKNESS_KEY)
+        if d is not None:
+            kw["default_thickness"] = float(d)
+            break
     uniform = len(prims) == 1
     if colors is not None and uniform and parts[0]["color"] is not None and \
             _interp(prims, "displayColor") == "constant":
@@ -499,7 +509,9 @@ def write_usd(path: str | os.PathLike[str], model: HairModel) -> None:
 
     ``widths`` (a diameter, vertex interpolation) only where the model has a per-point
     thickness; ``displayColor`` and ``displayOpacity`` (1 − transparency) constant or per
-    point as the model holds them; ``model.info`` as the layer's documentation. The stage's
+    point as the model holds them; ``model.info`` as the layer's documentation; a
+    ``default_thickness`` other than the placeholder 1.0 in the prim's customData
+    (:data:`DEFAULT_THICKNESS_KEY`). The stage's
     up axis is Y (every bundled asset is +y up) and ``metersPerUnit`` is left unset.
 
     Raises
@@ -526,6 +538,8 @@ def write_usd(path: str | os.PathLike[str], model: HairModel) -> None:
     stage.GetRootLayer().documentation = model.info
     curves = UsdGeom.BasisCurves.Define(stage, USD_PRIM)
     stage.SetDefaultPrim(curves.GetPrim())
+    if model.default_thickness != DEFAULT_THICKNESS:
+        curves.GetPrim().SetCustomDataByKey(DEFAULT_THICKNESS_KEY, float(model.default_thickness))
     curves.CreateTypeAttr(UsdGeom.Tokens.linear)
     curves.CreateWrapAttr(UsdGeom.Tokens.nonperiodic)
     curves.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(model.points)))

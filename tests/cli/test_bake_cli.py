@@ -30,7 +30,7 @@ def test_numpy_bake_dual_writes_a_format_3_file_that_loads(tmp_path, capsys):
 
 def test_bake_without_dual_has_no_table(tmp_path, capsys):
     out = tmp_path / "n.npz"
-    assert cli.main(["bake", "--backend", "numpy", *SMALL, "-o", str(out)]) == 0
+    assert cli.main(["bake", "--backend", "numpy", *SMALL, "--no-dual", "-o", str(out)]) == 0
     a = lut.load_luts(out)
     assert "dual" not in a and "dual_theta" not in a
     assert not (tmp_path / "n_dual.png").exists()
