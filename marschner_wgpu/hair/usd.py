@@ -413,10 +413,10 @@ def _info_text(stage: Any) -> str:
 
 def _load(path: str | os.PathLike[str], prim: str | None,
           time: float | None) -> tuple[HairModel, StageInfo]:
+    label = os.fspath(path)
+    stage = _open(path)  # first: a missing usd-core is one line before any pxr import
     from pxr import UsdGeom
 
-    label = os.fspath(path)
-    stage = _open(path)
     prims = _curve_prims(stage, label, prim)
     parts = [_evaluate(_read_prim(p, label, time)) for p in prims]
     pts = np.concatenate([q["points"] for q in parts])
