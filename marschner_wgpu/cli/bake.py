@@ -12,9 +12,10 @@ The file holds ``dual`` and ``dual_theta`` (``dual.DUAL_SIZE`` θ columns) unles
 numpy``, the float64 ``dual.dual_table``. A render whose plan runs dual scattering or the
 environment light needs them in the file it is given, and the default scene runs both, so a
 plain ``bake -o luts.npz`` writes what ``render --luts luts.npz`` of the default scene reads
-(``--dual``, once needed for that, is still accepted). The output is checked before the bake (``files.check_output``); the file is written
-atomically and read back with ``lut.load_luts`` before the previews are drawn. Cheap to
-import: wgpu and the bake are imported inside ``run``.
+(``--dual``, once needed for that, is still accepted). The output is checked before the
+bake (``files.check_output``); the file is written atomically and read back with
+``lut.load_luts`` before the previews are drawn. Cheap to import: wgpu and the bake are
+imported inside ``run``.
 """
 
 from __future__ import annotations

@@ -97,6 +97,19 @@ class RenderResult:
         return f"RenderResult({', '.join(parts)})"
 
     def _repr_png_(self) -> bytes:
+        """The image as PNG bytes: what a notebook shows for a result on its own."""
         import imageio.v3 as iio
 
         return bytes(iio.imwrite("<bytes>", self.image, extension=".png"))
+
+    def _repr_html_(self) -> str:
+        """The image (an inline PNG, pixelated when zoomed) over the :meth:`__repr__` line."""
+        import base64
+        import html
+
+        h, w = self.image.shape[:2]
+        data = base64.b64encode(self._repr_png_()).decode("ascii")
+        return (f'<figure style="margin:0"><img width="{w}" height="{h}" '
+                f'style="image-rendering:pixelated" alt="render {w}×{h}" '
+                f'src="data:image/png;base64,{data}"/>'
+                f"<figcaption><code>{html.escape(repr(self))}</code></figcaption></figure>")

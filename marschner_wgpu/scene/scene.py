@@ -128,8 +128,9 @@ class Scene:
     def hair_model(self) -> HairModel:
         """The hair model this scene draws: ``HairModel.load(hair.file)`` (HAIR or USD, with
         ``hair.prim`` and ``hair.time``) when the hair comes from a file, else
-        ``generate_hair(**hair.generator_kwargs(head))``; either way with ``hair.radius`` and ``hair.taper`` (a file's per-point thickness still wins per point,
-        its header's default thickness does not: ``docs/hair.md``, Radius).
+        ``generate_hair(**hair.generator_kwargs(head))``; either way with ``hair.radius``
+        and ``hair.taper`` (a file's per-point thickness still wins per point, its header's
+        default thickness does not: ``docs/hair.md``, Radius).
 
         Read or generated on every call (uncached) and without a device; the renderer draws
         exactly this model (``Renderer.load_hair`` caches it, then drops undrawable strands).

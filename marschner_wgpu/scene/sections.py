@@ -17,8 +17,8 @@ import numpy as np
 
 from marschner_wgpu import vocabulary as V
 from marschner_wgpu.errors import SceneError
-from marschner_wgpu.hair.head import HEAD_MESH
 from marschner_wgpu.extras import require
+from marschner_wgpu.hair.head import HEAD_MESH
 from marschner_wgpu.hair.model import DEFAULT_RADIUS, DEFAULT_TAPER
 from marschner_wgpu.hair.usd import is_usd_path
 from marschner_wgpu.model.params import MarschnerParams
