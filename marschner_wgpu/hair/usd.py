@@ -110,7 +110,8 @@ class StageInfo:
 
 
 def _open(path: str | os.PathLike[str]) -> Any:
-    Usd = require("pxr", f"reading the USD file {os.fspath(path)}").Usd
+    require("pxr", f"reading the USD file {os.fspath(path)}")
+    from pxr import Usd
     p = Path(path)
     if not p.is_file():
         raise HairFileError(f"cannot read USD file {os.fspath(path)!r}: no such file")
@@ -243,73 +244,98 @@ def _check_primvar(c: _Curves, label: str, pv: tuple[np.ndarray, str] | None,
         raise HairFileError(f"{c.name}: {label}[{i}] is not finite: {values[i].tolist()}")
 
 
+_PRIMVARS = ("widths", "color", "opacity")
+
+
 def _evaluate(c: _Curves) -> dict[str, Any]:
-    """The polyline of every curve: points (m, 3), counts, and each primvar per point."""
+    """The polyline of every curve: ``points`` (m, 3), ``counts``, and each primvar present
+    (``widths``, ``color``, ``opacity``) per polyline point."""
     seg = _segments(c)
     for label, pv in (("widths", c.widths), ("primvars:displayColor", c.color),
                       ("primvars:displayOpacity", c.opacity)):
         _check_primvar(c, label, pv, seg)
+    off = np.concatenate([[0], np.cumsum(c.counts)])
+    return _linear(c, off) if c.kind == "linear" else _cubic(c, seg, off)
+
+
+def _linear(c: _Curves, off: np.ndarray) -> dict[str, Any]:
+    """Linear curves: the control points (a periodic curve's first again at its end)."""
     n = c.counts
-    n_curves = len(n)
-    off = np.concatenate([[0], np.cumsum(n)])
+    if c.wrap == "periodic":
+        per_curve = n + 1
+        curve = np.repeat(np.arange(len(n)), per_curve)
+        local = np.arange(int(per_curve.sum())) - np.repeat(off[:-1] + np.arange(len(n)),
+                                                             per_curve)
+        vidx = off[curve] + np.where(local == n[curve], 0, local)
+    else:
+        per_curve, vidx = n, np.arange(len(c.points))
+        curve = np.repeat(np.arange(len(n)), n)
+    out: dict[str, Any] = {"points": c.points[vidx], "counts": per_curve}
+    for key in _PRIMVARS:
+        pv = getattr(c, key)
+        if pv is not None:
+            values, interp = pv
+            if interp == "constant":
+                out[key] = np.repeat(values[:1], len(vidx), axis=0)
+            elif interp == "uniform":
+                out[key] = values[curve]
+            else:  # vertex and varying are both per control point on linear curves
+                out[key] = values[vidx]
+    return out
+
+
+def _cubic(c: _Curves, seg: np.ndarray, off: np.ndarray) -> dict[str, Any]:
+    """Cubic curves: each segment at t = 0, 1/CUBIC_STEPS, …, then each curve's end (its
+    last segment at t = 1, or, periodic, its first at t = 0, closing the loop)."""
+    n_curves, steps = len(c.counts), CUBIC_STEPS
     periodic = c.wrap == "periodic"
-    steps = 1 if c.kind == "linear" else CUBIC_STEPS
-    # every evaluation: (curve, segment of that curve, t); each curve ends with one more
-    # point: its last segment at t = 1, or (periodic) its first at t = 0, closing the loop.
-    per_curve = seg * steps + 1
-    curve = np.repeat(np.arange(n_curves), per_curve)
-    local = np.arange(int(per_curve.sum())) - np.repeat(np.cumsum(per_curve) - per_curve,
-                                                         per_curve)
-    last = local == per_curve[curve] - 1
-    s_idx = np.where(last, 0 if periodic else seg[curve] - 1, local // steps)
-    t = np.where(last, 0.0 if periodic else 1.0, (local % steps) / steps)
-    if c.kind == "linear":
-        if periodic:  # the control points, each curve's first again at its end
-            vidx = off[curve] + np.where(last, 0, local)
-        else:
-            vidx = off[curve] + local
-        out = {"points": c.points[vidx], "counts": per_curve}
-        for key, pv in (("widths", c.widths), ("color", c.color), ("opacity", c.opacity)):
-            if pv is not None:
-                values, interp = pv
-                if interp == "constant":
-                    out[key] = np.repeat(values[:1], len(vidx), axis=0)
-                elif interp == "uniform":
-                    out[key] = values[curve]
-                else:
-                    out[key] = values[vidx]
-        return out
     pts, pad_off = c.points, off
-    if c.wrap == "pinned" and c.basis != "bezier":
+    pinned = c.wrap == "pinned" and c.basis != "bezier"
+    if pinned:
         pts, pad_off = _pin(c.points, off)
-    npts = np.diff(pad_off)
-    vstep = _CUBIC_VSTEP[c.basis]
-    k = s_idx[:, None] * vstep + np.arange(4)
+    seg_start = np.cumsum(seg) - seg
+    seg_curve = np.repeat(np.arange(n_curves), seg)
+    seg_local = np.arange(int(seg.sum())) - seg_start[seg_curve]
+    k = seg_local[:, None] * _CUBIC_VSTEP[c.basis] + np.arange(4)
     if periodic:
-        k %= npts[curve][:, None]
-    ctrl = pad_off[curve][:, None] + k  # (m, 4)
-    w = _weights(c.basis, t)
-    out = {"points": np.einsum("mk,mkd->md", w, pts[ctrl]), "counts": per_curve}
-    n_seg_vals = seg + (0 if periodic else 1)
-    voff = np.concatenate([[0], np.cumsum(n_seg_vals)])
-    v0 = voff[curve] + s_idx
-    v1 = voff[curve] + (s_idx + 1) % n_seg_vals[curve]
-    for key, pv in (("widths", c.widths), ("color", c.color), ("opacity", c.opacity)):
+        k %= np.diff(pad_off)[seg_curve][:, None]
+    ctrl = pad_off[seg_curve][:, None] + k  # (segments, 4) control point indices
+    end_seg = seg_start if periodic else seg_start + seg - 1
+    t = np.arange(steps) / steps
+    w, w_end = _weights(c.basis, t), _weights(c.basis, np.array([0.0 if periodic else 1.0]))
+    ends = np.cumsum(seg * steps)  # where each curve's end point goes in the flat body
+
+    def assemble(body: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """(segments, steps, d) body and (curves, d) ends → (m, d), curve by curve."""
+        return np.insert(body.reshape(-1, body.shape[-1]), ends, end, axis=0)
+
+    def basis(values: np.ndarray) -> np.ndarray:  # (N, d) per control point
+        return assemble(np.matmul(w, values[ctrl]), (w_end @ values[ctrl[end_seg]])[:, 0])
+
+    out: dict[str, Any] = {"points": basis(pts), "counts": seg * steps + 1}
+    n_vals = seg + (0 if periodic else 1)  # varying: one value per segment end
+    voff = np.cumsum(n_vals) - n_vals
+    for key in _PRIMVARS:
+        pv = getattr(c, key)
         if pv is None:
             continue
         values, interp = pv
-        values = values.astype(np.float64)
+        values = values.astype(np.float64).reshape(len(values), -1)
         if interp == "constant":
-            v = np.repeat(values[:1], len(t), axis=0)
+            v = np.repeat(values[:1], len(out["points"]), axis=0)
         elif interp == "uniform":
-            v = values[curve]
+            v = assemble(np.repeat(values[seg_curve][:, None], steps, axis=1), values)
         elif interp == "varying":
-            tt = t.reshape((-1,) + (1,) * (values.ndim - 1))
-            v = (1.0 - tt) * values[v0] + tt * values[v1]
+            v0 = values[voff[seg_curve] + seg_local][:, None]
+            v1 = values[voff[seg_curve] + (seg_local + 1) % n_vals[seg_curve]][:, None]
+            tt = t[None, :, None]
+            v = assemble((1.0 - tt) * v0 + tt * v1,
+                         values[voff] if periodic else values[voff + n_vals - 1])
         else:
-            vv = _pin(values, off)[0] if pts is not c.points else values
-            v = np.einsum("mk,mk...->m...", w, vv[ctrl])
-        out[key] = v
+            v = basis(_pin(values, off)[0] if pinned else values)
+            if key == "widths":  # a catmullRom overshoot below 0 is no width
+                v = np.maximum(v, 0.0)
+        out[key] = v[:, 0] if pv[0].ndim == 1 else v
     return out
 
 

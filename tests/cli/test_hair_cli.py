@@ -56,8 +56,9 @@ def test_convert_hair_to_usd_and_back_gives_the_same_bytes(tmp_path, capsys):
 def test_convert_with_prim_and_info(tmp_path, capsys):
     two = read_hair(asset_path("hair/curly_1k.hair")).subset([0, 1, 2])
     two.save(tmp_path / "a.usda")
-    assert cli.main(["hair", "info", str(tmp_path / "a.usda")]) == 0
-    out = capsys.readouterr().out
+    proc = _run_cli("hair", "info", str(tmp_path / "a.usda"))  # a fresh process: no pxr yet
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout
     assert "strands:    3" in out and "prims:      /hair" in out
     assert "metersPerUnit 0.01, upAxis Y (reported, not applied)" in out
     assert cli.main(["hair", "convert", str(tmp_path / "a.usda"), str(tmp_path / "b.hair"),
