@@ -90,7 +90,8 @@ def test_a_dual_render_refuses_luts_without_the_table(tmp_path, device, capsys):
     from marschner_wgpu.scene import default_scene_path
 
     out = tmp_path / "v2.npz"
-    assert cli.main(["bake", "--m-size", "32", "--n-size", "32", "-o", str(out)]) == 0
+    assert cli.main(["bake", "--m-size", "32", "--n-size", "32", "--no-dual", "-o",
+                     str(out)]) == 0
     renderer = Renderer(luts=out)
     with pytest.raises(RenderError) as ei:
         renderer.render(default_scene_path(), overrides=DUAL_SCENE)
