@@ -409,8 +409,7 @@ def _read_prim(prim: Any, path: str, time: float | None) -> _Curves:
                             "catmullRom are); convert the curves to linear (or one of those "
                             "bases) in the tool that wrote them")
     # world transform: USD matrices act on row vectors, p' = p · M
-    m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(_time_code(time)),
-                 dtype=np.float64)
+    m = _world_matrix(prim, time)
     if not np.allclose(m[:, 3], [0.0, 0.0, 0.0, 1.0], rtol=0.0, atol=0.0):
         raise HairFileError(f"{name}: its world transform is projective (last column "
                             f"{m[:, 3].tolist()}); expected an affine transform")
@@ -429,6 +428,32 @@ def _read_prim(prim: Any, path: str, time: float | None) -> _Curves:
     c.color = _primvar(prim, "displayColor", time, 3)
     c.opacity = _primvar(prim, "displayOpacity", time, 1)
     return c
+
+
+def _world_matrix(prim: Any, time: float | None) -> np.ndarray:
+    """(4, 4) float64 local-to-world matrix of ``prim`` (row vectors: p' = p · M). At a time,
+    USD's own; at the default time op by op, each op's default value or, where it has only
+    time samples, its first one (as :func:`_get` reads attributes)."""
+    from pxr import Gf, Usd, UsdGeom
+
+    if time is not None:
+        return np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(
+            Usd.TimeCode(float(time))), dtype=np.float64)
+    world = Gf.Matrix4d(1.0)
+    p = prim
+    while p and not p.IsPseudoRoot():
+        x = UsdGeom.Xformable(p)
+        if x:
+            local = Gf.Matrix4d(1.0)
+            for op in x.GetOrderedXformOps():  # the last op acts on the point first
+                has_default = op.GetAttr().Get(Usd.TimeCode.Default()) is not None
+                when = Usd.TimeCode.Default() if has_default else Usd.TimeCode.EarliestTime()
+                local = op.GetOpTransform(when) * local
+            world = world * local
+            if x.GetResetXformStack():
+                break
+        p = p.GetParent()
+    return np.array(world, dtype=np.float64)
 
 
 def _info_text(stage: Any) -> str:
@@ -466,8 +491,7 @@ def _load(path: str | os.PathLike[str], prim: str | None,
             kw["default_thickness"] = float(d)
             break
     uniform = len(prims) == 1
-    if colors is not None and uniform and parts[0]["color"] is not None and \
-            _interp(prims, "displayColor") == "constant":
+    if colors is not None and uniform and _interp(prims, "displayColor") == "constant":
         kw["default_color"], colors = tuple(float(x) for x in np.float32(colors[0])), None
     if opacity is not None and uniform and _interp(prims, "displayOpacity") == "constant":
         kw["default_transparency"], opacity = float(np.float32(1.0 - opacity[0])), None

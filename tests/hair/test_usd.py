@@ -201,6 +201,24 @@ def test_time_samples(renderer, tmp_path):
 
 
 @needs_usd
+def test_time_sampled_transforms_follow_the_same_rule(tmp_path):
+    """A parent translate with only samples (x = 1 at time 1, x = 3 at time 5): the default
+    time reads the first, hair.time = 3 halfway; a resetXformStack prim ignores its parent."""
+    stage, path = _stage(tmp_path)
+    op = UsdGeom.Xform.Define(stage, "/g").AddTranslateOp()
+    op.Set(Gf.Vec3d(1, 0, 0), 1.0)
+    op.Set(Gf.Vec3d(3, 0, 0), 5.0)
+    strand = _strands(1, 4)
+    _curves(stage, "/g/c", strand)
+    stage.GetRootLayer().Save()
+    np.testing.assert_array_equal(read_usd(path).points, strand[0] + [1, 0, 0])
+    np.testing.assert_array_equal(read_usd(path, time=3.0).points, strand[0] + [2, 0, 0])
+    UsdGeom.Xformable(stage.GetPrimAtPath("/g/c")).SetResetXformStack(True)
+    stage.GetRootLayer().Save()
+    np.testing.assert_array_equal(read_usd(path).points, strand[0])
+
+
+@needs_usd
 def test_cubic_bezier_prim_renders_like_its_polyline(renderer, tmp_path):
     """Each curve is a quadratic (Q0, Q1, Q2) raised to a cubic bezier (P1 = Q0 + ⅔(Q1 − Q0),
     P2 = Q2 + ⅔(Q1 − Q2)): the polyline is the quadratic (1−t)²Q0 + 2t(1−t)Q1 + t²Q2 at
