@@ -30,6 +30,7 @@ from marschner_wgpu.errors import DeviceError, RenderError
 from marschner_wgpu.gpu.device import get_device, import_wgpu
 from marschner_wgpu.hair import HairModel, load_head_mesh, vertex_normals
 from marschner_wgpu.hair.cross_section import vertex_axes
+from marschner_wgpu.hair.usd import split_prim_path
 from marschner_wgpu.plan.shadows import strand_alpha
 
 __all__ = [
@@ -355,7 +356,7 @@ class HeadGeometry:
     @staticmethod
     def cache_key(path: Path) -> tuple:
         """(path, mtime, size): a changed file is loaded again."""
-        st = os.stat(path)
+        st = os.stat(split_prim_path(path)[0])  # "groom.usda#/head": the stage's file
         return (Path(path), st.st_mtime_ns, st.st_size)
 
     @classmethod

@@ -11,7 +11,8 @@ Modules
     ``read_hair``/``write_hair``.
 ``usd``
     USD ``BasisCurves`` in and out through usd-core (the ``[usd]`` extra): ``read_usd``,
-    ``write_usd``, ``usd_stage_info`` (``docs/usd.md``). ``HairModel.load``/``save`` pick
+    ``write_usd``, ``usd_stage_info``, ``read_usd_mesh`` (a head from a stage's Mesh prim,
+    ``head.mesh = "groom.usda#/head"``) (``docs/usd.md``). ``HairModel.load``/``save`` pick
     HAIR or USD by the file's suffix.
 ``generate``
     ``sample_scalp``, ``grow_strands``, ``mesh_collider`` and ``generate_hair``.
@@ -63,7 +64,15 @@ from marschner_wgpu.hair.head import (
     vertex_normals,
 )
 from marschner_wgpu.hair.model import FALLBACK_TANGENT, PRIMITIVE_RESTART, HairModel
-from marschner_wgpu.hair.usd import USD_SUFFIXES, is_usd_path, read_usd, usd_stage_info, write_usd
+from marschner_wgpu.hair.usd import (
+    USD_SUFFIXES,
+    is_usd_path,
+    read_usd,
+    read_usd_mesh,
+    split_prim_path,
+    usd_stage_info,
+    write_usd,
+)
 
 __all__ = [
     "DEFAULT_HAIR",
@@ -93,7 +102,9 @@ __all__ = [
     "mesh_collider",
     "read_hair",
     "read_usd",
+    "read_usd_mesh",
     "sample_scalp",
+    "split_prim_path",
     "usd_stage_info",
     "vertex_normals",
     "write_hair",

@@ -16,6 +16,7 @@ import numpy.typing as npt
 from marschner_wgpu.errors import ArgumentError
 from marschner_wgpu.hair.hairfile import PathLike, read_hair
 from marschner_wgpu.hair.model import HairModel, unit_rows
+from marschner_wgpu.hair.usd import is_usd_path, read_usd_mesh
 
 __all__ = [
     "DEFAULT_HAIR",
@@ -59,7 +60,8 @@ def load_head_mesh(path: PathLike | None = None) -> Any:
     import trimesh
 
     p = asset_path(HEAD_MESH) if path is None else Path(path)
-    mesh = trimesh.load(p, force="mesh")
+    # a USD stage, or one Mesh prim of it ("groom.usda#/head": docs/usd.md)
+    mesh = read_usd_mesh(p) if is_usd_path(p) else trimesh.load(p, force="mesh")
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise ArgumentError(f"load_head_mesh(): {os.fspath(p)!r} holds no triangle mesh")
     return mesh

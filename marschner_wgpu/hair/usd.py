@@ -45,6 +45,8 @@ __all__ = [
     "StageInfo",
     "is_usd_path",
     "read_usd",
+    "read_usd_mesh",
+    "split_prim_path",
     "usd_stage_info",
     "write_usd",
 ]
@@ -85,9 +87,17 @@ def _weights(basis: str, t: np.ndarray) -> np.ndarray:
     return np.concatenate(cols, axis=1)
 
 
+def split_prim_path(path: str | os.PathLike[str]) -> tuple[Path, str | None]:
+    """``"groom.usda#/head"`` → ``(Path("groom.usda"), "/head")``; a path without ``#``:
+    ``(Path(path), None)`` (how ``head.mesh`` names one Mesh prim of a stage)."""
+    text = os.fspath(path)
+    file, sep, prim = text.partition("#")
+    return Path(file), (prim if sep else None)
+
+
 def is_usd_path(path: str | os.PathLike[str]) -> bool:
-    """True when ``path`` has one of :data:`USD_SUFFIXES` (any case)."""
-    return Path(path).suffix.lower() in USD_SUFFIXES
+    """True when ``path`` (less a ``#/prim`` part) has one of :data:`USD_SUFFIXES`."""
+    return split_prim_path(path)[0].suffix.lower() in USD_SUFFIXES
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,6 +136,14 @@ def _open(path: str | os.PathLike[str]) -> Any:
 
 
 def _curve_prims(stage: Any, path: str, prim: str | None) -> list[Any]:
+    from pxr import UsdGeom
+
+    return _prims(stage, path, prim, UsdGeom.BasisCurves, "BasisCurves")
+
+
+def _prims(stage: Any, path: str, prim: str | None, schema: Any, kind: str) -> list[Any]:
+    """The prim ``prim`` (which must be a ``schema``), or every visible ``default``/``render``
+    one of the stage in stage order."""
     from pxr import Sdf, Usd, UsdGeom
 
     if prim is not None:
@@ -135,14 +153,14 @@ def _curve_prims(stage: Any, path: str, prim: str | None) -> list[Any]:
         p = stage.GetPrimAtPath(prim)
         if not p or not p.IsValid():
             raise HairFileError(f"{path}: no prim at {prim}")
-        if not p.IsA(UsdGeom.BasisCurves):
+        if not p.IsA(schema):
             raise HairFileError(f"{path}: prim {prim} is a {p.GetTypeName() or 'typeless prim'}"
-                                ", not a BasisCurves prim")
+                                f", not a {kind} prim")
         return [p]
     out = []
     it = Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate))
     for p in it:
-        if not p.IsA(UsdGeom.BasisCurves):
+        if not p.IsA(schema):
             continue
         img = UsdGeom.Imageable(p)
         if img.ComputeVisibility() == UsdGeom.Tokens.invisible:
@@ -151,7 +169,7 @@ def _curve_prims(stage: Any, path: str, prim: str | None) -> list[Any]:
             continue
         out.append(p)
     if not out:
-        raise HairFileError(f"{path}: the stage has no (visible, drawn) BasisCurves prim")
+        raise HairFileError(f"{path}: the stage has no (visible, drawn) {kind} prim")
     return out
 
 
@@ -551,6 +569,59 @@ def usd_stage_info(path: str | os.PathLike[str], prim: str | None = None,
     return StageInfo(os.fspath(path), float(UsdGeom.GetStageMetersPerUnit(stage)),
                      str(UsdGeom.GetStageUpAxis(stage)), tuple(str(p.GetPath()) for p in prims),
                      time)
+
+
+def read_usd_mesh(path: str | os.PathLike[str]) -> Any:
+    """A USD stage's ``Mesh`` prims as one ``trimesh.Trimesh`` in world space (``head.mesh``):
+    ``"head.usda#/head"`` reads that prim, a path without ``#`` every visible one. Polygons
+    are split into triangle fans (holes ignored); a ``leftHanded`` prim's winding is reversed.
+
+    Raises
+    ------
+    HairFileError
+        No such stage or prim, no mesh, or a face with fewer than 3 points or an index out of
+        range; the message names the prim.
+    """
+    import trimesh
+
+    file, prim = split_prim_path(path)
+    stage = _open(file)
+    from pxr import UsdGeom
+
+    label = os.fspath(file)
+    verts, tris, base = [], [], 0
+    for p in _prims(stage, label, prim, UsdGeom.Mesh, "Mesh"):
+        name = f"{label}: {p.GetPath()}"
+        mesh = UsdGeom.Mesh(p)
+        points = _get(mesh.GetPointsAttr(), None)
+        counts = _get(mesh.GetFaceVertexCountsAttr(), None)
+        index = _get(mesh.GetFaceVertexIndicesAttr(), None)
+        if points is None or counts is None or index is None or not len(counts):
+            raise HairFileError(f"{name}: the mesh is empty (no points, faceVertexCounts or "
+                                "faceVertexIndices)")
+        v = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        n = np.asarray(counts, dtype=np.int64).reshape(-1)
+        idx = np.asarray(index, dtype=np.int64).reshape(-1)
+        if (n < 3).any() or int(n.sum()) != len(idx):
+            raise HairFileError(f"{name}: faceVertexCounts (each ≥ 3, summing to "
+                                f"{int(n.sum())}) do not match {len(idx)} faceVertexIndices")
+        if idx.size and (idx.min() < 0 or idx.max() >= len(v)):
+            raise HairFileError(f"{name}: a faceVertexIndex is outside the {len(v)} points")
+        if not np.isfinite(v).all():
+            raise HairFileError(f"{name}: the points are not all finite")
+        m = _world_matrix(p, None)
+        v = v @ m[:3, :3] + m[3, :3]
+        start = np.cumsum(n) - n
+        face = np.repeat(np.arange(len(n)), n - 2)  # fan: (0, k, k + 1), k = 1 … n − 2
+        k = np.arange(len(face)) - np.repeat(np.cumsum(n - 2) - (n - 2), n - 2) + 1
+        t = np.stack([idx[start[face]], idx[start[face] + k], idx[start[face] + k + 1]], axis=1)
+        if str(mesh.GetOrientationAttr().Get()) == "leftHanded":
+            t = t[:, ::-1]
+        verts.append(v)
+        tris.append(t + base)
+        base += len(v)
+    return trimesh.Trimesh(vertices=np.concatenate(verts), faces=np.concatenate(tris),
+                           process=False)
 
 
 def write_usd(path: str | os.PathLike[str], model: HairModel) -> None:

@@ -14,6 +14,7 @@ from typing import Any
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.hair.generate import generate_hair
 from marschner_wgpu.hair.model import HairModel
+from marschner_wgpu.hair.usd import split_prim_path
 from marschner_wgpu.scene.build import section_kwargs
 from marschner_wgpu.scene.camera import Camera
 from marschner_wgpu.scene.fields import FieldError, fail, show
@@ -120,7 +121,7 @@ class Scene:
         if self.head.enabled or (self.hair.file is None and self.hair.scalp == "head"):
             needed.append(("head.mesh", self.head.mesh))
         for key, path in needed:
-            if not path.is_file():
+            if not split_prim_path(path)[0].is_file():  # "groom.usda#/head": the stage
                 raise SceneError(
                     f"{label}: {key}: expected an existing file, found no file at {path}"
                 )

@@ -253,6 +253,8 @@ class HeadSpec:
 
     def __post_init__(self) -> None:
         validate(self)
+        if is_usd_path(self.mesh):  # "groom.usda#/head": a missing extra is one line now
+            require("pxr", f"head.mesh {self.mesh}")
 
 
 @dataclasses.dataclass(frozen=True)

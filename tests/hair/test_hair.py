@@ -42,7 +42,8 @@ PUBLIC = {
         "vertex_normals",
     ],
     "generate": ["Seed", "Style", "generate_hair", "grow_strands", "mesh_collider", "sample_scalp"],
-    "usd": ["USD_SUFFIXES", "is_usd_path", "read_usd", "usd_stage_info", "write_usd"],
+    "usd": ["USD_SUFFIXES", "is_usd_path", "read_usd", "read_usd_mesh", "split_prim_path",
+            "usd_stage_info", "write_usd"],
 }
 MODULES = ["model", "hairfile", "head", "generate", "cross_section", "usd"]
 

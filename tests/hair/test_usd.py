@@ -464,6 +464,8 @@ def test_a_missing_usd_extra_is_one_line_before_anything_is_read(tmp_path, monke
     path.write_text("#usda 1.0\n")
     monkeypatch.setitem(sys.modules, "pxr", None)  # import pxr now raises ImportError
     for call in (lambda: load_scene({"head": {"enabled": False}, "hair": {"file": str(path)}}),
+                 lambda: load_scene({"head": {"mesh": f"{path}#/head"},
+                                     "hair": {"scalp": "sphere"}}),
                  lambda: read_usd(path),
                  lambda: HairModel(points=[[0, 0, 0]], counts=[1]).save(tmp_path / "o.usda")):
         with pytest.raises(MissingDependencyError) as info:
@@ -471,3 +473,46 @@ def test_a_missing_usd_extra_is_one_line_before_anything_is_read(tmp_path, monke
         msg = str(info.value)
         assert "\n" not in msg and "usd-core" in msg
         assert "pip install 'marschner-wgpu[usd]'" in msg
+
+
+# --------------------------------------------------------------------------------------------
+# a head from the same stage: head.mesh = "groom.usda#/head"
+# --------------------------------------------------------------------------------------------
+
+
+@needs_usd
+def test_head_mesh_prim_renders_like_the_same_mesh_as_obj(renderer, tmp_path):
+    """A quad-and-triangle mesh under a translate, beside the curves: the head drawn from
+    ``groom.usda#/head`` equals the same triangles (fans written out here) from an OBJ."""
+    import trimesh
+
+    a, b, c = 0.5, 0.375, 0.25
+    v = np.array([(-a, -b, -c), (a, -b, -c), (a, b, -c), (-a, b, -c),
+                  (-a, -b, c), (a, -b, c), (a, b, c), (-a, b, c)])
+    quads = [(4, 5, 6, 7), (1, 0, 3, 2), (5, 1, 2, 6), (0, 4, 7, 3), (7, 6, 2, 3)]  # CCW out
+    tris = [(0, 1, 5), (0, 5, 4)]  # the bottom as two triangles
+    faces = [t for q in quads for t in ((q[0], q[1], q[2]), (q[0], q[2], q[3]))] + tris
+    stage, path = _stage(tmp_path)
+    x = UsdGeom.Xform.Define(stage, "/body")
+    x.AddTranslateOp().Set(Gf.Vec3d(0.0, -0.25, -0.5))
+    mesh = UsdGeom.Mesh.Define(stage, "/body/head")
+    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.float32(v)))
+    mesh.CreateFaceVertexCountsAttr([4] * len(quads) + [3] * len(tris))
+    mesh.CreateFaceVertexIndicesAttr([i for f in quads + tris for i in f])
+    strands = _strands(3, 6, y0=-0.5, dy=0.5, z=0.25)
+    _curves(stage, "/hair", strands, widths=[0.0625], interp="constant")
+    stage.GetRootLayer().Save()
+    obj = tmp_path / "head.obj"
+    trimesh.Trimesh(vertices=v + [0.0, -0.25, -0.5], faces=np.array(faces),
+                    process=False).export(obj)
+    scene = _scene(path)
+    scene["head"] = {"enabled": True, "mesh": f"{path}#/body/head"}
+    usd = renderer.render(scene)
+    scene["head"]["mesh"] = str(obj)
+    same = renderer.render(scene)
+    no_head = renderer.render({**scene, "head": {"enabled": False}})
+    head_px = (np.abs(usd.hdr - no_head.hdr).max(axis=2) > 0).sum()
+    assert head_px > 400, head_px  # the head fills part of the view
+    np.testing.assert_array_equal(usd.hdr, same.hdr)
+    with pytest.raises(HairFileError, match=r"prim /hair is a BasisCurves, not a Mesh prim"):
+        renderer.render({**scene, "head": {"mesh": f"{path}#/hair"}})
