@@ -230,7 +230,9 @@ def decode_hair(data: bytes | bytearray | memoryview) -> HairModel:
         _HEADER.unpack_from(buf, 0)
     )
     if sig != b"HAIR":
-        raise HairFileError(f"bad signature {sig!r} at byte offset 0: expected b'HAIR'")
+        usd = " (this is a USD stage: give it a .usda/.usdc suffix, docs/usd.md)" if sig in (
+            b"#usd", b"PXR-") else ""
+        raise HairFileError(f"bad signature {sig!r} at byte offset 0: expected b'HAIR'{usd}")
     if n_strands == 0:
         raise HairFileError("no strands: the strand count at byte offset 4 is 0")
     if flags & ~_KNOWN_FLAGS:

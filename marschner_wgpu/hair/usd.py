@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -122,6 +123,7 @@ class StageInfo:
 def _open(path: str | os.PathLike[str]) -> Any:
     require("pxr", f"reading the USD file {os.fspath(path)}")
     from pxr import Usd
+
     p = Path(path)
     if not p.is_file():
         raise HairFileError(f"cannot read USD file {os.fspath(path)!r}: no such file")
@@ -129,10 +131,19 @@ def _open(path: str | os.PathLike[str]) -> Any:
         stage = Usd.Stage.Open(str(p))
     except Exception as e:  # pxr raises Tf.ErrorException, no subclass of ours
         raise HairFileError(f"{os.fspath(path)}: not a readable USD stage: "
-                            f"{' '.join(str(e).split())[:200]}") from None
+                            f"{_tf_message(str(e))}") from None
     if stage is None:
         raise HairFileError(f"{os.fspath(path)}: not a readable USD stage")
     return stage
+
+
+def _tf_message(text: str) -> str:
+    """The first diagnostic of a ``Tf.ErrorException`` without the C++ function and source
+    line: ``"/x.usda:2:1: parse error matching … at 'def Nonsense {{{'"``."""
+    first = text.strip().split("\n\tError in ")[0]
+    detail = first.split(" : '", 1)[-1].rstrip("'\n ")
+    detail = re.sub(r"pxrInternal_v\w+?__pxrReserved__\w*?::", "", detail)
+    return " ".join(detail.split())[:200]
 
 
 def _curve_prims(stage: Any, path: str, prim: str | None) -> list[Any]:
@@ -148,7 +159,7 @@ def _prims(stage: Any, path: str, prim: str | None, schema: Any, kind: str) -> l
 
     if prim is not None:
         if not Sdf.Path.IsValidPathString(prim) or not prim.startswith("/"):
-            raise HairFileError(f"{path}: hair.prim {prim!r} is not an absolute prim path "
+            raise HairFileError(f"{path}: prim {prim!r} is not an absolute prim path "
                                 "(expected e.g. \"/groom/curves\")")
         p = stage.GetPrimAtPath(prim)
         if not p or not p.IsValid():

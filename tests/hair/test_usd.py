@@ -360,7 +360,22 @@ def test_malformed_prims(tmp_path, case, expected):
 def test_not_a_usd_stage(tmp_path):
     path = tmp_path / "x.usda"
     path.write_text("#usda 1.0\ndef Nonsense {{{\n")
+    msg = _error(path)
+    assert "not a readable USD stage: " in msg and "parse error" in msg
+    assert "pxrInternal" not in msg and "textParserHelpers" not in msg  # no C++ noise
+    path = tmp_path / "x.usdc"
+    path.write_bytes(asset_path("hair/curly_1k.hair").read_bytes())
     assert "not a readable USD stage" in _error(path)
+
+
+@needs_usd
+def test_a_usd_stage_named_hair_is_told_so(tmp_path):
+    m = HairModel(points=[[0, 0, 0], [0, 1, 0]], counts=[2])
+    for suffix in (".usda", ".usdc"):
+        m.save(tmp_path / f"g{suffix}")
+        (tmp_path / f"g{suffix}").rename(tmp_path / "g.hair")
+        with pytest.raises(HairFileError, match=r"this is a USD stage: give it a \.usda/\.usdc"):
+            read_hair(tmp_path / "g.hair")
 
 
 # --------------------------------------------------------------------------------------------
