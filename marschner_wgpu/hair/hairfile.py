@@ -35,6 +35,7 @@ from marschner_wgpu.hair.model import (
     DEFAULT_THICKNESS,
     DEFAULT_TRANSPARENCY,
     HairModel,
+    register_format,
 )
 
 __all__ = [
@@ -229,7 +230,9 @@ def decode_hair(data: bytes | bytearray | memoryview) -> HairModel:
         _HEADER.unpack_from(buf, 0)
     )
     if sig != b"HAIR":
-        raise HairFileError(f"bad signature {sig!r} at byte offset 0: expected b'HAIR'")
+        usd = " (this is a USD stage: give it a .usda/.usdc suffix, docs/usd.md)" if sig in (
+            b"#usd", b"PXR-") else ""
+        raise HairFileError(f"bad signature {sig!r} at byte offset 0: expected b'HAIR'{usd}")
     if n_strands == 0:
         raise HairFileError("no strands: the strand count at byte offset 4 is 0")
     if flags & ~_KNOWN_FLAGS:
@@ -359,3 +362,10 @@ def read_hair(source: PathLike | bytes | bytearray | memoryview) -> HairModel:
         return decode_hair(data)
     except HairFileError as e:
         raise HairFileError(f"{os.fspath(source)}: {e}") from None
+
+
+def _write_hair_file(path: PathLike, model: HairModel) -> None:
+    write_hair(path, model)
+
+
+register_format((".hair",), read_hair, _write_hair_file)

@@ -13,8 +13,8 @@ from typing import Any
 
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.hair.generate import generate_hair
-from marschner_wgpu.hair.hairfile import read_hair
 from marschner_wgpu.hair.model import HairModel
+from marschner_wgpu.hair.usd import split_prim_path
 from marschner_wgpu.scene.build import section_kwargs
 from marschner_wgpu.scene.camera import Camera
 from marschner_wgpu.scene.fields import FieldError, fail, show
@@ -121,16 +121,17 @@ class Scene:
         if self.head.enabled or (self.hair.file is None and self.hair.scalp == "head"):
             needed.append(("head.mesh", self.head.mesh))
         for key, path in needed:
-            if not path.is_file():
+            if not split_prim_path(path)[0].is_file():  # "groom.usda#/head": the stage
                 raise SceneError(
                     f"{label}: {key}: expected an existing file, found no file at {path}"
                 )
 
     def hair_model(self) -> HairModel:
-        """The hair model this scene draws: ``read_hair(hair.file)`` when the hair comes from a
-        file, else ``generate_hair(**hair.generator_kwargs(head))``; either way with
-        ``hair.radius`` and ``hair.taper`` (a file's per-point thickness still wins per point,
-        its header's default thickness does not: ``docs/hair.md``, Radius).
+        """The hair model this scene draws: ``HairModel.load(hair.file)`` (HAIR or USD, with
+        ``hair.prim`` and ``hair.time``) when the hair comes from a file, else
+        ``generate_hair(**hair.generator_kwargs(head))``; either way with ``hair.radius``
+        and ``hair.taper`` (a file's per-point thickness still wins per point, its header's
+        default thickness does not: ``docs/hair.md``, Radius).
 
         Read or generated on every call (uncached) and without a device; the renderer draws
         exactly this model (``Renderer.load_hair`` caches it, then drops undrawable strands).
@@ -141,7 +142,8 @@ class Scene:
             The hair file is missing or malformed.
         """
         if self.hair.from_file:
-            return read_hair(self.hair.file).with_radius(self.hair.radius, self.hair.taper)
+            return HairModel.load(self.hair.file, prim=self.hair.prim, time=self.hair.time
+                                  ).with_radius(self.hair.radius, self.hair.taper)
         return generate_hair(**self.hair.generator_kwargs(self.head))
 
 
