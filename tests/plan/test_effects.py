@@ -15,6 +15,7 @@ import pytest
 
 from marschner_wgpu import bake, gpu
 from marschner_wgpu import plan as planmod
+from marschner_wgpu.plan import bounds as planbounds
 from marschner_wgpu.plan import build_plan
 from marschner_wgpu.render import plan_for
 from marschner_wgpu.scene import assets_dir, load_scene
@@ -153,7 +154,7 @@ def test_lut_texel_bound_covers_the_gpu_texels(lobe, fmt):
     params = load_scene({"material": {"sigma_a": [3.352, 5.576, 10.96]}}).material.params
     luts = bake.bake_luts(params, m_size=32, n_size=64, format=fmt, n_axis="cos_phi")
     gpu_n = np.asarray(luts.to_numpy()[f"N_{lobe}"], dtype=np.float64)
-    cpu_n = np.asarray(planmod._n_texels(params, 64, "cos_phi")[f"N_{lobe}"], np.float64)
+    cpu_n = np.asarray(planbounds._n_texels(params, 64, "cos_phi")[f"N_{lobe}"], np.float64)
     chan_max = cpu_n.max(axis=(0, 1))
     widened = cpu_n.max(axis=1) * (1 + planmod.LUT_BOUND_REL_SLACK) + (
         planmod.LUT_BOUND_ABS_SLACK * chan_max + planmod.F16_SUBNORMAL_STEP)

@@ -11,6 +11,7 @@ import pytest
 
 from marschner_wgpu import MarschnerParams, bake
 from marschner_wgpu import plan as planmod
+from marschner_wgpu.plan import bounds as planbounds
 from marschner_wgpu import reference as ref
 from marschner_wgpu.lut import sampling
 
@@ -69,6 +70,6 @@ def test_the_energy_conserving_bounds_are_not_vacuous():
     ec = MarschnerParams()
     for k, v in enumerate(ec.variances):
         peak = 1.0 / (v * -math.expm1(-2.0 / v)) / math.sqrt(ref.COS2_THETA_D_MIN)
-        got = planmod._m_over_cos2_max(ec, k)
+        got = planbounds._m_over_cos2_max(ec, k)
         assert peak * 0.99 <= got <= peak * 1.01
-        assert got <= planmod._m_over_cos2_max(ec.replace(longitudinal="paper"), k)
+        assert got <= planbounds._m_over_cos2_max(ec.replace(longitudinal="paper"), k)
