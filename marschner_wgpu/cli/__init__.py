@@ -26,26 +26,30 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
-import math
 import os
 import sys
-import tomllib
 import warnings
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import Any
 
-from marschner_wgpu.errors import MarschnerError, MarschnerWarning, ParamsError, UsageError
+from marschner_wgpu.cli.args import (
+    add_params_arguments,
+    params_from_args,
+    parse_set,
+    positive_float,
+    positive_int,
+)
+from marschner_wgpu.errors import MarschnerError, MarschnerWarning, UsageError
 
-__all__ = ["SUBCOMMANDS", "UsageError", "build_parser", "main", "params_from_args",
-           "parse_set", "positive_float", "positive_int"]
+__all__ = ["SUBCOMMANDS", "UsageError", "add_params_arguments", "build_parser", "main",
+           "params_from_args", "parse_set", "positive_float", "positive_int"]
 
 PROG = "marschner-wgpu"
 
 #: (name, one-line help, "module:configure"). ``configure(parser)`` returns ``run(args)``.
 SUBCOMMANDS: list[tuple[str, str, str]] = [
-    ("info", "print the wgpu adapter, features and limits in use", "marschner_wgpu.cli:_info"),
+    ("info", "print the wgpu adapter, features and limits in use",
+     "marschner_wgpu.cli.info:configure"),
     ("bake", "bake the M and N lookup textures to a .npz (+ preview PNGs)",
      "marschner_wgpu.cli.bake:configure"),
     ("render", "render a scene to a PNG (or a turntable GIF)",
@@ -143,118 +147,3 @@ def _show_warning(message: Warning | str, category: type[Warning], filename: str
     else:
         sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
 
-
-# --- shared argument handling ---------------------------------------------------------------
-
-
-def parse_set(item: str) -> tuple[str, Any]:
-    """Parse one ``--set key=value``: the value is a TOML value, else a plain string.
-
-    Examples
-    --------
-    >>> parse_set("eta=1.6")
-    ('eta', 1.6)
-    >>> parse_set("sigma_a=[0.1, 0.2, 0.3]")
-    ('sigma_a', [0.1, 0.2, 0.3])
-    >>> parse_set("trt=plain")
-    ('trt', 'plain')
-    """
-    key, sep, raw = item.partition("=")
-    key = key.strip()
-    if not sep or not key:
-        raise UsageError(f"--set expects key=value, got {item!r}")
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw
-    return key, value
-
-
-def add_params_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--params FILE.json`` and repeated ``--set key=value`` (for every subcommand that
-    takes Marschner parameters)."""
-    parser.add_argument("--params", metavar="FILE.json", type=Path,
-                        help="MarschnerParams as JSON (default: the [M03] defaults)")
-    parser.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
-                        dest="set_items",
-                        help="override one parameter; VALUE is a TOML value "
-                             "(1.6, [0.2, 0.3, 0.5], \"plain\") or a bare string")
-
-
-def params_from_args(args: argparse.Namespace) -> Any:
-    """The MarschnerParams from ``--params`` then ``--set`` (later ``--set`` wins)."""
-    from marschner_wgpu.model.params import MarschnerParams
-
-    base = MarschnerParams()
-    if args.params is not None:
-        try:
-            text = Path(args.params).read_text(encoding="utf-8-sig")  # a BOM is no JSON
-        except OSError as e:
-            raise ParamsError(f"cannot read --params {args.params}: {e.strerror}") from None
-        base = MarschnerParams.from_json(text)
-    if not args.set_items:
-        return base
-    fields = base.to_dict()
-    for item in args.set_items:
-        key, value = parse_set(item)
-        fields[key] = value
-    return MarschnerParams.from_dict(fields)
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer > 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
-
-
-def positive_float(text: str) -> float:
-    """argparse type: a finite number > 0 (``nan``, ``inf``, 0 and negatives refused)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
-    return value
-
-
-# --- info -----------------------------------------------------------------------------------
-
-
-def _info(parser: argparse.ArgumentParser) -> Runner:
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    return _run_info
-
-
-def _run_info(args: argparse.Namespace) -> int:
-    from marschner_wgpu import gpu
-
-    info = gpu.adapter_info()
-    if args.json:
-        print(json.dumps(info, indent=2, sort_keys=True))
-        return 0
-    print(f"adapter:    {info['name']}")
-    print(f"type:       {info['adapter_type']}")
-    print(f"backend:    {info['backend_type']}")
-    print(f"driver:     {info['description']}")
-    print(f"lavapipe:   {'yes' if info['lavapipe'] else 'no'}")
-    print(f"fallback:   {_fallback_text(info)}")
-    print(f"wgpu:       {info['wgpu_version']} (wgpu-native {info['wgpu_native_version']})")
-    print(f"features:   {', '.join(info['features']) or '(none)'}")
-    print("limits used:")
-    for key, value in info["limits"].items():
-        print(f"  {key:40s} {value}")
-    return 0
-
-
-def _fallback_text(info: dict[str, Any]) -> str:
-    if not info.get("fallback"):
-        return "no"
-    if info.get("lavapipe"):
-        return "yes (software rasteriser: slow, but the golden images are made on it)"
-    return "yes (software rasteriser: slow)"

@@ -18,11 +18,14 @@ Environment variables
 
 Adapter choice
 --------------
-Every adapter is enumerated and ranked (:func:`rank_adapters`): a backend that renders every
-scene (:data:`NATIVE_BACKENDS`: Vulkan, Metal, D3D12) before OpenGL, then discrete, integrated,
-virtual, CPU. The OpenGL backend is refused before any GPU work with one line naming the fix
-(:data:`OPENGL_HINT`): wgpu's GL backend cannot compile the hair pass (``textureLoad`` from a
-depth texture in a vertex stage is not supported in GLSL) and lacks ``float32-filterable``.
+Adapters are ranked (:func:`rank_adapters`): a backend that renders every scene
+(:data:`NATIVE_BACKENDS`: Vulkan, Metal, D3D12) before OpenGL, then discrete, integrated,
+virtual, CPU. wgpu's own high-performance choice is that first choice whenever it is native,
+so it is asked for first and every backend is enumerated only when it is not (or does not
+match the variables above): see :func:`_requested_adapter`. The OpenGL backend is refused
+before any GPU work with one line naming the fix (:data:`OPENGL_HINT`): wgpu's GL backend
+cannot compile the hair pass (``textureLoad`` from a depth texture in a vertex stage is not
+supported in GLSL) and lacks ``float32-filterable``.
 A fresh Debian machine with Mesa's GL libraries but no Vulkan driver has only that adapter.
 
 Notes
@@ -35,6 +38,7 @@ resource must never be destroyed before its last submit (that aborts the process
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import tempfile
 import threading
@@ -46,6 +50,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from marschner_wgpu.errors import DeviceError
+from marschner_wgpu.gpu import cffi_speedup
 
 if TYPE_CHECKING:
     import wgpu
@@ -210,8 +215,13 @@ def _get_adapter() -> Any:
         raise DeviceError(f"no wgpu adapter found (simulated by MARSCHNER_WGPU_NO_ADAPTER=1): "
                           f"{NO_ADAPTER_HINT}")
     wgpu = import_wgpu()
+    cffi_speedup.install()
     wanted = os.environ.get("MARSCHNER_WGPU_ADAPTER", "").strip().lower()
     backend = os.environ.get("WGPU_BACKEND_TYPE", "").strip().lower()
+    adapter = _requested_adapter(wgpu, wanted, backend)
+    if adapter is not None:
+        _adapter = adapter
+        return adapter
     try:
         adapters = list(wgpu.gpu.enumerate_adapters_sync())
     except Exception as e:  # wgpu-native reports "no adapter" as a RuntimeError
@@ -236,6 +246,46 @@ def _get_adapter() -> Any:
                           f"{adapter.info.get('backend_type', '?')} backend cannot draw the "
                           f"hair pass: {OPENGL_HINT}")
     _adapter = adapter
+    return adapter
+
+
+class _DropForcingBackend(logging.Filter):
+    """Drops wgpu-py's "Forcing backend: …" warning (the variable was the user's own choice)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.getMessage()).startswith("Forcing backend:")
+
+
+def _requested_adapter(wgpu: Any, wanted: str, backend: str) -> Any:
+    """The adapter :func:`rank_adapters` would choose, found without enumerating every
+    backend, or None when only the full enumeration can tell.
+
+    wgpu's own choice (``request_adapter_sync``, high performance: discrete, integrated,
+    virtual, CPU, over all backends) is the ranking's first choice whenever it is a native
+    backend: no adapter of a better type exists on any backend, and among equals both keep
+    wgpu's order. It is taken when it is native and matches ``MARSCHNER_WGPU_ADAPTER`` and
+    ``WGPU_BACKEND_TYPE`` (which wgpu-py honours in the request itself); otherwise (an
+    OpenGL choice, a name that does not match, no adapter at all) the caller enumerates,
+    ranks and refuses as before. Enumerating creates every backend's adapters and queries
+    their limits and features (issue 22: wgpu-py issue #789)."""
+    log = logging.getLogger("wgpu")
+    quiet = _DropForcingBackend()
+    log.addFilter(quiet)  # wgpu-py logs a warning line for every WGPU_BACKEND_TYPE request
+    try:
+        adapter = wgpu.gpu.request_adapter_sync(power_preference="high-performance")
+    except Exception:  # noqa: BLE001 - "no adapter": the enumeration says so in full
+        return None
+    finally:
+        log.removeFilter(quiet)
+    if adapter is None:
+        return None
+    info = adapter.info
+    if str(info.get("backend_type", "")) not in NATIVE_BACKENDS:
+        return None
+    if backend and str(info.get("backend_type", "")).lower() != backend:
+        return None
+    if wanted and wanted not in str(info.get("device", "")).lower():
+        return None
     return adapter
 
 
@@ -321,6 +371,7 @@ def adapter_info() -> dict[str, Any]:
         "limits": {k: lim[k] for k in LIMITS_USED if k in lim},
         "lavapipe": is_lavapipe(),
         "fallback": is_fallback(info),
+        "cffi_speedup": cffi_speedup.status(),
     }
 
 
