@@ -1,4 +1,6 @@
-"""The bake cache: ``bake_luts`` returns the cached :class:`Luts` of an identical request."""
+"""The bake caches: ``bake_luts`` returns the cached :class:`Luts` of an identical request, from
+this process's memory, else from the persistent disk cache (``bake.stored``: the stored texel
+bytes uploaded, no bake pipeline compiled or run), else bakes and stores the result."""
 
 from __future__ import annotations
 
@@ -10,6 +12,7 @@ from typing import Any
 from marschner_wgpu import gpu, lut, vocabulary
 from marschner_wgpu.bake.gpu_bake import LOBES, bake_uncached, check_args
 from marschner_wgpu.bake.luts import Luts
+from marschner_wgpu.bake.stored import load_stored, store_bake, stored_key
 from marschner_wgpu.errors import ArgumentError
 from marschner_wgpu.model import dual as dual_model
 from marschner_wgpu.model.params import MarschnerParams
@@ -57,8 +60,8 @@ def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE
         Lobes to bake; the channels of the others hold 0, and with RGB σ_a and no TRT the N
         texture has one layer.
     cache : bool
-        False bakes again even when an identical bake is cached (benchmarks); the result
-        still replaces the cache entry.
+        False bakes again even when an identical bake is cached in memory or on disk
+        (benchmarks); the result still replaces the in-memory entry and is not stored.
     n_axis : {"phi", "cos_phi"}
         First axis of ``lut_n``: φ/π (texel centres φ_i = π·i/(W_n − 1); the default, as for
         scenes' ``render.n_axis``) or cos φ, as :func:`lut.bake_n_numpy`; part of the cache
@@ -102,8 +105,14 @@ def bake_luts(params: MarschnerParams, m_size: int = vocabulary.DEFAULT_LUT_SIZE
         if cache and key in _cache:
             _cache.move_to_end(key)
             return _cache[key]
-        result = bake_uncached(params, m, n, fmt, k, lob, key, n_axis=axis,
-                               dual_size=dual_size, which=which)
+        skey = stored_key(params, key) if cache else None
+        result = load_stored(skey, params=params, key=key, m_size=m, n_size=n, fmt=fmt,
+                             supersample=k, lobes=lob, n_axis=axis, dual_size=dual_size,
+                             mn=mn)
+        if result is None:
+            result = bake_uncached(params, m, n, fmt, k, lob, key, n_axis=axis,
+                                   dual_size=dual_size, which=which)
+            store_bake(result, skey)
         _cache[key] = result
         _cache.move_to_end(key)
         while len(_cache) > CACHE_SIZE:

@@ -58,6 +58,7 @@ __all__ = [
     "cache_root",
     "clear_cache",
     "code_fingerprint",
+    "discard",
     "entry_key",
     "load_arrays",
     "load_json",
@@ -191,6 +192,15 @@ def store_json(kind: str, key: str, value: Any) -> Path | None:
         return None
     text = json.dumps(value, sort_keys=True, default=_json_default)
     return _write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def discard(kind: str, key: str, why: str) -> None:
+    """Delete the entry ``kind``/``key`` whose contents the caller found wrong (read, but not
+    what it stored), with one :class:`CacheWarning` line; the caller recomputes it."""
+    for suffix in _SUFFIXES:
+        path = _entry(kind, key, suffix)
+        if path is not None and path.is_file():
+            _drop_bad(path, ValueError(why))
 
 
 def cache_info() -> dict[str, Any]:

@@ -63,6 +63,8 @@ SUBCOMMANDS: list[tuple[str, str, str]] = [
      "marschner_wgpu.cli.compare:configure"),
     ("wgsl", "print a composed, ready-to-paste WGSL module",
      "marschner_wgpu.cli.wgsl:configure"),
+    ("cache", "report on (info) or empty (clear) the persistent cache of bakes and bounds",
+     "marschner_wgpu.cli.cache:configure"),
 ]
 
 Runner = Callable[[argparse.Namespace], "int | None"]

@@ -7,7 +7,8 @@ F − e^(−n)·S over the table's θ_i, a dense θ_r grid and n ≥ 0 (``dual.d
 S = 0): the n = 0 backscatter d_b f_back, plus the scattered part at its largest weight,
 max_n d_f(e^(−n(1 − ā_f)) − e^(−n)) (at n* = −ln(1 − ā_f)/ā_f), with the narrowest spread
 (σ̄_f² = β̄_f², a widened lobe's peak is lower), times ``DUAL_BOUND_MARGIN`` for the grid.
-cos θ_i ≤ 1 and Σ E bound the rest, as for the lobes. Computed once per material (cached).
+cos θ_i ≤ 1 and Σ E bound the rest, as for the lobes. Computed once per material and kept
+in the persistent cache (:func:`dual_added_bound`).
 """
 
 from __future__ import annotations
@@ -18,12 +19,14 @@ import math
 
 import numpy as np
 
+from marschner_wgpu import cache
 from marschner_wgpu.model import dual
 from marschner_wgpu.model import reference as ref
 from marschner_wgpu.model.params import MarschnerParams
+from marschner_wgpu.plan.bounds import CULL_THRESHOLD_8BIT, output_bound_8bit
 
-__all__ = ["DUAL_BOUND_MARGIN", "DUAL_BOUND_THETA_R", "MultiplePlan", "dual_added_bound",
-           "plan_multiple_scattering"]
+__all__ = ["CACHE_KIND", "DUAL_BOUND_MARGIN", "DUAL_BOUND_THETA_R", "MultiplePlan",
+           "dual_added_bound", "plan_multiple_scattering"]
 
 #: θ_r samples of the bound's grid over [−π/2, π/2] (0.25°: every lobe of the table, whose
 #: widths are ≥ β̄ ≥ 1.25°, peaks within 0.3 % of a sample).
@@ -42,9 +45,33 @@ class MultiplePlan:
     bound: float | None = None
 
 
+#: Cache kind of the stored bounds (``marschner-wgpu cache info``).
+CACHE_KIND = "plan-dual-bound"
+
+
 @functools.lru_cache(maxsize=16)
 def dual_added_bound(params: MarschnerParams) -> np.ndarray:
-    """Upper bound of the radiance dual scattering adds, per unit irradiance, (r, g, b)."""
+    """Upper bound of the radiance dual scattering adds, per unit irradiance, (r, g, b).
+
+    The float64 dual table behind it takes seconds, so the three numbers are kept in the
+    persistent cache (:data:`CACHE_KIND`), keyed by the parameters and the grid (and, as every
+    entry, the code's fingerprint: a changed formula misses); JSON floats round-trip exactly,
+    so a stored bound is the computed one."""
+    key = cache.entry_key(CACHE_KIND, {"params": params.to_json(),
+                                       "theta_r": DUAL_BOUND_THETA_R,
+                                       "margin": DUAL_BOUND_MARGIN})
+    stored = cache.load_json(CACHE_KIND, key)
+    if stored is not None:
+        value = np.asarray(stored, dtype=np.float64) if isinstance(stored, list) else None
+        if value is not None and value.shape == (3,) and bool(np.all(value >= 0.0)):
+            return value
+        cache.discard(CACHE_KIND, key, f"expected 3 numbers ≥ 0, found {stored!r:.80}")
+    value = _dual_added_bound(params)
+    cache.store_json(CACHE_KIND, key, [float(v) for v in value])
+    return value
+
+
+def _dual_added_bound(params: MarschnerParams) -> np.ndarray:
     t = dual.dual_table(params)
     theta_r = np.linspace(-0.5 * math.pi, 0.5 * math.pi, DUAL_BOUND_THETA_R)
     best = np.zeros(3)
@@ -82,8 +109,8 @@ def _scattered_bracket(si, sr, cd, at_i, at_d, params):
 
 
 def plan_multiple_scattering(mode: str, shading: str, has_lobes: bool, params: MarschnerParams,
-                             irradiance: np.ndarray, exposure_scale: float, auto_cull: bool,
-                             output_bound_8bit, threshold: float) -> MultiplePlan:
+                             irradiance: np.ndarray, exposure_scale: float,
+                             auto_cull: bool) -> MultiplePlan:
     """The decision for ``effects.multiple_scattering = mode`` ("none" | "dual")."""
     if mode == "none":
         return MultiplePlan(False, "effects.multiple_scattering = 'none'")
@@ -93,6 +120,7 @@ def plan_multiple_scattering(mode: str, shading: str, has_lobes: bool, params: M
         return MultiplePlan(False, "no Marschner lobe is drawn")
     if not auto_cull:
         return MultiplePlan(True, "requested (auto_cull off)")
+    threshold = CULL_THRESHOLD_8BIT
     bound = output_bound_8bit(dual_added_bound(params) * irradiance, exposure_scale)
     if bound < threshold:
         return MultiplePlan(False, f"auto-culled: largest possible addition {bound:.3g} of an "
