@@ -14,14 +14,14 @@ What
 ----
 :func:`install` collects the type strings wgpu-py's wgpu-native backend passes to cffi (the
 string literals of its ``new_struct_p``/``new_struct``/``new_array``/``ffi.new``/``ffi.cast``/
-``ffi.callback`` calls, read from its installed sources) and parses them all as the parameters
-of one dummy function declaration: one pycparser run instead of ≈ 110. Each parameter's type
-then goes through the same two steps cffi's ``FFI._typeof_locked`` takes for a single string
-(``Parser._get_type_and_quals``, function types as function pointers, ``FFI._get_cached_btype``)
-and is stored in cffi's own cache under the same string. A later ``ffi.new(s)`` finds it there;
-a string not primed takes cffi's normal path. The result is the same ctype object cffi would
-build (``tests/gpu/test_cffi_speedup.py`` re-parses every primed string the normal way and
-checks identity).
+``ffi.callback``/``ffi.from_buffer`` calls, read from its installed sources) and parses them
+all as the parameters of one dummy function declaration: one pycparser run instead of ≈ 110.
+Each parameter's type then goes through the same two steps cffi's ``FFI._typeof_locked`` takes
+for a single string (``Parser._get_type_and_quals``, function types as function pointers,
+``FFI._get_cached_btype``) and is stored in cffi's own cache under the same string. A later
+``ffi.new(s)`` finds it there; a string not primed takes cffi's normal path. The result is the
+same ctype object cffi would build (``tests/gpu/test_cffi_speedup.py`` re-parses every primed
+string the normal way and checks identity).
 
 It uses cffi internals (``FFI._parser``, ``_parsed_types``, ``_lock``, ``_get_cached_btype``,
 ``Parser._parse``, ``_get_type_and_quals``), so it runs only on the versions it was checked
@@ -48,7 +48,7 @@ TESTED_WGPU = ((0, 32),)
 
 #: A call that hands a C type string literal to cffi (``new_struct`` appends ``" *"``).
 _CALL = re.compile(r'\b(new_struct_p|new_struct|new_array|ffi\.new|ffi\.cast|ffi\.callback|'
-                   r'ffi\.typeof|ffi\.sizeof)\(\s*"([^"\\]+)"')
+                   r'ffi\.typeof|ffi\.sizeof|ffi\.from_buffer)\(\s*"([^"\\]+)"')
 
 #: Set to ``0`` to leave cffi alone (A/B timings; the speed-up is then off, with that reason).
 ENV = "MARSCHNER_WGPU_CFFI_SPEEDUP"
