@@ -75,7 +75,8 @@ def test_tiny_beta_peak_survives(device):
         check_channel(name, got[..., i], want[..., i], "rgba32float")
 
 
-def test_second_identical_request_does_no_gpu_work(device):
+def test_second_identical_request_does_no_gpu_work(device, monkeypatch):
+    monkeypatch.setenv("MARSCHNER_WGPU_CACHE", "off")  # no stored bake: the last one dispatches
     params = MarschnerParams(eta=1.6)
     first = bake.bake_luts(params, 32, 32)
     before = gpu.stats.snapshot()

@@ -211,7 +211,8 @@ def _used_luts(plan):
 
 
 @pytest.mark.parametrize("scene_name", ["default", "single_channel"])
-def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name):
+def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name, monkeypatch):
+    monkeypatch.setenv("MARSCHNER_WGPU_CACHE", "off")  # no stored bake: the bake dispatches
     bake.clear_cache()
     # auto_cull off: with format-2 LUTs the light-direction bound proves TT invisible here
     off = _scene(scene_name, *SMALL, "render.lut_size=64", "effects.lobes=['R', 'TT']",
@@ -236,7 +237,8 @@ def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name):
     # the Marschner environment (ambient) term still needs the dual table: one dispatch
     (["lights=[]"], True),
 ])
-def test_no_lobes_means_no_bake_dispatch(renderer, overrides, dual_table):
+def test_no_lobes_means_no_bake_dispatch(renderer, overrides, dual_table, monkeypatch):
+    monkeypatch.setenv("MARSCHNER_WGPU_CACHE", "off")  # no stored bake: the bake dispatches
     bake.clear_cache()
     res, d = _delta(lambda: renderer.render(_scene("default", *SMALL, *overrides)))
     assert d["dispatches"] == (1 if dual_table else 0)

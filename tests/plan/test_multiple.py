@@ -43,9 +43,11 @@ def test_none_turns_everything_dual_off():
     assert not {d.effect: d for d in env.decisions}["multiple scattering"].enabled
 
 
-def test_none_bakes_and_runs_nothing_dual(renderer):
-    """With the cache cleared, a "none" LUT render records exactly the M and N dispatches
-    (``gpu.stats``: only bakes dispatch) and the same scene with "dual" one more (bake_dual)."""
+def test_none_bakes_and_runs_nothing_dual(renderer, monkeypatch):
+    """With the cache cleared (and no stored bake: the persistent cache off), a "none" LUT
+    render records exactly the M and N dispatches (``gpu.stats``: only bakes dispatch) and the
+    same scene with "dual" one more (bake_dual)."""
+    monkeypatch.setenv("MARSCHNER_WGPU_CACHE", "off")
     from support.probe import physics_setup
 
     from marschner_wgpu import gpu
@@ -65,10 +67,11 @@ def test_none_bakes_and_runs_nothing_dual(renderer):
     assert counts == {"none": 2, "dual": 3}
 
 
-def test_analytic_dual_bakes_the_dual_table_alone(renderer):
+def test_analytic_dual_bakes_the_dual_table_alone(renderer, monkeypatch):
     """Analytic shading samples no M/N LUT: with dual on, the render records one dispatch
     (bake_dual, no M/N bake of no lobes) and draws the same bytes as with LUTs whose M and N
-    were baked (the earlier, wasted bake)."""
+    were baked (the earlier, wasted bake). No stored bake: the persistent cache off."""
+    monkeypatch.setenv("MARSCHNER_WGPU_CACHE", "off")
     from support.probe import physics_setup
 
     from marschner_wgpu import gpu
