@@ -71,7 +71,7 @@ def main(which: str) -> None:
     step("first render", lambda: r.render(scene))
     step("second render (warm)", lambda: r.render(scene))
     print(f"scene: {which}; gpu stats {gpu.stats.snapshot()}")
-    print(f"| step | s | cffi parses | cffi s |\n|---|---:|---:|---:|")
+    print("| step | s | cffi parses | cffi s |\n|---|---:|---:|---:|")
     for name, s, n, ps in rows:
         print(f"| {name} | {s:.3f} | {n} | {ps:.3f} |")
     print(f"| whole process so far | {time.perf_counter() - T0:.3f} | {parse['n']} | "

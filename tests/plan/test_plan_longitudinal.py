@@ -11,9 +11,9 @@ import pytest
 
 from marschner_wgpu import MarschnerParams, bake
 from marschner_wgpu import plan as planmod
-from marschner_wgpu.plan import bounds as planbounds
 from marschner_wgpu import reference as ref
 from marschner_wgpu.lut import sampling
+from marschner_wgpu.plan import bounds as planbounds
 
 MODES = ("energy_conserving", "paper")
 
