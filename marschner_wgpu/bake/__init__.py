@@ -17,9 +17,16 @@ Caches
   N axis, dual table size or 0; a dual-only bake, ``mn=False``, keys its sizes as 0);
   a second identical request returns the same :class:`Luts` and records no GPU work
   (``gpu.stats.dispatches`` does not move). The cache holds the last :data:`CACHE_SIZE` bakes.
+- Disk: a bake missing from memory is looked up in the persistent cache
+  (:mod:`marschner_wgpu.bake.stored`, kind ``lut-bake``, docs/cache.md): a hit uploads the
+  stored texel bytes (no pipeline, no dispatch, the same bytes); a miss bakes, reads the
+  textures back once and stores them.
 - Pipelines: :func:`marschner_wgpu.gpu.compute_pipeline` caches them by (source, entry point,
   constants). Each distinct constant set (size, modes, lobes, supersample, format) pays
   lavapipe's first-use compile (100–300 ms): :func:`warm_up` pays it ahead of time.
+
+Modules: ``luts`` (:class:`Luts`), ``gpu_bake`` (the bake itself, ``warm_up``), ``cache``
+(``bake_luts`` and the in-memory cache), ``stored`` (the disk entries).
 
 The GPU texture layout is in ``docs/lut-format.md`` and in ``wgsl/mw_lut.wgsl`` (the shader-side
 readers); :meth:`Luts.to_numpy` turns it back into the arrays of the npz contract.

@@ -29,6 +29,9 @@ dual-scattering table (``lut_dual``, ``model.dual``): ``dual`` (9, W_d, 4), one 
 ``dual_theta`` (W_d,) those centres (``dual.dual_texel_centers``); both or neither. Version-2
 files (no dual table) are read as they are; version-1 files (centres (i + ½)/n on sin θ
 axes) are refused with the command that bakes them again.
+
+Modules: ``axes`` (texel centres and axis maps), ``reference_bake`` (the float64 bake),
+``npz`` (reading, validating, writing files), ``previews`` (preview PNGs), ``sampling``.
 """
 
 from marschner_wgpu.lut.axes import (
