@@ -76,3 +76,20 @@ def test_an_action_is_required(capsys):
         main(["cache"])
     assert e.value.code == 2
     assert "ACTION" in capsys.readouterr().err
+
+
+def test_info_names_mesas_shader_cache_and_clear_leaves_it(root, tmp_path, monkeypatch, capsys):
+    mesa = tmp_path / "mesa"
+    (mesa / "mesa_shader_cache" / "ab").mkdir(parents=True)
+    (mesa / "mesa_shader_cache" / "ab" / "entry").write_bytes(b"x" * 3000)
+    monkeypatch.setenv("MESA_SHADER_CACHE_DIR", str(mesa))
+    monkeypatch.delenv("MESA_SHADER_CACHE_DISABLE", raising=False)
+    assert main(["cache", "info", "--json"]) == 0
+    m = json.loads(capsys.readouterr().out)["mesa_shader_cache"]
+    assert m == {"folder": str(mesa / "mesa_shader_cache"), "enabled": True, "bytes": 3000}
+    assert main(["cache", "clear"]) == 0
+    assert (mesa / "mesa_shader_cache" / "ab" / "entry").exists()
+    monkeypatch.setenv("MESA_SHADER_CACHE_DISABLE", "true")
+    capsys.readouterr()
+    assert main(["cache", "info"]) == 0
+    assert "mesa:    off" in capsys.readouterr().out
