@@ -8,8 +8,8 @@ WGSL ``override`` constants), nor run.
 
 The modules: ``effect_plan`` (``EffectPlan``, ``Decision``, ``Culled``), ``bounds`` (the cull
 bounds; their derivation is ``docs/culling.md``), ``build`` (``build_plan``, composed from the
-per-effect planners ``shadows``, ``primitive``, ``multiple``), ``drawn`` (the plan of a hair
-model as drawn).
+per-effect planners ``lobes``, ``shadows``, ``primitive``, ``multiple``), ``drawn`` (the plan
+of a hair model as drawn).
 """
 
 from marschner_wgpu.plan.bounds import (
