@@ -30,7 +30,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"fallback:   {_fallback_text(info)}")
     print(f"wgpu:       {info['wgpu_version']} (wgpu-native {info['wgpu_native_version']})")
     print(f"features:   {', '.join(info['features']) or '(none)'}")
-    print(f"cffi:       {_speedup_text(info['cffi_speedup'])}")
+    if "cffi_speedup" in info:
+        print(f"cffi:       {_speedup_text(info['cffi_speedup'])}")
     print("limits used:")
     for key, value in info["limits"].items():
         print(f"  {key:40s} {value}")
