@@ -38,6 +38,7 @@ __all__ = [
     "SHADING_CODES",
     "SHADING_MODES",
     "SHADING_RATES",
+    "SMOOTH_RATES",
     "SHADOW_MODES",
     "SUPERSAMPLE_MAX",
     "TRT_MODES",
@@ -113,6 +114,8 @@ SHADING_MODES = ("lut", "analytic", "kajiya-kay")
 SHADING_CODES = {"flat": 0, "kajiya-kay": 1, "lut": 2, "analytic": 3}
 #: Scene ``render.shading_rate`` values (scene, plan, render).
 SHADING_RATES = ("fragment", "vertex")
+#: Scene ``effects.smooth_rate`` values (scene, plan.evaluation).
+SMOOTH_RATES = ("vertex", "fragment")
 #: Scene ``effects.shadows`` values (scene, plan, passes.shadow_maps).
 SHADOW_MODES = ("auto", "none", "opacity", "deep")
 

@@ -3,6 +3,7 @@
 Each kind lives in its own module and takes its own options (``bench KIND --help``):
 ``bake`` (GPU vs NumPy LUT bake), ``render`` (frame time per shading mode and rate),
 ``effects`` (frame and bake time per effect plan, shadow and transparency modes included),
+``frame`` (each evaluation choice against a flat frame, with per-pass times),
 ``shadows`` (shadow modes against none, by strand count), ``accuracy`` (the accuracy/time
 sweep of ``docs/accuracy.md``), ``pathtrace`` (ours against Mitsuba per melanin and channel,
 ``docs/reference.md``). Timings are wall clock to a blocking readback, warm,
@@ -19,6 +20,7 @@ BENCHES = {
     "bake": "marschner_wgpu.bench.bake:run_bench_bake",
     "render": "marschner_wgpu.bench.render:run_bench_render",
     "effects": "marschner_wgpu.bench.effects:run_bench_effects",
+    "frame": "marschner_wgpu.bench.frame:run_bench_frame",
     "accuracy": "marschner_wgpu.bench.accuracy:run_bench_accuracy",
     "furnace": "marschner_wgpu.bench.furnace:run_bench_furnace",
     "shadows": "marschner_wgpu.bench.shadows:run_bench_shadows",

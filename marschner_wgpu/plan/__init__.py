@@ -63,6 +63,7 @@ from marschner_wgpu.model.dual import DUAL_PHI, DUAL_ROWS, DUAL_THETA_R
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.plan.multiple import plan_multiple_scattering
 from marschner_wgpu.plan.primitive import plan_primitive
+from marschner_wgpu.plan.evaluation import plan_evaluation
 from marschner_wgpu.plan.shadows import plan_shadows, plan_transparency
 
 __all__ = [
@@ -601,6 +602,9 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     decisions.append(Decision("multiple scattering", ms.enabled, ms.reason))
     if not ms.enabled and ms.bound is not None:
         culled.append(Culled("multiple scattering", ms.reason, ms.bound))
+    ev = plan_evaluation(scene, shading, shadows=shadow.mode, multiple_scattering=ms.enabled,
+                         diffuse=diffuse, ambient=ambient)
+    decisions.append(Decision("smooth terms per vertex", ev.smooth_per_vertex, ev.reason))
     luts: list[str] = []
     if uses_lut:
         luts = [f"M_{lobe}" for lobe in lobes] + ["cos_theta_d"] + [f"N_{lobe}" for lobe in
@@ -644,6 +648,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         **shadow.hair_constants,
         # Only when on: the WGSL default is false, and a "none" plan stays as before.
         **({"MW_MULTIPLE_SCATTERING": True} if ms.enabled else {}),
+        **ev.hair_constants,
     }
     constants.update(shadow.pass_constants)
     constants["hair_oit"] = dict(constants["hair"])

@@ -400,9 +400,16 @@ class Renderer:
         return result
 
     def render_hair(self, hair_model: HairModel, scene: Any, *, hdr: bool = True,
-                    plan: Any = None) -> RenderResult:
+                    plan: Any = None, pass_timings: bool = False) -> RenderResult:
         """Render ``hair_model`` (world space) with everything else from ``scene`` (a
-        ``Scene``, path or dict): camera, lights, material, head, render settings, effects."""
+        ``Scene``, path or dict): camera, lights, material, head, render settings, effects.
+
+        ``pass_timings``: time each pass (``RenderResult.timings["pass:<names>"]``, ms) by
+        recording it into a command buffer of its own, submitting it and waiting for it with a
+        one-texel readback (:func:`_wait_for_queue`): wall clock per pass, the measured
+        fallback for GPU timestamps (the device is not asked for ``timestamp-query``, and on
+        Mesa 22.3 lavapipe timestamps are unreliable, ``WGPU-NOTES.md``). The waits add a
+        little to the frame; the image is the same."""
         t0 = time.perf_counter()
         if not isinstance(scene, Scene):
             scene = load_scene(scene)
@@ -449,14 +456,28 @@ class Renderer:
             q.write_buffer(res.frame_buf, 0, frame_record(scene, plan, planes).tobytes())
             q.write_buffer(res.lights_buf, 0, light_records(scene).tobytes())
             q.write_buffer(res.material_buf, 0, marschner_params_array(plan.params).tobytes())
-            encoder = self.device.create_command_encoder(label="render")
-            for p in self._frame_passes(plan):
-                p.encode(encoder, frame)
-            command_buffer = encoder.finish()
-            encode_ms = (time.perf_counter() - t2) * 1e3
+            per_pass: dict[str, float] = {}
+            if pass_timings:
+                encode_ms = (time.perf_counter() - t2) * 1e3
+                t3 = time.perf_counter()
+                _wait_for_queue(res.ldr)
+                for p in self._frame_passes(plan):
+                    tp = time.perf_counter()
+                    encoder = self.device.create_command_encoder(label="render (timed)")
+                    p.encode(encoder, frame)
+                    gpu.submit(encoder.finish())
+                    _wait_for_queue(res.ldr)
+                    per_pass[f"pass:{self._pass_label(p, plan)}"] = (
+                        time.perf_counter() - tp) * 1e3
+            else:
+                encoder = self.device.create_command_encoder(label="render")
+                for p in self._frame_passes(plan):
+                    p.encode(encoder, frame)
+                command_buffer = encoder.finish()
+                encode_ms = (time.perf_counter() - t2) * 1e3
 
-            t3 = time.perf_counter()
-            gpu.submit(command_buffer)
+                t3 = time.perf_counter()
+                gpu.submit(command_buffer)
             image = gpu.read_texture(res.ldr)
             hdr_img = gpu.read_texture(res.resolved) if hdr else None
             gpu_ms = (time.perf_counter() - t3) * 1e3
@@ -465,7 +486,7 @@ class Renderer:
             raise RenderError(f"the render produced {bad} non-finite HDR values: this is a "
                               "renderer bug (every shading term is guarded); please report it")
         timings = {"load": load_ms, "bake": bake_ms, "encode": encode_ms, "gpu": gpu_ms,
-                   "total": (time.perf_counter() - t0) * 1e3}
+                   **per_pass, "total": (time.perf_counter() - t0) * 1e3}
         return RenderResult(image=image, hdr=hdr_img, timings=timings, plan=plan, scene=scene,
                             stats={"chunks": len(hair) if hair else 0,
                                    "strands": model.n_strands},
@@ -481,6 +502,12 @@ class Renderer:
             if p not in out:
                 out.append(p)
         return out
+
+    @staticmethod
+    def _pass_label(pass_object: Any, plan: Any) -> str:
+        """The plan pass names that ``pass_object`` records, joined by '+'."""
+        return "+".join(n for n in plan.passes if n not in LUT_PASSES
+                        and PASS_CLASSES[n] is type(pass_object))
 
     @staticmethod
     def _check_plan(plan: Any) -> None:
@@ -502,6 +529,15 @@ class Renderer:
         if int(hair.get("MW_LIGHT_COUNT", 0)) > MAX_LIGHTS:
             raise RenderError(f"MW_LIGHT_COUNT = {hair['MW_LIGHT_COUNT']} exceeds "
                               f"{MAX_LIGHTS} lights")
+
+
+def _wait_for_queue(texture: Any) -> None:
+    """Block until every submitted command buffer has run: a one-texel readback of
+    ``texture`` (rgba8unorm, ``COPY_SRC``) completes only after every earlier submission
+    (``queue.on_submitted_work_done_sync`` is broken in wgpu-py 0.32, ``WGPU-NOTES.md``)."""
+    gpu.get_device().queue.read_texture(
+        {"texture": texture, "mip_level": 0, "origin": (0, 0, 0)},
+        {"offset": 0, "bytes_per_row": 4, "rows_per_image": 1}, (1, 1, 1))
 
 
 #: What ``Renderer(luts=...)`` accepts, for the error message.

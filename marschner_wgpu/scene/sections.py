@@ -346,6 +346,12 @@ class Effects:
     multiple_scattering: str = dataclasses.field(
         default="dual", metadata=check_with(choice("none", "dual"))
     )
+    #: Where the smooth terms (strand count n, multiple scattering, diffuse, environment) are
+    #: evaluated at render.shading_rate = "fragment": "vertex" (interpolated; the sharp single
+    #: scattering stays per fragment) or "fragment" (plan.evaluation).
+    smooth_rate: str = dataclasses.field(
+        default="vertex", metadata=check_with(choice(*V.SMOOTH_RATES))
+    )
 
     def __post_init__(self) -> None:
         validate(self)

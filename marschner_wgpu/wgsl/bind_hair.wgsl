@@ -47,6 +47,14 @@
 //                   forward transmittance); with Kajiya–Kay (1) the filler ambient_color·c
 //   MW_LIGHT_COUNT  lights evaluated (≤ MW_MAX_LIGHTS)
 //   MW_PER_VERTEX   shade at the vertices and interpolate (shading_rate "vertex")
+//   MW_SMOOTH_PER_VERTEX  split evaluation (effects.smooth_rate "vertex",
+//                   plan.evaluation): the vertex stage evaluates the smooth terms — each
+//                   light's strand count n (its e^(−n) for lights 0–3 in `direct`), the
+//                   multiple scattering beyond e^(−n)·S (mw_dual_response with S = 0), the
+//                   diffuse filler and the ambient / environment term — into `smooth_rad`;
+//                   the fragment stage evaluates only the sharp single scattering
+//                   S·E·cos θ_i·e^(−n) (LUT or analytic) and adds the interpolated rest.
+//                   The sum is the same F of mw_dual_response (linear in S); at most 4 lights
 //   MW_N_AXIS_PHI   LUT path: the N LUT's first axis is φ/π (n_axis "phi"), not cos φ
 //   MW_TRT_CAUSTIC, MW_ABSORPTION_PAPER  analytic path: [M03] §4.3 caustic TRT (else plain
 //                   N_P(2)); path 4cos²γ_t [M03] (else the chord 2cos γ_t [Z07])
@@ -67,6 +75,7 @@ override MW_DIFFUSE: bool = true;
 override MW_AMBIENT: bool = true;
 override MW_LIGHT_COUNT: u32 = 1u;
 override MW_PER_VERTEX: bool = false;
+override MW_SMOOTH_PER_VERTEX: bool = false;
 override MW_N_AXIS_PHI: bool = false;
 override MW_TRT_CAUSTIC: bool = true;
 override MW_ABSORPTION_PAPER: bool = false;
@@ -106,21 +115,42 @@ struct HairVertexOut {
     @location(4) @interpolate(linear) screen_px: vec2f,  // a point of the centreline
     @location(5) @interpolate(linear) dir_px: vec2f,     // the strand's screen direction
     @location(6) @interpolate(linear) width_px: f32,     // projected width w = 2r·focal/depth
+    // Split evaluation (MW_SMOOTH_PER_VERTEX; else 0 and 1):
+    @location(7) smooth_rad: vec3f,  // the smooth terms' radiance (HairShade.soft)
+    @location(8) direct: vec4f,      // e^(−n) toward lights 0–3 (HairShade.direct)
 }
 
-// Radiance of the hair at world point p with world tangent t (any length), colour c and
-// cross-section major axis `axis` (world; used by the eccentric analytic path only).
-fn hair_radiance(p: vec3f, t: vec3f, c: vec3f, axis: vec3f) -> vec3f {
+// The hair's radiance split by where it is evaluated (hair_shade).
+struct HairShade {
+    sharp: vec3f,   // single scattering Σ_l S·E·cos θ_i·e^(−n_l) (or the flat colour)
+    soft: vec3f,    // Σ_l (F − e^(−n_l)·S)·E·cos θ_i (dual scattering), diffuse, ambient
+    direct: vec4f,  // e^(−n_l) of lights 0–3 (1 unshadowed)
+}
+
+// Lights whose e^(−n) the split evaluation carries from vertex to fragment (HairShade.direct).
+const MW_SPLIT_LIGHTS: u32 = 4u;
+
+// The hair's radiance at world point p with world tangent t (any length), colour c and
+// cross-section major axis `axis` (world; used by the eccentric analytic path only), split in
+// HairShade's parts: `sharp` evaluates the single scattering, `soft` the smooth rest. With `sharp`
+// alone (the fragment half of the split evaluation) n is not looked up: each light's e^(−n)
+// is `direct_in` (interpolated from the vertices); otherwise it is mw_shadow_light_strands'.
+// With dual scattering, F = mw_dual_response(…, S) = e^(−n)·S + mw_dual_response(…, 0)
+// (linear in S): the sharp part is e^(−n)·S, the smooth part the response with S = 0.
+fn hair_shade(p: vec3f, t: vec3f, c: vec3f, axis: vec3f, sharp: bool, soft: bool,
+              direct_in: vec4f) -> HairShade {
+    var sh = HairShade(vec3f(0.0), vec3f(0.0), vec4f(1.0));
     if (MW_SHADING == 0u) {
-        return frame.diffuse_color * c;
+        sh.sharp = frame.diffuse_color * c;
+        return sh;
     }
+    let given = sharp && !soft;
     let tangent = mw_safe_normalize(t);
     let view = mw_safe_normalize(frame.eye - p);
     let lobes = vec3f(select(0.0, 1.0, MW_LOBE_R), select(0.0, 1.0, MW_LOBE_TT),
                       select(0.0, 1.0, MW_LOBE_TRT));
     let hp = mw_hair_params(hair_material);
     let absorption = select(MW_ABSORB_CHORD, MW_ABSORB_PAPER, MW_ABSORPTION_PAPER);
-    var out = vec3f(0.0);
     // n of the first light: the environment term's depth proxy (mw_dual_environment).
     var n_first = 0.0;
     for (var i = 0u; i < min(MW_LIGHT_COUNT, MW_MAX_LIGHTS); i++) {
@@ -128,62 +158,75 @@ fn hair_radiance(p: vec3f, t: vec3f, c: vec3f, axis: vec3f) -> vec3f {
         // n: expected strands crossed toward the light; t_direct = e^(−n), its direct
         // transmittance.
         var n_strands = 0.0;
-        if (MW_SHADOWS != 0u) {
+        if (MW_SHADOWS != 0u && !given) {
             n_strands = mw_shadow_light_strands(
                 shadow_maps, shadow_sampler, shadow_first_depth, shadow_frames.lights[i], p,
                 MW_SHADOW_LAYERS, MW_SHADOWS == 2u);
         }
-        let t_direct = exp(-n_strands);
+        var t_direct = exp(-n_strands);
+        let slot = min(i, MW_SPLIT_LIGHTS - 1u);
+        if (given) {
+            t_direct = direct_in[slot];
+        }
+        sh.direct[slot] = t_direct;
         n_first = select(n_first, n_strands, i == 0u);
         let angles = mw_hair_angles(ls.dir, view, tangent);
-        var S = vec3f(0.0);
-        if (MW_SHADING == 2u) {
-            if (MW_N_AXIS_PHI) {
-                S = mw_lut_scattering_phi(lut_m, lut_n, lut_sampler, angles, lobes, MW_RGB);
-            } else {
-                S = mw_lut_scattering(lut_m, lut_n, lut_sampler, angles, lobes, MW_RGB);
+        if (MW_SHADING >= 2u && sharp) {
+            var S = vec3f(0.0);
+            if (MW_SHADING == 2u) {
+                if (MW_N_AXIS_PHI) {
+                    S = mw_lut_scattering_phi(lut_m, lut_n, lut_sampler, angles, lobes, MW_RGB);
+                } else {
+                    S = mw_lut_scattering(lut_m, lut_n, lut_sampler, angles, lobes, MW_RGB);
+                }
             }
-        }
-        if (MW_SHADING == 3u) {
-            var phi_h = 0.0;
-            if (MW_ECCENTRIC) {
-                phi_h = mw_half_azimuth(ls.dir, view, tangent, axis);
+            if (MW_SHADING == 3u) {
+                var phi_h = 0.0;
+                if (MW_ECCENTRIC) {
+                    phi_h = mw_half_azimuth(ls.dir, view, tangent, axis);
+                }
+                S = mw_analytic_scattering(angles, phi_h, hp, hair_material.eccentricity,
+                                           lobes, absorption, MW_TRT_CAUSTIC, MW_ECCENTRIC);
             }
-            S = mw_analytic_scattering(angles, phi_h, hp, hair_material.eccentricity, lobes,
-                                       absorption, MW_TRT_CAUSTIC, MW_ECCENTRIC);
+            sh.sharp += mw_specular_radiance(S, ls.irradiance * t_direct, angles.x);
         }
-        if (MW_SHADING >= 2u) {
-            if (MW_MULTIPLE_SCATTERING) {
-                let theta_i = mw_safe_asin(angles.x);
-                let theta_d = 0.5 * (mw_safe_asin(angles.y) - theta_i);
-                let d = mw_dual_sample(lut_dual, lut_sampler, theta_i, theta_d);
-                let F = mw_dual_response(angles.x, angles.y, angles.w, n_strands, S, d,
-                                         hp.alpha, hp.beta,
-                                         hp.longitudinal == MW_LONGITUDINAL_PAPER);
-                out += mw_specular_radiance(F, ls.irradiance, angles.x);
-            } else {
-                out += mw_specular_radiance(S, ls.irradiance * t_direct, angles.x);
-            }
+        if (MW_SHADING >= 2u && soft && MW_MULTIPLE_SCATTERING) {
+            let theta_i = mw_safe_asin(angles.x);
+            let theta_d = 0.5 * (mw_safe_asin(angles.y) - theta_i);
+            let d = mw_dual_sample(lut_dual, lut_sampler, theta_i, theta_d);
+            let F = mw_dual_response(angles.x, angles.y, angles.w, n_strands, vec3f(0.0), d,
+                                     hp.alpha, hp.beta,
+                                     hp.longitudinal == MW_LONGITUDINAL_PAPER);
+            sh.soft += mw_specular_radiance(F, ls.irradiance, angles.x);
         }
-        if (MW_DIFFUSE) {
-            out += mw_diffuse_radiance(angles.x, ls.irradiance * t_direct, frame.diffuse_color,
-                                       frame.diffuse_strength, c);
+        if (MW_DIFFUSE && soft) {
+            sh.soft += mw_diffuse_radiance(angles.x, ls.irradiance * t_direct,
+                                             frame.diffuse_color, frame.diffuse_strength, c);
         }
     }
-    if (MW_AMBIENT) {
+    if (MW_AMBIENT && soft) {
         if (MW_SHADING >= 2u) {
-            out += mw_dual_environment(lut_dual, lut_sampler, frame.ambient_color,
-                                       mw_safe_asin(dot(view, tangent)), n_first);
+            sh.soft += mw_dual_environment(lut_dual, lut_sampler, frame.ambient_color,
+                                             mw_safe_asin(dot(view, tangent)), n_first);
         } else {
-            out += mw_ambient_radiance(frame.ambient_color, c);
+            sh.soft += mw_ambient_radiance(frame.ambient_color, c);
         }
     }
-    return min(out, vec3f(MW_HDR_MAX));
+    sh.soft = min(sh.soft, vec3f(MW_HDR_MAX));
+    return sh;
+}
+
+// Radiance of the hair at world point p, every term evaluated here (hair_shade's parts
+// summed), capped at MW_HDR_MAX.
+fn hair_radiance(p: vec3f, t: vec3f, c: vec3f, axis: vec3f) -> vec3f {
+    let sh = hair_shade(p, t, c, axis, true, true, vec4f(1.0));
+    return min(sh.sharp + sh.soft, vec3f(MW_HDR_MAX));
 }
 
 // The vertex stage of the hair (vs_hair of entry_hair_lines.wgsl, vs_hair_oit of
 // entry_hair_oit.wgsl): object → world → clip, and with MW_PER_VERTEX the shaded radiance in
-// place of the colour.
+// place of the colour; with MW_SMOOTH_PER_VERTEX the smooth terms and each light's e^(−n)
+// (hair_shade without the sharp part).
 fn hair_vertex(v: HairVertexIn) -> HairVertexOut {
     let world = (frame.model * vec4f(v.position, 1.0)).xyz;
     let tangent = mw_safe_normalize((frame.model * vec4f(v.tangent, 0.0)).xyz);
@@ -193,8 +236,14 @@ fn hair_vertex(v: HairVertexIn) -> HairVertexOut {
     out.tangent = tangent;
     out.color = v.color;
     out.axis = (frame.model * vec4f(v.axis, 0.0)).xyz;
+    out.smooth_rad = vec3f(0.0);
+    out.direct = vec4f(1.0);
     if (MW_PER_VERTEX) {
         out.color = hair_radiance(world, tangent, v.color, out.axis);
+    } else if (MW_SMOOTH_PER_VERTEX) {
+        let sh = hair_shade(world, tangent, v.color, out.axis, false, true, vec4f(1.0));
+        out.smooth_rad = sh.soft;
+        out.direct = sh.direct;
     }
     return out;
 }
@@ -212,11 +261,16 @@ fn hair_raster(h: HairVertexOut, radius: f32) -> HairVertexOut {
 }
 
 // The fragment's radiance (fs_hair of entry_hair_lines.wgsl, fs_hair_oit of
-// entry_hair_oit.wgsl): the interpolated per-vertex radiance with MW_PER_VERTEX, else
-// hair_radiance of the interpolated values.
+// entry_hair_oit.wgsl): the interpolated per-vertex radiance with MW_PER_VERTEX; with
+// MW_SMOOTH_PER_VERTEX the sharp part here (with the interpolated e^(−n)) plus the
+// interpolated smooth part; else hair_radiance of the interpolated values.
 fn hair_fragment_radiance(f: HairVertexOut) -> vec3f {
     if (MW_PER_VERTEX) {
         return f.color;
+    }
+    if (MW_SMOOTH_PER_VERTEX) {
+        let sh = hair_shade(f.world, f.tangent, f.color, f.axis, true, false, f.direct);
+        return min(sh.sharp + f.smooth_rad, vec3f(MW_HDR_MAX));
     }
     return hair_radiance(f.world, f.tangent, f.color, f.axis);
 }

@@ -24,7 +24,9 @@ struct HairOitVertexOut {
     @location(4) @interpolate(linear) screen_px: vec2f,
     @location(5) @interpolate(linear) dir_px: vec2f,
     @location(6) @interpolate(linear) width_px: f32,
-    @location(7) alpha: f32,       // strand-point alpha ∈ [0, 1]
+    @location(7) smooth_rad: vec3f,  // bind_hair.wgsl HairVertexOut
+    @location(8) direct: vec4f,
+    @location(9) alpha: f32,       // strand-point alpha ∈ [0, 1]
 }
 
 @vertex
@@ -34,13 +36,13 @@ fn vs_hair_oit(v: HairVertexIn, @location(7) alpha: f32) -> HairOitVertexOut {
     let px = mw_snap_px(h.screen_px);
     let clip = mw_px_to_clip(px, h.clip, strand_raster.viewport);
     return HairOitVertexOut(clip, h.world, h.tangent, h.color, h.axis, px, h.dir_px,
-                            h.width_px, clamp(alpha, 0.0, 1.0));
+                            h.width_px, h.smooth_rad, h.direct, clamp(alpha, 0.0, 1.0));
 }
 
 @fragment
 fn fs_hair_oit(f: HairOitVertexOut) -> MwOitOut {
     let h = HairVertexOut(f.clip, f.world, f.tangent, f.color, f.axis, f.screen_px, f.dir_px,
-                          f.width_px);
+                          f.width_px, f.smooth_rad, f.direct);
     let d = mw_line_distance(f.clip.xy, f.screen_px, f.dir_px);
     let coverage = mw_line_fragment_coverage(f.width_px, f.dir_px, d);
     return mw_oit_output(hair_fragment_radiance(h), f.alpha * coverage, f.clip.z);

@@ -55,8 +55,10 @@ struct HairRibbonVertexOut {
     @location(4) @interpolate(linear) screen_px: vec2f,
     @location(5) @interpolate(linear) dir_px: vec2f,  // the segment's screen direction
     @location(6) @interpolate(linear) width_px: f32,
-    @location(7) alpha: f32,                         // strand-point alpha ∈ [0, 1]
-    @location(8) @interpolate(linear) d_px: f32,     // signed distance from the segment line
+    @location(7) smooth_rad: vec3f,                  // bind_hair.wgsl HairVertexOut
+    @location(8) direct: vec4f,
+    @location(9) alpha: f32,                         // strand-point alpha ∈ [0, 1]
+    @location(10) @interpolate(linear) d_px: f32,    // signed distance from the segment line
 }
 
 fn ribbon_vec3(p: u32, k: u32) -> vec3f {
@@ -136,6 +138,8 @@ fn vs_hair_ribbon(@builtin(vertex_index) vid: u32) -> HairRibbonVertexOut {
     out.screen_px = h.screen_px;
     out.dir_px = u_s;
     out.width_px = h.width_px;
+    out.smooth_rad = h.smooth_rad;
+    out.direct = h.direct;
     out.alpha = clamp(ribbon_alpha[p], 0.0, 1.0);
     out.d_px = dot(n_s, offset);
     return out;
@@ -144,7 +148,7 @@ fn vs_hair_ribbon(@builtin(vertex_index) vid: u32) -> HairRibbonVertexOut {
 @fragment
 fn fs_hair_ribbon(f: HairRibbonVertexOut) -> MwOitOut {
     let h = HairVertexOut(f.clip, f.world, f.tangent, f.color, f.axis, f.screen_px, f.dir_px,
-                          f.width_px);
+                          f.width_px, f.smooth_rad, f.direct);
     let coverage = mw_ribbon_coverage(f.width_px, f.dir_px, f.d_px);
     return mw_oit_output(hair_fragment_radiance(h), f.alpha * coverage, f.clip.z);
 }

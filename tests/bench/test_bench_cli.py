@@ -12,7 +12,7 @@ from marschner_wgpu.cli.bench import BENCHES
 
 def test_every_documented_kind_is_registered():
     assert set(BENCHES) == {"bake", "render", "effects", "shadows", "accuracy", "furnace",
-                            "pathtrace"}
+                            "pathtrace", "frame"}
 
 
 @pytest.mark.parametrize("kind", sorted(BENCHES))

@@ -1,0 +1,72 @@
+"""Where each term of the hair's radiance is evaluated: per fragment or per vertex.
+
+:func:`plan_evaluation` is called by :func:`marschner_wgpu.plan.build_plan`. The terms split
+by how fast they change across a strand's pixels:
+
+- **sharp**: the single scattering R/TT/TRT, S·E·cos θ_i (the LUTs, or evaluated
+  analytically). R's longitudinal lobe is β_R = 5–10° wide and TRT's caustic sharper in φ;
+  a 1-px line covers several pixels per vertex (960 000 points of 30 000 strands at 512²),
+  so these stay per fragment.
+- **smooth**: each light's strand count n (the deep or opacity maps' 2×2 texels × K planes;
+  it varies over the shadow map's texels, a few screen pixels, and the vertices are spaced
+  about that far), the multiple scattering beyond e^(−n)·S (widened lobes, √(β_p² + σ̄_f²)
+  and the local backscatter's σ̄_b ≥ 10°: mw_dual_response with S = 0), the diffuse filler
+  (cos θ_i) and the environment term (albedo toward θ_r). Evaluated per vertex and
+  interpolated when ``effects.smooth_rate = "vertex"`` (the default, issue 21): most of the
+  per-fragment work of the default frame (16 deep planes, 8 dual-table reads and 5 widened
+  lobes × 3 channels per light) then runs once per vertex.
+
+F = mw_dual_response(…, S) is linear in S, so the split sum e^(−n)·S + F(S = 0) is the same
+F; what changes is only where n and F(0) are sampled. The accuracy against every term per
+fragment is measured in ``docs/shadows.md`` ("Where the terms are evaluated").
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+__all__ = ["SPLIT_LIGHTS_MAX", "EvaluationPlan", "plan_evaluation"]
+
+#: Lights whose e^(−n) the split evaluation carries from vertex to fragment (one vec4f
+#: varying, MW_SPLIT_LIGHTS in bind_hair.wgsl).
+SPLIT_LIGHTS_MAX = 4
+
+
+@dataclasses.dataclass(frozen=True)
+class EvaluationPlan:
+    """What :func:`plan_evaluation` decided."""
+
+    smooth_per_vertex: bool
+    reason: str
+
+    @property
+    def hair_constants(self) -> dict[str, bool]:
+        """The hair pass overrides (only when on: the WGSL default is off)."""
+        return {"MW_SMOOTH_PER_VERTEX": True} if self.smooth_per_vertex else {}
+
+
+def plan_evaluation(scene: Any, shading: str, *, shadows: str, multiple_scattering: bool,
+                    diffuse: bool, ambient: bool) -> EvaluationPlan:
+    """Decide where the smooth terms are evaluated (module docstring), with a reason."""
+    want = scene.effects.smooth_rate
+    n_lights = len(scene.lights)
+    if scene.render.shading_rate == "vertex":
+        return EvaluationPlan(False, "render.shading_rate = 'vertex': every term per vertex")
+    if shading not in ("lut", "analytic"):
+        return EvaluationPlan(False, f"shading {shading!r}: no single scattering to keep per "
+                                     "fragment; every term per fragment")
+    smooth = [name for name, on in (("n (shadow maps)", shadows != "none"),
+                                    ("multiple scattering", multiple_scattering),
+                                    ("diffuse", diffuse), ("environment", ambient)) if on]
+    if not smooth:
+        return EvaluationPlan(False, "no smooth term to move: single scattering per fragment")
+    if want == "fragment":
+        return EvaluationPlan(False, "effects.smooth_rate = 'fragment': "
+                                     f"{', '.join(smooth)} and R/TT/TRT per fragment")
+    if n_lights > SPLIT_LIGHTS_MAX:
+        return EvaluationPlan(False, f"{n_lights} lights: the split evaluation carries e^(−n) "
+                                     f"of at most {SPLIT_LIGHTS_MAX}; every term per fragment")
+    return EvaluationPlan(True, f"{', '.join(smooth)} per vertex, interpolated (smooth across "
+                                "a strand's pixels); R/TT/TRT per fragment with the "
+                                "interpolated e^(−n) (effects.smooth_rate = 'vertex')")
