@@ -35,7 +35,8 @@ def test_paper_mode_renders_the_former_goldens(renderer, golden, name):
     shadows and single scattering only (effects.shadows became "auto" and
     effects.multiple_scattering "dual" with issue 16), so they are rendered without both;
     regenerated for issue 17 (strands weighted by their coverage; then the bundled scenes'
-    physical radius and strand counts), as those were."""
+    physical radius and strand counts), as those were, and for issue 21 (the environment term
+    evaluated per vertex, effects.smooth_rate)."""
     result = renderer.render(bundled_scene(name, "render.width=256", "render.height=256",
                                            PAPER, "effects.shadows=none",
                                            "effects.multiple_scattering=none"))
