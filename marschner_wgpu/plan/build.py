@@ -12,6 +12,7 @@ from marschner_wgpu.model.dual import DUAL_PHI, DUAL_ROWS, DUAL_THETA_R
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.plan.bounds import irradiance_bound
 from marschner_wgpu.plan.effect_plan import Culled, Decision, EffectPlan
+from marschner_wgpu.plan.evaluation import plan_evaluation
 from marschner_wgpu.plan.lobes import plan_lobes
 from marschner_wgpu.plan.multiple import plan_multiple_scattering
 from marschner_wgpu.plan.primitive import plan_primitive
@@ -64,6 +65,9 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     decisions.append(Decision("multiple scattering", ms.enabled, ms.reason))
     if not ms.enabled and ms.bound is not None:
         culled.append(Culled("multiple scattering", ms.reason, ms.bound))
+    ev = plan_evaluation(scene, shading, shadows=shadow.mode, multiple_scattering=ms.enabled,
+                         diffuse=diffuse, ambient=ambient)
+    decisions.append(Decision("smooth terms per vertex", ev.smooth_per_vertex, ev.reason))
     uses_lut = shading == "lut" and bool(lobes)
     # The dual table: read by dual scattering and by the environment (ambient) term.
     dual_table = ms.enabled or (ambient and marschner)
@@ -75,7 +79,8 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         "hair_oit", "oit_composite", "tonemap"]
     constants = plan_constants(scene, shading, lobes, uses_lut=uses_lut, dual_table=dual_table,
                                diffuse=diffuse, ambient=ambient, eccentric=eccentric,
-                               multiple=ms.enabled, shadow=shadow)
+                               multiple=ms.enabled, shadow=shadow,
+                               evaluation=ev.hair_constants)
     return EffectPlan(
         lobes=tuple(lobes), requested_lobes=tuple(scene.effects.lobes), rgb=params.rgb,
         trt_mode=params.trt, absorption=params.absorption, diffuse=diffuse, ambient=ambient,
@@ -140,7 +145,8 @@ def plan_lut_channels(lobes: list[str], uses_lut: bool, dual_table: bool) -> lis
 
 def plan_constants(scene: Any, shading: str, lobes: list[str], *, uses_lut: bool,
                    dual_table: bool, diffuse: bool, ambient: bool, eccentric: bool,
-                   multiple: bool, shadow: Any) -> dict[str, dict[str, bool | int | float]]:
+                   multiple: bool, shadow: Any,
+                   evaluation: dict[str, bool | int] | None = None) -> dict[str, dict[str, bool | int | float]]:
     """The pipeline-overridable constants of every pass the plan runs."""
     params: MarschnerParams = scene.material.params
     r = scene.render
@@ -170,6 +176,8 @@ def plan_constants(scene: Any, shading: str, lobes: list[str], *, uses_lut: bool
         **shadow.hair_constants,
         # Only when on: the WGSL default is false, and a "none" plan stays as before.
         **({"MW_MULTIPLE_SCATTERING": True} if multiple else {}),
+        # Where the smooth terms are evaluated (plan.evaluation).
+        **(evaluation or {}),
     }
     constants.update(shadow.pass_constants)
     constants["hair_oit"] = dict(constants["hair"])
