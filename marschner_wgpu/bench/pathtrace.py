@@ -148,6 +148,56 @@ def image_metrics(hdr: np.ndarray) -> dict[str, Any]:
             "chroma": chromaticity(image_mean), "coverage": coverage}
 
 
+#: The tile grid over the subject's bounding box, and the share of the reference's light a
+#: tile must hold to be reported (issue 23).
+TILES = 4
+TILE_MIN_SHARE = 0.02
+#: Issue 23's band on every such tile's ratio ours / Mitsuba.
+TILE_BAND = (0.75, 1.33)
+
+
+def subject_box(*hdrs: np.ndarray, floor: float = 1e-6) -> tuple[int, int, int, int] | None:
+    """(y0, y1, x0, x1), the bounding box of the pixels whose linear rgb sum exceeds
+    ``floor`` in any of ``hdrs`` (black backgrounds: the subject); None when none does."""
+    lit = np.zeros(np.asarray(hdrs[0]).shape[:2], bool)
+    for h in hdrs:
+        lit |= np.asarray(h)[..., :3].astype(np.float64).sum(axis=-1) > floor
+    if not lit.any():
+        return None
+    ys, xs = np.nonzero(lit)
+    return int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1
+
+
+def tile_ratios(ours: np.ndarray, ref: np.ndarray, tiles: int = TILES,
+                min_share: float = TILE_MIN_SHARE) -> dict[str, Any]:
+    """Where the light goes: the subject's bounding box (:func:`subject_box` of both) cut into
+    ``tiles`` × ``tiles`` tiles; per tile the share of the reference's light (Σ rgb) and
+    ``ratio`` = Σ rgb ours / Σ rgb reference, NaN where the share is below ``min_share``.
+    Returns ``ratio`` and ``share`` ((tiles, tiles) arrays, rows top to bottom), ``box``, and
+    ``min`` / ``max`` over the tiles that count (NaN when none does)."""
+    a = np.asarray(ours)[..., :3].astype(np.float64).sum(axis=-1)
+    b = np.asarray(ref)[..., :3].astype(np.float64).sum(axis=-1)
+    box = subject_box(ours, ref)
+    ratio = np.full((tiles, tiles), np.nan)
+    share = np.zeros((tiles, tiles))
+    if box is not None and b.sum() > 0:
+        y0, y1, x0, x1 = box
+        ye = np.linspace(y0, y1, tiles + 1).round().astype(int)
+        xe = np.linspace(x0, x1, tiles + 1).round().astype(int)
+        total = b.sum()
+        for i in range(tiles):
+            for j in range(tiles):
+                sa = a[ye[i]:ye[i + 1], xe[j]:xe[j + 1]].sum()
+                sb = b[ye[i]:ye[i + 1], xe[j]:xe[j + 1]].sum()
+                share[i, j] = sb / total
+                if share[i, j] >= min_share:
+                    ratio[i, j] = sa / sb
+    counted = ratio[np.isfinite(ratio)]
+    return {"ratio": ratio, "share": share, "box": box,
+            "min": float(counted.min()) if counted.size else math.nan,
+            "max": float(counted.max()) if counted.size else math.nan}
+
+
 def _ratio(a: Sequence[float], b: Sequence[float]) -> tuple[float, ...]:
     return tuple(x / y if y else math.nan for x, y in zip(a, b, strict=True))
 

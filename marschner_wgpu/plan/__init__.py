@@ -63,7 +63,7 @@ from marschner_wgpu.model.dual import DUAL_PHI, DUAL_ROWS, DUAL_THETA_R
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.plan.multiple import plan_multiple_scattering
 from marschner_wgpu.plan.primitive import plan_primitive
-from marschner_wgpu.plan.shadows import plan_shadows, plan_transparency
+from marschner_wgpu.plan.shadows import head_constants, plan_shadows, plan_transparency
 
 __all__ = [
     "CULL_THRESHOLD_8BIT",
@@ -647,6 +647,8 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     }
     constants.update(shadow.pass_constants)
     constants["hair_oit"] = dict(constants["hair"])
+    if head:  # the head reads the hair's shadow maps (plan.shadows.head_constants)
+        constants["head"] = head_constants(shadow)
     return EffectPlan(
         lobes=tuple(lobes), requested_lobes=tuple(fx.lobes), rgb=rgb, trt_mode=params.trt,
         absorption=params.absorption, diffuse=diffuse, ambient=ambient, head_pass=head,

@@ -38,6 +38,7 @@ __all__ = [
     "ShadowPlan",
     "light_frame",
     "line_coverage",
+    "head_constants",
     "plan_shadows",
     "strand_coverage",
     "plan_transparency",
@@ -156,6 +157,13 @@ def plan_shadows(scene: Any, shading: str) -> ShadowPlan:
     return ShadowPlan(mode, reason, layers, passes,
                       {"MW_SHADOWS": SHADOW_CODES[mode], "MW_SHADOW_LAYERS": layers},
                       pass_constants)
+
+
+def head_constants(shadow: ShadowPlan) -> dict[str, bool | int | float]:
+    """Override constants of the head pass (``entry_head_mesh.wgsl``): it reads the same
+    shadow maps as the hair (``MW_SHADOWS``, ``MW_SHADOW_LAYERS``; 0 planes without them)."""
+    return {"MW_SHADOWS": SHADOW_CODES[shadow.mode],
+            "MW_SHADOW_LAYERS": shadow.layers or DEFAULT_LAYERS["deep"]}
 
 
 def plan_transparency(scene: Any, strand_alpha_min: float | None) -> tuple[bool, str]:

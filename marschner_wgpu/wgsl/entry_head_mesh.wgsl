@@ -1,20 +1,42 @@
-// requires: mw_hair_shading.wgsl
+// requires: mw_hair_shading.wgsl, mw_shadow.wgsl, mw_head_shading.wgsl
 //
 // entry_head_mesh.wgsl — entry file of the opaque head pass, drawn before the hair into the
 // same HDR colour and depth targets so that the head occludes the hair behind it.
 //
-// Shading (not physics, a backdrop): Lambert plus ambient,
-//   L_o = (albedo/π)·Σ_l E_l·max(N·L_l, 0) + head_ambient·ambient_color·albedo,
-// with the same lights (mw_light_at) as the hair. Back faces are lit with the flipped normal.
+// Shading (mw_head_shading.wgsl): Lambert, each light times its shadow transmittance, plus
+// the hair's environment term,
+//   L_o = Σ_l (ρ/π)·E_l·T_l·max(N·L_l, 0) + head_ambient·ρ·ambient_color,
+// with the same lights (mw_light_at) and the same shadow maps as the hair (T_l = exp(−n_l),
+// mw_shadow_light_strands at mw_head_shadow_point: the hair's strands in front and, deep
+// maps, the head's own depth map; opacity maps hold the head in their planes). Back faces
+// are lit with the flipped normal.
 //
 // Bindings
 //   @group(0) @binding(0) frame   uniform MwFrame
 //   @group(0) @binding(1) lights  uniform MwLights
+//   @group(1) @binding(0) shadow_frames  uniform MwShadows (read when MW_SHADOWS ≠ 0)
+//   @group(1) @binding(1) shadow_maps    texture_2d_array<f32>  opacity planes, 4 per layer
+//   @group(1) @binding(2) shadow_first_depth texture_depth_2d_array  head depth, z₀
+//   @group(1) @binding(3) shadow_sampler sampler (linear, clamp-to-edge)
+//   (group 1 is the shadow pass's receiver group, gpu.layouts.shadow_receiver_layout, the
+//   one the hair passes bind as their group 2)
 // Vertex buffer 0 (stride 24 bytes): @location(0) position, @location(1) normal — float32x3,
 // object space (normals transformed with frame.model as directions: uniform scale only).
+//
+// Override constants (marschner_wgpu.plan, key "head"):
+//   MW_SHADOWS        0 none, 1 opacity shadow maps, 2 deep opacity maps (as the hair's)
+//   MW_SHADOW_LAYERS  planes per light
+// (the lights evaluated: frame.light_count)
+
+override MW_SHADOWS: u32 = 0u;
+override MW_SHADOW_LAYERS: u32 = 16u;
 
 @group(0) @binding(0) var<uniform> frame: MwFrame;
 @group(0) @binding(1) var<uniform> lights: MwLights;
+@group(1) @binding(0) var<uniform> shadow_frames: MwShadows;
+@group(1) @binding(1) var shadow_maps: texture_2d_array<f32>;
+@group(1) @binding(2) var shadow_first_depth: texture_depth_2d_array;
+@group(1) @binding(3) var shadow_sampler: sampler;
 
 struct HeadVertexIn {
     @location(0) position: vec3f,
@@ -40,10 +62,19 @@ fn vs_head(v: HeadVertexIn) -> HeadVertexOut {
 @fragment
 fn fs_head(f: HeadVertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4f {
     let n = mw_safe_normalize(select(-f.normal, f.normal, front));
-    var out = frame.head_ambient * frame.ambient_color * frame.head_color;
+    let albedo = frame.head_color;
+    var out = mw_head_environment(albedo, frame.ambient_color, frame.head_ambient);
     for (var i = 0u; i < min(frame.light_count, MW_MAX_LIGHTS); i++) {
         let ls = mw_light_at(lights.lights[i], f.world);
-        out += frame.head_color * (1.0 / MW_PI) * ls.irradiance * max(dot(n, ls.dir), 0.0);
+        var t = 1.0;
+        if (MW_SHADOWS != 0u) {
+            let light = shadow_frames.lights[i];
+            let q = mw_head_shadow_point(light, f.world, n, ls.dir, MW_SHADOWS == 2u);
+            t = mw_shadow_transmittance(mw_shadow_light_strands(
+                shadow_maps, shadow_sampler, shadow_first_depth, light, q, MW_SHADOW_LAYERS,
+                MW_SHADOWS == 2u));
+        }
+        out += mw_head_lambert(albedo, n, ls.dir, ls.irradiance, t);
     }
     return vec4f(min(out, vec3f(MW_HDR_MAX)), 1.0);
 }
