@@ -21,7 +21,13 @@ Metric: the **image mean** of linear radiance per channel, Σ over all pixels / 
 With a black background it includes each renderer's coverage, so it is the fair measure once
 our strands have physical width; today they are one pixel wide and it overstates ours by the
 coverage ratio. For reference the **hair mean** is printed too: ours over the pixels it lights,
-Mitsuba's per covered area (``pathtrace.compare.coverage_mean``). Chromaticity is r/g and b/g
+Mitsuba's per covered area (``pathtrace.compare.coverage_mean``). **Where the light goes** (issue 23): the subject's bounding box (pixels lit in either image)
+cut into 4×4 tiles (:func:`tile_ratios`); each tile holding ≥ 2 % of Mitsuba's light gets the
+ratio Σ rgb ours / Σ rgb Mitsuba, and a row's tiles are *inside* when every such ratio is in
+[0.75, 1.33] (:data:`TILE_BAND`). Mitsuba gets our per-point radii, tip taper included
+(``strand_radii``; a constant radius would leave its tips untapered). ``--head`` is the
+head-on case: the scene's head kept (ambient still off), in Mitsuba the same mesh as a
+diffuse ``obj`` of the same albedo. Chromaticity is r/g and b/g
 of the image mean (black background: the same as of the hair), its error the relative
 difference of ours from Mitsuba's. A row is *inside* when every channel's image-mean ratio is
 within ±:data:`RADIANCE_BAND` and both chromaticities within :data:`CHROMA_BAND`.
@@ -48,7 +54,9 @@ from typing import Any
 import numpy as np
 
 __all__ = ["CHROMA_BAND", "FORCED", "MELANINS", "RADIANCE_BAND", "REFERENCES", "ROWS",
-           "REFERENCE_NOTES_FULL_OVER_SINGLE", "Reference", "Row", "bench_pathtrace",
+           "REFERENCE_NOTES_FULL_OVER_SINGLE", "Reference", "Row", "TILES", "TILE_BAND",
+           "TILE_MIN_SHARE", "bench_pathtrace", "forced", "format_tiles", "subject_box",
+           "tile_ratios",
            "chromaticity", "compare_metrics", "default_cache_dir", "format_table",
            "image_metrics", "melanin_override", "reference_inputs", "reference_key",
            "resolve_row", "run_bench_pathtrace", "scene_source"]
@@ -196,6 +204,13 @@ def tile_ratios(ours: np.ndarray, ref: np.ndarray, tiles: int = TILES,
     return {"ratio": ratio, "share": share, "box": box,
             "min": float(counted.min()) if counted.size else math.nan,
             "max": float(counted.max()) if counted.size else math.nan}
+
+
+def _tiles_inside(tiles: dict[str, Any], band: tuple[float, float] = TILE_BAND) -> bool:
+    """Every counted tile's ratio within ``band`` (False when no tile counts)."""
+    r = np.asarray(tiles["ratio"])
+    r = r[np.isfinite(r)]
+    return bool(r.size) and bool(np.all((r >= band[0]) & (r <= band[1])))
 
 
 def _ratio(a: Sequence[float], b: Sequence[float]) -> tuple[float, ...]:
@@ -367,26 +382,32 @@ def scene_source(source: Any) -> Any:
     return source
 
 
-def _scene_radius(scene: Any) -> float | None:
-    """``hair.radius`` when the scene has it (issue 16's strand radius), else None (the
-    reference's own choice, ``strand_radii``)."""
-    r = getattr(scene.hair, "radius", None)
-    return None if r is None else float(r)
+def forced(head: bool) -> tuple[str, ...]:
+    """:data:`FORCED`, without ``head.enabled=false`` for the head-on case (``head``: the
+    scene's own head, the same mesh and albedo in Mitsuba as a diffuse obj)."""
+    return tuple(f for f in FORCED if not (head and f.startswith("head.")))
 
 
 def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
                     size: int = 256, spp: int = 64, strands: int | None = None,
                     overrides: Sequence[str] = (), rows: Sequence[Row] | None = None,
-                    cache_dir: Path | None = None, renderer: Any = None) -> dict[str, Any]:
+                    cache_dir: Path | None = None, renderer: Any = None,
+                    head: bool = False, own_ratios: bool = True,
+                    model: Any = None) -> dict[str, Any]:
     """Measure ``rows`` (default :data:`ROWS`) against Mitsuba at each melanin.
 
     ``source``: a scene path, ``bundled:`` name, dict or Scene (default the bundled default
     scene). ``cache_dir``: where reference images are kept (None: no cache). Returns
     ``{"settings", "references", "rows"}``: one reference dict per (melanin, reference) with
     its metrics, seconds and whether it was cached; one row dict per (melanin, row) with
-    ``status`` "ok" (ours' metrics, the comparison of :func:`compare_metrics`, ``ms``), the
+    ``status`` "ok" (ours' metrics, the comparison of :func:`compare_metrics`, ``tiles``
+    (:func:`tile_ratios`: where the light goes), ``ms``), the
     "n/a: …" line of :func:`resolve_row`, or "error: <first line>" when our renderer refused
     the row's scene (a ``MarschnerError``: the other rows still run).
+
+    ``head``: the head-on case (the scene's head kept, ambient still off). ``own_ratios``:
+    also render Mitsuba's full and single_shadowed (for its own ratio lines) when no row
+    needs them. ``model``: the hair to draw (default: the scene's, generated once).
     """
     from marschner_wgpu.errors import MarschnerError
     from marschner_wgpu.pathtrace import require_mitsuba
@@ -400,11 +421,11 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
             raise ValueError(f"row {r.name!r}: reference {r.reference!r} is not one of "
                              f"{sorted(REFERENCES)}")
     # full and single_shadowed always: Mitsuba's own full / single_shadowed ratio
-    wanted = [n for n in REFERENCES
-              if n in {r.reference for r in rows} | {"full", "single_shadowed"}]
+    own = {"full", "single_shadowed"} if own_ratios else set()
+    wanted = [n for n in REFERENCES if n in {r.reference for r in rows} | own]
     base = [f"render.width={int(size)}", f"render.height={int(size)}",
             *([f"hair.strands={int(strands)}"] if strands is not None else []),
-            *overrides, *FORCED]
+            *overrides, *forced(head)]
     src = default_scene_path() if source is None else scene_source(source)
     if renderer is None:
         from marschner_wgpu.render import Renderer
@@ -412,21 +433,21 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
         renderer = Renderer()
     refs: list[dict[str, Any]] = []
     out_rows: list[dict[str, Any]] = []
-    model = None
-    hair_seen: Any = None
+    hair_seen: Any = None if model is None else "given"
     for melanin in melanins:
         scene = load_scene(src, overrides=[*base, melanin_override(melanin)])
         hair_table = scene.to_dict()["hair"], scene.to_dict()["head"]
-        if model is None or hair_table != hair_seen:
+        if hair_seen != "given" and (model is None or hair_table != hair_seen):
             model, hair_seen = scene.hair_model(), hair_table
-        radius = _scene_radius(scene)
+        radius = None  # Mitsuba gets our per-point radii, taper included (strand_radii)
         radius_used = float(strand_radii(model, radius).mean()) if model.n_points else 0.0
         ref_metrics: dict[str, dict[str, Any]] = {}
+        ref_hdrs: dict[str, np.ndarray] = {}
         for name in wanted:
             hdr, seconds, cached = _cached_reference(scene, model, REFERENCES[name], spp,
                                                      radius, cache_dir)
             m = image_metrics(hdr)
-            ref_metrics[name] = m
+            ref_metrics[name], ref_hdrs[name] = m, hdr
             refs.append({"melanin": melanin, "reference": name, **m, "seconds": seconds,
                          "cached": cached, "radius": radius_used,
                          "note": REFERENCES[name].note})
@@ -446,13 +467,15 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
                 out_rows.append({**entry, "status": f"error: {_first_line(e)}"})
                 continue
             ours = image_metrics(hdr)
+            tiles = tile_ratios(hdr, ref_hdrs[r.reference])
             out_rows.append({**entry, "status": "ok", "ours": ours,
                              "mitsuba": ref_metrics[r.reference],
-                             **compare_metrics(ours, ref_metrics[r.reference]), "ms": ms})
+                             **compare_metrics(ours, ref_metrics[r.reference]),
+                             "tiles": tiles, "tiles_inside": _tiles_inside(tiles), "ms": ms})
     label = str(src) if isinstance(src, (str, os.PathLike)) else f"<{type(src).__name__}>"
     settings = {"scene": label, "melanins": list(melanins), "size": int(size),
                 "spp": int(spp), "strands": strands, "overrides": list(overrides),
-                "forced": list(FORCED), "n_strands": int(model.n_strands) if model else 0,
+                "forced": list(forced(head)), "head": bool(head), "n_strands": int(model.n_strands) if model else 0,
                 "radius": radius_used if melanins else None,
                 "cache": None if cache_dir is None else str(cache_dir),
                 "mitsuba": _mitsuba_version()}
@@ -480,7 +503,7 @@ def format_table(result: dict[str, Any]) -> str:
              f"b/g within {CHROMA_BAND:.0%}", ""]
     head = (f"{'melanin':>7s}  {'row':16s}{'vs':16s}{'ours image mean r/g/b':>31s}"
             f"{'Mitsuba image mean r/g/b':>31s}{'ours/Mitsuba':>20s}{'r/g err':>9s}"
-            f"{'b/g err':>9s}{'inside':>9s}{'hair-mean ratio':>20s}")
+            f"{'b/g err':>9s}{'inside':>9s}{'hair-mean ratio':>20s}{'tiles min..max':>16s}")
     lines += [head, "-" * len(head)]
     for r in result["rows"]:
         lead = f"{r['melanin']:>7g}  {r['row']:16s}{r['reference']:16s}"
@@ -494,7 +517,8 @@ def format_table(result: dict[str, Any]) -> str:
         lines.append(f"{lead}{_f(r['ours']['image_mean']):>31s}"
                      f"{_f(r['mitsuba']['image_mean']):>31s}{_f(r['ratio'], '.3f'):>20s}"
                      f"{ce[0]:>+9.1%}{ce[1]:>+9.1%}{inside:>9s}"
-                     f"{_f(r['hair_ratio'], '.3f'):>20s}")
+                     f"{_f(r['hair_ratio'], '.3f'):>20s}"
+                     f"{_tile_span(r):>16s}")
     lines += ["", "Mitsuba's own (image means; coverage, seconds, cached):"]
     by = {(x["melanin"], x["reference"]): x for x in result["references"]}
     for m in s["melanins"]:
@@ -521,7 +545,31 @@ def format_table(result: dict[str, Any]) -> str:
     ok = [f"{r['row']}@{r['melanin']:g}" for r in result["rows"]
           if r["status"] == "ok" and r["radiance_inside"] and r["chroma_inside"]]
     lines += ["", f"inside ±{RADIANCE_BAND:.0%} / {CHROMA_BAND:.0%}: "
-              f"{', '.join(ok) if ok else 'none'}"]
+              f"{', '.join(ok) if ok else 'none'}", "", format_tiles(result)]
+    return "\n".join(lines)
+
+
+def _tile_span(row: dict[str, Any]) -> str:
+    t = row.get("tiles")
+    if t is None or not math.isfinite(t["min"]):
+        return "n/a"
+    return f"{t['min']:.2f}..{t['max']:.2f}{'' if row.get('tiles_inside') else '*'}"
+
+
+def format_tiles(result: dict[str, Any]) -> str:
+    """Each row's 4×4 tile ratios (rows top to bottom; ``.`` a tile below
+    :data:`TILE_MIN_SHARE` of the light)."""
+    lines = [f"tile ratios ours / Mitsuba, Σ rgb per tile of a {TILES}×{TILES} grid over the "
+             f"subject's bounding box; tiles holding ≥ {TILE_MIN_SHARE:.0%} of Mitsuba's light "
+             f"(band {TILE_BAND[0]}–{TILE_BAND[1]}, * outside):"]
+    for r in result["rows"]:
+        t = r.get("tiles")
+        if r["status"] != "ok" or t is None:
+            continue
+        lines.append(f"  {r['row']} @ melanin {r['melanin']:g}:")
+        for row in np.asarray(t["ratio"]):
+            lines.append("    " + " ".join("   ." if not math.isfinite(x) else
+                                          f"{x:4.2f}" for x in row))
     return "\n".join(lines)
 
 
@@ -535,6 +583,10 @@ def _float_list(text: str) -> tuple[float, ...]:
         raise argparse.ArgumentTypeError(f"expected non-negative melanin concentrations, "
                                          f"got {text!r}")
     return out
+
+
+def _json_default(x: Any) -> Any:
+    return x.tolist() if isinstance(x, np.ndarray) else str(x)
 
 
 def run_bench_pathtrace(argv: list[str]) -> int:
@@ -561,6 +613,9 @@ def run_bench_pathtrace(argv: list[str]) -> int:
                    help=f"reference image cache (default {default_cache_dir()})")
     p.add_argument("--no-cache", action="store_true", help="render every reference again "
                                                            "and keep nothing")
+    p.add_argument("--head", action="store_true",
+                   help="the head-on case: keep the scene's head (Mitsuba: the same mesh, "
+                        "diffuse, the same albedo); ambient stays off")
     p.add_argument("--json", type=Path, default=None, metavar="FILE",
                    help="also write the result as JSON")
     a = p.parse_args(argv)
@@ -575,7 +630,8 @@ def run_bench_pathtrace(argv: list[str]) -> int:
     cache = None if a.no_cache else (a.cache or default_cache_dir())
     t0 = time.perf_counter()
     result = bench_pathtrace(a.scene, melanins=a.melanin, size=a.size, spp=a.spp,
-                             strands=a.strands, overrides=a.set_items, cache_dir=cache)
+                             strands=a.strands, overrides=a.set_items, cache_dir=cache,
+                             head=a.head)
     result["settings"]["seconds"] = time.perf_counter() - t0
     print(format_table(result))
     print(f"wall time {result['settings']['seconds']:.1f} s")
@@ -583,6 +639,7 @@ def run_bench_pathtrace(argv: list[str]) -> int:
         from marschner_wgpu.files import atomic_write
 
         with atomic_write(a.json) as tmp:
-            Path(tmp).write_text(json.dumps(result, indent=1, default=str), encoding="utf-8")
+            Path(tmp).write_text(json.dumps(result, indent=1, default=_json_default),
+                                 encoding="utf-8")
         print(f"wrote {a.json}")
     return 0

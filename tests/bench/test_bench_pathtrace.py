@@ -1,9 +1,7 @@
-"""``marschner-wgpu bench pathtrace``: the metric, the reference cache key, the n/a rows and the
-cache without Mitsuba; with Mitsuba, issue 16's CI band on the dual-scattering rows.
-
-The band test (``test_dual_shadowed_within_ci_band``) fails until dual scattering
-(``effects.multiple_scattering``), a physical strand width and calibrated shadows are in the
-tree: before that its row is "n/a: … unknown key" and the test says so.
+"""``marschner-wgpu bench pathtrace``: the metric, the tiles, the reference cache key, the n/a
+rows and the cache without Mitsuba; with Mitsuba, issue 16's CI band on the dual-scattering
+row (image means) and issue 23's tiles, hair only and head on (96², 32 spp, one melanin: two
+Mitsuba renders).
 """
 
 from __future__ import annotations
@@ -263,32 +261,110 @@ def test_registered_with_help(capsys):
     assert e.value.code == 0 and "--melanin" in capsys.readouterr().out
 
 
-# --- with Mitsuba: issue 16's CI band -----------------------------------------------------
+# --- where the light goes: the tiles, without Mitsuba ---------------------------------------
+
+
+def test_tile_ratios_over_the_subject_box_and_the_share_floor():
+    """A 40×40 black image with a 16×16 subject at rows 8–23, columns 12–27: 4×4 tiles of
+    4×4 pixels. The reference is uniform (each tile 1/16 of the light); ours is twice as
+    bright in the top-left tile and zero in the bottom-right one."""
+    ref = np.zeros((40, 40, 3), np.float32)
+    ref[8:24, 12:28] = 1.0
+    ours = ref.copy()
+    ours[8:12, 12:16] = 2.0
+    ours[20:24, 24:28] = 0.0
+    t = bp.tile_ratios(ours, ref)
+    assert t["box"] == (8, 24, 12, 28)
+    assert np.allclose(t["share"], 1 / 16)
+    want = np.ones((4, 4))
+    want[0, 0], want[3, 3] = 2.0, 0.0
+    assert np.allclose(t["ratio"], want)
+    assert (t["min"], t["max"]) == (0.0, 2.0)
+    assert not bp._tiles_inside(t)
+    # a tile with less than 2 % of the light does not count
+    ref[8:12, 12:16] = 0.01
+    t = bp.tile_ratios(ours, ref)
+    assert np.isnan(t["ratio"][0, 0]) and t["share"][0, 0] < bp.TILE_MIN_SHARE
+    ours[20:24, 24:28] = 1.0
+    assert bp._tiles_inside(bp.tile_ratios(ours, ref))
+
+
+def test_tile_band_edges():
+    t = {"ratio": np.array([[0.75, 1.33], [np.nan, 1.0]])}
+    assert bp._tiles_inside(t)
+    assert not bp._tiles_inside({"ratio": np.array([[0.749, 1.0]])})
+    assert not bp._tiles_inside({"ratio": np.array([[1.331]])})
+    assert not bp._tiles_inside({"ratio": np.full((2, 2), np.nan)}), "no tile counts"
+
+
+def test_head_on_case_keeps_the_head_and_mitsuba_gets_per_point_radii():
+    assert "head.enabled=false" in bp.forced(False) and not any(
+        f.startswith("head.") for f in bp.forced(True))
+    assert "effects.ambient=false" in bp.forced(True)
+    import inspect
+    src = inspect.getsource(bp.bench_pathtrace)
+    assert "radius = None" in src  # the per-point radii of strand_radii, taper included
+
+
+# --- with Mitsuba: issue 16's CI band, issue 23's tiles -----------------------------------
 
 #: Issue 16's bands loosened for a small, noisy run (96², 32 spp). The hair is the default
-#: scene's, 30 000 strands of the physical radius: d_f and the shadow receiver offset were
-#: calibrated on it (README: 1.09–1.13× at 256²). 300 strands (the run before issue 17) is
-#: hair 100× thinner optically, where dual scattering's dense-hair model overshoots
-#: (blond 1.65 / 1.49 / 1.28; measured 96², 32 spp: 30 000 strands 1.12–1.16×).
+#: scene's, 30 000 strands of the model's own per-point radii (taper included). 300 strands
+#: (the run before issue 17) is hair 100× thinner optically, where dual scattering's
+#: dense-hair model overshoots (blond 1.65 / 1.49 / 1.28).
 CI_RADIANCE_BAND, CI_CHROMA_BAND = 0.35, 0.15
+#: The tiles at 96², 32 spp (hair only and head on): measured 0.4–1.9 today (issue 23's
+#: "light in the wrong places"), so the CI band only catches a worse regression; issue 23's
+#: target, TILE_BAND [0.75, 1.33], is the strict xfail below.
+CI_TILE_BAND = (0.3, 2.5)
+#: One melanin for the hair only and one for the head on: 2 Mitsuba renders, no own ratios.
+CI_CASES = {"hair": False, "head": True}
 
 
 @pytest.fixture(scope="module")
-def dual_run(renderer):
+def dual_runs(renderer):
     require_module("mitsuba", "pip install 'marschner-wgpu[reference]'")
+    from marschner_wgpu.scene import default_scene_path, load_scene
+
     rows = [r for r in bp.ROWS if r.name == "dual_shadowed"]
-    return bp.bench_pathtrace(melanins=(0.3, 1.3), size=96, spp=32, strands=None, rows=rows,
-                              cache_dir=None, renderer=renderer)
+    model = load_scene(default_scene_path()).hair_model()  # once for both cases
+    return {name: bp.bench_pathtrace(melanins=(1.3,), size=96, spp=32, strands=None,
+                                     rows=rows, cache_dir=None, renderer=renderer,
+                                     head=head, own_ratios=False, model=model)
+            for name, head in CI_CASES.items()}
 
 
-@pytest.mark.parametrize("melanin", [0.3, 1.3])
-def test_dual_shadowed_within_ci_band(dual_run, melanin):
-    (row,) = [r for r in dual_run["rows"] if r["melanin"] == melanin]
-    assert row["status"] == "ok", f"dual_shadowed at melanin {melanin}: {row['status']}"
+def _row(dual_runs, case):
+    (row,) = dual_runs[case]["rows"]
+    assert row["status"] == "ok", f"dual_shadowed ({case}): {row['status']}"
+    return row
+
+
+@pytest.mark.parametrize("case", list(CI_CASES))
+def test_dual_shadowed_within_ci_band(dual_runs, case):
+    row = _row(dual_runs, case)
     ratio, chroma = row["ratio"], row["chroma_error"]
     assert all(abs(r - 1.0) <= CI_RADIANCE_BAND for r in ratio), (
-        f"melanin {melanin}: image-mean ours / Mitsuba full = "
+        f"{case}: image-mean ours / Mitsuba full = "
         f"{[round(r, 3) for r in ratio]}, outside ±{CI_RADIANCE_BAND:.0%}")
     assert all(abs(e) <= CI_CHROMA_BAND and math.isfinite(e) for e in chroma), (
-        f"melanin {melanin}: chromaticity error r/g, b/g = "
+        f"{case}: chromaticity error r/g, b/g = "
         f"{[f'{e:+.1%}' for e in chroma]}, outside {CI_CHROMA_BAND:.0%}")
+
+
+@pytest.mark.parametrize("case", list(CI_CASES))
+def test_dual_shadowed_tiles_within_ci_band(dual_runs, case):
+    row = _row(dual_runs, case)
+    t = row["tiles"]
+    lo, hi = CI_TILE_BAND
+    counted = np.isfinite(t["ratio"])
+    assert counted.sum() >= 6, f"{case}: only {counted.sum()} tiles hold ≥ 2 % of the light"
+    assert lo <= t["min"] and t["max"] <= hi, (
+        f"{case}: tile ratios {t['min']:.2f}..{t['max']:.2f} outside {CI_TILE_BAND}:\n"
+        f"{np.round(t['ratio'], 2)}")
+
+
+@pytest.mark.xfail(strict=True, reason="issue 23: light in the wrong places (tiles 0.4–1.9)")
+@pytest.mark.parametrize("case", list(CI_CASES))
+def test_dual_shadowed_tiles_within_issue_23_band(dual_runs, case):
+    assert _row(dual_runs, case)["tiles_inside"], "some tile outside [0.75, 1.33]"
