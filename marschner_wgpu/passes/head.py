@@ -4,7 +4,8 @@ write; ``head_depth``: the head's depth alone into the single-sample depth targe
 passes (``Frame.hair_depth_attachment``), when the camera targets are multisampled.
 
 The head reads the shadow pass's receiver group (``frame.shadow_group``, the hair passes'
-group 2) as its group 1; the shadow passes run before it (the plan's order)."""
+group 2) as its group 1, and the hair's LUT group as its group 2 (``lut_dual``'s forward
+albedo, with dual scattering); the shadow passes run before it (the plan's order)."""
 
 from __future__ import annotations
 
@@ -25,16 +26,20 @@ class HeadPass:
     """Draws ``frame.head`` into the camera targets and, for ``head_depth``, its depth into
     the hair's single-sample depth (no-op without a head)."""
 
-    def pipeline(self, msaa: int, constants: Mapping[str, Any] | None = None) -> Any:
+    def pipeline(self, msaa: int, constants: Mapping[str, Any] | None = None,
+                 filterable: bool = True) -> Any:
         """The head's colour and depth (``vs_head``/``fs_head``) at ``msaa`` samples, with
-        the plan's ``head`` override constants (``MW_SHADOWS``, ``MW_SHADOW_LAYERS``)."""
-        return self._pipeline(msaa, colour=True, constants=constants or {})
+        the plan's ``head`` override constants (``MW_SHADOWS``, ``MW_SHADOW_LAYERS``,
+        ``MW_HEAD_FORWARD``); ``filterable``: the LUT group's layout (its group 2)."""
+        return self._pipeline(msaa, colour=True, constants=constants or {},
+                              filterable=filterable)
 
     def depth_pipeline(self) -> Any:
         """The head's depth only (vertex stage of ``vs_head``, no colour), single-sampled."""
         return self._pipeline(1, colour=False, constants={})
 
-    def _pipeline(self, msaa: int, colour: bool, constants: Mapping[str, Any]) -> Any:
+    def _pipeline(self, msaa: int, colour: bool, constants: Mapping[str, Any],
+                  filterable: bool = True) -> Any:
         src = wgsl.source(SHADER)
         name = "head_mesh" if colour else "head_depth"
         consts = {str(k): v for k, v in constants.items()}
@@ -42,7 +47,8 @@ class HeadPass:
         def factory(device: Any) -> Any:
             module = gpu.shader_module(src, SHADER)
             groups = [layouts.frame_layout()] + (
-                [layouts.shadow_receiver_layout()] if colour else [])
+                [layouts.shadow_receiver_layout(), layouts.lut_layout(filterable)]
+                if colour else [])
             layout = device.create_pipeline_layout(
                 label="HeadPass" if colour else "HeadPass.depth", bind_group_layouts=groups)
             fragment = ({"fragment": {"module": module, "entry_point": "fs_head",
@@ -55,7 +61,7 @@ class HeadPass:
                 depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
                                "depth_compare": "less"},
                 multisample={"count": msaa}, **fragment)
-        key = (name, gpu.source_hash(src), msaa, gpu.constants_key(consts))
+        key = (name, gpu.source_hash(src), msaa, gpu.constants_key(consts), filterable)
         return gpu.render_pipeline(key, factory)
 
     def encode(self, encoder: Any, frame: Frame) -> None:
@@ -63,9 +69,11 @@ class HeadPass:
         if head is None:
             return
         rpass = frame.camera_pass(encoder, "HeadPass")
-        rpass.set_pipeline(self.pipeline(frame.msaa, frame.plan.constants.get("head", {})))
+        rpass.set_pipeline(self.pipeline(frame.msaa, frame.plan.constants.get("head", {}),
+                                         frame.lut_filterable))
         rpass.set_bind_group(0, frame.resources.frame_group)
         rpass.set_bind_group(1, frame.shadow_group)
+        rpass.set_bind_group(2, frame.lut_group)
         gpu.draw_indexed(rpass, [head.vertices], head.indices, head.index_count)
         rpass.end()
         if "head_depth" in frame.plan.passes:

@@ -648,7 +648,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     constants.update(shadow.pass_constants)
     constants["hair_oit"] = dict(constants["hair"])
     if head:  # the head reads the hair's shadow maps (plan.shadows.head_constants)
-        constants["head"] = head_constants(shadow)
+        constants["head"] = head_constants(shadow, ms.enabled)
     return EffectPlan(
         lobes=tuple(lobes), requested_lobes=tuple(fx.lobes), rgb=rgb, trt_mode=params.trt,
         absorption=params.absorption, diffuse=diffuse, ambient=ambient, head_pass=head,

@@ -159,11 +159,14 @@ def plan_shadows(scene: Any, shading: str) -> ShadowPlan:
                       pass_constants)
 
 
-def head_constants(shadow: ShadowPlan) -> dict[str, bool | int | float]:
+def head_constants(shadow: ShadowPlan, forward: bool) -> dict[str, bool | int | float]:
     """Override constants of the head pass (``entry_head_mesh.wgsl``): it reads the same
-    shadow maps as the hair (``MW_SHADOWS``, ``MW_SHADOW_LAYERS``; 0 planes without them)."""
+    shadow maps as the hair (``MW_SHADOWS``, ``MW_SHADOW_LAYERS``) and, when ``forward`` (the
+    plan has dual scattering: ``lut_dual`` holds the forward albedo a_f), lets the light the
+    hair scatters forward reach it (``MW_HEAD_FORWARD``: T = e^(−n(1 − ā_f)), not e^(−n))."""
     return {"MW_SHADOWS": SHADOW_CODES[shadow.mode],
-            "MW_SHADOW_LAYERS": shadow.layers or DEFAULT_LAYERS["deep"]}
+            "MW_SHADOW_LAYERS": shadow.layers or DEFAULT_LAYERS["deep"],
+            "MW_HEAD_FORWARD": bool(forward and shadow.mode != "none")}
 
 
 def plan_transparency(scene: Any, strand_alpha_min: float | None) -> tuple[bool, str]:

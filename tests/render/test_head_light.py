@@ -35,21 +35,37 @@ def test_lambert_and_environment_match_the_twins():
     n = 200
     normal, light = _unit(n), _unit(n)
     albedo, irr = RNG.uniform(0, 1, (n, 3)), RNG.uniform(0, 5, (n, 3))
-    t = RNG.uniform(-0.2, 1.2, n)  # clamped to [0, 1] by both
+    t = RNG.uniform(-0.2, 1.2, (n, 3))  # clamped to [0, 1] by both
     amb, w = RNG.uniform(0, 0.1, (n, 3)), RNG.integers(0, 2, n).astype(float)
     out = probe_rows(
-        "o[0] = vec4f(mw_head_lambert(a.xyz, b.xyz, c.xyz, d.xyz, a.w), 0.0);"
+        "o[0] = vec4f(mw_head_lambert(a.xyz, b.xyz, c.xyz, d.xyz, f.xyz), 0.0);"
         "o[1] = vec4f(mw_head_environment(a.xyz, e.xyz, e.w), 0.0);",
-        cols(*albedo.T, t), cols(*normal.T), cols(*light.T), cols(*irr.T), cols(*amb.T, w),
-        k=2, requires="mw_head_shading.wgsl")
+        cols(*albedo.T), cols(*normal.T), cols(*light.T), cols(*irr.T), cols(*amb.T, w),
+        cols(*t.T), k=2, requires="mw_head_shading.wgsl")
     want = hs.head_lambert(f64(albedo), f64(normal), f64(light), f64(irr), f64(t))
     assert_close("mw_head_lambert", out[:, 0, :3], want, atol=1e-6, rtol=1e-5)
     assert_close("mw_head_environment", out[:, 1, :3],
                  hs.head_environment(f64(albedo), f64(amb), f64(w)), atol=1e-7, rtol=1e-6)
     # the clamp's edges: T < 0 is 0, T > 1 is 1; a back-facing light gives 0
-    assert np.all(out[t <= 0, 0, :3] == 0.0)
+    assert np.all(out[..., 0, :3][t <= 0] == 0.0)
     back = np.sum(normal * light, axis=1) < 0
     assert np.all(out[back, 0, :3] == 0.0)
+
+
+def test_transmittance_matches_the_twin_with_and_without_forward_light():
+    """e^(−n) without, e^(−n(1 − ā_f)) with the forward-scattered light; the guards' edges:
+    n < 0 is 0, n > 88 is 88, ā_f outside [0, 1] clamped."""
+    n_strands = np.concatenate([RNG.uniform(0, 6, 60), [-1.0, 0.0, 88.0, 500.0]])
+    a_f = RNG.uniform(-0.2, 1.2, (len(n_strands), 3))
+    out = probe_rows("o[0] = vec4f(mw_head_transmittance(a.x, b.xyz, true), 0.0);"
+                     "o[1] = vec4f(mw_head_transmittance(a.x, b.xyz, false), 0.0);",
+                     cols(n_strands), cols(*a_f.T), k=2, requires="mw_head_shading.wgsl")
+    for i, forward in enumerate((True, False)):
+        want = hs.head_transmittance(f64(n_strands), f64(a_f), forward)
+        assert_close(f"mw_head_transmittance forward={forward}", out[:, i, :3], want,
+                     atol=1e-7, rtol=2e-6)
+    assert np.all(out[:, 0, :3] >= out[:, 1, :3] - 1e-7), "forward light made it darker"
+    assert np.all(out[-4, :, :3] == 1.0), "n < 0 is no strand"
 
 
 def test_shadow_point_matches_the_twin_in_both_modes():
@@ -120,7 +136,7 @@ def _scene(mesh: str, *, light=(0.0, 0.0, 1.0), **effects):
         "material": {"ambient_color": [0.0, 0.0, 0.0]},
         "render": {"width": SIZE, "height": SIZE, "msaa": 1, "background": [0.0, 0.0, 0.0]},
         "effects": {"ambient": False, "diffuse": False, "shadow_resolution": 256,
-                    "shadows": "deep", **effects},
+                    "shadows": "deep", "multiple_scattering": "none", **effects},
         "hair": {"generator": "straight", "strands": 1, "scalp": "sphere"},
     })
 
@@ -169,7 +185,7 @@ def test_lambert_of_a_lit_sphere_is_the_twin(renderer, one_sphere):
     hdr = renderer.render_hair(_speck(), scene).hdr[..., :3].astype(np.float64)
     nrm = _sphere_normals(scene, np.zeros(3), 1.0)
     inner = np.isfinite(nrm[..., 2]) & (np.nan_to_num(nrm[..., 2]) > 0.5)
-    want = hs.head_radiance(ALBEDO, nrm[inner], [(light, 2.0 * np.ones(3))], [1.0],
+    want = hs.head_radiance(ALBEDO, nrm[inner], [(light, 2.0 * np.ones(3))], [np.ones(3)],
                             (0.0, 0.0, 0.0), False)
     assert_close("head Lambert", hdr[inner], want, atol=2e-3, rtol=0.03)
 
@@ -252,3 +268,12 @@ def test_a_sheet_of_hair_shadows_the_head_by_exp_minus_n(renderer, one_sphere):
     t = float(np.median(a[behind] / b[behind]))
     want = math.exp(-2 * r / pitch)
     assert abs(t / want - 1.0) <= 0.10, f"T on the head = {t:.3f}, exp(−n) = {want:.3f}"
+    # with dual scattering, blond hair lets its forward-scattered light through:
+    # e^(−n(1 − ā_f)) > e^(−n), ā_f of blond ≈ 0.4–0.66 (r, g, b)
+    blond = scene.with_overrides({"effects.multiple_scattering": "dual",
+                                  "material.sigma_a": [0.1257, 0.2091, 0.411]})
+    c = renderer.render_hair(model, blond).hdr[..., :3].astype(np.float64)
+    lit = renderer.render_hair(model, blond.with_overrides(
+        {"effects.shadows": "none"})).hdr[..., :3].astype(np.float64)
+    t_dual = np.median(c[behind] / lit[behind], axis=0)
+    assert np.all(t_dual > 1.3 * t) and np.all(t_dual < 1.0), (t_dual, t)
