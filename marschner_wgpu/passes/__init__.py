@@ -8,7 +8,7 @@ plan pass name(s)      class                           what it records
                                                        ``bake_luts``, cached, before the frame)
 ``shadow_depth``,      :class:`.shadow_maps.ShadowMapPass`  per light: deep-map depth pre-passes,
 ``shadow_opacity``                                     then the opacity planes
-``head``,              :class:`.head.HeadPass`         the opaque head mesh (Lambert + ambient);
+``head``,              :class:`.head.HeadPass`         the opaque head (Lambert, shadowed, + sky);
 ``head_depth``                                         its depth alone, single-sampled (MSAA)
 ``hair``               :class:`.hair.HairPass`         opaque unweighted 1-px line strips (the
                                                        benchmark's pre-coverage baseline only)

@@ -234,8 +234,12 @@ def test_head_hides_hair_behind_it_under_msaa(renderer):
     model = HairModel(points=np.concatenate(strands), counts=[len(s) for s in strands],
                       taper=0.0, default_thickness=0.02)
     empty = HairModel(points=np.zeros((0, 3)), counts=np.zeros(0, dtype=np.uint32))
+    # shadows off: the head receives shadows in a light frame fitted to the bounds, which the
+    # hair changes (so the head's pixels would differ by the shadow maps' texels, not by
+    # occlusion)
     base = load_scene(default_scene_path(), overrides=[
-        "render.width=96", "render.height=96", "render.msaa=4", "render.background=[0, 0, 0]"])
+        "render.width=96", "render.height=96", "render.msaa=4", "render.background=[0, 0, 0]",
+        "effects.shadows='none'"])
     with_hair = renderer.render_hair(model, base)
     head_only = renderer.render_hair(empty, base)
     no_head = renderer.render_hair(model, base.with_overrides(["head.enabled=false"]))
