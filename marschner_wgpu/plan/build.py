@@ -16,7 +16,7 @@ from marschner_wgpu.plan.evaluation import plan_evaluation
 from marschner_wgpu.plan.lobes import plan_lobes
 from marschner_wgpu.plan.multiple import plan_multiple_scattering
 from marschner_wgpu.plan.primitive import plan_primitive
-from marschner_wgpu.plan.shadows import plan_shadows, plan_transparency
+from marschner_wgpu.plan.shadows import head_constants, plan_shadows, plan_transparency
 
 __all__ = ["SHADING_CODES", "build_plan", "plan_constants", "plan_eccentricity",
            "plan_fillers", "plan_lut_channels"]
@@ -81,6 +81,8 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
                                diffuse=diffuse, ambient=ambient, eccentric=eccentric,
                                multiple=ms.enabled, shadow=shadow,
                                evaluation=ev.hair_constants)
+    if head:  # the head reads the hair's shadow maps (plan.shadows.head_constants)
+        constants["head"] = head_constants(shadow, ms.enabled)
     return EffectPlan(
         lobes=tuple(lobes), requested_lobes=tuple(scene.effects.lobes), rgb=params.rgb,
         trt_mode=params.trt, absorption=params.absorption, diffuse=diffuse, ambient=ambient,
