@@ -1,79 +1,30 @@
-"""The accuracy benchmark (``marschner-wgpu bench accuracy [--quick] -o DIR``): what each LUT
-and shading knob costs and what it buys, as image error against frame time.
+"""What accuracy costs in time, against a converged path tracer
+(``marschner-wgpu bench accuracy [--quick] -o DIR``; method: ``docs/accuracy.md``).
 
-For a few fixed scenes the sweep renders one row per configuration of the knobs below and
-writes ``results.csv``, ``results.md`` and ``pareto.png`` into DIR.
+Per scene (:data:`~.accuracy_grid.SCENES`) Mitsuba renders a converged reference
+(:mod:`.accuracy_reference`: two seeds, cached on disk, the FLIP between them its noise
+floor). Two families of rows are held against it:
 
-Knobs: LUT size, ``lut_format`` (rgba16float, rgba32float), ``lut_filter`` (linear, nearest),
-TRT mode (``material.trt``: caustic, plain), ``n_axis`` (cos_phi, phi), bake ``supersample``
-(1, 2, 4), ``shading`` (lut, analytic) and ``shading_rate`` (fragment, vertex). The grid is
-not the cartesian product (2 × 2 × 2 × 2 × 3 × 5 × 4 ≈ 1000 renders, mostly redundant): each
-knob is varied alone around the scene defaults (:data:`BASE`), plus a few combined corners
-(:func:`full_grid`); ``docs/accuracy.md`` gives the reasons.
+- ``ours``: every variant of :func:`~.accuracy_grid.variants` (one knob at a time around the
+  defaults, plus combinations). Cost: ``frame_ms``, the median of warm frames timed in
+  interleaved rounds (one frame of every variant per round, one process) to a blocking LDR
+  readback; ``bake_ms``, the median of uncached bakes of the variant's LUTs (0 when it
+  samples none).
+- ``mitsuba``: full path tracing at :attr:`Mode.spp` samples, and single scattering
+  (``max_depth`` 2). Cost: the seconds Mitsuba renders (``reference_render``'s
+  ``timings["render"]``, the worker's own, without process start or scene load), in this run.
 
-Scenes
-------
-``default``  the bundled default scene (``assets/scenes/default.toml``) at 256² (4× MSAA).
-``backlit``  ``assets/scenes/backlit.toml`` at 256²: TT and TRT dominate, the lobes whose
-             N LUT has the sharp features (the TT cut-off, the TRT caustic).
-``strand``   a sheet of straight horizontal strands, one per pixel row, on the camera of
-             ``physics_strand.toml`` (no head, 1× MSAA, diffuse and ambient on), so that
-             every covered pixel's world point and tangent are known exactly and a float64
-             CPU shading of the same fragments
-             (:func:`marschner_wgpu.model.strand_image.cpu_strand_image`) is the reference.
+Error columns (:func:`image_errors`): ``flip_ldr``, mean LDR FLIP of the images tone-mapped
+at the scene's exposure + :data:`EV_OFFSET`; ``flip_hdr`` (with ``--hdr-flip``: HDR-FLIP of
+the linear images, slow on a CPU); ``ratio_r/g/b``, the image means (all pixels) ours /
+reference; ``worst_tile``, :func:`marschner_wgpu.pathtrace.tiles.worst_tile_ratio` of the 4×4
+tiles. Fronts are per scene and family over (cost_ms, flip_ldr), with the knee
+(:mod:`.accuracy_front`); the equal-error speed-up is Mitsuba's time to reach our default's
+``flip_ldr``, interpolated in log spp, over our default frame (and over the whole
+``marschner-wgpu render`` command, timed as a subprocess).
 
-Columns (``results.csv``)
--------------------------
-``scene, lut_size, format, filter, trt, n_axis, supersample, shading, shading_rate``
-    The configuration (LUT columns are empty for ``shading = analytic``).
-``bake_ms``
-    Median wall clock of ``bake_luts(..., cache=False)`` to the end of a blocking one-texel
-    readback (``bake.wait_until_baked``, as ``bench bake``), after a warm-up bake of the same
-    configuration. 0 for analytic rows (nothing is baked).
-``frame_ms``
-    Median wall clock of ``Renderer.render_hair(model, scene, hdr=False)`` with the LUTs
-    already baked (a bake-cache hit), after warm-up frames, in the same process, as
-    ``bench render``; the configurations of one scene are timed interleaved (round robin,
-    one frame each per round), so CPU load from other processes falls on all of them alike.
-``lut_max_rel_err``, ``lut_rms_rel_err``
-    The GPU LUT (``Luts.to_numpy()``, i.e. the stored rgba16float/rgba32float texels) against
-    the float64 reference LUT ``lut.bake_numpy(params, N, N, supersample=k)`` of the same size
-    N and supersampling k, at the same texel centres. Per channel c (M_R, M_TT, M_TRT,
-    cos θ_d, N_R, N_TT r/g/b, N_TRT r/g/b; channels of lobes the plan does not bake are left
-    out) over the texels T_c = {t : |ref_c(t)| > 1e-3 · max_t |ref_c(t)|}:
-    e_c(t) = |gpu_c(t) − ref_c(t)| / |ref_c(t)|. Then ``lut_max_rel_err = max_c max_{T_c}
-    e_c`` and ``lut_rms_rel_err = max_c sqrt(mean_{T_c} e_c²)``; ``lut_worst_channel`` names
-    the channel of the max. This is the error of the bake and the storage format only: it
-    does not see resolution.
-``lut_interp_max_rel_err``, ``lut_interp_rms_rel_err``
-    The same summary, but of the LUT *as the shader reads it*: the stored texels
-    reconstructed with the row's filter (:func:`marschner_wgpu.lut.sampling.sample`, the host
-    emulation of a clamp-to-edge sampler: nearest, or bilinear at full precision as lavapipe
-    filters) at the texel centres of a fixed probe
-    grid of P × P points (P = the largest LUT size of the grid), against the float64 point
-    values ``lut.bake_numpy(params, P, P)`` there. This one includes resolution, filtering
-    and supersampling blur; at N = P and k = 1 it equals the first.
-``image_flip``, ``image_psnr``
-    Mean FLIP (``flip_evaluator.evaluate(ref, test, "LDR")`` on float sRGB images in [0, 1])
-    and PSNR (dB, RGB, MSE floored at 1e-10 so an identical image reads 100 dB) of the 8-bit
-    output against the row's ``reference``: the analytic path's image of the same scene and
-    TRT mode; for the ``strand`` scene the float64 CPU shading. ``is_reference`` marks the
-    row that *is* its scene's reference image.
-``pt_ratio``, ``pt_flip``
-    Against a path-traced reference (Mitsuba 3, extra ``[reference]``): one single-scattering
-    render per scene (``reference_render(..., bounces=2)``, same size, :data:`PT_SPP` spp),
-    compared with one more frame of each row rendered with :data:`PT_OVERRIDES` (no diffuse
-    or ambient filler, black background, no head) in both. ``pt_ratio``: luminance of our
-    mean over hair pixels / Mitsuba's per covered area
-    (``pathtrace.compare.compare_renders(...).luminance_ratio``); ``pt_flip``: mean FLIP over
-    hair pixels of the tone-mapped images (``flip_hair``). "—" when Mitsuba is missing or
-    with ``--no-pathtrace``.
-
-On a device without the ``float32-filterable`` feature, rgba32float rows with linear
-filtering cannot render (the renderer raises ``DeviceError``): they are left out, and
-``results.md`` says so.
-
-Timings on lavapipe (a CPU adapter, 2 cores) vary ±40 % run to run: compare within one run.
+Timings on lavapipe (a CPU adapter, 2 shared cores) vary from run to run: compare within one
+run.
 """
 
 from __future__ import annotations
@@ -82,8 +33,11 @@ import argparse
 import csv
 import dataclasses
 import math
+import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -91,737 +45,489 @@ from typing import Any
 
 import numpy as np
 
-from marschner_wgpu.bench.common import median_ms
-from marschner_wgpu.extras import install_hint, require
-from marschner_wgpu.hair.model import DEFAULT_RADIUS
-from marschner_wgpu.lut import sampling
-from marschner_wgpu.model.strand_image import STRAND_E, STRAND_L, cpu_strand_image, strand_sheet
+from marschner_wgpu.bench.accuracy_front import equal_error_seconds, knee, pareto_front
+from marschner_wgpu.bench.accuracy_grid import (
+    FORCED,
+    FULL,
+    MITSUBA_BOUNCES,
+    QUICK,
+    SCENES,
+    Mode,
+    SceneCase,
+    Variant,
+    variants,
+)
 
-__all__ = [
-    "QUICK_STRANDS",
-    "BASE",
-    "COLUMNS",
-    "NOT_MEASURED",
-    "PT_OVERRIDES",
-    "REFERENCE_LUT",
-    "AccuracyRun",
-    "Config",
-    "bench_accuracy",
-    "full_grid",
-    "lut_errors",
-    "pareto_front",
-    "quick_grid",
-    "run_bench_accuracy",
-]
+__all__ = ["COLUMNS", "EV_OFFSET", "AccuracyRun", "bench_accuracy", "equal_error_seconds",
+           "format_markdown", "image_errors", "knee", "mark_fronts", "pareto_front",
+           "plot_pareto", "readme_section", "run_bench_accuracy", "scene_for", "speedups",
+           "write_csv"]
 
-#: Required CSV columns, in order; more follow them.
-COLUMNS = ("scene", "lut_size", "format", "filter", "trt", "n_axis", "supersample", "shading",
-           "shading_rate", "bake_ms", "frame_ms", "lut_max_rel_err", "lut_rms_rel_err",
-           "image_flip", "image_psnr")
-EXTRA_COLUMNS = ("lut_worst_channel", "lut_interp_max_rel_err", "lut_interp_rms_rel_err",
-                 "reference", "is_reference", "pareto", "repeats", "label", "pt_ratio",
-                 "pt_flip")
-
-#: What the path-traced columns hold when they are not measured.
-NOT_MEASURED = "—"
-#: Scene overrides of both sides of the path-traced comparison: single scattering of the hair
-#: alone (our filler terms off, which Mitsuba does not have; the head left out, so that the
-#: hair pixels are hair).
-PT_OVERRIDES = ("effects.diffuse=false", "effects.ambient=false",
-                "render.background=[0.0, 0.0, 0.0]", "head.enabled=false")
-#: Strands of the default and back-lit scenes under ``--quick`` (64² images).
-QUICK_STRANDS = 3000
-#: Samples per pixel of the path-traced reference: (--quick, full).
-PT_SPP = (16, 64)
-
-#: Texels below this fraction of their channel's maximum are left out of relative errors.
-REL_ERR_FLOOR = 1e-3
-#: PSNR's MSE floor: an identical image reads 10·log10(1/1e-10) = 100 dB.
-PSNR_MSE_FLOOR = 1e-10
+#: ``results.csv`` columns, in order.
+COLUMNS = ("family", "scene", "name", "knob", "status", "cost_ms", "frame_ms", "bake_ms",
+           "spp", "bounces", "flip_ldr", "flip_hdr", "ratio_r", "ratio_g", "ratio_b",
+           "worst_tile", "front", "overrides")
+#: EV added to the scene's exposure for the LDR FLIP (hair on black is dark at +0).
+EV_OFFSET = 2.0
 
 
-@dataclasses.dataclass(frozen=True)
-class Config:
-    """One configuration of the knobs (LUT fields are ignored when ``shading = analytic``)."""
-
-    lut_size: int = 256
-    format: str = "rgba16float"
-    filter: str = "linear"
-    trt: str = "caustic"
-    n_axis: str = "cos_phi"
-    supersample: int = 1
-    shading: str = "lut"
-    shading_rate: str = "fragment"
-
-    @property
-    def uses_lut(self) -> bool:
-        return self.shading == "lut"
-
-    def overrides(self) -> list[str]:
-        """Scene overrides that select this configuration."""
-        out = [f"render.shading={self.shading}", f"render.shading_rate={self.shading_rate}",
-               f"material.trt={self.trt}"]
-        if self.uses_lut:
-            out += [f"render.lut_size={self.lut_size}", f"render.lut_format={self.format}",
-                    f"render.lut_filter={self.filter}", f"render.n_axis={self.n_axis}",
-                    f"render.supersample={self.supersample}"]
-        return out
-
-    def label(self) -> str:
-        """Short text naming what differs from :data:`BASE` (``"base"`` when nothing)."""
-        if not self.uses_lut:
-            return "analytic" + ("" if self.shading_rate == "fragment" else " vertex") + (
-                "" if self.trt == BASE.trt else f" trt={self.trt}")
-        parts = []
-        for f in dataclasses.fields(self):
-            if f.name == "shading":
-                continue
-            v = getattr(self, f.name)
-            if v != getattr(BASE, f.name):
-                parts.append({"lut_size": f"{v}²", "supersample": f"ss{v}",
-                              "format": "f32" if v == "rgba32float" else "f16"}.get(
-                    f.name, f"{v}" if f.name in ("filter", "shading_rate") else
-                    f"{f.name}={v}"))
-        return " ".join(parts) if parts else "base"
-
-    def row_fields(self) -> dict[str, Any]:
-        d: dict[str, Any] = dataclasses.asdict(self)
-        if not self.uses_lut:
-            for k in ("lut_size", "format", "filter", "n_axis", "supersample"):
-                d[k] = ""
-        return d
+# --- the error of one image --------------------------------------------------------------
 
 
-#: The defaults of ``scene.RenderSettings`` and ``MarschnerParams`` (what every row varies).
-BASE = Config()
-#: The most accurate LUT configuration of the full grid.
-REFERENCE_LUT = Config(lut_size=512, format="rgba32float", filter="linear", supersample=4)
-#: The most accurate LUT configuration of ``--quick`` (a 512² supersample-4 float64 bake alone
-#: takes ~20 s here).
-QUICK_REFERENCE_LUT = Config(lut_size=128, format="rgba32float", filter="linear",
-                             supersample=2)
+def _display(hdr: np.ndarray, exposure: float) -> np.ndarray:
+    from marschner_wgpu.model.strand_image import srgb_encode
+
+    lin = np.asarray(hdr, dtype=np.float64)[..., :3] * 2.0**exposure
+    return np.ascontiguousarray(srgb_encode(lin), dtype=np.float32)
 
 
-def _r(c: Config, **kw: Any) -> Config:
-    return dataclasses.replace(c, **kw)
+def image_errors(test: np.ndarray, ref: np.ndarray, exposure: float, *,
+                 hdr_flip: bool = False) -> dict[str, float]:
+    """``flip_ldr`` (mean LDR FLIP at ``exposure`` EV), ``flip_hdr`` (NaN unless
+    ``hdr_flip``), ``ratio_r/g/b`` (image means test / ref) and ``worst_tile`` of two
+    (H, W, 3 or 4) linear images."""
+    from marschner_wgpu.extras import require
+    from marschner_wgpu.pathtrace.tiles import tile_ratios, worst_tile_ratio
 
-
-def _one_at_a_time(base: Config, sizes: Sequence[int], supersamples: Sequence[int]
-                   ) -> list[Config]:
-    g = [base]
-    g += [_r(base, lut_size=s) for s in sizes if s != base.lut_size]
-    g.append(_r(base, format="rgba32float" if base.format == "rgba16float" else "rgba16float"))
-    g.append(_r(base, filter="nearest" if base.filter == "linear" else "linear"))
-    g.append(_r(base, trt="plain" if base.trt == "caustic" else "caustic"))
-    g.append(_r(base, n_axis="phi"))
-    g += [_r(base, supersample=k) for k in supersamples if k != base.supersample]
-    g.append(_r(base, shading_rate="vertex"))
-    g.append(Config(shading="analytic"))
-    g.append(Config(shading="analytic", shading_rate="vertex"))
-    return g
-
-
-def _dedupe(configs: Sequence[Config]) -> list[Config]:
-    seen: set[Config] = set()
-    out = []
-    for c in configs:
-        if not c.uses_lut:  # LUT fields do not matter: normalise them
-            c = Config(trt=c.trt, shading=c.shading, shading_rate=c.shading_rate)
-        if c not in seen:
-            seen.add(c)
-            out.append(c)
+    flip = require("flip_evaluator", "marschner-wgpu bench accuracy (FLIP)")
+    t = np.asarray(test, dtype=np.float64)[..., :3]
+    r = np.asarray(ref, dtype=np.float64)[..., :3]
+    _, ldr, _ = flip.evaluate(_display(r, exposure), _display(t, exposure), "LDR",
+                              applyMagma=False)
+    out = {"flip_ldr": float(ldr), "flip_hdr": math.nan}
+    if hdr_flip:
+        _, hdr, _ = flip.evaluate(np.ascontiguousarray(r, dtype=np.float32),
+                                  np.ascontiguousarray(t, dtype=np.float32), "HDR",
+                                  applyMagma=False)
+        out["flip_hdr"] = float(hdr)
+    mt, mr = t.reshape(-1, 3).mean(axis=0), r.reshape(-1, 3).mean(axis=0)
+    for c, a, b in zip("rgb", mt, mr, strict=True):
+        out[f"ratio_{c}"] = float(a / b) if b else math.nan
+    out["worst_tile"] = worst_tile_ratio(tile_ratios(t, r))
     return out
 
 
-def full_grid() -> dict[str, list[Config]]:
-    """Scene → configurations of the full sweep (see ``docs/accuracy.md`` for the reasons)."""
-    main = _one_at_a_time(BASE, (32, 64, 128, 256, 512), (2, 4))
-    main += [
-        REFERENCE_LUT,                                                    # the LUT reference
-        Config(lut_size=64, filter="nearest"),                            # cheapest LUT corner
-        Config(lut_size=128, supersample=2),                              # small, blurred
-        Config(lut_size=128, format="rgba32float"),                       # small, precise
-        Config(lut_size=64, n_axis="phi"),                                # φ axis series
-        Config(lut_size=128, n_axis="phi"),
-        Config(lut_size=512, n_axis="phi"),
-        Config(lut_size=512, supersample=4),                              # large, f16
-        Config(lut_size=128, shading_rate="vertex"),                      # cheapest shading
-        _r(REFERENCE_LUT, trt="plain"),                                   # plain TRT reference
-    ]
-    strand = [BASE, Config(lut_size=32), Config(lut_size=64), Config(lut_size=128),
-              Config(lut_size=512), Config(format="rgba32float"), Config(filter="nearest"),
-              Config(supersample=4), Config(n_axis="phi"), Config(lut_size=128, n_axis="phi"),
-              Config(shading_rate="vertex"),
-              REFERENCE_LUT, Config(shading="analytic"),
-              Config(shading="analytic", shading_rate="vertex")]
-    return {"default": _dedupe(main), "backlit": _dedupe(main), "strand": _dedupe(strand)}
+# --- scenes --------------------------------------------------------------------------------
 
 
-def quick_grid() -> dict[str, list[Config]]:
-    """Scene → configurations of ``--quick`` (CI: small images, LUTs ≤ 128²)."""
-    base = Config(lut_size=64)
-    main = [base, _r(base, lut_size=32), _r(base, lut_size=128),
-            _r(base, format="rgba32float"), _r(base, filter="nearest"),
-            _r(base, supersample=2), _r(base, n_axis="phi"),
-            _r(base, shading_rate="vertex"), QUICK_REFERENCE_LUT,
-            Config(shading="analytic")]
-    strand = [base, _r(base, lut_size=32), _r(base, lut_size=128),
-              Config(shading="analytic")]
-    return {"default": _dedupe(main), "strand": _dedupe(strand)}
+def _first_line(e: BaseException) -> str:
+    return (str(e).strip().splitlines() or [type(e).__name__])[0]
 
 
-# --------------------------------------------------------------------------------------------
-# Scenes
+def _scene_path(case: SceneCase) -> Path:
+    from marschner_wgpu.scene import assets_dir
+
+    return assets_dir() / "scenes" / f"{case.source}.toml"
 
 
-@dataclasses.dataclass(frozen=True)
-class _SceneSpec:
-    name: str
-    file: str
-    overrides: tuple[str, ...]
-    strand: bool = False
+def _base_overrides(case: SceneCase, mode: Mode) -> list[str]:
+    return [*FORCED, *case.overrides, f"render.width={mode.size}", f"render.height={mode.size}",
+            *([f"hair.strands={mode.strands}"] if mode.strands is not None else [])]
 
 
-def _scene_specs(quick: bool) -> dict[str, _SceneSpec]:
-    size = 64 if quick else 256
-    strand = 48 if quick else 128
-    wh = (f"render.width={size}", f"render.height={size}")
-    if quick:  # CI: 64² images need no 30k-strand head (nor does Mitsuba's reference of it)
-        wh = (*wh, f"hair.strands={QUICK_STRANDS}")
-    return {
-        "default": _SceneSpec("default", "default.toml", wh),
-        "backlit": _SceneSpec("backlit", "backlit.toml", wh),
-        "strand": _SceneSpec("strand", "physics_strand.toml", (
-            f"render.width={strand}", f"render.height={strand}", "render.msaa=1",
-            "effects.diffuse=true", "effects.ambient=true", "effects.auto_cull=false",
-            f"lights[0].direction=[{STRAND_L[0]}, {STRAND_L[1]}, {STRAND_L[2]}]",
-            f"lights[0].intensity={STRAND_E}"), strand=True),
-    }
+def scene_for(case: SceneCase, mode: Mode, variant: Variant | None = None
+              ) -> tuple[Any, str | None]:
+    """(the scene of ``case`` at ``mode``'s size, with ``variant``, None) or (None,
+    "n/a: <why>") when the scene format refuses the variant's overrides."""
+    from marschner_wgpu.errors import SceneError
+    from marschner_wgpu.scene import load_scene
+
+    scene = load_scene(_scene_path(case), overrides=_base_overrides(case, mode))
+    if variant is None:
+        return scene, None
+    extra = list(variant.overrides)
+    if variant.strands is not None:
+        n = scene.hair.strands or 0
+        extra.append(f"hair.strands={max(1, round(n * variant.strands))}")
+    try:
+        return load_scene(scene, overrides=extra), None
+    except SceneError as e:
+        why = _first_line(e)
+        if ': override "' in why:  # "<file>: override "k=v": k: unknown key; expected ..."
+            why = why.split(': override "', 1)[1].split('": ', 1)[-1]
+        return None, f"n/a: {why.split('; expected')[0]}"
 
 
-# --------------------------------------------------------------------------------------------
-# Metrics
-
-
-def _channels(arrays: dict[str, np.ndarray], lobes: Sequence[str]) -> dict[str, np.ndarray]:
-    """Named (H, W) float64 channels of an npz-contract LUT set, lobes in ``lobes`` only."""
-    out: dict[str, np.ndarray] = {}
-    m = np.asarray(arrays["M"], dtype=np.float64)
-    for i, lobe in enumerate(("R", "TT", "TRT")):
-        if lobe in lobes:
-            out[f"M_{lobe}"] = m[..., i]
-    out["cos_theta_d"] = m[..., 3]
-    if "R" in lobes:
-        out["N_R"] = np.asarray(arrays["N_R"], dtype=np.float64)
-    for lobe in ("TT", "TRT"):
-        if lobe in lobes:
-            a = np.asarray(arrays[f"N_{lobe}"], dtype=np.float64)
-            for c in range(a.shape[-1]):
-                out[f"N_{lobe}[{'rgb'[c] if a.shape[-1] == 3 else 0}]"] = a[..., c]
-    return out
-
-
-def _summarise(test: dict[str, np.ndarray], want: dict[str, np.ndarray]
-               ) -> tuple[float, float, str]:
-    worst_max, worst_rms, worst = 0.0, 0.0, ""
-    for name, ref_c in want.items():
-        a = np.abs(ref_c)
-        top = float(a.max())
-        if top <= 0.0:
-            continue
-        sel = a > REL_ERR_FLOOR * top
-        e = np.abs(test[name][sel] - ref_c[sel]) / a[sel]
-        mx, rms = float(e.max()), float(np.sqrt(np.mean(e * e)))
-        if mx > worst_max or not worst:
-            worst_max, worst = mx, name
-        worst_rms = max(worst_rms, rms)
-    return worst_max, worst_rms, worst
-
-
-def lut_errors(gpu_arrays: dict[str, np.ndarray], ref_arrays: dict[str, np.ndarray],
-               lobes: Sequence[str], probe_arrays: dict[str, np.ndarray] | None = None,
-               filt: str = "linear", n_axis: str = "cos_phi") -> dict[str, Any]:
-    """Relative LUT errors as defined in the module docstring.
-
-    ``ref_arrays``: ``lut.bake_numpy`` at the GPU LUT's size and supersampling (texel
-    errors); ``probe_arrays``: ``lut.bake_numpy`` at the probe size, supersample 1, on the
-    cos φ axis (reconstruction errors, skipped when None). The probe points are the probe
-    grid's texel centres, the axis fractions t_i = i/(P − 1) on both axes of both tables,
-    read at u = ``lut.fraction_to_u(t_i, N)`` of the GPU table's size N; a GPU N table on
-    the φ axis (``n_axis = "phi"``) is read where the shader reads it,
-    u = ``lut.phi_to_u(acos(2t_i − 1), N)``.
-    """
-    g = _channels(gpu_arrays, lobes)
-    mx, rms, worst = _summarise(g, _channels(ref_arrays, lobes))
-    out: dict[str, Any] = {"lut_max_rel_err": mx, "lut_rms_rel_err": rms,
-                           "lut_worst_channel": worst}
-    if probe_arrays is not None:
-        from marschner_wgpu import lut
-        from marschner_wgpu.model import reference as ref
-
-        p = _channels(probe_arrays, lobes)
-        t = lut.texel_centers_fraction(next(iter(p.values())).shape[0])
-
-        def read(v: np.ndarray, n_col: bool) -> np.ndarray:
-            h, w = v.shape
-            u = lut.fraction_to_u(t, w)
-            if n_col and n_axis != "cos_phi":  # the probe's cos φ = 2t − 1, read at φ
-                u = lut.phi_to_u(ref.safe_acos(2.0 * t - 1.0), w)
-            # Probe centres on both axes: u along the columns, v down the rows.
-            return sampling.sample(v, u[None, :], lut.fraction_to_u(t, h)[:, None], filt)
-
-        recon = {k: read(v, k.startswith("N_")) for k, v in g.items()}
-        imx, irms, _ = _summarise(recon, p)
-        out["lut_interp_max_rel_err"] = imx
-        out["lut_interp_rms_rel_err"] = irms
-    return out
-
-
-def image_metrics(ref_img: np.ndarray, test_img: np.ndarray) -> tuple[float, float]:
-    """(mean FLIP, PSNR dB) of two float sRGB images in [0, 1], (H, W, 3)."""
-    import flip_evaluator
-
-    a = np.ascontiguousarray(ref_img[..., :3], dtype=np.float32)
-    b = np.ascontiguousarray(test_img[..., :3], dtype=np.float32)
-    _, mean_flip, _ = flip_evaluator.evaluate(a, b, "LDR", applyMagma=False)
-    d = a.astype(np.float64) - b.astype(np.float64)
-    mse = max(float(np.mean(d * d)), PSNR_MSE_FLOOR)
-    return float(mean_flip), 10.0 * math.log10(1.0 / mse)
-
-
-def _to_float(image: np.ndarray) -> np.ndarray:
-    return np.asarray(image[..., :3], dtype=np.float64) / 255.0
-
-
-# --------------------------------------------------------------------------------------------
-# Pareto front
-
-
-def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
-    """Indices of the points (cost, error) that no other point dominates (≤ in both, < in
-    one), sorted by cost."""
-    idx = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
-    front: list[int] = []
-    best = math.inf
-    for i in idx:
-        if points[i][1] < best:
-            front.append(i)
-            best = points[i][1]
-    return front
-
-
-def knee(points: Sequence[tuple[float, float]], front: Sequence[int]) -> int | None:
-    """The knee of a front (indices sorted by cost): the front point farthest from the chord
-    joining its two ends, with cost scaled to [0, 1] and error as log10 scaled to [0, 1]
-    (errors span decades). With fewer than three points, the lowest-error one."""
-    if not front:
-        return None
-    if len(front) < 3:
-        return min(front, key=lambda i: points[i][1])
-    c = np.array([points[i][0] for i in front], dtype=np.float64)
-    e = np.log10(np.maximum([points[i][1] for i in front], 1e-12))
-    cs = (c - c.min()) / max(c.max() - c.min(), 1e-12)
-    es = (e - e.min()) / max(e.max() - e.min(), 1e-12)
-    a = np.array([cs[0], es[0]])
-    b = np.array([cs[-1], es[-1]])
-    d = b - a
-    nrm = max(float(np.hypot(*d)), 1e-12)
-    dist = np.abs(d[0] * (es - a[1]) - d[1] * (cs - a[0])) / nrm
-    return front[int(np.argmax(dist))]
-
-
-# --------------------------------------------------------------------------------------------
-# The sweep
+# --- the sweep -----------------------------------------------------------------------------
 
 
 @dataclasses.dataclass
 class AccuracyRun:
-    """What :func:`bench_accuracy` measured and wrote."""
+    """What :func:`bench_accuracy` measured: ``rows`` (one dict per CSV row), ``scenes``
+    (per scene: reference, noise floor, equal-error speed-ups, command time), ``settings``,
+    ``files`` written."""
 
     rows: list[dict[str, Any]]
-    planned: dict[str, list[Config]]
-    skipped: list[tuple[str, Config, str]]
-    notes: list[str]
+    scenes: dict[str, dict[str, Any]]
+    settings: dict[str, Any]
     files: dict[str, Path]
-    knees: dict[str, dict[str, Any] | None]
+
+
+def _row(family: str, case: SceneCase, name: str, **kw: Any) -> dict[str, Any]:
+    row: dict[str, Any] = {c: "" for c in COLUMNS}
+    row.update(family=family, scene=case.name, name=name, status="ok", front="")
+    row.update(kw)
+    return row
 
 
 class _Sweep:
-    def __init__(self, quick: bool, repeats: int, log: Callable[[str], None],
-                 pathtrace: bool = True) -> None:
-        from marschner_wgpu import bake, gpu, lut
+    def __init__(self, mode: Mode, hdr_flip: bool, log: Callable[[str], None]) -> None:
         from marschner_wgpu.render import Renderer
 
-        self.quick = quick
-        self.repeats = repeats
-        self.log = log
-        self.bake = bake
-        self.lut = lut
+        self.mode, self.hdr_flip, self.log = mode, hdr_flip, log
         self.renderer = Renderer()
-        self.specs = _scene_specs(quick)
-        self.grid = quick_grid() if quick else full_grid()
-        sizes = [c.lut_size for cs in self.grid.values() for c in cs if c.uses_lut]
-        self.probe_size = max(sizes + [256])
-        self._np_cache: dict[tuple, dict[str, np.ndarray]] = {}
-        self._ref_cache: dict[tuple, tuple[np.ndarray, str]] = {}
-        self._err_cache: dict[tuple, dict[str, Any]] = {}
-        self.float32_filterable = "float32-filterable" in gpu.features()
-        self.skipped: list[tuple[str, Config, str]] = []
-        self.frame_jobs: list[tuple[Any, Any]] = []
-        self.pathtrace = pathtrace
-        #: Why the path-traced columns are empty (None: measured).
-        self.pt_missing: str | None = None if pathtrace else "skipped (--no-pathtrace)"
-        self._pt_cache: dict[str, Any] = {}
-        self.pt_seconds = 0.0
+        self._models: dict[str, Any] = {}
+        self._bakes: dict[tuple, float] = {}
 
-    # -- scenes and renders ------------------------------------------------------------
+    def model(self, scene: Any) -> Any:
+        import json
 
-    def scene(self, name: str, cfg: Config, extra: Sequence[str] = ()) -> tuple[Any, Any]:
-        from marschner_wgpu.scene import assets_dir, load_scene
+        d = scene.to_dict()
+        key = json.dumps([d["hair"], str(scene.head.mesh)], sort_keys=True, default=str)
+        if key not in self._models:
+            self._models[key] = self.renderer.load_hair(scene)
+        return self._models[key]
 
-        spec = self.specs[name]
-        sc = load_scene(assets_dir() / "scenes" / spec.file,
-                        overrides=list(spec.overrides) + cfg.overrides() + list(extra))
-        if spec.strand:
-            model, _ = strand_sheet(sc)
-        else:
-            model = self.renderer.load_hair(sc)
-        return sc, model
+    def bake_ms(self, plan: Any) -> float:
+        """Median ms of uncached bakes of ``plan``'s LUTs (0 when it samples none)."""
+        from marschner_wgpu import bake
 
-    def render(self, name: str, cfg: Config) -> Any:
-        sc, model = self.scene(name, cfg)
-        return self.renderer.render_hair(model, sc, hdr=True)
+        passes = set(plan.passes)
+        if not passes & {"bake_m", "bake_n", "bake_dual"}:
+            return 0.0
+        kw = dict(m_size=plan.lut_size, n_size=plan.lut_size, format=plan.lut_format,
+                  supersample=plan.supersample, lobes=tuple(plan.bake_lobes),
+                  n_axis=plan.n_axis, dual="bake_dual" in passes, mn="bake_m" in passes)
+        key = (plan.params.content_hash, *sorted(kw.items()))
+        if key not in self._bakes:
+            def once() -> None:
+                bake.wait_until_baked(bake.bake_luts(plan.params, cache=False, **kw))
 
-    def reference(self, name: str, trt: str) -> tuple[np.ndarray, str]:
-        """(float sRGB reference image, its description) of scene ``name`` and TRT mode."""
-        key = (name, trt)
-        if key in self._ref_cache:
-            return self._ref_cache[key]
-        if self.specs[name].strand:
-            res = self.render(name, Config(trt=trt))
-            covered = res.hdr[..., :3].max(axis=2) > 0
-            sc, _ = self.scene(name, Config(trt=trt))
-            out = (cpu_strand_image(sc, covered), "float64 CPU shading")
-        else:
-            out = (_to_float(self.render(name, Config(shading="analytic", trt=trt)).image),
-                   "analytic")
-        self._ref_cache[key] = out
-        return out
-
-    def pt_reference(self, name: str) -> Any:
-        """Scene ``name``'s Mitsuba reference (``ReferenceResult``), or None (then
-        :attr:`pt_missing` says why)."""
-        if self.pt_missing is not None:
-            return None
-        if name not in self._pt_cache:
-            from marschner_wgpu.extras import MissingDependencyError
-            from marschner_wgpu.pathtrace import reference_render, require_mitsuba
-
-            try:
-                require_mitsuba()
-            except MissingDependencyError as e:
-                self.pt_missing = str(e)
-                return None
-            t0 = time.perf_counter()
-            sc, model = self.scene(name, Config(), PT_OVERRIDES)
-            spp = PT_SPP[0] if self.quick else PT_SPP[1]
-            # The strand sheet's strands are drawn as 1-px lines of radius STRAND_RADIUS
-            # (15 px: neighbours overlap and shadow each other in a path tracer, which
-            # traces the radius): the reference traces them as fibres of the physical
-            # default radius, far apart; both sides' means are per covered area.
-            radius = DEFAULT_RADIUS if self.specs[name].strand else None
-            self._pt_cache[name] = reference_render(sc, model=model, spp=spp, bounces=2,
-                                                    radius=radius)
-            dt = time.perf_counter() - t0
-            self.pt_seconds += dt
-            self.log(f"    Mitsuba reference {name} ({spp} spp): {dt:.1f} s")
-        return self._pt_cache[name]
-
-    def pt_columns(self, name: str, cfg: Config) -> dict[str, Any]:
-        """``pt_ratio`` and ``pt_flip`` of ``cfg`` (one more frame, with :data:`PT_OVERRIDES`)."""
-        ref = self.pt_reference(name)
-        if ref is None:
-            return {"pt_ratio": NOT_MEASURED, "pt_flip": NOT_MEASURED}
-        from marschner_wgpu.pathtrace.compare import compare_renders
-
-        t0 = time.perf_counter()
-        sc, model = self.scene(name, cfg, PT_OVERRIDES)
-        ours = self.renderer.render_hair(model, sc, hdr=True).hdr
-        c = compare_renders(np.asarray(ours, dtype=np.float32), ref.hdr,
-                            exposure=sc.render.exposure)
-        self.pt_seconds += time.perf_counter() - t0
-        return {"pt_ratio": c.luminance_ratio, "pt_flip": c.flip_hair}
-
-    def unavailable(self, cfg: Config) -> str | None:
-        """Why this device cannot render ``cfg``, or None: linear filtering of an rgba32float
-        LUT needs the ``float32-filterable`` feature (WGPU-NOTES)."""
-        if (cfg.uses_lut and cfg.format == "rgba32float" and cfg.filter == "linear"
-                and not self.float32_filterable):
-            return ("rgba32float with linear filtering needs the device feature "
-                    "float32-filterable, which this adapter lacks")
-        return None
-
-    # -- LUT side ----------------------------------------------------------------------
-
-    def numpy_luts(self, params: Any, size: int, k: int, n_axis: str) -> dict[str, np.ndarray]:
-        key = (params.content_hash, size, k, n_axis)
-        if key not in self._np_cache:
-            t0 = time.perf_counter()
-            self._np_cache[key] = self.lut.bake_numpy(params, size, size, supersample=k,
-                                                      n_axis=n_axis)
-            self.log(f"    numpy bake {size}² ss{k} {n_axis}: "
-                     f"{time.perf_counter() - t0:.1f} s")
-        return self._np_cache[key]
-
-    def lut_side(self, sc: Any, plan: Any, cfg: Config) -> dict[str, Any]:
-        """bake_ms and the LUT errors of ``cfg`` (cached by parameters and LUT fields)."""
-        params = sc.material.params
-        lobes = tuple(plan.bake_lobes)
-        key = (params.content_hash, cfg.lut_size, cfg.format, cfg.filter, cfg.n_axis,
-               cfg.supersample, lobes)
-        if key in self._err_cache:
-            return self._err_cache[key]
-        bake = self.bake
-
-        def once() -> Any:
-            luts = bake.bake_luts(params, cfg.lut_size, cfg.lut_size, cfg.format,
-                                  cfg.supersample, lobes=lobes, cache=False,
-                                  n_axis=cfg.n_axis)
-            bake.wait_until_baked(luts)
-            return luts
-
-        once()  # warm-up: pipeline creation and lavapipe's first-use compile
-        bake_ms = median_ms(once, self.repeats)
-        gpu_arrays = bake.bake_luts(params, cfg.lut_size, cfg.lut_size, cfg.format,
-                                    cfg.supersample, lobes=lobes,
-                                    n_axis=cfg.n_axis).to_numpy()
-        ref = self.numpy_luts(params, cfg.lut_size, cfg.supersample, cfg.n_axis)
-        probe = self.numpy_luts(params, self.probe_size, 1, "cos_phi")
-        errs = lut_errors(gpu_arrays, ref, lobes, probe, cfg.filter, cfg.n_axis)
-        errs["bake_ms"] = bake_ms
-        self._err_cache[key] = errs
-        return errs
-
-    # -- one row -----------------------------------------------------------------------
-
-    def row(self, name: str, cfg: Config) -> dict[str, Any]:
-        sc, model = self.scene(name, cfg)
-        for _ in range(2):  # warm-up: bake (cache), pipelines, first-use compile
-            res = self.renderer.render_hair(model, sc, hdr=True)
-        plan = res.plan
-        self.frame_jobs.append((sc, model))
-        row: dict[str, Any] = {"scene": name, **cfg.row_fields(), "frame_ms": math.nan}
-        if cfg.uses_lut:
-            row.update(self.lut_side(sc, plan, cfg))
-        else:
-            row.update(bake_ms=0.0, lut_max_rel_err="", lut_rms_rel_err="",
-                       lut_worst_channel="", lut_interp_max_rel_err="",
-                       lut_interp_rms_rel_err="")
-        ref_img, ref_desc = self.reference(name, cfg.trt)
-        flip, psnr = image_metrics(ref_img, _to_float(res.image))
-        is_ref = ref_desc == "analytic" and cfg == Config(shading="analytic", trt=cfg.trt)
-        row.update(image_flip=flip, image_psnr=psnr, reference=ref_desc,
-                   is_reference=bool(is_ref) and not self.specs[name].strand,
-                   repeats=self.repeats, label=cfg.label())
-        row.update(self.pt_columns(name, cfg))
-        row.setdefault("lut_interp_max_rel_err", "")
-        row.setdefault("lut_interp_rms_rel_err", "")
-        return row
-
-    def time_frames(self, rows: Sequence[dict[str, Any]]) -> None:
-        """Set ``frame_ms`` of ``rows`` (one scene, in :attr:`frame_jobs` order), interleaved:
-        ``repeats`` rounds, each timing one frame of every configuration in turn, then the
-        median per configuration. A load change on the shared CPU then slows every
-        configuration alike instead of the few measured during it. Each timed frame is a
-        bake-cache hit (``bench_accuracy`` keeps every configuration's LUTs cached)."""
-        jobs = self.frame_jobs
-        if len(jobs) != len(rows):
-            raise RuntimeError(f"{len(jobs)} frame jobs for {len(rows)} rows")
-        r = self.renderer
-
-        def frame(sc: Any, model: Any) -> Callable[[], Any]:
-            return lambda: r.render_hair(model, sc, hdr=False)
-
-        fns = [frame(sc, model) for sc, model in jobs]
-        for fn in fns:  # warm-up: the caches may have moved since the row was measured
-            fn()
-        times: list[list[float]] = [[] for _ in fns]
-        for _ in range(self.repeats):
-            for t, fn in zip(times, fns, strict=True):
-                t.append(median_ms(fn, 1))
-        for row, t in zip(rows, times, strict=True):
-            row["frame_ms"] = statistics.median(t)
-        self.frame_jobs = []
-
-
-def bench_accuracy(out_dir: str | Path, *, quick: bool = False, repeats: int | None = None,
-                   log: Callable[[str], None] | None = None,
-                   pathtrace: bool = True) -> AccuracyRun:
-    """Run the sweep and write ``results.csv``, ``results.md`` and ``pareto.png`` (when
-    matplotlib is importable) into ``out_dir``.
-
-    ``repeats`` (frames and bakes per median): default 7, or 3 with ``quick``; at least 3.
-    ``pathtrace``: measure ``pt_ratio``/``pt_flip`` against Mitsuba (when installed).
-    """
-    from marschner_wgpu import gpu
-
-    repeats = (3 if quick else 7) if repeats is None else int(repeats)
-    if repeats < 3:
-        raise ValueError(f"repeats = {repeats}: expected ≥ 3 (a median of fewer says little)")
-    log = log or (lambda s: None)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    sw = _Sweep(quick, repeats, log, pathtrace)
-    t_start = time.perf_counter()
-    rows: list[dict[str, Any]] = []
-    # Every configuration's LUTs stay cached through its scene's interleaved frame timing (a
-    # timed frame must be a cache hit); the module's limit is restored afterwards.
-    cache_size = sw.bake.CACHE_SIZE
-    sw.bake.CACHE_SIZE = max(cache_size, 4 * max(len(c) for c in sw.grid.values()))
-    try:
-        for name, configs in sw.grid.items():
-            scene_rows = []
-            for cfg in configs:
-                why = sw.unavailable(cfg)
-                if why is not None:
-                    sw.skipped.append((name, cfg, why))
-                    log(f"  {name:8s} {cfg.label():28s} left out: {why}")
-                    continue
+            once()
+            times = []
+            for _ in range(max(2, self.mode.repeats - 1)):
                 t0 = time.perf_counter()
-                row = sw.row(name, cfg)
-                scene_rows.append(row)
-                log(f"  {name:8s} {row['label']:28s} bake {row['bake_ms']:7.1f} ms  "
-                    f"FLIP {row['image_flip']:.5f}  ({time.perf_counter() - t0:.1f} s)")
+                once()
+                times.append((time.perf_counter() - t0) * 1e3)
+            self._bakes[key] = statistics.median(times)
+        return self._bakes[key]
+
+    def ours(self, case: SceneCase, ref_hdr: np.ndarray, exposure: float
+             ) -> list[dict[str, Any]]:
+        from marschner_wgpu.errors import MarschnerError
+
+        rows, jobs = [], []
+        for v in variants(self.mode.name == "quick"):
+            scene, why = scene_for(case, self.mode, v)
+            base = dict(knob=v.knob, overrides=" ".join(v.overrides) + (
+                f" hair.strands×{v.strands:g}" if v.strands is not None else ""))
+            if scene is None:
+                rows.append(_row("ours", case, v.name, status=why, **base))
+                self.log(f"  {case.name:8s} {v.name:28s} {why}")
+                continue
+            model = self.model(scene)
             t0 = time.perf_counter()
-            sw.time_frames(scene_rows)
-            log(f"  {name}: frames timed ({time.perf_counter() - t0:.1f} s): " + ", ".join(
-                f"{r['label']} {r['frame_ms']:.1f}" for r in scene_rows))
-            rows += scene_rows
-    finally:
-        sw.bake.CACHE_SIZE = cache_size
-    knees = _mark_pareto(rows)
-    notes = _notes(sw, rows, quick, repeats, time.perf_counter() - t_start, gpu)
-    files = {"csv": out / "results.csv", "md": out / "results.md"}
-    _write_csv(files["csv"], rows)
-    png = out / "pareto.png"
-    plotted = plot_pareto(rows, png)
-    if plotted:
-        files["png"] = png
-    else:
-        notes.append("matplotlib is not installed: pareto.png was not written "
-                     f"({install_hint('matplotlib')}).")
-    files["md"].write_text(format_markdown(rows, notes, knees), encoding="utf-8")
-    return AccuracyRun(rows=rows, planned=sw.grid, skipped=sw.skipped, notes=notes, files=files,
-                       knees=knees)
+            try:
+                res = self.renderer.render_hair(model, scene, hdr=True)  # warm-up + metric
+            except MarschnerError as e:
+                rows.append(_row("ours", case, v.name, status=f"error: {_first_line(e)}",
+                                 **base))
+                self.log(f"  {case.name:8s} {v.name:28s} error: {_first_line(e)}")
+                continue
+            row = _row("ours", case, v.name, bake_ms=self.bake_ms(res.plan), **base,
+                       **image_errors(res.hdr, ref_hdr, exposure, hdr_flip=self.hdr_flip))
+            rows.append(row)
+            jobs.append((row, scene, model))
+            self.log(f"  {case.name:8s} {v.name:28s} FLIP {row['flip_ldr']:.4f}  "
+                     f"({time.perf_counter() - t0:.1f} s)")
+        self._time_frames(jobs)
+        return rows
+
+    def _time_frames(self, jobs: list[tuple[dict[str, Any], Any, Any]]) -> None:
+        """``frame_ms`` of every job: :attr:`Mode.repeats` rounds of one frame of each job in
+        turn, then the median per job (a load change on the shared CPU falls on all)."""
+        times: list[list[float]] = [[] for _ in jobs]
+        for _ in range(self.mode.repeats):
+            for t, (_, scene, model) in zip(times, jobs, strict=True):
+                t0 = time.perf_counter()
+                self.renderer.render_hair(model, scene, hdr=False)
+                t.append((time.perf_counter() - t0) * 1e3)
+        for t, (row, _, _) in zip(times, jobs, strict=True):
+            row["frame_ms"] = statistics.median(t)
+            row["cost_ms"] = row["frame_ms"]
+
+    def mitsuba(self, case: SceneCase, scene: Any, model: Any, ref_hdr: np.ndarray,
+                exposure: float) -> list[dict[str, Any]]:
+        from marschner_wgpu.bench.accuracy_reference import SWEEP_SEED
+        from marschner_wgpu.pathtrace import reference_render
+
+        full, single = MITSUBA_BOUNCES
+        rows = []
+        for spp, bounces in [*((s, full) for s in self.mode.spp),
+                             (self.mode.bounces_spp, single)]:
+            r = reference_render(scene, model=model, spp=spp, bounces=bounces, seed=SWEEP_SEED)
+            seconds = float(r.timings["render"])
+            row = _row("mitsuba", case, f"{spp} spp, {bounces} bounces",
+                       knob="spp" if bounces == full else "bounces", spp=spp, bounces=bounces,
+                       cost_ms=seconds * 1e3,
+                       **image_errors(r.hdr, ref_hdr, exposure, hdr_flip=self.hdr_flip))
+            rows.append(row)
+            self.log(f"  {case.name:8s} mitsuba {row['name']:20s} {seconds:6.1f} s  "
+                     f"FLIP {row['flip_ldr']:.4f}")
+        return rows
 
 
-def _front_candidates(rows: Sequence[dict[str, Any]], scene: str) -> list[int]:
-    """Rows of ``scene`` that compete on its front: the scene's default TRT mode (plain TRT
-    is another model, not an approximation) and not the reference image itself."""
-    return [i for i, r in enumerate(rows) if r["scene"] == scene and r["trt"] == BASE.trt
-            and not r["is_reference"]]
+def command_ms(case: SceneCase, mode: Mode) -> float:
+    """Wall ms of ``marschner-wgpu render`` of the scene as a subprocess (process start-up,
+    scene and hair, bake or disk-cache hit, one frame, PNG)."""
+    with tempfile.TemporaryDirectory(prefix="mw-accuracy-") as tmp:
+        cmd = [sys.executable, "-m", "marschner_wgpu", "render",
+               str(_scene_path(case)), "-o", str(Path(tmp) / "out.png"), "-q"]
+        for o in _base_overrides(case, mode):
+            cmd += ["--set", o]
+        t0 = time.perf_counter()
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False,
+                              env={**os.environ})
+        ms = (time.perf_counter() - t0) * 1e3
+    if proc.returncode != 0:
+        tail = " | ".join(proc.stderr.strip().splitlines()[-2:])
+        raise RuntimeError(f"marschner-wgpu render failed ({proc.returncode}): {tail}")
+    return ms
 
 
-def _mark_pareto(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any] | None]:
-    knees: dict[str, dict[str, Any] | None] = {}
-    for r in rows:
-        r["pareto"] = ""
-    for scene in dict.fromkeys(r["scene"] for r in rows):
-        cand = _front_candidates(rows, scene)
-        pts = [(rows[i]["frame_ms"], rows[i]["image_flip"]) for i in cand]
+def mark_fronts(rows: list[dict[str, Any]]) -> dict[tuple[str, str], dict[str, Any] | None]:
+    """Set each ok row's ``front`` ("front", "knee" or "") per (scene, family) over
+    (cost_ms, flip_ldr); return the knee row per (scene, family)."""
+    knees: dict[tuple[str, str], dict[str, Any] | None] = {}
+    groups = dict.fromkeys((r["scene"], r["family"]) for r in rows)
+    for scene, family in groups:
+        cand = [r for r in rows if r["scene"] == scene and r["family"] == family
+                and r["status"] == "ok"]
+        pts = [(float(r["cost_ms"]), float(r["flip_ldr"])) for r in cand]
         front = pareto_front(pts)
-        for j in front:
-            rows[cand[j]]["pareto"] = "front"
+        for i in front:
+            cand[i]["front"] = "front"
         k = knee(pts, front)
         if k is not None:
-            rows[cand[k]]["pareto"] = "knee"
-            knees[scene] = rows[cand[k]]
-        else:
-            knees[scene] = None
+            cand[k]["front"] = "knee"
+        knees[(scene, family)] = None if k is None else cand[k]
     return knees
 
 
-def _notes(sw: _Sweep, rows: Sequence[dict[str, Any]], quick: bool, repeats: int,
-           seconds: float, gpu: Any) -> list[str]:
-    info = gpu.adapter_info()
-    notes = [
-        f"Device: {info['name']} ({info['description']}, {info['backend_type']}); "
-        f"sweep took {seconds:.0f} s.",
-        f"Mode: {'--quick' if quick else 'full'}; every bake_ms and frame_ms is the median "
-        f"of {repeats} runs (warm, same process).",
-        f"LUT reconstruction errors (lut_interp_*) use a {sw.probe_size}² probe grid.",
-    ]
-    if sw.pt_missing is None:
-        notes.append(
-            f"vs path-traced (pt_ratio, pt_flip): one Mitsuba single-scattering render per "
-            f"scene ({PT_SPP[0] if quick else PT_SPP[1]} spp) and one more frame per row "
-            f"with the fillers, background and head off ({sw.pt_seconds:.0f} s in all); "
-            f"Mitsuba has shadows, we do not.")
-    else:
-        notes.append(f"vs path-traced columns not measured: {sw.pt_missing}.")
-    for scene, cfg, why in sw.skipped:
-        notes.append(f"Left out: scene `{scene}`, `{cfg.label()}`: {why}.")
-    refs = sorted({(r["scene"], r["reference"]) for r in rows})
-    for scene, desc in refs:
-        notes.append(f"Reference image of scene `{scene}`: {desc}.")
-    return notes
+def speedups(rows: Sequence[dict[str, Any]], scene: str,
+             command: float | None = None) -> dict[str, Any]:
+    """The equal-error speed-up of ``scene``: Mitsuba's seconds to reach our default's
+    ``flip_ldr`` (:func:`equal_error_seconds` over its full-bounce rows), over our default
+    ``frame_ms`` and over ``command`` ms."""
+    ours = next((r for r in rows if r["scene"] == scene and r["family"] == "ours"
+                 and r["name"] == "default" and r["status"] == "ok"), None)
+    pts = [(r["spp"], r["flip_ldr"], r["cost_ms"] / 1e3) for r in rows
+           if r["scene"] == scene and r["family"] == "mitsuba" and r["status"] == "ok"
+           and r["bounces"] == MITSUBA_BOUNCES[0]]
+    if ours is None:
+        return {}
+    seconds, rel, spp = equal_error_seconds(pts, ours["flip_ldr"])
+    out = {"flip": ours["flip_ldr"], "frame_ms": ours["frame_ms"], "seconds": seconds,
+           "relation": rel, "spp": spp, "frame": seconds * 1e3 / ours["frame_ms"]
+           if ours["frame_ms"] else math.nan}
+    if command:
+        out["command_ms"] = command
+        out["command"] = seconds * 1e3 / command
+    return out
 
 
-def _fmt(v: Any) -> str:
-    if isinstance(v, bool):
-        return "yes" if v else ""
+def bench_accuracy(out_dir: str | os.PathLike[str], *, quick: bool = False,
+                   scenes: Sequence[str] | None = None, repeats: int | None = None,
+                   hdr_flip: bool = False, command: bool = True,
+                   log: Callable[[str], None] | None = None) -> AccuracyRun:
+    """Run the sweep; write ``results.csv``, ``results.md``, ``readme-section.md`` and
+    ``pareto.png`` (when matplotlib is installed) into ``out_dir``.
+
+    ``scenes``: names from :data:`SCENES` (default: the mode's). ``repeats``: timed frames
+    per median (default the mode's). ``command``: time ``marschner-wgpu render`` too.
+    """
+    from marschner_wgpu import gpu
+    from marschner_wgpu.bench.accuracy_reference import converged_reference, mitsuba_version
+    from marschner_wgpu.errors import ArgumentError
+    from marschner_wgpu.pathtrace import require_mitsuba
+
+    require_mitsuba()
+    mode = QUICK if quick else FULL
+    if repeats is not None:
+        if repeats < 1:
+            raise ArgumentError(f"repeats must be ≥ 1, got {repeats}")
+        mode = dataclasses.replace(mode, repeats=int(repeats))
+    known = {c.name: c for c in SCENES}
+    names = [c.name for c in SCENES if c.quick or not quick] if scenes is None else list(scenes)
+    bad = [n for n in names if n not in known]
+    if bad:
+        raise ArgumentError(f"unknown scene(s) {bad}: expected names from {sorted(known)}")
+    log = log or (lambda s: None)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    sweep = _Sweep(mode, hdr_flip, log)
+    from marschner_wgpu import bake
+
+    rows: list[dict[str, Any]] = []
+    info: dict[str, dict[str, Any]] = {}
+    cache_size = bake.CACHE_SIZE
+    bake.CACHE_SIZE = max(cache_size, 64)  # every variant's LUTs stay cached while timed
+    try:
+        for name in names:
+            case = known[name]
+            scene, _ = scene_for(case, mode)
+            model = sweep.model(scene)
+            exposure = scene.render.exposure + EV_OFFSET
+            t0 = time.perf_counter()
+            ref = converged_reference(scene, model, mode.reference_spp, log=log)
+            h0, h1 = ref["halves"]
+            floor = image_errors(h0, h1, exposure, hdr_flip=hdr_flip)
+            log(f"  {name}: reference {ref['spp']} spp {'(cached)' if ref['cached'] else ''}"
+                f" noise floor FLIP {floor['flip_ldr']:.4f} ({time.perf_counter() - t0:.0f} s)")
+            scene_rows = sweep.ours(case, ref["hdr"], exposure)
+            scene_rows += sweep.mitsuba(case, scene, model, ref["hdr"], exposure)
+            rows += scene_rows
+            cmd = None
+            if command:
+                try:
+                    cmd = command_ms(case, mode)
+                except RuntimeError as e:
+                    log(f"  {name}: whole-command time not measured: {e}")
+            info[name] = {"note": case.note, "reference_spp": ref["spp"],
+                          "reference_seconds": ref["seconds"], "cached": ref["cached"],
+                          "noise_floor": floor["flip_ldr"],
+                          "noise_floor_hdr": floor["flip_hdr"],
+                          "strands": int(model.n_strands), "exposure": exposure,
+                          "command_ms": cmd}
+    finally:
+        bake.CACHE_SIZE = cache_size
+    mark_fronts(rows)
+    for name in names:
+        info[name]["speedup"] = speedups(rows, name, info[name]["command_ms"])
+    adapter = gpu.adapter_info()
+    settings = {"mode": mode, "adapter": f"{adapter['name']} ({adapter['backend_type']})",
+                "mitsuba": mitsuba_version(), "hdr_flip": hdr_flip, "ev": EV_OFFSET,
+                "seconds": time.perf_counter() - t_start}
+    files = {"csv": out / "results.csv", "md": out / "results.md",
+             "readme": out / "readme-section.md"}
+    write_csv(files["csv"], rows)
+    png = out / "pareto.png"
+    if plot_pareto(rows, info, png):
+        files["png"] = png
+    files["md"].write_text(format_markdown(rows, info, settings), encoding="utf-8")
+    files["readme"].write_text(readme_section(rows, info, settings), encoding="utf-8")
+    return AccuracyRun(rows=rows, scenes=info, settings=settings, files=files)
+
+
+# --- output --------------------------------------------------------------------------------
+
+
+def _fmt(v: Any, spec: str = ".4g") -> str:
     if isinstance(v, float):
-        return f"{v:.6g}"
+        return "" if not math.isfinite(v) else format(v, spec)
     return str(v)
 
 
-def _write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
-    cols = list(COLUMNS) + list(EXTRA_COLUMNS)
+def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    """``results.csv``: :data:`COLUMNS`, one line per row."""
     with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
+        w = csv.DictWriter(fh, fieldnames=list(COLUMNS), extrasaction="ignore")
         w.writeheader()
         for r in rows:
-            w.writerow({k: _fmt(r.get(k, "")) for k in cols})
+            w.writerow({k: _fmt(r.get(k, ""), ".6g") for k in COLUMNS})
 
 
-def format_markdown(rows: Sequence[dict[str, Any]], notes: Sequence[str],
-                    knees: dict[str, dict[str, Any] | None]) -> str:
-    """``results.md``: one table per scene, the knees, then the notes."""
-    lines = ["# Accuracy sweep", ""]
-    head = ("| config | size | format | filter | TRT | N axis | ss | shading | rate | bake ms "
-            "| frame ms | LUT max rel | LUT rms rel | interp rms rel | FLIP | PSNR dB | PT ratio "
-            "| PT FLIP | front |")
-    for scene in dict.fromkeys(r["scene"] for r in rows):
-        lines += [f"## Scene `{scene}`", "", head, "|" + "---|" * 9 + "---:|" * 9 + "---|"]
-        for r in rows:
-            if r["scene"] != scene:
-                continue
-            mark = "**knee**" if r["pareto"] == "knee" else (
-                "front" if r["pareto"] == "front" else ("reference" if r["is_reference"]
-                                                        else ""))
+def _speedup_line(scene: str, s: dict[str, Any]) -> str:
+    if not s:
+        return f"`{scene}`: no equal-error speed-up (our default row did not render)."
+    rel = {"=": "", "<": "< ", ">": "> "}[s["relation"]]
+    spp = {"=": f"≈ {s['spp']:.0f} spp", "<": f"fewer than {s['spp']:.0f} spp",
+           ">": f"more than {s['spp']:.0f} spp"}[s["relation"]]
+    line = (f"`{scene}`: **equal-error speed-up {rel}{s['frame']:.2g}×** — Mitsuba reaches "
+            f"our default's FLIP {s['flip']:.4f} in {rel}{s['seconds']:.2f} s ({spp}); our "
+            f"default frame takes {s['frame_ms'] / 1e3:.2f} s")
+    if "command" in s:
+        line += (f"; over our whole `marschner-wgpu render` command "
+                 f"({s['command_ms'] / 1e3:.1f} s) {rel}{s['command']:.2g}×")
+    return line + "."
 
-            def num(k: str, f: str, r: dict[str, Any] = r) -> str:
-                v = r.get(k, "")
-                return "–" if v == "" else v if isinstance(v, str) else format(v, f)
 
-            lines.append(
-                f"| {r['label']} | {r['lut_size'] or '–'} | {r['format'] or '–'} "
-                f"| {r['filter'] or '–'} | {r['trt']} | {r['n_axis'] or '–'} "
-                f"| {r['supersample'] or '–'} | {r['shading']} | {r['shading_rate']} "
-                f"| {r['bake_ms']:.1f} | {r['frame_ms']:.1f} | {num('lut_max_rel_err', '.2e')} "
-                f"| {num('lut_rms_rel_err', '.2e')} | {num('lut_interp_rms_rel_err', '.2e')} "
-                f"| {r['image_flip']:.5f} | {r['image_psnr']:.1f} | {num('pt_ratio', '.3f')} "
-                f"| {num('pt_flip', '.4f')} | {mark} |")
-        k = knees.get(scene)
-        lines += ["", f"Knee of the measured front: **{k['label']}**." if k else
-                  "No front (no candidate rows).", ""]
-    lines += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
+def _table(rows: Sequence[dict[str, Any]], hdr_flip: bool) -> list[str]:
+    head = ("| family | row | cost ms | frame ms | bake ms | FLIP (LDR) |"
+            + (" HDR-FLIP |" if hdr_flip else "")
+            + " mean ratio r/g/b | worst tile | front |")
+    out = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in rows:
+        if r["status"] != "ok":
+            out.append(f"| {r['family']} | {r['name']} | {r['status']} |" + " |" * (
+                head.count("|") - 4))
+            continue
+        ratio = "/".join(_fmt(r[f"ratio_{c}"], ".3f") for c in "rgb")
+        mark = {"knee": "**knee**", "front": "front"}.get(r["front"], "")
+        out.append(f"| {r['family']} | {r['name']} | {_fmt(r['cost_ms'], '.0f')} "
+                   f"| {_fmt(r['frame_ms'], '.0f')} | {_fmt(r['bake_ms'], '.0f')} "
+                   f"| {r['flip_ldr']:.4f} |"
+                   + (f" {_fmt(r['flip_hdr'], '.4f')} |" if hdr_flip else "")
+                   + f" {ratio} | {_fmt(r['worst_tile'], '.3f')} | {mark} |")
+    return out
+
+
+def _header(info: dict[str, dict[str, Any]], settings: dict[str, Any]) -> list[str]:
+    m: Mode = settings["mode"]
+    return [f"Mode `{m.name}`: {m.size}², strands "
+            f"{'the scenes’ own' if m.strands is None else m.strands}; device "
+            f"{settings['adapter']}; Mitsuba {settings['mitsuba']} (`scalar_rgb`); our frame "
+            f"times are medians of {m.repeats} warm frames in interleaved rounds; FLIP is "
+            f"LDR at the scene's exposure + {settings['ev']:g} EV; the sweep took "
+            f"{settings['seconds'] / 60:.1f} min."]
+
+
+def format_markdown(rows: Sequence[dict[str, Any]], info: dict[str, dict[str, Any]],
+                    settings: dict[str, Any]) -> str:
+    """``results.md``: per scene the reference, its noise floor, the equal-error speed-up,
+    the fronts (knee marked) and every row."""
+    lines = ["# What accuracy costs: ours and Mitsuba against a converged reference", "",
+             *_header(info, settings), ""]
+    for scene, s in info.items():
+        sr = [r for r in rows if r["scene"] == scene]
+        lines += [f"## `{scene}`: {s['note']}", "",
+                  f"Reference: Mitsuba full path tracing (32 bounces), {s['reference_spp']} spp "
+                  f"(two seeds of {s['reference_spp'] // 2}), {s['strands']} strands, "
+                  f"{s['reference_seconds']:.0f} s{' (from the cache)' if s['cached'] else ''}; "
+                  f"noise floor (FLIP between the two seeds) {s['noise_floor']:.4f}"
+                  + (f" (HDR {s['noise_floor_hdr']:.4f})"
+                     if math.isfinite(s["noise_floor_hdr"]) else "") + ".", "",
+                  _speedup_line(scene, s["speedup"]), "", "### Fronts", "",
+                  *_table([r for r in sr if r["front"]], settings["hdr_flip"]), "",
+                  "### Every row", "", *_table(sr, settings["hdr_flip"]), ""]
     return "\n".join(lines)
 
 
-def plot_pareto(rows: Sequence[dict[str, Any]], path: Path) -> bool:
-    """image_flip against frame_ms per scene, the front joined and labelled; False when
-    matplotlib is missing."""
+def readme_section(rows: Sequence[dict[str, Any]], info: dict[str, dict[str, Any]],
+                   settings: dict[str, Any]) -> str:
+    """The README's "What accuracy costs" section: the speed-up lines, the fronts of the
+    first scene, the plot."""
+    lines = ["## What accuracy costs", "",
+             "Measured by `marschner-wgpu bench accuracy -o DIR` (method: "
+             "[docs/accuracy.md](docs/accuracy.md)): our knobs one at a time and Mitsuba's "
+             "samples per pixel, each image held against a converged Mitsuba reference of "
+             "the same scene.", "", *_header(info, settings), ""]
+    lines += [f"- {_speedup_line(scene, s['speedup'])}" for scene, s in info.items()]
+    first = next(iter(info), None)
+    if first is not None:
+        lines += ["", f"Fronts of `{first}` ({info[first]['note']}; reference noise floor "
+                  f"{info[first]['noise_floor']:.4f}):", "",
+                  *_table([r for r in rows if r["scene"] == first and r["front"]],
+                          settings["hdr_flip"]),
+                  "", "![error against time, both families](docs/pareto.png)", ""]
+    return "\n".join(lines)
+
+
+def plot_pareto(rows: Sequence[dict[str, Any]], info: dict[str, dict[str, Any]],
+                path: Path) -> bool:
+    """FLIP against cost (log), both families, one panel per scene, fronts joined, knees
+    starred, the reference's noise floor dashed; False when matplotlib is missing."""
     try:
         import matplotlib
 
@@ -829,33 +535,36 @@ def plot_pareto(rows: Sequence[dict[str, Any]], path: Path) -> bool:
         import matplotlib.pyplot as plt
     except ImportError:
         return False
-    scenes = list(dict.fromkeys(r["scene"] for r in rows))
-    fig, axes = plt.subplots(1, len(scenes), figsize=(6.0 * len(scenes), 5.0), squeeze=False)
+    scenes = list(info) or list(dict.fromkeys(r["scene"] for r in rows))
+    fig, axes = plt.subplots(1, len(scenes), figsize=(6.0 * len(scenes), 4.8), squeeze=False)
+    styles = {"ours": ("o", "C0"), "mitsuba": ("s", "C3")}
     for ax, scene in zip(axes[0], scenes, strict=True):
-        sr = [r for r in rows if r["scene"] == scene and not r["is_reference"]]
-        floor = min([r["image_flip"] for r in sr if r["image_flip"] > 0] + [1e-4]) / 2
-        for r in sr:
-            y = max(r["image_flip"], floor)
-            style = {"front": ("o", "C3"), "knee": ("*", "C3")}.get(
-                r["pareto"], ("x" if r["trt"] != BASE.trt else ".", "0.5"))
-            ax.scatter(r["frame_ms"], y, marker=style[0], color=style[1],
-                       s=140 if r["pareto"] == "knee" else 30, zorder=3)
-        front = sorted((r for r in sr if r["pareto"]), key=lambda r: r["frame_ms"])
-        if front:
-            ax.plot([r["frame_ms"] for r in front], [max(r["image_flip"], floor)
-                                                     for r in front], "-", color="C3",
-                    lw=1, zorder=2, label="Pareto front")
-        for r in front:
-            ax.annotate(r["label"] + (" (knee)" if r["pareto"] == "knee" else ""),
-                        (r["frame_ms"], max(r["image_flip"], floor)), fontsize=7,
-                        xytext=(4, 4), textcoords="offset points")
-        ax.set_yscale("log")
-        ax.set_xlabel("frame ms (median, warm)")
-        ax.set_ylabel(f"mean FLIP vs {sr[0]['reference'] if sr else ''}")
-        ax.set_title(f"scene {scene}")
+        for family, (marker, color) in styles.items():
+            fr = [r for r in rows if r["scene"] == scene and r["family"] == family
+                  and r["status"] == "ok"]
+            if not fr:
+                continue
+            ax.scatter([r["cost_ms"] for r in fr], [r["flip_ldr"] for r in fr],
+                       marker=marker, color=color, alpha=0.35, s=22)
+            front = sorted((r for r in fr if r["front"]), key=lambda r: r["cost_ms"])
+            ax.plot([r["cost_ms"] for r in front], [r["flip_ldr"] for r in front], "-",
+                    marker=marker, color=color, lw=1.2, label=f"{family} front")
+            for r in front:
+                ax.annotate(r["name"], (r["cost_ms"], r["flip_ldr"]), fontsize=7,
+                            xytext=(4, 3), textcoords="offset points", color=color)
+            for r in fr:
+                if r["front"] == "knee":
+                    ax.scatter([r["cost_ms"]], [r["flip_ldr"]], marker="*", s=160,
+                               color=color, zorder=4)
+        floor = info.get(scene, {}).get("noise_floor")
+        if floor is not None and math.isfinite(floor):
+            ax.axhline(floor, ls="--", color="0.5", lw=1, label="reference noise floor")
+        ax.set_xscale("log")
+        ax.set_xlabel("cost, ms (ours: warm frame; Mitsuba: render time)")
+        ax.set_ylabel("mean FLIP (LDR) vs converged reference")
+        ax.set_title(f"{scene}")
         ax.grid(True, which="both", alpha=0.3)
-        if front:
-            ax.legend(fontsize=8, loc="upper right")
+        ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -863,27 +572,34 @@ def plot_pareto(rows: Sequence[dict[str, Any]], path: Path) -> bool:
 
 
 def run_bench_accuracy(argv: list[str]) -> int:
-    """``marschner-wgpu bench accuracy [--quick] [--repeats N] [--no-pathtrace] -o DIR``."""
-    p = argparse.ArgumentParser(prog="marschner-wgpu bench accuracy",
-                                description="image and LUT error against bake and frame time "
-                                            "for LUT size, format, filter, TRT mode, N axis, "
-                                            "supersampling and shading path")
+    """``marschner-wgpu bench accuracy [--quick] [--scenes a,b] [--repeats N] [--hdr-flip]
+    [--no-command] -o DIR``."""
+    p = argparse.ArgumentParser(
+        prog="marschner-wgpu bench accuracy",
+        description="error against a converged Mitsuba reference, against time, for every "
+                    "knob of ours and for Mitsuba's samples per pixel (docs/accuracy.md)")
     p.add_argument("-o", "--output", required=True, type=Path, help="output folder")
     p.add_argument("--quick", action="store_true",
-                   help="reduced grid for CI (64² images, LUTs ≤ 128², median of 3)")
-    p.add_argument("--repeats", type=int, default=None,
-                   help="runs per median (default 7, or 3 with --quick; at least 3)")
-    p.add_argument("--no-pathtrace", action="store_true",
-                   help="skip the vs path-traced columns (Mitsuba reference renders)")
+                   help=f"{QUICK.size}², {QUICK.strands} strands, the 'hair' scene, a "
+                        f"{QUICK.reference_spp}-spp reference, fewer rows")
+    p.add_argument("--scenes", default=None,
+                   help=f"comma-separated scene names from {[c.name for c in SCENES]}")
+    p.add_argument("--repeats", type=int, default=None, help="timed frames per median")
+    p.add_argument("--hdr-flip", action="store_true",
+                   help="also HDR-FLIP (several seconds per image on a CPU)")
+    p.add_argument("--no-command", action="store_true",
+                   help="do not time the whole `marschner-wgpu render` command")
     a = p.parse_args(argv)
-    # Before any work: image error is FLIP, whose evaluator is the [testing] extra.
-    require("flip_evaluator", "marschner-wgpu bench accuracy")
-    run = bench_accuracy(a.output, quick=a.quick, repeats=a.repeats,
-                         pathtrace=not a.no_pathtrace,
+    from marschner_wgpu.extras import require
+    from marschner_wgpu.pathtrace import require_mitsuba
+
+    require("flip_evaluator", "marschner-wgpu bench accuracy")  # before any work
+    require_mitsuba()
+    scenes = None if a.scenes is None else [s.strip() for s in a.scenes.split(",") if s.strip()]
+    run = bench_accuracy(a.output, quick=a.quick, scenes=scenes, repeats=a.repeats,
+                         hdr_flip=a.hdr_flip, command=not a.no_command,
                          log=lambda s: print(s, file=sys.stderr, flush=True))
     print(f"{len(run.rows)} rows → {', '.join(str(f) for f in run.files.values())}")
-    for scene, k in run.knees.items():
-        if k:
-            print(f"knee ({scene}): {k['label']}  frame {k['frame_ms']:.1f} ms  "
-                  f"FLIP {k['image_flip']:.5f}")
+    for scene, s in run.scenes.items():
+        print(_speedup_line(scene, s["speedup"]))
     return 0

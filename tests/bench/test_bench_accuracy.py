@@ -1,256 +1,249 @@
-"""The accuracy benchmark (marschner_wgpu.bench.accuracy): the ``--quick`` sweep runs in-process
-and writes a complete CSV, and its data have the properties numerics guarantee.
-
-One module-scoped quick sweep (64² images, LUTs ≤ 128², medians of 3) feeds every test.
-Only properties are asserted, never measured numbers: timings are noisy on lavapipe, and
-the numbers move whenever the shading changes.
+"""The accuracy benchmark (``marschner_wgpu.bench.accuracy*``, ``pathtrace.tiles``): its pieces
+on tiny inputs. The quick grid's coverage, the CSV's columns and family, the fronts and knee
+and the equal-error interpolation on points whose answer is known, the reference cache (a
+second call renders nothing: the Mitsuba worker's subprocess is counted), the tile metric on
+synthetic images. The real ``--quick`` sweep (Mitsuba and our renderer, minutes) is ``slow``.
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from support.expect import require_module
 
 from marschner_wgpu.bench import accuracy as ba
+from marschner_wgpu.bench import accuracy_grid as grid
+from marschner_wgpu.bench import accuracy_reference as aref
+from marschner_wgpu.errors import ArgumentError
+from marschner_wgpu.pathtrace import tiles
 
-#: Mean FLIP of the analytic path's image against the float64 CPU shading of the same
-#: fragments (strand scene): f32 GPU arithmetic, the f16 HDR target and 8-bit output move a
-#: few pixels by one 8-bit step, which is a mean FLIP of order 1e-3; a wrong lobe, angle or
-#: colour is an order of magnitude above 0.01.
-ANALYTIC_FLIP_MAX = 0.01
-
-
-@pytest.fixture(scope="module")
-def sweep(device, tmp_path_factory):
-    out = tmp_path_factory.mktemp("accuracy")
-    return ba.bench_accuracy(out, quick=True)
+# --- the grid ------------------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def csv_rows(sweep):
-    with open(sweep.files["csv"], newline="", encoding="utf-8") as fh:
-        reader = csv.DictReader(fh)
-        header = reader.fieldnames
-        rows = list(reader)
-    return header, rows
+def test_quick_grid_covers_the_knobs_the_issue_names():
+    quick = grid.variants(quick=True)
+    assert len(quick) >= 10
+    knobs = {v.knob for v in quick}
+    assert {"shadows", "multiple_scattering", "shading_rate", "strands"} <= knobs
+    assert quick[0].name == "default" and not quick[0].overrides
+    assert len({v.name for v in grid.variants(quick=False)}) == len(grid.variants(quick=False))
+    assert len(grid.QUICK.spp) >= 3 and grid.QUICK.spp == tuple(sorted(grid.QUICK.spp))
+    assert grid.FULL.size == 256 and grid.FULL.reference_spp >= 512
+    assert set(grid.FULL.spp) == {1, 4, 16, 64, 256}
 
 
-def _rows(sweep, scene, **match):
-    return [r for r in sweep.rows if r["scene"] == scene
-            and all(r[k] == v for k, v in match.items())]
+def test_scene_for_applies_variants_and_names_unknown_keys():
+    case = grid.SCENES[0]
+    mode = grid.QUICK
+    scene, why = ba.scene_for(case, mode)
+    assert why is None and scene.render.width == mode.size
+    assert scene.hair.strands == mode.strands and not scene.effects.ambient
+    half, _ = ba.scene_for(case, mode, grid.Variant("half", strands=0.5))
+    assert half.hair.strands == mode.strands // 2
+    none, why = ba.scene_for(case, mode, grid.Variant("x", ("effects.no_such_knob=1",)))
+    assert none is None and why.startswith("n/a: ") and "no_such_knob" in why
 
 
-def test_files_written(sweep):
-    assert sweep.files["csv"].is_file()
-    md = sweep.files["md"].read_text(encoding="utf-8")
-    assert "| config |" in md and "Knee of the measured front" in md
-    for scene, cfg, _ in sweep.skipped:  # a row the device cannot render is named in the notes
-        assert f"scene `{scene}`, `{cfg.label()}`" in md
-    if "png" in sweep.files:
-        assert sweep.files["png"].read_bytes().startswith(b"\x89PNG")
+# --- fronts and the equal-error interpolation ------------------------------------------------
 
 
-def test_csv_has_every_column_and_finite_numbers(csv_rows):
-    header, rows = csv_rows
-    assert list(header[:len(ba.COLUMNS)]) == list(ba.COLUMNS)
-    numeric = ("bake_ms", "frame_ms", "lut_max_rel_err", "lut_rms_rel_err", "image_flip",
-               "image_psnr")
-    for r in rows:
-        for k in numeric:
-            if r["shading"] == "analytic" and k.startswith("lut_"):
-                assert r[k] == "", "analytic rows have no LUT"  # no LUT: not applicable
-                continue
-            v = float(r[k])
-            assert math.isfinite(v), (k, r)
-            assert v >= 0.0, (k, r)
-        assert float(r["frame_ms"]) > 0
-        assert r["reference"]
-
-
-def test_one_row_per_quick_combination(sweep, csv_rows):
-    """Every combination of the quick grid is either a row or skipped with a reason (only
-    rgba32float with linear filtering on a device without float32-filterable); none twice."""
-    _, rows = csv_rows
-    planned = {(scene, c) for scene, cs in ba.quick_grid().items() for c in cs}
-    assert sum(len(cs) for cs in ba.quick_grid().values()) == len(planned)
-    skipped = {(s, c) for s, c, _ in sweep.skipped}
-    for _, c, why in sweep.skipped:
-        assert (c.format, c.filter) == ("rgba32float", "linear") and "float32-filterable" in why
-    keys = [(r["scene"], r["label"]) for r in rows]
-    assert len(keys) == len(set(keys))
-    assert len(rows) + len(skipped) == len(planned)
-    assert {(s, c.label()) for s, c in planned - skipped} == set(keys)
-
-
-def test_lut_error_falls_with_size(sweep):
-    """On the quick grid's size series (base configuration otherwise), the largest LUT
-    reproduces the float64 function better than the smallest, read as the shader reads it
-    (``lut_interp_*``: bilinear reconstruction at a fixed probe grid; the interpolation error
-    of a piecewise smooth function falls with the texel spacing). The texel-centre error
-    ``lut_*_rel_err`` measures the bake and storage only and need not fall."""
-    base = ba.quick_grid()["default"][0]
-    series = sorted((r for r in _rows(sweep, "default", format=base.format,
-                                      filter=base.filter, trt=base.trt, n_axis=base.n_axis,
-                                      supersample=base.supersample, shading="lut",
-                                      shading_rate=base.shading_rate)),
-                    key=lambda r: r["lut_size"])
-    assert len(series) >= 2
-    small, large = series[0], series[-1]
-    assert large["lut_size"] > small["lut_size"]
-    assert large["lut_interp_rms_rel_err"] < small["lut_interp_rms_rel_err"]
-
-
-def test_rgba32float_not_less_accurate_than_rgba16float(sweep):
-    """At the texel centres the two formats hold the same f32 bake; f32 storage rounds to
-    2^-24 relative, f16 to 2^-11, so rgba32float's error is never the larger."""
-    base = ba.quick_grid()["default"][0]
-    pairs = {}
-    for r in _rows(sweep, "default", lut_size=base.lut_size, filter=base.filter,
-                   trt=base.trt, n_axis=base.n_axis, supersample=base.supersample,
-                   shading="lut", shading_rate=base.shading_rate):
-        pairs[r["format"]] = r
-    f16, f32 = pairs["rgba16float"], pairs["rgba32float"]
-    assert f32["lut_max_rel_err"] <= f16["lut_max_rel_err"]
-    assert f32["lut_rms_rel_err"] <= f16["lut_rms_rel_err"]
-
-
-def test_nearest_reconstructs_the_lut_worse_than_linear(sweep):
-    """At the same LUT, nearest filtering reconstructs the function worse than bilinear at
-    the probe points (a piecewise-constant fit has O(h) error, bilinear O(h²) on the smooth
-    parts). Image error is not asserted: on a 64² image with MSAA both can be within noise
-    of each other, and nothing guarantees their order there."""
-    base = ba.quick_grid()["default"][0]
-    by_filter = {r["filter"]: r for r in _rows(
-        sweep, "default", lut_size=base.lut_size, format=base.format, trt=base.trt,
-        n_axis=base.n_axis, supersample=base.supersample, shading="lut",
-        shading_rate=base.shading_rate)}
-    assert by_filter["nearest"]["lut_interp_rms_rel_err"] > \
-        by_filter["linear"]["lut_interp_rms_rel_err"]
-
-
-def test_main_scenes_are_measured_against_the_analytic_path(sweep):
-    """The reference image of the non-strand scenes is the analytic path of the same TRT mode,
-    and its own row is marked as the reference (FLIP 0)."""
-    for r in sweep.rows:
-        if r["scene"] != "strand":
-            assert r["reference"] == "analytic", r["label"]
-            assert r["is_reference"] == (r["shading"] == "analytic"
-                                         and r["shading_rate"] == "fragment"), r["label"]
-    refs = [r for r in sweep.rows if r["is_reference"]]
-    assert refs and all(r["image_flip"] == 0.0 for r in refs)
-
-
-def test_analytic_matches_float64_shading(sweep):
-    (row,) = _rows(sweep, "strand", shading="analytic", shading_rate="fragment")
-    assert row["reference"] == "float64 CPU shading"
-    assert row["image_flip"] < ANALYTIC_FLIP_MAX
-
-
-def test_lut_strand_close_to_float64_shading(sweep):
-    """The base LUT configuration on the strand scene against the float64 CPU shading: the
-    check that the CPU reference and the renderer agree on geometry, angles and tonemap
-    (a mismatch there is a FLIP of order 0.1)."""
-    base = ba.quick_grid()["strand"][0]
-    (row,) = [r for r in _rows(sweep, "strand") if r["label"] == base.label()]
-    assert row["image_flip"] < 0.05
-
-
-# --- vs path-traced (Mitsuba) columns -----------------------------------------------------
-
-
-def test_pathtrace_columns_are_finite(sweep):
-    """``--quick`` fills ``pt_ratio`` and ``pt_flip`` of every row with finite numbers (Mitsuba
-    is in the test environment; under ``CI=true`` its absence fails instead of skipping)."""
-    require_module("mitsuba", "pip install 'marschner-wgpu[reference]'")
-    for r in sweep.rows:
-        for k in ("pt_ratio", "pt_flip"):
-            assert isinstance(r[k], float) and math.isfinite(r[k]), (k, r["label"])
-        assert r["pt_ratio"] > 0 and 0.0 <= r["pt_flip"] <= 1.0, r["label"]
-    assert any("vs path-traced (pt_ratio, pt_flip)" in n for n in sweep.notes)
-
-
-@pytest.mark.parametrize("how", ["no-pathtrace", "missing"])
-def test_pathtrace_columns_not_measured(device, tmp_path, monkeypatch, how):
-    """``--no-pathtrace``, or Mitsuba missing, leaves "—" in both columns and says why in one
-    note (missing: which extra to install). One analytic row keeps this cheap."""
-    import marschner_wgpu.pathtrace as pt
-    from marschner_wgpu.extras import MissingDependencyError
-
-    monkeypatch.setattr(ba, "quick_grid", lambda: {"strand": [ba.Config(shading="analytic")]})
-    if how == "missing":
-        def missing():
-            raise MissingDependencyError("marschner-wgpu reference needs mitsuba, which is not "
-                                         "installed: pip install 'marschner-wgpu[reference]'")
-        monkeypatch.setattr(pt, "require_mitsuba", missing)
-    run = ba.bench_accuracy(tmp_path, quick=True, pathtrace=how != "no-pathtrace")
-    (row,) = run.rows
-    assert row["pt_ratio"] == row["pt_flip"] == ba.NOT_MEASURED == "—"
-    with open(run.files["csv"], newline="", encoding="utf-8") as fh:
-        (csv_row,) = list(csv.DictReader(fh))
-    assert csv_row["pt_ratio"] == csv_row["pt_flip"] == "—"
-    (note,) = [n for n in run.notes if "path-traced" in n]
-    assert ("--no-pathtrace" if how == "no-pathtrace" else "[reference]") in note
-
-
-# --- pure helpers --------------------------------------------------------------------------
-
-
-def test_pareto_front_and_knee():
-    pts = [(1.0, 1.0), (2.0, 0.1), (3.0, 0.09), (2.5, 0.5), (10.0, 0.08), (0.5, 2.0)]
+def test_pareto_front_and_knee_on_known_points():
+    pts = [(1.0, 1.0), (2.0, 0.5), (3.0, 0.6), (10.0, 0.1), (100.0, 0.09), (5.0, math.nan)]
     front = ba.pareto_front(pts)
-    assert front == [5, 0, 1, 2, 4]  # (2.5, 0.5) is dominated by (2.0, 0.1)
-    assert ba.knee(pts, front) == 1  # the error stops falling fast after (2.0, 0.1)
-    assert ba.knee(pts, []) is None
+    assert front == [0, 1, 3, 4]  # (3, 0.6) is dominated by (2, 0.5); NaN is left out
+    # in log-log the chord from (1, 1) to (100, 0.09) lies farthest below (10, 0.1)
+    assert ba.knee(pts, front) == 3
+    assert ba.knee(pts, [0, 1]) == 1 and ba.knee(pts, []) is None
 
 
-def test_lut_errors_definition():
-    """Relative error per channel over texels above 1e-3 of the channel max, max over
-    channels; a tiny texel below the floor does not count."""
-    def arrays(scale):
-        m = np.ones((16, 16, 4))
-        n_r = np.ones((16, 16))
-        n_r[0, 0] = 1e-6  # below the floor
-        return {"M": m, "N_R": n_r * scale, "N_TT": np.ones((16, 16, 3)),
-                "N_TRT": np.ones((16, 16, 3))}
-
-    ref = arrays(1.0)
-    test = arrays(1.0)
-    test["N_R"] = test["N_R"] * 1.01
-    test["N_R"][0, 0] = 1.0  # huge relative error, but excluded
-    e = ba.lut_errors(test, ref, ("R", "TT", "TRT"))
-    assert e["lut_max_rel_err"] == pytest.approx(0.01)
-    assert e["lut_worst_channel"] == "N_R"
-    assert e["lut_rms_rel_err"] == pytest.approx(0.01)
+def test_equal_error_interpolates_in_log_spp():
+    rows = [(1, 0.2, 1.0), (4, 0.1, 4.0), (16, 0.05, 16.0)]
+    assert ba.equal_error_seconds(rows, 0.1) == pytest.approx((4.0, "=", 4.0))
+    s, rel, spp = ba.equal_error_seconds(rows, 0.075)  # half-way from 4 to 16 in log spp
+    assert rel == "=" and spp == pytest.approx(8.0) and s == pytest.approx(8.0)
+    assert ba.equal_error_seconds(rows, 0.3) == (1.0, "<", 1.0)
+    assert ba.equal_error_seconds(rows, 0.01) == (16.0, ">", 16.0)
+    assert ba.equal_error_seconds(list(reversed(rows)), 0.075)[0] == pytest.approx(8.0)
+    assert math.isnan(ba.equal_error_seconds([], 0.1)[0])
 
 
-def test_lut_interp_errors_equal_texel_errors_at_the_probe_size():
-    """At N = P and supersample 1 the probe points are the LUT's own texel centres, where
-    both filters read the texel itself: the reconstruction errors equal the texel errors."""
-    from marschner_wgpu import MarschnerParams, lut
+def _rows():
+    case = grid.SCENES[0]
+    ours = [ba._row("ours", case, n, cost_ms=c, frame_ms=c, flip_ldr=e, ratio_r=1.0,
+                    ratio_g=1.0, ratio_b=1.0, worst_tile=1.2, bake_ms=5.0)
+            for n, c, e in (("default", 1000.0, 0.1), ("cheap", 100.0, 0.3),
+                            ("worse", 2000.0, 0.2))]
+    ours.append(ba._row("ours", case, "new knob", status="n/a: unknown key"))
+    mits = [ba._row("mitsuba", case, f"{s} spp", spp=s, bounces=32, cost_ms=t * 1e3,
+                    flip_ldr=e, ratio_r=1.0, ratio_g=1.0, ratio_b=1.0, worst_tile=1.0)
+            for s, e, t in ((1, 0.2, 1.0), (4, 0.1, 4.0), (16, 0.05, 16.0))]
+    mits.append(ba._row("mitsuba", case, "16 spp, 2 bounces", spp=16, bounces=2,
+                        cost_ms=8e3, flip_ldr=0.15))
+    return ours + mits
 
-    params = MarschnerParams()
-    ref = {k: v.astype(np.float64) if v.dtype.kind == "f" else v
-           for k, v in lut.bake_numpy(params, 16, 16).items()}
-    test = {k: (v * 1.001 if k in ("M", "N_R", "N_TT", "N_TRT") else v) for k, v in ref.items()}
-    for filt in ("linear", "nearest"):
-        e = ba.lut_errors(test, ref, ("R", "TT", "TRT"), ref, filt)
-        assert e["lut_interp_max_rel_err"] == pytest.approx(e["lut_max_rel_err"], rel=1e-9)
-        assert e["lut_interp_rms_rel_err"] == pytest.approx(e["lut_rms_rel_err"], rel=1e-9)
+
+def test_speedup_is_mitsuba_time_at_our_error_over_our_frame():
+    rows = _rows()
+    s = ba.speedups(rows, "hair", command=8000.0)
+    assert s["seconds"] == pytest.approx(4.0) and s["relation"] == "="
+    assert s["frame"] == pytest.approx(4.0) and s["command"] == pytest.approx(0.5)
 
 
-def test_missing_flip_evaluator_is_one_line_before_any_work(monkeypatch, capsys, tmp_path):
-    """After a plain install (no [testing]), `bench accuracy` says which extra to install
-    instead of dying with ModuleNotFoundError after work."""
-    import sys
+def test_csv_has_the_columns_and_the_family(tmp_path):
+    rows = _rows()
+    knees = ba.mark_fronts(rows)
+    assert knees[("hair", "ours")]["name"] in ("cheap", "default")
+    assert [r["name"] for r in rows if r["front"] and r["family"] == "ours"] == \
+        ["default", "cheap"]
+    path = tmp_path / "results.csv"
+    ba.write_csv(path, rows)
+    with open(path, newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        read = list(reader)
+    assert tuple(reader.fieldnames) == ba.COLUMNS
+    assert {r["family"] for r in read} == {"ours", "mitsuba"}
+    assert read[3]["status"].startswith("n/a") and read[3]["flip_ldr"] == ""
+    assert float(read[0]["flip_ldr"]) == 0.1
 
-    from marschner_wgpu.cli import main
 
-    monkeypatch.setitem(sys.modules, "flip_evaluator", None)  # every import of it now fails
-    assert main(["bench", "accuracy", "--quick", "-o", str(tmp_path / "out")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "pip install 'marschner-wgpu[testing]'" in err[0], err
-    assert not (tmp_path / "out").exists()
+def test_markdown_states_the_equal_error_speedup(tmp_path):
+    rows = _rows()
+    ba.mark_fronts(rows)
+    info = {"hair": {"note": "n", "reference_spp": 256, "reference_seconds": 30.0,
+                     "cached": True, "noise_floor": 0.04, "noise_floor_hdr": math.nan,
+                     "strands": 10, "exposure": 2.0, "command_ms": 8000.0}}
+    info["hair"]["speedup"] = ba.speedups(rows, "hair", 8000.0)
+    settings = {"mode": grid.QUICK, "adapter": "llvmpipe (Vulkan)", "mitsuba": "3.9.1",
+                "hdr_flip": False, "ev": 2.0, "seconds": 60.0}
+    md = ba.format_markdown(rows, info, settings)
+    assert "equal-error speed-up 4×" in md and "noise floor" in md and "**knee**" in md
+    assert "n/a: unknown key" in md
+    assert "## What accuracy costs" in ba.readme_section(rows, info, settings)
+
+
+# --- the tile metric -----------------------------------------------------------------------
+
+
+def _subject(h=32, w=32):
+    img = np.zeros((h, w, 3))
+    img[8:24, 4:28] = 0.5  # the subject's box: rows 8..23, columns 4..27
+    return img
+
+
+def test_tile_ratios_find_the_wrong_tile():
+    ref = _subject()
+    ours = ref.copy()
+    ours[8:12, 4:10] *= 2.0  # the first of 4 × 4 tiles (4 rows × 6 columns) twice as bright
+    r = tiles.tile_ratios(ours, ref)
+    assert r.shape == (4, 4)
+    assert r[0, 0] == pytest.approx(2.0)
+    assert np.allclose(np.delete(r.ravel(), 0), 1.0)
+    assert tiles.worst_tile_ratio(r) == pytest.approx(2.0)
+    assert tiles.subject_box(ref) == (8, 24, 4, 28)
+
+
+def test_tile_ratios_skip_dim_tiles_and_subtract_the_background():
+    ref = _subject() + 0.1  # a grey background, subtracted from both
+    ref[8:24, 4:28] = 0.1
+    ref[8:12, 4:10] = 1.1  # all the light in one tile
+    ref[20:24, 22:28] = 0.1 + 0.009  # < 2 % of the light: not measured
+    ours = ref.copy()
+    ours[20:24, 22:28] = 0.1 + 0.09
+    r = tiles.tile_ratios(ours, ref)
+    assert r[0, 0] == pytest.approx(1.0)
+    assert np.isnan(r[3, 3])
+    assert tiles.worst_tile_ratio(r) == pytest.approx(1.0)
+    assert np.isnan(tiles.tile_ratios(ours, ref, min_share=1.0)).all()
+
+
+def test_tile_metric_is_symmetric_in_log_and_checks_its_input():
+    assert tiles.worst_tile_ratio(np.array([0.5, 1.9, np.nan])) == 0.5
+    assert math.isnan(tiles.worst_tile_ratio(np.full(4, np.nan)))
+    assert np.isnan(tiles.tile_ratios(np.zeros((8, 8, 3)), np.zeros((8, 8, 3)))).all()
+    with pytest.raises(ArgumentError, match="differ in size"):
+        tiles.tile_ratios(np.zeros((8, 8, 3)), np.zeros((8, 9, 3)))
+    with pytest.raises(ArgumentError, match="tiles must be a positive integer"):
+        tiles.tile_ratios(_subject(), _subject(), tiles=0)
+    with pytest.raises(ArgumentError, match="float image"):
+        tiles.tile_ratios(np.zeros((8, 8, 3), np.uint8), np.zeros((8, 8, 3)))
+
+
+# --- the reference cache -------------------------------------------------------------------
+
+
+def test_reference_cache_hit_renders_nothing(monkeypatch, tmp_path):
+    """Two calls with the same inputs: the Mitsuba worker runs for the first only (once per
+    seed); another spp misses."""
+    import subprocess
+
+    from marschner_wgpu.pathtrace import render as pt_render
+    from marschner_wgpu.scene import load_scene
+
+    calls = []
+
+    def fake_run(cmd, **kw):  # the worker's contract: film.npy and film.npy.json
+        calls.append(cmd)
+        out = Path(cmd[-1])
+        film = np.zeros((16, 16, 4), np.float32)
+        film[4:12, 4:12] = (0.2, 0.1, 0.05, 1.0)
+        np.save(out, film)
+        out.with_name(out.name + ".json").write_text(
+            json.dumps({"load_s": 0.1, "render_s": 0.5, "variant": "scalar_rgb"}))
+        return subprocess.CompletedProcess(cmd, 0, "", "")
+
+    monkeypatch.setenv("MARSCHNER_WGPU_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(pt_render, "require_mitsuba", lambda: None)
+    monkeypatch.setattr(pt_render.subprocess, "run", fake_run)
+    scene = load_scene({}, overrides=["render.width=16", "render.height=16",
+                                        "hair.strands=8", "hair.scalp='sphere'"])
+    model = scene.hair_model()
+    first = aref.converged_reference(scene, model, 4)
+    assert len(calls) == 2 and not first["cached"] and first["seconds"] == pytest.approx(1.0)
+    assert all(c[0] == sys.executable and "marschner_wgpu.pathtrace.worker" in c for c in calls)
+    again = aref.converged_reference(scene, model, 4)
+    assert len(calls) == 2 and again["cached"]
+    np.testing.assert_array_equal(again["hdr"], first["hdr"])
+    assert again["key"] == first["key"] and again["seconds"] == first["seconds"]
+    aref.converged_reference(scene, model, 8)
+    assert len(calls) == 4
+
+
+def test_reference_key_follows_the_scene_not_our_settings():
+    from marschner_wgpu.scene import load_scene
+
+    base = ["render.width=16", "render.height=16", "hair.strands=4", "hair.scalp='sphere'"]
+    a = load_scene({}, overrides=base)
+    model = a.hair_model()
+
+    def key(scene, **kw):
+        args = {"spp": 4, "bounces": 32, "seeds": (1, 2), **kw}
+        return aref.reference_key(aref.reference_inputs(scene, model, **args))
+
+    ours_only = load_scene({}, overrides=[*base, "effects.shadows='none'",
+                                            "render.lut_size=64", "render.msaa=1"])
+    assert key(ours_only) == key(a)
+    assert key(load_scene({}, overrides=[*base, "render.width=32"])) != key(a)
+    assert key(load_scene({}, overrides=[*base, "material.eta=1.6"])) != key(a)
+    assert key(a, bounces=2) != key(a) and key(a, seeds=(3, 4)) != key(a)
+
+
+# --- the real quick sweep ------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_quick_sweep_writes_both_families(device, tmp_path):
+    require_module("mitsuba", "pip install 'marschner-wgpu[reference]'")
+    require_module("flip_evaluator", "pip install 'marschner-wgpu[testing]'")
+    run = ba.bench_accuracy(tmp_path, quick=True, repeats=1, command=False)
+    ours = [r for r in run.rows if r["family"] == "ours" and r["status"] == "ok"]
+    mits = [r for r in run.rows if r["family"] == "mitsuba" and r["bounces"] == 32]
+    assert len(ours) >= 10 and len(mits) >= 3
+    flips = [r["flip_ldr"] for r in sorted(mits, key=lambda r: r["spp"])]
+    assert flips[0] > flips[-1]  # error falls with samples
+    assert "equal-error speed-up" in run.files["md"].read_text(encoding="utf-8")
