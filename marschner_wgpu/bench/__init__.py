@@ -8,8 +8,10 @@ one run.
 - :mod:`.effects` — frame and bake time per effect plan (lobes, head, fillers, culling,
   shadows, transparency).
 - :mod:`.shadows` — frame time of each shadow mode against none, by strand count.
-- :mod:`.accuracy` — image and LUT error against bake and frame time for every LUT and shading
-  knob (``docs/accuracy.md``).
+- :mod:`.accuracy` — error against a converged Mitsuba reference, against time, for every knob
+  of ours and for Mitsuba's samples per pixel (``accuracy_grid``: the rows as data;
+  ``accuracy_reference``: the cached reference; ``accuracy_front``: fronts and the
+  equal-error speed-up; ``docs/accuracy.md``).
 - :mod:`.furnace` — the white-fibre furnace ρ(θ_i) per β_R, α_R and longitudinal mode, for
   the reference and (``--luts``) the baked LUTs (no timing: an energy table).
 - :mod:`.common` — what they share: :func:`~.common.median_ms`, :func:`~.common.emit`,

@@ -59,7 +59,7 @@ from marschner_wgpu.bench.accuracy_grid import (
 )
 
 __all__ = ["COLUMNS", "EV_OFFSET", "AccuracyRun", "bench_accuracy", "equal_error_seconds",
-           "format_markdown", "image_errors", "knee", "mark_fronts", "pareto_front",
+           "format_markdown", "image_errors", "knee", "mark_fronts", "new_row", "pareto_front",
            "plot_pareto", "readme_section", "run_bench_accuracy", "scene_for", "speedups",
            "write_csv"]
 
@@ -163,7 +163,9 @@ class AccuracyRun:
     files: dict[str, Path]
 
 
-def _row(family: str, case: SceneCase, name: str, **kw: Any) -> dict[str, Any]:
+def new_row(family: str, case: SceneCase, name: str, **kw: Any) -> dict[str, Any]:
+    """A row of ``family`` for scene ``case``: every column of :data:`COLUMNS` ("" unless
+    given in ``kw``), status "ok"."""
     row: dict[str, Any] = {c: "" for c in COLUMNS}
     row.update(family=family, scene=case.name, name=name, status="ok", front="")
     row.update(kw)
@@ -222,7 +224,7 @@ class _Sweep:
             base = dict(knob=v.knob, overrides=" ".join(v.overrides) + (
                 f" hair.strands×{v.strands:g}" if v.strands is not None else ""))
             if scene is None:
-                rows.append(_row("ours", case, v.name, status=why, **base))
+                rows.append(new_row("ours", case, v.name, status=why, **base))
                 self.log(f"  {case.name:8s} {v.name:28s} {why}")
                 continue
             model = self.model(scene)
@@ -230,11 +232,11 @@ class _Sweep:
             try:
                 res = self.renderer.render_hair(model, scene, hdr=True)  # warm-up + metric
             except MarschnerError as e:
-                rows.append(_row("ours", case, v.name, status=f"error: {_first_line(e)}",
+                rows.append(new_row("ours", case, v.name, status=f"error: {_first_line(e)}",
                                  **base))
                 self.log(f"  {case.name:8s} {v.name:28s} error: {_first_line(e)}")
                 continue
-            row = _row("ours", case, v.name, bake_ms=self.bake_ms(res.plan), **base,
+            row = new_row("ours", case, v.name, bake_ms=self.bake_ms(res.plan), **base,
                        **image_errors(res.hdr, ref_hdr, exposure, hdr_flip=self.hdr_flip))
             rows.append(row)
             jobs.append((row, scene, model))
@@ -267,7 +269,7 @@ class _Sweep:
                              (self.mode.bounces_spp, single)]:
             r = reference_render(scene, model=model, spp=spp, bounces=bounces, seed=SWEEP_SEED)
             seconds = float(r.timings["render"])
-            row = _row("mitsuba", case, f"{spp} spp, {bounces} bounces",
+            row = new_row("mitsuba", case, f"{spp} spp, {bounces} bounces",
                        knob="spp" if bounces == full else "bounces", spp=spp, bounces=bounces,
                        cost_ms=seconds * 1e3,
                        **image_errors(r.hdr, ref_hdr, exposure, hdr_flip=self.hdr_flip))

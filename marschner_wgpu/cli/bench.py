@@ -3,8 +3,9 @@
 Each kind lives in its own module and takes its own options (``bench KIND --help``):
 ``bake`` (GPU vs NumPy LUT bake), ``render`` (frame time per shading mode and rate),
 ``effects`` (frame and bake time per effect plan, shadow and transparency modes included),
-``shadows`` (shadow modes against none, by strand count), ``accuracy`` (the accuracy/time
-sweep of ``docs/accuracy.md``), ``pathtrace`` (ours against Mitsuba per melanin and channel,
+``shadows`` (shadow modes against none, by strand count), ``accuracy`` (error against
+time of our knobs and of Mitsuba's samples, against a converged path-traced reference,
+``docs/accuracy.md``), ``pathtrace`` (ours against Mitsuba per melanin and channel,
 ``docs/reference.md``). Timings are wall clock to a blocking readback, warm,
 medians; compare ratios within one run, never absolute times across machines.
 """

@@ -75,15 +75,15 @@ def test_equal_error_interpolates_in_log_spp():
 
 def _rows():
     case = grid.SCENES[0]
-    ours = [ba._row("ours", case, n, cost_ms=c, frame_ms=c, flip_ldr=e, ratio_r=1.0,
+    ours = [ba.new_row("ours", case, n, cost_ms=c, frame_ms=c, flip_ldr=e, ratio_r=1.0,
                     ratio_g=1.0, ratio_b=1.0, worst_tile=1.2, bake_ms=5.0)
             for n, c, e in (("default", 1000.0, 0.1), ("cheap", 100.0, 0.3),
                             ("worse", 2000.0, 0.2))]
-    ours.append(ba._row("ours", case, "new knob", status="n/a: unknown key"))
-    mits = [ba._row("mitsuba", case, f"{s} spp", spp=s, bounces=32, cost_ms=t * 1e3,
+    ours.append(ba.new_row("ours", case, "new knob", status="n/a: unknown key"))
+    mits = [ba.new_row("mitsuba", case, f"{s} spp", spp=s, bounces=32, cost_ms=t * 1e3,
                     flip_ldr=e, ratio_r=1.0, ratio_g=1.0, ratio_b=1.0, worst_tile=1.0)
             for s, e, t in ((1, 0.2, 1.0), (4, 0.1, 4.0), (16, 0.05, 16.0))]
-    mits.append(ba._row("mitsuba", case, "16 spp, 2 bounces", spp=16, bounces=2,
+    mits.append(ba.new_row("mitsuba", case, "16 spp, 2 bounces", spp=16, bounces=2,
                         cost_ms=8e3, flip_ldr=0.15))
     return ours + mits
 
@@ -247,3 +247,14 @@ def test_quick_sweep_writes_both_families(device, tmp_path):
     flips = [r["flip_ldr"] for r in sorted(mits, key=lambda r: r["spp"])]
     assert flips[0] > flips[-1]  # error falls with samples
     assert "equal-error speed-up" in run.files["md"].read_text(encoding="utf-8")
+
+
+def test_missing_flip_evaluator_is_one_line_before_any_work(monkeypatch, capsys, tmp_path):
+    """Without the [testing] extra, `bench accuracy` names it in one line and writes nothing."""
+    from marschner_wgpu.cli import main
+
+    monkeypatch.setitem(sys.modules, "flip_evaluator", None)  # every import of it now fails
+    assert main(["bench", "accuracy", "--quick", "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'marschner-wgpu[testing]'" in err[0], err
+    assert not (tmp_path / "out").exists()
