@@ -455,6 +455,13 @@ def _speedup_line(scene: str, s: dict[str, Any]) -> str:
     return line + "."
 
 
+def _front_rows(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The front rows, ours first, each family by cost."""
+    order = {"ours": 0, "mitsuba": 1}
+    return sorted((r for r in rows if r["front"]),
+                  key=lambda r: (order.get(r["family"], 2), float(r["cost_ms"])))
+
+
 def _table(rows: Sequence[dict[str, Any]], hdr_flip: bool) -> list[str]:
     head = ("| family | row | cost ms | frame ms | bake ms | FLIP (LDR) |"
             + (" HDR-FLIP |" if hdr_flip else "")
@@ -501,7 +508,7 @@ def format_markdown(rows: Sequence[dict[str, Any]], info: dict[str, dict[str, An
                   + (f" (HDR {s['noise_floor_hdr']:.4f})"
                      if math.isfinite(s["noise_floor_hdr"]) else "") + ".", "",
                   _speedup_line(scene, s["speedup"]), "", "### Fronts", "",
-                  *_table([r for r in sr if r["front"]], settings["hdr_flip"]), "",
+                  *_table(_front_rows(sr), settings["hdr_flip"]), "",
                   "### Every row", "", *_table(sr, settings["hdr_flip"]), ""]
     return "\n".join(lines)
 
@@ -520,7 +527,7 @@ def readme_section(rows: Sequence[dict[str, Any]], info: dict[str, dict[str, Any
     if first is not None:
         lines += ["", f"Fronts of `{first}` ({info[first]['note']}; reference noise floor "
                   f"{info[first]['noise_floor']:.4f}):", "",
-                  *_table([r for r in rows if r["scene"] == first and r["front"]],
+                  *_table(_front_rows([r for r in rows if r["scene"] == first]),
                           settings["hdr_flip"]),
                   "", "![error against time, both families](docs/pareto.png)", ""]
     return "\n".join(lines)
@@ -529,12 +536,13 @@ def readme_section(rows: Sequence[dict[str, Any]], info: dict[str, dict[str, Any
 def plot_pareto(rows: Sequence[dict[str, Any]], info: dict[str, dict[str, Any]],
                 path: Path) -> bool:
     """FLIP against cost (log), both families, one panel per scene, fronts joined, knees
-    starred, the reference's noise floor dashed; False when matplotlib is missing."""
+    starred, our default ringed, the reference's noise floor dashed; False when matplotlib is missing."""
     try:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        import matplotlib.ticker
     except ImportError:
         return False
     scenes = list(info) or list(dict.fromkeys(r["scene"] for r in rows))
@@ -558,10 +566,17 @@ def plot_pareto(rows: Sequence[dict[str, Any]], info: dict[str, dict[str, Any]],
                 if r["front"] == "knee":
                     ax.scatter([r["cost_ms"]], [r["flip_ldr"]], marker="*", s=160,
                                color=color, zorder=4)
+                if family == "ours" and r["name"] == "default":
+                    ax.scatter([r["cost_ms"]], [r["flip_ldr"]], marker="D", s=50,
+                               facecolors="none", edgecolors="k", zorder=5,
+                               label="our default")
         floor = info.get(scene, {}).get("noise_floor")
         if floor is not None and math.isfinite(floor):
             ax.axhline(floor, ls="--", color="0.5", lw=1, label="reference noise floor")
         ax.set_xscale("log")
+        ax.xaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10, subs=(1, 2, 5)))
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda x, _: f"{x:g}"))
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("cost, ms (ours: warm frame; Mitsuba: render time)")
         ax.set_ylabel("mean FLIP (LDR) vs converged reference")
         ax.set_title(f"{scene}")
