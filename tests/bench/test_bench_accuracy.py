@@ -174,6 +174,22 @@ def test_tile_metric_is_symmetric_in_log_and_checks_its_input():
         tiles.tile_ratios(np.zeros((8, 8, 3), np.uint8), np.zeros((8, 8, 3)))
 
 
+def test_image_errors_of_known_images():
+    require_module("flip_evaluator", "pip install 'marschner-wgpu[testing]'")
+    ref = _subject() * 0.2
+    same = ba.image_errors(ref, ref, exposure=2.0)
+    assert same["flip_ldr"] == 0.0 and math.isnan(same["flip_hdr"])
+    assert same["worst_tile"] == 1.0 and same["ratio_g"] == 1.0
+    brighter = ref.copy()
+    brighter[..., 0] *= 2.0
+    e = ba.image_errors(brighter, ref, exposure=2.0)
+    assert e["ratio_r"] == pytest.approx(2.0) and e["ratio_b"] == pytest.approx(1.0)
+    assert e["flip_ldr"] > 0.01
+    # at -8 EV both images are black on screen: the LDR error vanishes, the ratios do not
+    dark = ba.image_errors(brighter, ref, exposure=-8.0)
+    assert dark["flip_ldr"] < e["flip_ldr"] / 10 and dark["ratio_r"] == e["ratio_r"]
+
+
 # --- the reference cache -------------------------------------------------------------------
 
 
