@@ -574,7 +574,9 @@ def plot_pareto(rows: Sequence[dict[str, Any]], info: dict[str, dict[str, Any]],
         if floor is not None and math.isfinite(floor):
             ax.axhline(floor, ls="--", color="0.5", lw=1, label="reference noise floor")
         ax.set_xscale("log")
-        ax.xaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10, subs=(1, 2, 5)))
+        lo, hi = ax.get_xlim()
+        subs = (1.0, 2.0, 5.0) if hi < 100 * lo else (1.0,)  # 1-2-5 ticks over ≤ 2 decades
+        ax.xaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10, subs=subs))
         ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda x, _: f"{x:g}"))
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("cost, ms (ours: warm frame; Mitsuba: render time)")
