@@ -20,8 +20,14 @@ from marschner_wgpu.hair.model import HairModel, unit_rows
 __all__ = [
     "DEFAULT_HAIR",
     "HEAD_MESH",
+    "HAIRLINE",
+    "HAIRLINE_SOFT_DEG",
+    "HEAD_COLLIDERS",
+    "HEAD_FRAME_CENTRE",
     "HEAD_SCALP_CONE",
     "asset_path",
+    "hairline_elevation",
+    "head_angles",
     "load_default_hair",
     "load_head_mesh",
     "vertex_normals",
@@ -32,6 +38,33 @@ HEAD_MESH = "head/head.obj"
 #: Scalp cone on a head mesh (half-angle degrees, axis): tilted back so hair covers crown,
 #: sides and back but not the face or the neck.
 HEAD_SCALP_CONE = (75.0, (0.0, 1.0, -0.35))
+#: Origin of the head coordinates of the hairline: the centre of the bundled head's cranium
+#: ellipsoid (``scripts/make_assets.py``). Azimuth φ is measured about +y from the face
+#: (+z, φ = 0) toward the head's left (+x, φ = 90°); the back is |φ| = 180°. Elevation is
+#: the angle above the horizontal plane through this centre.
+HEAD_FRAME_CENTRE = (0.0, 0.12, -0.05)
+#: The hairline: (|φ| degrees, lowest elevation of the scalp in degrees) at the forehead,
+#: the temples, in front of the ears (sideburns), over the ears, behind them and at the nape;
+#: linear in between, symmetric left/right. The scalp is every point of the head at or above.
+HAIRLINE = ((0.0, 28.0), (45.0, 18.0), (75.0, 2.0), (95.0, 12.0), (120.0, -22.0),
+            (180.0, -50.0))
+#: Width (degrees of elevation) over which the density fades in above the hairline.
+HAIRLINE_SOFT_DEG = 4.0
+#: Collision shapes of the bundled head for the groom's simulation (``hair.groom``): the
+#: cranium and jaw ellipsoids the mesh is made of, inflated by 0.04 (the mesh is their smooth
+#: union, up to 0.04 outside either); an ellipsoid for the shoulders, which the mesh lacks
+#: (top at y ≈ −1.2, 3.8 wide: a 38 cm shoulder span at the head's scale; not drawn); a
+#: vertical cylinder for the neck (centre x, z, radius, y0, y1); and the face, a region kept
+#: clear as a groom keeps it: points with |x| < x_half, y0 < y < y1 and z > z0 move sideways
+#: to |x| = x_half (from the eyebrows, y ≈ 0.05, down: a fringe cut above it is untouched).
+HEAD_COLLIDERS = {
+    "ellipsoids": (((0.0, 0.12, -0.05), (0.84, 0.92, 0.97)),
+                   ((0.0, -0.38, 0.14), (0.59, 0.56, 0.70)),
+                   ((0.0, -1.64, -0.12), (1.9, 0.44, 0.62))),
+    "cylinders": ((0.0, -0.12, 0.44, -1.7, -0.2),),
+    "face": ((0.56, -2.0, 0.05, 0.2),),
+}
+
 #: The bundled example hair file, relative to the assets folder (the default scene grows its
 #: hair with the generator instead: docs/scene-format.md).
 DEFAULT_HAIR = "hair/wavy_2k.hair"
@@ -79,3 +112,18 @@ def vertex_normals(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> np.ndarray:
     for k in range(3):
         np.add.at(acc, faces[:, k], cross)
     return unit_rows(acc)
+
+
+def head_angles(points: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Azimuth φ and elevation (degrees) of ``points`` (..., 3) in the head coordinates
+    (``HEAD_FRAME_CENTRE``): φ = 0 at the face, ±180 at the back."""
+    d = np.asarray(points, dtype=np.float64) - np.asarray(HEAD_FRAME_CENTRE)
+    phi = np.degrees(np.arctan2(d[..., 0], d[..., 2]))
+    elev = np.degrees(np.arctan2(d[..., 1], np.hypot(d[..., 0], d[..., 2])))
+    return phi, elev
+
+
+def hairline_elevation(phi_deg: npt.ArrayLike) -> np.ndarray:
+    """Lowest scalp elevation (degrees) at azimuth ``phi_deg``: ``HAIRLINE`` interpolated."""
+    table = np.asarray(HAIRLINE, dtype=np.float64)
+    return np.interp(np.abs(np.asarray(phi_deg, dtype=np.float64)), table[:, 0], table[:, 1])

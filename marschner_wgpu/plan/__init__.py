@@ -61,6 +61,7 @@ from marschner_wgpu import vocabulary
 from marschner_wgpu.model import reference as ref
 from marschner_wgpu.model.dual import DUAL_PHI, DUAL_ROWS, DUAL_THETA_R
 from marschner_wgpu.model.params import MarschnerParams
+from marschner_wgpu.plan.lod import plan_lod
 from marschner_wgpu.plan.multiple import plan_multiple_scattering
 from marschner_wgpu.plan.primitive import plan_primitive
 from marschner_wgpu.plan.shadows import plan_shadows, plan_transparency
@@ -579,6 +580,8 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     decisions.append(Decision("shadows", shadow.mode != "none", shadow.reason))
     oit, oit_reason = plan_transparency(scene, strand_alpha_min)
     decisions.append(Decision("transparency", oit, oit_reason))
+    lod = plan_lod(scene)
+    decisions.append(Decision("level of detail", lod.level > 1, lod.reason))
     prim = plan_primitive(scene, radius_range, hair_bounds)
     decisions.append(Decision("primitive", True, f"{prim.primitive}: {prim.reason}; fragments "
                               "weighted by coverage, blended by weighted blended OIT [MB13]"))

@@ -68,6 +68,7 @@ from marschner_wgpu.hair import HairModel, grow_strands
 from marschner_wgpu.lut import REBAKE_DUAL_COMMAND, load_luts
 from marschner_wgpu.passes import PASS_CLASSES, Frame, FrameResources, ShadowMapPass
 from marschner_wgpu.plan.drawn import check_finite_points, drawn_hair_bounds, plan_drawn
+from marschner_wgpu.plan.lod import plan_lod
 from marschner_wgpu.render.result import RenderResult
 from marschner_wgpu.scene import Scene, default_scene_path, load_scene, scene_hair_model
 from marschner_wgpu.vocabulary import N_AXIS_UNMARKED
@@ -192,11 +193,12 @@ class Renderer:
         A generated model's size is checked (:class:`LargeModelWarning`) before it is
         generated."""
         spec = scene.hair
+        lod = plan_lod(scene)  # the level of detail: strands / level, level × as wide
         if spec.from_file:
             st = os.stat(spec.file)
             key: tuple = (spec, st.st_mtime_ns, st.st_size)
         else:
-            key = (spec, scene.head.mesh if spec.scalp == "head" else None)
+            key = (spec, scene.head.mesh if spec.scalp == "head" else None, lod.level)
         with self._lock:
             model = self._hair_models.get(key)
             if model is not None:
@@ -208,9 +210,9 @@ class Renderer:
             if model is None:
                 if not spec.from_file:
                     segments = _DEFAULT_SEGMENTS if spec.segments is None else spec.segments
-                    self._check_size(spec.strands * (segments + 1),
-                                     f"hair.strands = {spec.strands} × {segments + 1} points")
-                model = scene_hair_model(scene)
+                    self._check_size(lod.strands * (segments + 1),
+                                     f"hair.strands = {lod.strands} × {segments + 1} points")
+                model = scene_hair_model(scene, lod.level)
                 if not spec.from_file:
                     self._size_checked.add(model)
             with self._lock:

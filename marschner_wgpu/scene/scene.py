@@ -13,6 +13,7 @@ from typing import Any
 
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.hair.generate import generate_hair
+from marschner_wgpu.hair.groom import groom_hair
 from marschner_wgpu.hair.hairfile import read_hair
 from marschner_wgpu.hair.model import HairModel
 from marschner_wgpu.scene.build import section_kwargs
@@ -126,11 +127,16 @@ class Scene:
                     f"{label}: {key}: expected an existing file, found no file at {path}"
                 )
 
-    def hair_model(self) -> HairModel:
+    def hair_model(self, level: int = 1) -> HairModel:
         """The hair model this scene draws: ``read_hair(hair.file)`` when the hair comes from a
-        file, else ``generate_hair(**hair.generator_kwargs(head))``; either way with
-        ``hair.radius`` and ``hair.taper`` (a file's per-point thickness still wins per point,
+        file, ``groom_hair(**hair.style_kwargs(head, level))`` for a ``hair.style``, else
+        ``generate_hair(**hair.generator_kwargs(head))``; each with ``hair.radius`` and
+        ``hair.taper`` (a file's per-point thickness still wins per point,
         its header's default thickness does not: ``docs/hair.md``, Radius).
+
+        ``level`` is a level of detail (``plan.lod.plan_lod``; styled hair only): the first
+        ``strands / level`` strands of the full count, ``level`` times as wide. The default 1
+        is the full count.
 
         Read or generated on every call (uncached) and without a device; the renderer draws
         exactly this model (``Renderer.load_hair`` caches it, then drops undrawable strands).
@@ -142,13 +148,15 @@ class Scene:
         """
         if self.hair.from_file:
             return read_hair(self.hair.file).with_radius(self.hair.radius, self.hair.taper)
+        if self.hair.styled:
+            return groom_hair(**self.hair.style_kwargs(self.head, level))
         return generate_hair(**self.hair.generator_kwargs(self.head))
 
 
-def scene_hair_model(scene: Scene) -> HairModel:
+def scene_hair_model(scene: Scene, level: int = 1) -> HairModel:
     """The hair model of ``scene``, read or generated, uncached and without a device: the same
-    as ``scene.hair_model()``."""
-    return scene.hair_model()
+    as ``scene.hair_model(level)``."""
+    return scene.hair_model(level)
 
 
 def scene_from_tables(raw: Mapping[str, Any], label: str, base: Path, source: Path | None) -> Scene:

@@ -19,6 +19,7 @@ from marschner_wgpu import vocabulary as V
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.hair.head import HEAD_MESH
 from marschner_wgpu.hair.model import DEFAULT_RADIUS, DEFAULT_TAPER
+from marschner_wgpu.hair.styles import DEFAULT_STYLE, STYLE_NAMES
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.scene.assets import bundled_path
 from marschner_wgpu.scene.camera import unit_vector
@@ -41,6 +42,7 @@ from marschner_wgpu.scene.fields import (
 
 __all__ = [
     "HAIR_GENERATOR_KEYS",
+    "HAIR_STYLE_KEYS",
     "LOBES",
     "Effects",
     "HairSpec",
@@ -125,7 +127,16 @@ HAIR_GENERATOR_KEYS = (
     "jitter",
     "seed",
     "scalp",
+    "style",
+    "guides",
+    "clump",
+    "frizz",
+    "length_variation",
 )
+#: Keys that only a ``hair.style`` takes (not ``hair.generator``).
+HAIR_STYLE_KEYS = ("guides", "clump", "frizz", "length_variation")
+#: Shape keys of ``hair.style`` that override the style's controls (``GroomStyle`` fields).
+_STYLE_CONTROLS = ("length", "curl_radius", "curl_frequency", *HAIR_STYLE_KEYS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -166,6 +177,31 @@ class HairSpec:
     scalp: str | None = dataclasses.field(
         default=None, metadata=check_with(optional(choice("head", "sphere")))
     )
+    #: A named hairstyle (``hair.styles.STYLES``), grown by ``hair.groom.groom_hair``; the
+    #: default when neither ``file`` nor ``generator`` is given.
+    style: str | None = dataclasses.field(
+        default=None, metadata=check_with(optional(choice(*STYLE_NAMES)))
+    )
+    #: Style controls overriding the style's (``GroomStyle``; ``hair.style`` only).
+    guides: int | None = dataclasses.field(
+        default=None, metadata=check_with(optional(integer(8, 4096)))
+    )
+    clump: float | None = dataclasses.field(
+        default=None, metadata=check_with(optional(real(0.0, 1.0)))
+    )
+    frizz: float | None = dataclasses.field(
+        default=None, metadata=check_with(optional(real(0.0, 10.0)))
+    )
+    length_variation: float | None = dataclasses.field(
+        default=None, metadata=check_with(optional(real(0.0, 0.95)))
+    )
+    #: Level of detail (``plan.lod``): "auto" draws ``strands / k`` strands ``k`` times as
+    #: wide when the count is over ``lod_budget`` (styled hair); "full" draws every strand.
+    lod: str = dataclasses.field(default="auto", metadata=check_with(choice("auto", "full")))
+    #: Most strands drawn per frame under ``lod = "auto"``.
+    lod_budget: int = dataclasses.field(
+        default=30000, metadata=check_with(integer(100, 1_000_000))
+    )
     #: Strand radius at the root, scene units (a 70 µm fibre on the bundled head).
     radius: float = dataclasses.field(
         default=DEFAULT_RADIUS, metadata=check_with(real(0.0, COORD_MAX, lo_open=True))
@@ -174,6 +210,9 @@ class HairSpec:
     taper: float = dataclasses.field(default=DEFAULT_TAPER, metadata=check_with(real(0.0, 1.0)))
 
     DEFAULTS = {"generator": "straight", "strands": 30000, "seed": 0, "scalp": "head"}
+    #: Defaults of styled hair (the default when neither file nor generator is given): a real
+    #: head's count (100k–150k hairs), drawn under the level of detail.
+    STYLE_DEFAULTS = {"style": DEFAULT_STYLE, "strands": 120000, "seed": 0, "scalp": "head"}
 
     def __post_init__(self) -> None:
         validate(self)
@@ -186,20 +225,67 @@ class HairSpec:
                         "no generator keys together with file (give one or the other)",
                         show(getattr(self, key)),
                     )
-        else:
+        elif self.generator is not None or (self.style is None and self.scalp == "sphere"):
+            # A sphere scalp without a style keeps the generator (a style needs the head).
+            if self.style is not None:
+                raise fail(self, "style", "either generator or style, not both",
+                           show(self.style))
+            for key in HAIR_STYLE_KEYS:
+                if getattr(self, key) is not None:
+                    raise fail(self, key, "no style control with hair.generator (give "
+                               "hair.style instead)", show(getattr(self, key)))
             for key, value in HairSpec.DEFAULTS.items():
                 if getattr(self, key) is None:
                     object.__setattr__(self, key, value)
+        else:
+            for key, value in HairSpec.STYLE_DEFAULTS.items():
+                if getattr(self, key) is None:
+                    object.__setattr__(self, key, value)
+            if self.jitter is not None:
+                raise fail(self, "jitter", "no jitter with hair.style (it belongs to "
+                           "hair.generator)", show(self.jitter))
+            if self.scalp != "head":
+                raise fail(self, "scalp", '"head" with hair.style (the hairline is on the '
+                           "head)", show(self.scalp))
 
     @property
     def from_file(self) -> bool:
         """True when the hair is read from ``file``."""
         return self.file is not None
 
+    @property
+    def styled(self) -> bool:
+        """True when the hair is a named style (``hair.groom.groom_hair``)."""
+        return self.style is not None
+
+    def style_kwargs(self, head: HeadSpec, level: int = 1) -> dict[str, Any]:
+        """Keyword arguments for ``hair.groom.groom_hair`` at level of detail ``level``:
+        ``strands / level`` strands (at least 1) of ``level`` × the radius (``plan.lod``)."""
+        if self.style is None:
+            raise SceneError("HairSpec.style_kwargs: the hair is not a hair.style")
+        level = int(level)
+        kw: dict[str, Any] = {
+            "n_strands": max(1, round(self.strands / level)),  # type: ignore[operator]
+            "style": self.style,
+            "seed": self.seed,
+            "mesh": head.mesh,
+            "radius": self.radius * level,
+            "taper": self.taper,
+        }
+        if self.segments is not None:
+            kw["segments"] = self.segments
+        for key in _STYLE_CONTROLS:
+            if getattr(self, key) is not None:
+                kw[key] = getattr(self, key)
+        return kw
+
     def generator_kwargs(self, head: HeadSpec) -> dict[str, Any]:
         """Keyword arguments for ``hair.generate_hair`` (``scalp`` "head" → ``head.mesh``)."""
         if self.file is not None:
             raise SceneError(f"HairSpec.generator_kwargs: hair comes from file {self.file}")
+        if self.style is not None:
+            raise SceneError(f"HairSpec.generator_kwargs: the hair is hair.style = "
+                             f"{self.style!r} (style_kwargs)")
         kw: dict[str, Any] = {
             "n_strands": self.strands,
             "style": self.generator,
@@ -356,6 +442,11 @@ class Effects:
         return sum(1 << LOBES.index(name) for name in self.lobes)
 
 
+#: The rim light of a scene without ``[[lights]]``: behind the head, upper right.
+DEFAULT_RIM = {"direction": (0.7, 0.6, -1.0), "color": (1.0, 0.95, 0.9), "intensity": 2.5}
+
+
 def default_lights() -> tuple[Light, ...]:
-    """The lights of a scene without ``[[lights]]``: one directional key light."""
-    return (Light(),)
+    """The lights of a scene without ``[[lights]]``: a directional key light (front, upper
+    left) and a rim light behind the head (``DEFAULT_RIM``)."""
+    return (Light(), Light(**DEFAULT_RIM))

@@ -38,13 +38,16 @@ from marschner_wgpu.scene import (
     default_scene_path,
     load_scene,
 )
+from marschner_wgpu.plan.lod import plan_lod
 from marschner_wgpu.scene import assets as scene_assets
 from marschner_wgpu.scene.tables import SECTIONS
 
 REPO_ASSETS = Path(__file__).resolve().parents[2] / "marschner_wgpu" / "assets"
 BUNDLED_SCENES = sorted(p.name for p in (REPO_ASSETS / "scenes").glob("*.toml"))
-#: Most generated strands a bundled scene asks for: the default's 30 000 (issue 16: 0.2 s to
-#: generate, 960 000 points); more would make every test of a bundled scene slow on lavapipe.
+#: Most generated strands a bundled scene *draws* (after its level of detail, plan.lod): the
+#: default's 30 000 (issue 16: 960 000 points); more would make every test of a bundled scene
+#: slow on lavapipe. The default asks for 120 000 (issue 23: a real head's count) and draws
+#: 30 000 of them 4× as wide.
 MAX_BUNDLED_STRANDS = 30_000
 
 
@@ -74,15 +77,19 @@ def test_empty_scene_defaults(fake_assets):
     assert s.source is None
     assert s.camera == Camera(eye=(0.0, 0.3, 4.5), target=(0.0, 0.2, 0.0), up=(0.0, 1.0, 0.0),
                               fov_deg=35.0)
-    assert len(s.lights) == 1
-    key = s.lights[0]
+    assert len(s.lights) == 2
+    key, rim = s.lights
     assert key.type == "directional" and key.position is None
     # front (+z, toward the eye), upper (+y), left (−x: the camera's right is +x)
     assert key.direction[0] < 0 < key.direction[1] and key.direction[2] > 0
     assert key.color == (1.0, 1.0, 1.0) and key.intensity > 0
-    assert s.hair == HairSpec(generator="straight", strands=30000, seed=0, scalp="head")
-    assert s.hair.file is None and s.hair.strands <= MAX_BUNDLED_STRANDS
-    assert s.hair.segments is None and s.hair.length is None  # generate_hair's defaults
+    # the rim light: behind the head (−z, away from the eye), upper
+    assert rim.type == "directional" and rim.direction[2] < 0 < rim.direction[1]
+    assert s.hair == HairSpec(style="long_straight", strands=120000, seed=0, scalp="head")
+    assert s.hair.generator is None and s.hair.lod == "auto"
+    assert s.hair.file is None and plan_lod(s).strands <= MAX_BUNDLED_STRANDS
+    assert s.hair.strands >= 100_000  # a real head's count, drawn at a level of detail
+    assert s.hair.segments is None and s.hair.length is None  # the style's own
     assert s.head.mesh == fake_assets / "head" / "head.obj" and s.head.enabled
     assert s.material.params == MarschnerParams()
     assert all(0 <= c <= 1 for c in s.material.diffuse_color)
@@ -123,7 +130,7 @@ def test_exposure_is_stops():
 def test_bundled_scene_loads(name):
     s = load_scene(REPO_ASSETS / "scenes" / name)
     assert s.source == REPO_ASSETS / "scenes" / name
-    assert s.hair.file is not None or s.hair.strands <= MAX_BUNDLED_STRANDS
+    assert s.hair.file is not None or plan_lod(s).strands <= MAX_BUNDLED_STRANDS
     assert s.to_dict() == load_scene(s.to_dict()).to_dict()
 
 
@@ -244,7 +251,8 @@ def test_python_construction_is_validated():
     [], ["material.sigma_a=0.7", "render.msaa=1"], ["lights=[]"],
     ["lights=[{type='point', position=[1, 2, 3], color=[1, 0.5, 0]}, {}]"],
     ["hair={file='bundled:hair/wavy_2k.hair'}", "head.enabled=false"],
-    ["hair.length=0.8", "hair.jitter=0.1", "effects.lobes=['TT']", "effects.shadows='deep'"],
+    ["hair.length=0.8", "hair.clump=0.5", "effects.lobes=['TT']", "effects.shadows='deep'"],
+    ["hair={generator='wavy', jitter=0.1}", "hair.lod='full'"],
 ])
 def test_to_dict_round_trip(fake_assets, overrides):
     s = load_scene(fake_assets / "scenes" / "default.toml", overrides=overrides)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from support.scene_files import NO_FILES, error_of, write
 
-from marschner_wgpu.scene import load_scene
+from marschner_wgpu.scene import HairSpec, load_scene
 
 
 @pytest.fixture(autouse=True)
@@ -38,10 +38,11 @@ def test_overrides_parse_toml_values_with_string_fallback(tmp_path, monkeypatch)
     assert s2.hair.generator is None  # the file replaced the generator keys
     assert s.with_overrides(["hair={file='x.hair'}"]).hair == s2.hair
     # and a generator key switches back from the file to the generator, whose keys the file
-    # dropped: strands is the built-in default again (pinned in test_scene.py), not the 500
+    # dropped: strands is the generator's built-in default again, not the 500 (the default
+    # scene's 120 000 is hair.style's default: test_scene.py)
     s3 = s2.with_overrides(["hair.generator=curly", "hair.scalp=sphere"])
     assert s3.hair.file is None and s3.hair.generator == "curly"
-    assert s3.hair.strands == load_scene({}).hair.strands != 500
+    assert s3.hair.strands == HairSpec.DEFAULTS["strands"] != 500
 
 
 def test_override_errors(tmp_path):
@@ -54,7 +55,7 @@ def test_override_errors(tmp_path):
     assert error_of(base, overrides=["render.width"]) == (
         "<dict>: override 'render.width': expected section.key=value")
     assert error_of(base, overrides=["lights[3].intensity=1"]).startswith(
-        "<dict>: override 'lights[3].intensity=1': expected a light index below 1")
+        "<dict>: override 'lights[3].intensity=1': expected a light index below 2")
     assert error_of(base, overrides=["lights.intensity=1"]).startswith(
         "<dict>: override 'lights.intensity=1': expected lights[N].key=value")
     # the string fallback still gets type-checked
