@@ -138,10 +138,11 @@ def run(args: argparse.Namespace) -> int:
     from marschner_wgpu.render import plan_for
 
     if args.dry_run:
+        from marschner_wgpu.plan.lod import plan_lod
         from marschner_wgpu.scene import scene_hair_model
 
         renderer = None
-        model = scene_hair_model(scene)
+        model = scene_hair_model(scene, plan_lod(scene).level)  # what the renderer draws
     else:
         from marschner_wgpu import gpu
         from marschner_wgpu.render import Renderer

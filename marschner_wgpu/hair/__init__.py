@@ -11,9 +11,14 @@ Modules
     ``read_hair``/``write_hair``.
 ``generate``
     ``sample_scalp``, ``grow_strands``, ``mesh_collider`` and ``generate_hair``.
+``styles``
+    The named hairstyles: ``GroomStyle`` (the groom's controls) and ``STYLES``.
+``groom``
+    ``groom_hair``: a style grown inside the hairline, from simulated guides and
+    interpolated children (``sample_hairline_scalp``, ``simulate_guides``).
 ``head``
-    Bundled assets (``asset_path``, ``HEAD_MESH``, ``DEFAULT_HAIR``), ``load_head_mesh`` and
-    ``vertex_normals``.
+    Bundled assets (``asset_path``, ``HEAD_MESH``, ``DEFAULT_HAIR``), ``load_head_mesh``,
+    ``vertex_normals``, and the head coordinates of the hairline and the colliders.
 ``cross_section``
     The fibre cross-section frame of the analytic shading path (``vertex_axes``).
 
@@ -36,6 +41,7 @@ from marschner_wgpu.hair.generate import (
     mesh_collider,
     sample_scalp,
 )
+from marschner_wgpu.hair.groom import groom_hair, sample_hairline_scalp, simulate_guides
 from marschner_wgpu.hair.hairfile import (
     HAIR_FLAG_COLORS,
     HAIR_FLAG_POINTS,
@@ -59,6 +65,7 @@ from marschner_wgpu.hair.head import (
     vertex_normals,
 )
 from marschner_wgpu.hair.model import FALLBACK_TANGENT, PRIMITIVE_RESTART, HairModel
+from marschner_wgpu.hair.styles import STYLE_NAMES, STYLES, GroomStyle
 
 __all__ = [
     "DEFAULT_HAIR",
@@ -72,6 +79,9 @@ __all__ = [
     "HEAD_MESH",
     "HEAD_SCALP_CONE",
     "PRIMITIVE_RESTART",
+    "STYLES",
+    "STYLE_NAMES",
+    "GroomStyle",
     "HairModel",
     "PathLike",
     "Seed",
@@ -80,12 +90,15 @@ __all__ = [
     "decode_hair",
     "encode_hair",
     "generate_hair",
+    "groom_hair",
     "grow_strands",
     "load_default_hair",
     "load_head_mesh",
     "mesh_collider",
     "read_hair",
+    "sample_hairline_scalp",
     "sample_scalp",
+    "simulate_guides",
     "vertex_normals",
     "write_hair",
 ]

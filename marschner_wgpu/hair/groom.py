@@ -23,6 +23,7 @@ prefix: ``plan.lod``). Vectorised over strands in blocks; no per-strand Python l
 
 from __future__ import annotations
 
+import hashlib
 import os
 from typing import Any
 
@@ -73,6 +74,8 @@ _BANGS_BAND_DEG = 22.0
 _BANGS_PHI_DEG = 55.0
 #: Height over which the face region's half-width rounds in from 0 at its top.
 _FACE_ROUND = 0.35
+#: Simulated guides by (style, segments, seed, mesh, colliders): 16 at most, oldest dropped.
+_GUIDE_CACHE: dict[tuple, tuple[np.ndarray, ...]] = {}
 #: Shortest cut, as a fraction of the strand length (keeps every strand drawable).
 _MIN_LENGTH_FRACTION = 0.02
 
@@ -326,6 +329,32 @@ def _length_fractions(curve: np.ndarray, groups: np.ndarray, u: np.ndarray,
     return np.maximum(frac, _MIN_LENGTH_FRACTION)
 
 
+def _guides(st: GroomStyle, mesh: Any, segments: int, seed: np.random.SeedSequence,
+            colliders: dict[str, Any]) -> tuple[np.ndarray, ...]:
+    """Guide roots, groups, simulated strands and frames; cached (``_GUIDE_CACHE``) by the
+    style, segments, seed, mesh contents and colliders, as they do not depend on the count."""
+    verts = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
+    faces = np.ascontiguousarray(mesh.faces, dtype=np.int64)
+    digest = hashlib.sha1(verts.tobytes() + faces.tobytes()).hexdigest()
+    key = (st, segments, seed.entropy, seed.spawn_key, digest, repr(colliders))
+    hit = _GUIDE_CACHE.get(key)
+    if hit is not None:
+        return hit
+    cand, cand_n = sample_hairline_scalp(6 * st.guides, mesh, seed=seed)
+    pick = _farthest_points(cand, st.guides)
+    g_roots, g_normals = cand[pick], cand_n[pick]
+    g_groups = _groups(g_roots, st)
+    guides = simulate_guides(g_roots, g_normals, g_groups, st, segments, colliders)
+    n1, n2 = _frames(guides, g_normals)
+    out = (g_roots, g_groups, guides, n1, n2)
+    for a in out:
+        a.setflags(write=False)
+    if len(_GUIDE_CACHE) >= 16:
+        _GUIDE_CACHE.pop(next(iter(_GUIDE_CACHE)))
+    _GUIDE_CACHE[key] = out
+    return out
+
+
 def groom_hair(n_strands: int, style: str | GroomStyle = "long_straight", *,
                mesh: Any = None, seed: int = 0, segments: int | None = None,
                radius: float = DEFAULT_RADIUS, taper: float = DEFAULT_TAPER,
@@ -376,12 +405,7 @@ def groom_hair(n_strands: int, style: str | GroomStyle = "long_straight", *,
     (s_roots, s_guides, s_len, s_phase, s_jit, s_amp, s_freq, s_frizz,
      s_clump) = np.random.SeedSequence(seed).spawn(9)
 
-    cand, cand_n = sample_hairline_scalp(6 * st.guides, mesh, seed=s_guides)
-    pick = _farthest_points(cand, st.guides)
-    g_roots, g_normals = cand[pick], cand_n[pick]
-    g_groups = _groups(g_roots, st)
-    guides = simulate_guides(g_roots, g_normals, g_groups, st, segments, colliders)
-    n1, n2 = _frames(guides, g_normals)
+    g_roots, g_groups, guides, n1, n2 = _guides(st, mesh, segments, s_guides, colliders)
     g_phase = np.random.default_rng(s_phase).uniform(0.0, 2.0 * np.pi, len(guides))
 
     roots, _, faces = _scalp_samples(n, mesh, s_roots)
