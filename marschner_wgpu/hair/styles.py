@@ -131,7 +131,8 @@ STYLES: dict[str, GroomStyle] = {
     "curly": GroomStyle(length=1.9, parting=0.1, lift=0.55, stiffness=0.7, gravity=0.7,
                         clump=0.6, clump_shape=0.7, curl="helix", curl_radius=0.07,
                         curl_frequency=4.5, frizz=0.02, length_variation=0.2),
-    # A short crop combed back: stiff, little gravity.
+    # A short crop combed back at the crown (a short fringe falls at the front): stiff, little
+    # gravity.
     "short": GroomStyle(length=0.45, parting=None, lift=0.35, stiffness=0.85, gravity=0.5,
                         clump=0.2, frizz=0.004, length_variation=0.25),
     # Long straight hair with a fringe cut just above the eyebrows.

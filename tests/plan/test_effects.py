@@ -261,20 +261,27 @@ def test_head_disabled_draws_one_fewer(renderer):
 
 # --- auto-culled vs forced full render ---------------------------------------------------------
 
+#: The default scene's key light alone: the default has a rim light behind the head too
+#: (issue 23), whose forward scattering no front-lit case may cull.
+KEY_ONLY = "lights=[{direction=[-1.0, 1.0, 1.5], intensity=3.0}]"
+
 CULL_SCENES = {
-    "very dark hair, front-lit": ("default", [BLACK], ["lobe TT", "lobe TRT"]),
+    "very dark hair, front-lit": ("default", [KEY_ONLY, BLACK], ["lobe TT", "lobe TRT"]),
     "very dark hair, back-lit": ("backlit", [BLACK], ["lobe TT", "lobe TRT"]),
-    "dark hair, −2 EV": ("default", ["render.exposure=-2.0", "material.sigma_a=[8.0, 12.0, 20.0]"],
+    "dark hair, −2 EV": ("default", [KEY_ONLY, "render.exposure=-2.0",
+                                     "material.sigma_a=[8.0, 12.0, 20.0]"],
                          ["lobe TT", "lobe TRT"]),
     "dark hair back-lit, −3 EV": ("backlit", ["render.exposure=-3.0",
                                                "material.sigma_a=[8.0, 12.0, 20.0]"],
                                   ["lobe TT", "lobe TRT"]),
     # TT culled by the light-direction bound, TRT by the LUT texel bound
-    "black hair (melanin 8), front-lit": ("default", [MELANIN_8], ["lobe TT", "lobe TRT"]),
+    "black hair (melanin 8), front-lit": ("default", [KEY_ONLY, MELANIN_8],
+                                          ["lobe TT", "lobe TRT"]),
     # TT culled by the light-direction bound alone: brown hair, key light beside the camera
-    "brown hair, front-lit": ("default", [], ["lobe TT"]),
+    "brown hair, front-lit": ("default", [KEY_ONLY], ["lobe TT"]),
     # bounds 0.31 and 0.16 of a step: close to the threshold, the hardest case for honesty
-    "dim light, −8 EV": ("default", ["render.exposure=-8.0", "lights[0].intensity=0.5",
+    "dim light, −8 EV": ("default", [KEY_ONLY, "render.exposure=-8.0",
+                                     "lights[0].intensity=0.5",
                                      "material.sigma_a=[6.0, 9.0, 15.0]"],
                          ["lobe TT", "lobe TRT"]),
 }
