@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import threading
 from typing import Any
 
 import numpy as np
@@ -76,6 +77,7 @@ _BANGS_PHI_DEG = 55.0
 _FACE_ROUND = 0.35
 #: Simulated guides by (style, segments, seed, mesh, colliders): 16 at most, oldest dropped.
 _GUIDE_CACHE: dict[tuple, tuple[np.ndarray, ...]] = {}
+_GUIDE_LOCK = threading.Lock()
 #: Shortest cut, as a fraction of the strand length (keeps every strand drawable).
 _MIN_LENGTH_FRACTION = 0.02
 
@@ -337,7 +339,8 @@ def _guides(st: GroomStyle, mesh: Any, segments: int, seed: np.random.SeedSequen
     faces = np.ascontiguousarray(mesh.faces, dtype=np.int64)
     digest = hashlib.sha1(verts.tobytes() + faces.tobytes()).hexdigest()
     key = (st, segments, seed.entropy, seed.spawn_key, digest, repr(colliders))
-    hit = _GUIDE_CACHE.get(key)
+    with _GUIDE_LOCK:
+        hit = _GUIDE_CACHE.get(key)
     if hit is not None:
         return hit
     cand, cand_n = sample_hairline_scalp(6 * st.guides, mesh, seed=seed)
@@ -349,9 +352,10 @@ def _guides(st: GroomStyle, mesh: Any, segments: int, seed: np.random.SeedSequen
     out = (g_roots, g_groups, guides, n1, n2)
     for a in out:
         a.setflags(write=False)
-    if len(_GUIDE_CACHE) >= 16:
-        _GUIDE_CACHE.pop(next(iter(_GUIDE_CACHE)))
-    _GUIDE_CACHE[key] = out
+    with _GUIDE_LOCK:  # renderers may generate from several threads
+        while len(_GUIDE_CACHE) >= 16:
+            _GUIDE_CACHE.pop(next(iter(_GUIDE_CACHE)))
+        _GUIDE_CACHE[key] = out
     return out
 
 

@@ -2,9 +2,9 @@
 wide must give the image of N strands, up to the noise of which pixels get a strand.
 
 Measured on lavapipe (this scene, 128², 16 000 strands vs 4 000 four times as wide): mean FLIP
-0.029, image means within 1 %; the same pair with the width *not* scaled (4 000 strands of the
-full radius) gives FLIP 0.10 and a hair 25 % darker against the background — so the bound
-below separates a kept coverage from a lost one. The default view's numbers are in
+0.025, image means within 0.23 %; the same pair with the width *not* scaled (4 000 strands of
+the full radius) gives FLIP 0.125 and an image 12.7 % brighter (less hair over the lighter
+background) — so the bounds below separate a kept coverage from a lost one. The default view's numbers are in
 docs/hair.md (Level of detail).
 """
 
@@ -16,9 +16,9 @@ from marschner_wgpu.plan.lod import plan_lod
 from marschner_wgpu.scene import load_scene
 from marschner_wgpu.testing import compare_images
 
-#: Mean FLIP of the level-4 image against the full count (measured 0.029, module docstring).
+#: Mean FLIP of the level-4 image against the full count (measured 0.025, module docstring).
 LOD_MAX_FLIP = 0.05
-#: Relative difference of the mean pixel value (measured < 1 %).
+#: Relative difference of the mean pixel value (measured 0.23 %).
 LOD_MAX_MEAN_RATIO = 0.03
 
 SMALL = {"render": {"width": 128, "height": 128},
@@ -44,4 +44,4 @@ def test_lod_image_matches_the_full_count(renderer):
     c_thin = compare_images(full, thin.image, max_abs=1.0, max_flip=1.0)
     print(f"mean ratio {m_low / m_full:.4f}; unscaled width: FLIP {c_thin.mean_flip:.4f}, "
           f"mean ratio {float(thin.image[..., :3].mean()) / m_full:.4f}")
-    assert c_thin.mean_flip > c.mean_flip * 1.5
+    assert c_thin.mean_flip > 2 * LOD_MAX_FLIP
