@@ -4,8 +4,8 @@ wide must give the image of N strands, up to the noise of which pixels get a str
 Measured on lavapipe (this scene, 128², 16 000 strands vs 4 000 four times as wide): mean FLIP
 0.025, image means within 0.23 %; the same pair with the width *not* scaled (4 000 strands of
 the full radius) gives FLIP 0.125 and an image 12.7 % brighter (less hair over the lighter
-background) — so the bounds below separate a kept coverage from a lost one. The default view's numbers are in
-docs/hair.md (Level of detail).
+background) — so the bounds below separate a kept coverage from a lost one. The default
+view's numbers are in docs/hair.md (Level of detail).
 """
 
 from __future__ import annotations
