@@ -277,8 +277,11 @@ CULL_SCENES = {
     # TT culled by the light-direction bound, TRT by the LUT texel bound
     "black hair (melanin 8), front-lit": ("default", [KEY_ONLY, MELANIN_8],
                                           ["lobe TT", "lobe TRT"]),
-    # TT culled by the light-direction bound alone: brown hair, key light beside the camera
-    "brown hair, front-lit": ("default", [KEY_ONLY], ["lobe TT"]),
+    # TT culled by the light-direction bound alone: brown hair, key light beside the camera,
+    # on the generator's head of before issue 23 (the long style's larger bounding box widens
+    # the view cone the bound is taken over, and TT then stays)
+    "brown hair, front-lit": ("default", [KEY_ONLY, "hair={generator='straight', "
+                                                    "strands=30000}"], ["lobe TT"]),
     # bounds 0.31 and 0.16 of a step: close to the threshold, the hardest case for honesty
     "dim light, −8 EV": ("default", [KEY_ONLY, "render.exposure=-8.0",
                                      "lights[0].intensity=0.5",
