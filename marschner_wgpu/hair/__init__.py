@@ -16,9 +16,14 @@ Modules
     HAIR or USD by the file's suffix.
 ``generate``
     ``sample_scalp``, ``grow_strands``, ``mesh_collider`` and ``generate_hair``.
+``styles``
+    The named hairstyles: ``GroomStyle`` (the groom's controls) and ``STYLES``.
+``groom``
+    ``groom_hair``: a style grown inside the hairline, from simulated guides and
+    interpolated children (``sample_hairline_scalp``, ``simulate_guides``).
 ``head``
-    Bundled assets (``asset_path``, ``HEAD_MESH``, ``DEFAULT_HAIR``), ``load_head_mesh`` and
-    ``vertex_normals``.
+    Bundled assets (``asset_path``, ``HEAD_MESH``, ``DEFAULT_HAIR``), ``load_head_mesh``,
+    ``vertex_normals``, and the head coordinates of the hairline and the colliders.
 ``cross_section``
     The fibre cross-section frame of the analytic shading path (``vertex_axes``).
 
@@ -41,6 +46,7 @@ from marschner_wgpu.hair.generate import (
     mesh_collider,
     sample_scalp,
 )
+from marschner_wgpu.hair.groom import groom_hair, sample_hairline_scalp, simulate_guides
 from marschner_wgpu.hair.hairfile import (
     HAIR_FLAG_COLORS,
     HAIR_FLAG_POINTS,
@@ -73,6 +79,7 @@ from marschner_wgpu.hair.usd import (
     usd_stage_info,
     write_usd,
 )
+from marschner_wgpu.hair.styles import STYLE_NAMES, STYLES, GroomStyle
 
 __all__ = [
     "DEFAULT_HAIR",
@@ -86,6 +93,9 @@ __all__ = [
     "HEAD_MESH",
     "HEAD_SCALP_CONE",
     "PRIMITIVE_RESTART",
+    "STYLES",
+    "STYLE_NAMES",
+    "GroomStyle",
     "HairModel",
     "PathLike",
     "USD_SUFFIXES",
@@ -95,6 +105,7 @@ __all__ = [
     "decode_hair",
     "encode_hair",
     "generate_hair",
+    "groom_hair",
     "grow_strands",
     "is_usd_path",
     "load_default_hair",
@@ -103,7 +114,9 @@ __all__ = [
     "read_hair",
     "read_usd",
     "read_usd_mesh",
+    "sample_hairline_scalp",
     "sample_scalp",
+    "simulate_guides",
     "split_prim_path",
     "usd_stage_info",
     "vertex_normals",
