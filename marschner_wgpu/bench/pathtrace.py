@@ -22,9 +22,10 @@ With a black background it includes each renderer's coverage, so it is the fair 
 our strands have physical width; today they are one pixel wide and it overstates ours by the
 coverage ratio. For reference the **hair mean** is printed too: ours over the pixels it lights,
 Mitsuba's per covered area (``pathtrace.compare.coverage_mean``). **Where the light goes** (issue 23): the subject's bounding box (pixels lit in either image)
-cut into 4×4 tiles (:func:`tile_ratios`); each tile holding ≥ 2 % of Mitsuba's light gets the
-ratio Σ rgb ours / Σ rgb Mitsuba, and a row's tiles are *inside* when every such ratio is in
-[0.75, 1.33] (:data:`TILE_BAND`). Mitsuba gets our per-point radii, tip taper included
+cut into 4×4 tiles (:func:`tile_ratios`, the metric of :mod:`marschner_wgpu.pathtrace.tiles`);
+each tile holding ≥ 2 % of Mitsuba's light (Rec. 709 luminance) gets the ratio of luminance
+ours / Mitsuba, and a row's tiles are *inside* when every such ratio is in [0.75, 1.33]
+(:data:`TILE_BAND`). Mitsuba gets our per-point radii, tip taper included
 (``strand_radii``; a constant radius would leave its tips untapered). ``--head`` is the
 head-on case: the scene's head kept (ambient still off), in Mitsuba the same mesh as a
 diffuse ``obj`` of the same albedo. Chromaticity is r/g and b/g
@@ -53,10 +54,11 @@ from typing import Any
 
 import numpy as np
 
+from marschner_wgpu.pathtrace import tiles as _tiles
+
 __all__ = ["CHROMA_BAND", "FORCED", "MELANINS", "RADIANCE_BAND", "REFERENCES", "ROWS",
            "REFERENCE_NOTES_FULL_OVER_SINGLE", "Reference", "Row", "TILES", "TILE_BAND",
-           "TILE_MIN_SHARE", "bench_pathtrace", "forced", "format_tiles", "subject_box",
-           "tile_ratios",
+           "TILE_MIN_SHARE", "bench_pathtrace", "forced", "format_tiles", "tile_ratios",
            "chromaticity", "compare_metrics", "default_cache_dir", "format_table",
            "image_metrics", "melanin_override", "reference_inputs", "reference_key",
            "resolve_row", "run_bench_pathtrace", "scene_source"]
@@ -156,61 +158,24 @@ def image_metrics(hdr: np.ndarray) -> dict[str, Any]:
             "chroma": chromaticity(image_mean), "coverage": coverage}
 
 
-#: The tile grid over the subject's bounding box, and the share of the reference's light a
-#: tile must hold to be reported (issue 23).
-TILES = 4
-TILE_MIN_SHARE = 0.02
-#: Issue 23's band on every such tile's ratio ours / Mitsuba.
-TILE_BAND = (0.75, 1.33)
-
-
-def subject_box(*hdrs: np.ndarray, floor: float = 1e-6) -> tuple[int, int, int, int] | None:
-    """(y0, y1, x0, x1), the bounding box of the pixels whose linear rgb sum exceeds
-    ``floor`` in any of ``hdrs`` (black backgrounds: the subject); None when none does."""
-    lit = np.zeros(np.asarray(hdrs[0]).shape[:2], bool)
-    for h in hdrs:
-        lit |= np.asarray(h)[..., :3].astype(np.float64).sum(axis=-1) > floor
-    if not lit.any():
-        return None
-    ys, xs = np.nonzero(lit)
-    return int(ys.min()), int(ys.max()) + 1, int(xs.min()), int(xs.max()) + 1
+#: The tile grid, the share of the reference's light a tile must hold to be reported, and
+#: issue 23's band on every such tile's ratio ours / Mitsuba: :mod:`~marschner_wgpu.pathtrace
+#: .tiles`' (the one tile metric, issue 23/24), re-exported.
+TILES = _tiles.TILES
+TILE_MIN_SHARE = _tiles.MIN_SHARE
+TILE_BAND = _tiles.BAND
 
 
 def tile_ratios(ours: np.ndarray, ref: np.ndarray, tiles: int = TILES,
                 min_share: float = TILE_MIN_SHARE) -> dict[str, Any]:
-    """Where the light goes: the subject's bounding box (:func:`subject_box` of both) cut into
-    ``tiles`` × ``tiles`` tiles; per tile the share of the reference's light (Σ rgb) and
-    ``ratio`` = Σ rgb ours / Σ rgb reference, NaN where the share is below ``min_share``.
-    Returns ``ratio`` and ``share`` ((tiles, tiles) arrays, rows top to bottom), ``box``, and
-    ``min`` / ``max`` over the tiles that count (NaN when none does)."""
-    a = np.asarray(ours)[..., :3].astype(np.float64).sum(axis=-1)
-    b = np.asarray(ref)[..., :3].astype(np.float64).sum(axis=-1)
-    box = subject_box(ours, ref)
-    ratio = np.full((tiles, tiles), np.nan)
-    share = np.zeros((tiles, tiles))
-    if box is not None and b.sum() > 0:
-        y0, y1, x0, x1 = box
-        ye = np.linspace(y0, y1, tiles + 1).round().astype(int)
-        xe = np.linspace(x0, x1, tiles + 1).round().astype(int)
-        total = b.sum()
-        for i in range(tiles):
-            for j in range(tiles):
-                sa = a[ye[i]:ye[i + 1], xe[j]:xe[j + 1]].sum()
-                sb = b[ye[i]:ye[i + 1], xe[j]:xe[j + 1]].sum()
-                share[i, j] = sb / total
-                if share[i, j] >= min_share:
-                    ratio[i, j] = sa / sb
-    counted = ratio[np.isfinite(ratio)]
-    return {"ratio": ratio, "share": share, "box": box,
-            "min": float(counted.min()) if counted.size else math.nan,
-            "max": float(counted.max()) if counted.size else math.nan}
-
-
-def _tiles_inside(tiles: dict[str, Any], band: tuple[float, float] = TILE_BAND) -> bool:
-    """Every counted tile's ratio within ``band`` (False when no tile counts)."""
-    r = np.asarray(tiles["ratio"])
-    r = r[np.isfinite(r)]
-    return bool(r.size) and bool(np.all((r >= band[0]) & (r <= band[1])))
+    """Where the light goes (:func:`marschner_wgpu.pathtrace.tiles.tile_grid`, black
+    background) as the JSON-ready dict of a result row: ``ratio`` and ``share`` ((tiles,
+    tiles) arrays, rows top to bottom), ``box``, ``min`` / ``max`` over the measured tiles
+    (NaN when none is) and ``inside`` (:func:`~marschner_wgpu.pathtrace.tiles.tiles_inside`
+    :data:`TILE_BAND`)."""
+    g = _tiles.tile_grid(ours, ref, tiles, min_share, background=(0.0, 0.0, 0.0))
+    return {"ratio": g.ratio, "share": g.share, "box": g.box, "min": g.min, "max": g.max,
+            "inside": _tiles.tiles_inside(g.ratio, TILE_BAND)}
 
 
 def _ratio(a: Sequence[float], b: Sequence[float]) -> tuple[float, ...]:
@@ -471,7 +436,7 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
             out_rows.append({**entry, "status": "ok", "ours": ours,
                              "mitsuba": ref_metrics[r.reference],
                              **compare_metrics(ours, ref_metrics[r.reference]),
-                             "tiles": tiles, "tiles_inside": _tiles_inside(tiles), "ms": ms})
+                             "tiles": tiles, "tiles_inside": tiles["inside"], "ms": ms})
     label = str(src) if isinstance(src, (str, os.PathLike)) else f"<{type(src).__name__}>"
     settings = {"scene": label, "melanins": list(melanins), "size": int(size),
                 "spp": int(spp), "strands": strands, "overrides": list(overrides),
@@ -559,7 +524,7 @@ def _tile_span(row: dict[str, Any]) -> str:
 def format_tiles(result: dict[str, Any]) -> str:
     """Each row's 4×4 tile ratios (rows top to bottom; ``.`` a tile below
     :data:`TILE_MIN_SHARE` of the light)."""
-    lines = [f"tile ratios ours / Mitsuba, Σ rgb per tile of a {TILES}×{TILES} grid over the "
+    lines = [f"tile ratios ours / Mitsuba, luminance per tile of a {TILES}×{TILES} grid over the "
              f"subject's bounding box; tiles holding ≥ {TILE_MIN_SHARE:.0%} of Mitsuba's light "
              f"(band {TILE_BAND[0]}–{TILE_BAND[1]}, * outside):"]
     for r in result["rows"]:

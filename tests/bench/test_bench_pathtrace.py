@@ -14,6 +14,7 @@ from support.expect import require_module
 
 import marschner_wgpu.bench.pathtrace as bp
 from marschner_wgpu.hair import HairModel
+from marschner_wgpu.pathtrace import tiles
 from marschner_wgpu.scene import load_scene
 
 # --- the metric ---------------------------------------------------------------------------
@@ -280,21 +281,35 @@ def test_tile_ratios_over_the_subject_box_and_the_share_floor():
     want[0, 0], want[3, 3] = 2.0, 0.0
     assert np.allclose(t["ratio"], want)
     assert (t["min"], t["max"]) == (0.0, 2.0)
-    assert not bp._tiles_inside(t)
+    assert not t["inside"]
     # a tile with less than 2 % of the light does not count
     ref[8:12, 12:16] = 0.01
     t = bp.tile_ratios(ours, ref)
     assert np.isnan(t["ratio"][0, 0]) and t["share"][0, 0] < bp.TILE_MIN_SHARE
     ours[20:24, 24:28] = 1.0
-    assert bp._tiles_inside(bp.tile_ratios(ours, ref))
+    assert bp.tile_ratios(ours, ref)["inside"]
 
 
 def test_tile_band_edges():
-    t = {"ratio": np.array([[0.75, 1.33], [np.nan, 1.0]])}
-    assert bp._tiles_inside(t)
-    assert not bp._tiles_inside({"ratio": np.array([[0.749, 1.0]])})
-    assert not bp._tiles_inside({"ratio": np.array([[1.331]])})
-    assert not bp._tiles_inside({"ratio": np.full((2, 2), np.nan)}), "no tile counts"
+    assert bp.TILE_BAND == (0.75, 1.33)
+    assert tiles.tiles_inside(np.array([[0.75, 1.33], [np.nan, 1.0]]))
+    assert not tiles.tiles_inside(np.array([[0.749, 1.0]]))
+    assert not tiles.tiles_inside(np.array([[1.331]]))
+    assert not tiles.tiles_inside(np.full((2, 2), np.nan)), "no tile counts"
+
+
+def test_tile_light_is_luminance_over_the_lit_pixels_of_either_image():
+    """A red error weighs 0.2126 of a green one (Rec. 709), and light ours puts beyond the
+    reference's silhouette widens the box."""
+    ref = np.zeros((16, 16, 3), np.float32)
+    ref[4:12, 4:12] = 1.0
+    ours = ref.copy()
+    ours[4:6, 4:6, 0] = 2.0  # tile (0, 0) of 2×2-pixel tiles: red doubled
+    t = bp.tile_ratios(ours, ref)
+    assert t["box"] == (4, 12, 4, 12)
+    assert t["ratio"][0, 0] == pytest.approx(1 + tiles.LUMINANCE[0])
+    ours[13, 14] = 1.0  # a stray lit pixel outside the reference's box
+    assert bp.tile_ratios(ours, ref)["box"] == (4, 14, 4, 15)
 
 
 def test_head_on_case_keeps_the_head_and_mitsuba_gets_per_point_radii():
@@ -313,7 +328,8 @@ def test_head_on_case_keeps_the_head_and_mitsuba_gets_per_point_radii():
 #: (the run before issue 17) is hair 100× thinner optically, where dual scattering's
 #: dense-hair model overshoots (blond 1.65 / 1.49 / 1.28).
 CI_RADIANCE_BAND, CI_CHROMA_BAND = 0.35, 0.15
-#: The tiles at 96², 32 spp (hair only and head on): measured 0.4–1.9 today (issue 23's
+#: The tiles at 96², 32 spp (hair only and head on): measured 0.43–2.11 / 0.53–1.03 today
+#: (luminance; Σ rgb gave 0.45–1.94 / 0.53–1.02) (issue 23's
 #: "light in the wrong places"), so the CI band only catches a worse regression; issue 23's
 #: target, TILE_BAND [0.75, 1.33], is the strict xfail below.
 CI_TILE_BAND = (0.3, 2.5)
@@ -364,7 +380,7 @@ def test_dual_shadowed_tiles_within_ci_band(dual_runs, case):
         f"{np.round(t['ratio'], 2)}")
 
 
-@pytest.mark.xfail(strict=True, reason="issue 23: light in the wrong places (tiles 0.4–1.9)")
+@pytest.mark.xfail(strict=True, reason="issue 23: light in the wrong places (tiles 0.4–2.1)")
 @pytest.mark.parametrize("case", list(CI_CASES))
 def test_dual_shadowed_tiles_within_issue_23_band(dual_runs, case):
     assert _row(dual_runs, case)["tiles_inside"], "some tile outside [0.75, 1.33]"
