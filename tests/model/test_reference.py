@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -119,46 +120,68 @@ def _half_integral_of_a(p, eta_p, eta_pp, sap, absorption):
     return 0.5 * np.trapezoid(a, h)
 
 
+def _graded_integral(lobe, ep, epp, sap, params, n=20_000):
+    """∫N_p dφ over [−π, π] in pieces split at TRT's caustic ±φ_c, each integrated by the
+    midpoint rule in s with φ = a + (b − a)(3s² − 2s³): the grid is graded towards both ends
+    of a piece, where a 1/√|φ − φ_c| singularity becomes bounded. Any split is a valid
+    quadrature (a wrong φ_c only makes it converge slower)."""
+    _, phi_c, _, _ = ref.trt_caustic(ep, params)
+    knots = sorted({-math.pi, -float(phi_c), float(phi_c), math.pi})
+    s = (np.arange(n) + 0.5) / n
+    total = 0.0
+    for a, b in zip(knots[:-1], knots[1:]):
+        phi = a + (b - a) * s * s * (3.0 - 2.0 * s)
+        vals = ref.azimuthal_lobe(lobe, phi, ep, epp, np.array([sap]), params.absorption)[..., 0]
+        total += float(np.sum(vals * (b - a) * 6.0 * s * (1.0 - s))) / n
+    return total
+
+
 @pytest.mark.parametrize("td", [0.0, 35.0, 65.0])
 @pytest.mark.parametrize("sigma", [0.0, 0.4])
 @pytest.mark.parametrize("lobe", [0, 1, 2])
 def test_energy_invariant_integral_n_equals_half_integral_a(td, sigma, lobe):
-    """∫N_p dφ = ½∫A dh without the caustic treatment (midpoint rule).
+    """∫N_p dφ = ½∫A dh without the caustic treatment.
 
-    R and TT are smooth: 1e-5. Plain TRT has an integrable 1/√ singularity at its caustic;
-    the midpoint rule converges on it only as √Δφ (measured: −1.9e-3 with 2M points, −3e-4
-    with 8M), so TRT gets 3e-3. The DPHI_MIN cap itself removes < 1e-4.
+    Integrated by :func:`_graded_integral` (3 × 20k points). R and TT are smooth: 1e-5.
+    Plain TRT has an integrable 1/√ singularity at its caustic, on which a uniform midpoint
+    rule converges only as √Δφ (measured: −1.9e-3 with 2M points, −3e-4 with 8M); graded
+    towards ±φ_c what remains is the DPHI_MIN cap, which removes < 1e-4 (measured −3e-5 …
+    −7e-5, the same with 3 × 100k points), so TRT gets 1e-4.
     """
     p = MarschnerParams(sigma_a=sigma, trt="plain")
     cos_d = math.cos(D(td))
     ep, epp = ref.bravais_indices(p.eta, cos_d)
     sap = float(ref.sigma_a_prime(sigma, p.eta, cos_d))
-    n = 200_000 if lobe < 2 else 2_000_000  # TRT's singularity needs the finer grid
-    phi = -math.pi + (np.arange(n) + 0.5) * (2 * math.pi / n)
-    vals = ref.azimuthal_lobe(lobe, phi, ep, epp, np.array([sap]), p.absorption)[..., 0]
-    integral = vals.sum() * (2 * math.pi / n)
     expected = _half_integral_of_a(lobe, ep, epp, sap, p.absorption)
-    if lobe < 2:
-        assert integral == pytest.approx(expected, rel=1e-5)
-    else:
-        assert integral == pytest.approx(expected, rel=3e-3)
+    got = _graded_integral(lobe, ep, epp, sap, p)
+    assert got == pytest.approx(expected, rel=1e-5 if lobe < 2 else 1e-4)
 
 
-def _brute_force_roots(p, c, phi, n=2_000_001):
-    """Every γ in [−π/2, π/2] with φ̂(p, γ) ≡ φ (mod 2π), over every shift k, by sign change."""
+@functools.lru_cache(maxsize=1)  # the tests of one (p, η') follow each other
+def _phi_hat_grid(p, c, n=2_000_001):
     g = np.linspace(-math.pi / 2, math.pi / 2, n)
-    f = ref.phi_hat(p, c, g)
+    return g, ref.phi_hat(p, c, g)
+
+
+def _brute_force_roots(p, c, phi):
+    """Every γ in [−π/2, π/2] with φ̂(p, γ) ≡ φ (mod 2π), over every shift k, by sign change
+    (a shift whose level lies outside the range of φ̂ on the grid has none)."""
+    g, f = _phi_hat_grid(p, c)
+    lo, hi = f.min(), f.max()
     roots = []
     for k in range(-3, 4):
-        r = f - (phi + 2 * math.pi * k)
+        level = phi + 2 * math.pi * k
+        if not lo <= level <= hi:
+            continue
+        r = f - level
         idx = np.nonzero(np.sign(r[:-1]) * np.sign(r[1:]) < 0)[0]
         roots.extend(g[idx])
     return np.sort(np.array(roots))
 
 
+@pytest.mark.parametrize("phi", [-3.0, -1.0, -0.2, 0.05, 0.3, 1.5, 2.9])
 @pytest.mark.parametrize("p", [0, 1, 2])
 @pytest.mark.parametrize("eta_p", [1.55, 1.8, 2.0, 2.5, 20.0])
-@pytest.mark.parametrize("phi", [-3.0, -1.0, -0.2, 0.05, 0.3, 1.5, 2.9])
 def test_roots_match_brute_force_over_all_shifts(p, eta_p, phi):
     c = math.asin(1 / eta_p)
     expected = _brute_force_roots(p, c, phi)
