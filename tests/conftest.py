@@ -1,8 +1,15 @@
-"""Shared fixtures: one wgpu device per session, and the ``gpu`` marker.
+"""Shared fixtures: one wgpu device and one ``Renderer`` per session, and the ``gpu`` marker.
 
 A test marked ``gpu`` (or using ``device``) is skipped with the reason when no adapter exists,
 except where lavapipe is expected (``CI=true`` or ``MARSCHNER_EXPECT_LAVAPIPE=1``): there the
 missing adapter is a failure, so CI cannot pass by skipping every GPU test.
+
+Workers: ``pyproject.toml`` runs the suite in ``-n auto`` pytest-xdist workers, one file per
+worker at a time (``--dist loadfile``, so a module's fixtures are built once); "session"
+fixtures are then per worker (each worker process has its own device, as any process does).
+The files that take longest are handed out first (:data:`LONGEST_FIRST`), so that no worker
+is left with one of them at the end. ``-n 0`` runs everything in one process;
+``--regenerate-goldens`` does so too, so that the summary lists every golden written.
 """
 
 from __future__ import annotations
@@ -36,17 +43,46 @@ def _gpu_marker(request):
         request.getfixturevalue("device")
 
 
-def pytest_collection_modifyitems(items):
-    """Tests that use the ``device`` fixture are ``gpu`` tests (``-m "not gpu"`` drops them)."""
+#: Test files that take longest (``--durations``, 2 cores, lavapipe), longest first: an xdist
+#: worker starts on them while the others take the many short files.
+LONGEST_FIRST = (
+    "tests/bench/test_bench_pathtrace.py",   # Mitsuba references of the 30k-strand default
+    "tests/bench/test_bench_accuracy.py",
+    "tests/pathtrace/test_parity.py",
+    "tests/bench/test_bench_effects.py",
+    "tests/model/test_furnace.py",
+    "tests/gpu/test_backends.py",
+    "tests/model/test_reference.py",
+)
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config):
+    """``--regenerate-goldens`` runs in one process (before xdist reads ``-n``): the files
+    written are listed by the process that wrote them."""
+    if (config.getoption("--regenerate-goldens", False) and not hasattr(config, "workerinput")
+            and config.pluginmanager.hasplugin("xdist")):
+        config.option.numprocesses = 0
+        config.option.dist = "no"
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests that use the ``device`` fixture are ``gpu`` tests (``-m "not gpu"`` drops them).
+    Under xdist, the files of :data:`LONGEST_FIRST` come first (the same order in every
+    worker, as xdist requires)."""
     for item in items:
         if "device" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.gpu)
+    if hasattr(config, "workerinput"):
+        rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+        items.sort(key=lambda item: rank.get(item.nodeid.split("::")[0], len(rank)))
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def renderer(device):
-    """A fresh ``Renderer`` per test module (its pipeline, LUT and hair caches warm within a
-    module, as an application's would)."""
+    """One ``Renderer`` for the session (per worker): its hair models, GPU buffers and passes
+    stay warm from module to module, as an application's would (its caches are bounded). No
+    test changes its state; a test that needs a fresh one makes its own ``Renderer()``."""
     from marschner_wgpu.render import Renderer
 
     return Renderer()
