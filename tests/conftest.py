@@ -43,16 +43,19 @@ def _gpu_marker(request):
         request.getfixturevalue("device")
 
 
-#: Test files that take longest (``--durations``, 2 cores, lavapipe), longest first: an xdist
-#: worker starts on them while the others take the many short files.
+#: Test files that take longest, longest first (their top test durations summed, a run of the
+#: whole suite in 2 workers on 2 shared cores, lavapipe): an xdist worker starts on them while
+#: the other takes the many short files.
 LONGEST_FIRST = (
-    "tests/bench/test_bench_pathtrace.py",   # Mitsuba references of the 30k-strand default
-    "tests/bench/test_bench_accuracy.py",
-    "tests/pathtrace/test_parity.py",
-    "tests/bench/test_bench_effects.py",
-    "tests/model/test_furnace.py",
-    "tests/gpu/test_backends.py",
-    "tests/model/test_reference.py",
+    "tests/plan/test_effects.py",            # 475 s: renders of the default scene per plan
+    "tests/bench/test_bench_pathtrace.py",   # 308 s: Mitsuba references of the default scene
+    "tests/render/test_shadows.py",          # 256 s
+    "tests/render/test_memory.py",           # 212 s: 400 renders
+    "tests/bench/test_bench_accuracy.py",    # 204 s
+    "tests/testing/test_testing.py",         # 151 s: pytest in subprocesses
+    "tests/testing/test_consumer_example.py",  # 102 s: a fresh virtual environment
+    "tests/package/test_hard_cases.py",      # 97 s
+    "tests/render/test_render.py",           # 83 s
 )
 
 
