@@ -129,7 +129,7 @@ def _graded_integral(lobe, ep, epp, sap, params, n=20_000):
     knots = sorted({-math.pi, -float(phi_c), float(phi_c), math.pi})
     s = (np.arange(n) + 0.5) / n
     total = 0.0
-    for a, b in zip(knots[:-1], knots[1:]):
+    for a, b in zip(knots[:-1], knots[1:], strict=True):
         phi = a + (b - a) * s * s * (3.0 - 2.0 * s)
         vals = ref.azimuthal_lobe(lobe, phi, ep, epp, np.array([sap]), params.absorption)[..., 0]
         total += float(np.sum(vals * (b - a) * 6.0 * s * (1.0 - s))) / n
