@@ -308,11 +308,16 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
                                   usage=tu.RENDER_ATTACHMENT)
     ldr = device.create_texture(label="ldr", size=(size, size, 1), format="rgba8unorm",
                                 usage=tu.RENDER_ATTACHMENT | tu.COPY_SRC)
+    # lut_dual_response (mw_dual.wgsl), read only with MW_DUAL_TABLE: a zero 2×2×2 dummy.
+    response_dummy = device.create_texture(label="lut_dual_response", size=(2, 2, 2),
+                                           format="rgba16float", dimension="3d",
+                                           usage=tu.TEXTURE_BINDING | tu.COPY_DST)
     g0 = device.create_bind_group(layout=hair.get_bind_group_layout(0), entries=[
         {"binding": i, "resource": {"buffer": b}} for i, b in enumerate(ubuf)])
     g1 = device.create_bind_group(layout=hair.get_bind_group_layout(1), entries=[
         {"binding": 0, "resource": m_view}, {"binding": 1, "resource": n_view},
-        {"binding": 2, "resource": sampler}, {"binding": 3, "resource": dual_view}])
+        {"binding": 2, "resource": sampler}, {"binding": 3, "resource": dual_view},
+        {"binding": 4, "resource": response_dummy.create_view(dimension="3d")}])
     # Group 2: self-shadowing (mw_shadow.wgsl), read only when MW_SHADOWS ≠ 0: 1×1 dummies.
     shadow_maps = device.create_texture(label="shadow planes (unused)", size=(1, 1, 1),
                                         format="rgba16float", usage=tu.TEXTURE_BINDING)

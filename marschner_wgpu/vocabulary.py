@@ -116,6 +116,8 @@ SHADING_CODES = {"flat": 0, "kajiya-kay": 1, "lut": 2, "analytic": 3}
 SHADING_RATES = ("fragment", "vertex")
 #: Scene ``effects.smooth_rate`` values (scene, plan.evaluation).
 SMOOTH_RATES = ("vertex", "fragment")
+#: Scene ``effects.dual_response`` values (scene, plan.evaluation).
+DUAL_RESPONSES = ("table", "analytic")
 #: Scene ``effects.shadows`` values (scene, plan, passes.shadow_maps).
 SHADOW_MODES = ("auto", "none", "opacity", "deep")
 

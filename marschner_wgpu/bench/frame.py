@@ -44,7 +44,7 @@ class FrameVariant:
 
 
 #: Today's evaluation (every term per fragment), for the rows that compare against it.
-FRAGMENT = ("effects.smooth_rate='fragment'",)
+FRAGMENT = ("effects.smooth_rate='fragment'", "effects.dual_response='analytic'")
 
 #: The rows, in order; the first is the baseline of × flat.
 VARIANTS: list[FrameVariant] = [
@@ -67,8 +67,13 @@ VARIANTS: list[FrameVariant] = [
     FrameVariant("dual + deep (vertex smooth)", ("effects.multiple_scattering='dual'",
                                                  "effects.shadows='deep'",
                                                  "effects.smooth_rate='vertex'"),
-                 "n, multiple scattering, environment, diffuse per vertex; R/TT/TRT per "
-                 "fragment (the default)"),
+                 "n, multiple scattering (response table), environment, diffuse per "
+                 "vertex; R/TT/TRT per fragment (the default)"),
+    FrameVariant("dual + deep (vertex smooth) analytic response",
+                 ("effects.multiple_scattering='dual'", "effects.shadows='deep'",
+                  "effects.smooth_rate='vertex'", "effects.dual_response='analytic'"),
+                 "as the default with the widened lobes evaluated per vertex instead of "
+                 "the response table"),
     FrameVariant("dual + deep 8 planes (vertex smooth)",
                  ("effects.multiple_scattering='dual'", "effects.shadows='deep'",
                   "effects.smooth_rate='vertex'", "effects.shadow_layers=8"),

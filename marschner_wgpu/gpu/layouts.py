@@ -46,7 +46,8 @@ def frame_layout() -> Any:
 
 def lut_layout(filterable: bool) -> Any:
     """Group 1 of the hair passes: ``lut_m`` (2d), ``lut_n`` (2d-array), a sampler and
-    ``lut_dual`` (2d, binding 3; a dummy when the plan has no dual scattering); unfilterable
+    ``lut_dual`` (2d, binding 3; a dummy when the plan has no dual scattering) and
+    ``lut_dual_response`` (3d, binding 4; a dummy unless the plan reads it); unfilterable
     (nearest sampling of any float format) when ``filterable`` is False."""
     def make(device: Any, wgpu: Any) -> Any:
         vis = wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT
@@ -60,6 +61,8 @@ def lut_layout(filterable: bool) -> Any:
              "sampler": {"type": "filtering" if filterable else "non-filtering"}},
             {"binding": 3, "visibility": vis,
              "texture": {"sample_type": sample, "view_dimension": "2d"}},
+            {"binding": 4, "visibility": vis,
+             "texture": {"sample_type": sample, "view_dimension": "3d"}},
         ])
     return _cached(("lut", bool(filterable)), make)
 

@@ -148,9 +148,31 @@ def _dual_view(luts: Any) -> Any:
     return _dummy_dual[id(device)][1]
 
 
-def lut_bind_group(luts: Any, lut_filter: str, filterable: bool) -> Any:
+_dummy_response: dict[int, Any] = {}
+
+
+def _response_view(response: Any) -> Any:
+    """The 3d view of ``response`` (``lut_dual_response``), or a 2 × 2 × 2 zero texture's."""
+    if response is not None:
+        return response.create_view(dimension="3d")
+    device = get_device()
+    if id(device) not in _dummy_response:
+        wgpu = import_wgpu()
+        tex = device.create_texture(label="lut_dual_response (dummy)", size=(2, 2, 2),
+                                    format="rgba16float", dimension="3d", mip_level_count=1,
+                                    usage=wgpu.TextureUsage.TEXTURE_BINDING
+                                    | wgpu.TextureUsage.COPY_DST)
+        device.queue.write_texture({"texture": tex, "mip_level": 0, "origin": (0, 0, 0)},
+                                   bytes(2 * 2 * 2 * 8), {"offset": 0, "bytes_per_row": 16,
+                                                          "rows_per_image": 2}, (2, 2, 2))
+        _dummy_response[id(device)] = (tex, tex.create_view(dimension="3d"))
+    return _dummy_response[id(device)][1]
+
+
+def lut_bind_group(luts: Any, lut_filter: str, filterable: bool, response: Any = None) -> Any:
     """Group 1 of the hair passes over ``luts`` with a clamp-to-edge sampler; binding 3 is
-    ``luts.dual_view`` (a zero dummy when ``luts`` has no dual table)."""
+    ``luts.dual_view`` (a zero dummy when ``luts`` has no dual table), binding 4 the 3d
+    texture ``response`` (``lut_dual_response``; a zero dummy when None)."""
     device = get_device()
     mode = "linear" if lut_filter == "linear" else "nearest"
     sampler = device.create_sampler(
@@ -161,4 +183,6 @@ def lut_bind_group(luts: Any, lut_filter: str, filterable: bool) -> Any:
                                     entries=[{"binding": 0, "resource": luts.m_view},
                                              {"binding": 1, "resource": luts.n_view},
                                              {"binding": 2, "resource": sampler},
-                                             {"binding": 3, "resource": _dual_view(luts)}])
+                                             {"binding": 3, "resource": _dual_view(luts)},
+                                             {"binding": 4,
+                                              "resource": _response_view(response)}])

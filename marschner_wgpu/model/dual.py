@@ -305,3 +305,38 @@ def dual_rows_at(table, theta, keys=DUAL_ROWS):
     th = np.asarray(theta, dtype=np.float64)
     return {k: np.stack([np.interp(th, table["theta"], table[k][:, c]) for c in range(3)],
                         axis=-1) for k in keys}
+
+
+#: Slices of the response table along n (``dual_response_table``): texel k at
+#: u = k/(K − 1), n = RESPONSE_N_HALF·u/(1 − u); the last slice is n = ∞ (F = 0).
+RESPONSE_N_SLICES = 32
+#: The n at u = ½ of the response table's n axis (strand crossings): half the slices lie
+#: below it, where e^(−n) changes fastest.
+RESPONSE_N_HALF = 4.0
+
+
+def response_n_centers(k: int = RESPONSE_N_SLICES) -> np.ndarray:
+    """n of the response table's slices: N_HALF·u/(1 − u), u = i/(k − 1); the last is inf."""
+    u = np.arange(k, dtype=np.float64) / (k - 1)
+    with np.errstate(divide="ignore"):
+        return np.where(u < 1.0, RESPONSE_N_HALF * u / np.maximum(1.0 - u, 1e-300), np.inf)
+
+
+def dual_response_table(table, params: MarschnerParams, n_slices: int = RESPONSE_N_SLICES):
+    """The multiple-scattering response F(S = 0) (``dual_response``) on the grid of
+    ``lut_dual_response`` (``entry_bake_dual_response.wgsl``), (K, W, W, 3) indexed
+    [n slice, θ_r texel, θ_i texel]: θ_i and θ_r at the ``lut_dual`` texel centres
+    (``table["theta"]``), n at ``response_n_centers``; the rows read from ``table`` as the
+    shader reads them (``dual_rows_at``). F(n = ∞) = 0 (no direct and no scattered light).
+    Clamped to ``LUT_VALUE_MAX`` as every baked LUT (the paper longitudinal at grazing θ_d)."""
+    theta = np.asarray(table["theta"], dtype=np.float64)
+    tr, ti = np.meshgrid(theta, theta, indexing="ij")
+    at_i = dual_rows_at(table, ti, ROWS_AT_THETA_I)
+    at_d = dual_rows_at(table, 0.5 * (tr - ti), ROWS_AT_THETA_D)
+    out = np.zeros((n_slices, theta.size, theta.size, 3))
+    zero = np.zeros(ti.shape + (3,))
+    for k, n in enumerate(response_n_centers(n_slices)):
+        if np.isfinite(n):
+            out[k] = dual_response(np.sin(ti), np.sin(tr), np.cos(0.5 * (tr - ti)),
+                                   np.full(ti.shape, n), zero, at_i, at_d, params)
+    return np.minimum(out, ref.LUT_VALUE_MAX)

@@ -37,6 +37,7 @@ __all__ = ["PASS_CLASSES", "Frame", "FrameResources", "HairPass", "HeadPass", "L
 #: Plan pass name → the class that records it (a class may record several names).
 PASS_CLASSES = {
     "bake_m": LutBakePass, "bake_n": LutBakePass, "bake_dual": LutBakePass,
+    "bake_dual_response": LutBakePass,
     "shadow_depth": ShadowMapPass, "shadow_opacity": ShadowMapPass,
     "head": HeadPass, "head_depth": HeadPass, "hair": HairPass,
     "hair_oit": OitPass, "oit_composite": OitPass,

@@ -18,8 +18,8 @@ from marschner_wgpu.gpu.uniforms import marschner_params_array
 from marschner_wgpu.model import dual as dual_model
 from marschner_wgpu.model.params import MarschnerParams
 
-__all__ = ["BYTES_PER_TEXEL", "DUAL_WORKGROUP", "WORKGROUP_SIZE", "BakeRequest",
-           "BakeRecording", "LutBakePass", "n_layers"]
+__all__ = ["BYTES_PER_TEXEL", "DUAL_WORKGROUP", "RESPONSE_FORMAT", "WORKGROUP_SIZE",
+           "BakeRequest", "BakeRecording", "LutBakePass", "bake_dual_response", "n_layers"]
 
 #: Workgroup size (MW_WG_X, MW_WG_Y) of both bake shaders. On lavapipe 8×8, 16×4, 32×2 and
 #: 64×1 measured within run-to-run noise of each other (``marschner-wgpu bench bake
@@ -32,6 +32,10 @@ COPY_ROW_ALIGN = 256
 M_SHADER = "entry_bake_m.wgsl"
 N_SHADER = "entry_bake_n.wgsl"
 DUAL_SHADER = "entry_bake_dual.wgsl"
+RESPONSE_SHADER = "entry_bake_dual_response.wgsl"
+#: Format of ``lut_dual_response``: filterable on every adapter (the hair pass samples it
+#: trilinearly); half precision is 3 decimal digits, below the FLIP band (tests/render).
+RESPONSE_FORMAT = "rgba16float"
 #: Workgroup of the dual bake: one invocation per θ texel, 8 per workgroup (64 texels → 8
 #: workgroups, so lavapipe's threads all get work).
 DUAL_WORKGROUP = (8, 1)
@@ -183,3 +187,58 @@ class LutBakePass:
         cpass.set_bind_group(0, bind)
         gpu.dispatch(cpass, -(-req.dual_size // DUAL_WORKGROUP[0]), 1)
         return staging, tex, req.dual_size, rows, 1, row
+
+
+_responses: dict[tuple, tuple[Any, Any]] = {}
+
+
+def bake_dual_response(dual_texture: Any, params: MarschnerParams) -> Any:
+    """``bake_dual_response``: the 3d texture ``lut_dual_response`` (W × W ×
+    ``dual.RESPONSE_N_SLICES``, ``RESPONSE_FORMAT``; ``entry_bake_dual_response.wgsl``) baked
+    from the 2d table ``dual_texture`` (``lut_dual``, W × 9) of ``params``. Cached by the
+    table object and the parameters' content hash (the cache holds the table, so its id stays
+    its own); submitted at once."""
+    wgpu = gpu.import_wgpu()
+    device = gpu.get_device()
+    key = (id(device), id(dual_texture), params.content_hash)
+    hit = _responses.get(key)
+    if hit is not None and hit[0] is dual_texture:
+        return hit[1]
+    width = int(dual_texture.size[0])
+    slices = dual_model.RESPONSE_N_SLICES
+    const = {"MW_LUT_WIDTH": width, "MW_LUT_HEIGHT": width,
+             "MW_WG_X": WORKGROUP_SIZE[0], "MW_WG_Y": WORKGROUP_SIZE[1],
+             "MW_OUTPUT_F16": RESPONSE_FORMAT == "rgba16float",
+             "MW_DUAL_RESPONSE_SLICES": slices}
+    pipeline = gpu.compute_pipeline(wgsl.source(RESPONSE_SHADER), "mw_bake_dual_response",
+                                    const, label=RESPONSE_SHADER)
+    row = _row_bytes(width, RESPONSE_FORMAT)
+    staging = device.create_buffer(label="bake_dual_response.staging",
+                                   size=row * width * slices,
+                                   usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC)
+    uniform = device.create_buffer_with_data(
+        label="bake_dual_response.MwMarschnerParams",
+        data=marschner_params_array(params).tobytes(), usage=wgpu.BufferUsage.UNIFORM)
+    tex = device.create_texture(label="lut_dual_response", size=(width, width, slices),
+                                format=RESPONSE_FORMAT, dimension="3d", mip_level_count=1,
+                                usage=wgpu.TextureUsage.TEXTURE_BINDING
+                                | wgpu.TextureUsage.COPY_DST | wgpu.TextureUsage.COPY_SRC)
+    bind = device.create_bind_group(layout=pipeline.get_bind_group_layout(0), entries=[
+        {"binding": 0, "resource": {"buffer": uniform}},
+        {"binding": 1, "resource": {"buffer": staging}},
+        {"binding": 2, "resource": dual_texture.create_view(dimension="2d")},
+    ])
+    encoder = device.create_command_encoder(label="bake_dual_response")
+    cpass = encoder.begin_compute_pass(label="bake_dual_response")
+    cpass.set_pipeline(pipeline)
+    cpass.set_bind_group(0, bind)
+    gpu.dispatch(cpass, -(-width // WORKGROUP_SIZE[0]), -(-width // WORKGROUP_SIZE[1]), slices)
+    cpass.end()
+    encoder.copy_buffer_to_texture(
+        {"buffer": staging, "offset": 0, "bytes_per_row": row, "rows_per_image": width},
+        {"texture": tex, "mip_level": 0, "origin": (0, 0, 0)}, (width, width, slices))
+    device.queue.submit([encoder.finish()])
+    if len(_responses) > 8:
+        _responses.clear()
+    _responses[key] = (dual_texture, tex)
+    return tex

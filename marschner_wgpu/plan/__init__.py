@@ -63,7 +63,7 @@ from marschner_wgpu.model.dual import DUAL_PHI, DUAL_ROWS, DUAL_THETA_R
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.plan.multiple import plan_multiple_scattering
 from marschner_wgpu.plan.primitive import plan_primitive
-from marschner_wgpu.plan.evaluation import plan_evaluation
+from marschner_wgpu.plan.evaluation import plan_dual_response, plan_evaluation
 from marschner_wgpu.plan.shadows import plan_shadows, plan_transparency
 
 __all__ = [
@@ -605,6 +605,9 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     ev = plan_evaluation(scene, shading, shadows=shadow.mode, multiple_scattering=ms.enabled,
                          diffuse=diffuse, ambient=ambient)
     decisions.append(Decision("smooth terms per vertex", ev.smooth_per_vertex, ev.reason))
+    response = plan_dual_response(scene, ms.enabled)
+    decisions.append(Decision("multiple scattering from a table", response.table,
+                              response.reason))
     luts: list[str] = []
     if uses_lut:
         luts = [f"M_{lobe}" for lobe in lobes] + ["cos_theta_d"] + [f"N_{lobe}" for lobe in
@@ -614,7 +617,8 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     if dual_table:
         luts += [f"dual_{q}" for q in DUAL_ROWS]
     passes = (["bake_m", "bake_n"] if uses_lut else []) + (
-        ["bake_dual"] if dual_table else []) + list(shadow.passes) + (
+        ["bake_dual"] if dual_table else []) + (
+        ["bake_dual_response"] if response.table else []) + list(shadow.passes) + (
         ["head"] if head else []) + (["head_depth"] if head_depth else []) + [
         "hair_oit", "oit_composite", "tonemap"]
     lobe_consts = {f"MW_LOBE_{lobe}": lobe in lobes for lobe in LOBES}
@@ -649,6 +653,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
         # Only when on: the WGSL default is false, and a "none" plan stays as before.
         **({"MW_MULTIPLE_SCATTERING": True} if ms.enabled else {}),
         **ev.hair_constants,
+        **response.hair_constants,
     }
     constants.update(shadow.pass_constants)
     constants["hair_oit"] = dict(constants["hair"])

@@ -26,7 +26,8 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-__all__ = ["SPLIT_LIGHTS_MAX", "EvaluationPlan", "plan_evaluation"]
+__all__ = ["SPLIT_LIGHTS_MAX", "DualResponsePlan", "EvaluationPlan", "plan_dual_response",
+           "plan_evaluation"]
 
 #: Lights whose e^(−n) the split evaluation carries from vertex to fragment (one vec4f
 #: varying, MW_SPLIT_LIGHTS in bind_hair.wgsl).
@@ -70,3 +71,37 @@ def plan_evaluation(scene: Any, shading: str, *, shadows: str, multiple_scatteri
     return EvaluationPlan(True, f"{', '.join(smooth)} per vertex, interpolated (smooth across "
                                 "a strand's pixels); R/TT/TRT per fragment with the "
                                 "interpolated e^(−n) (effects.smooth_rate = 'vertex')")
+
+
+@dataclasses.dataclass(frozen=True)
+class DualResponsePlan:
+    """What :func:`plan_dual_response` decided."""
+
+    table: bool
+    reason: str
+
+    @property
+    def hair_constants(self) -> dict[str, bool]:
+        """The hair pass overrides (only when on: the WGSL default is off)."""
+        return {"MW_DUAL_TABLE": True} if self.table else {}
+
+
+def plan_dual_response(scene: Any, multiple_scattering: bool) -> DualResponsePlan:
+    """Decide whether the multiple-scattering response F(S = 0) is read from
+    ``lut_dual_response`` (pass ``bake_dual_response``, baked from lut_dual in WGSL compute
+    over (θ_i, θ_r, n): one trilinear sample per light) or evaluated analytically
+    (mw_dual_response: 8 lut_dual reads and 5 widened lobes × 3 channels). Only baked when
+    multiple scattering is on."""
+    if not multiple_scattering:
+        return DualResponsePlan(False, "no multiple scattering: no response table baked")
+    if scene.effects.dual_response == "analytic":
+        return DualResponsePlan(False, "effects.dual_response = 'analytic': widened lobes "
+                                       "evaluated at every shading point")
+    if scene.render.lut_filter != "linear":
+        return DualResponsePlan(False, f"render.lut_filter = {scene.render.lut_filter!r}: the "
+                                       "table needs trilinear sampling; widened lobes "
+                                       "evaluated at every shading point")
+    return DualResponsePlan(True, "F(S = 0) baked over (θ_i, θ_r, n) (bake_dual_response, "
+                                  "64 × 64 × 32 from lut_dual): one trilinear sample per "
+                                  "light instead of 8 lut_dual reads and 5 widened lobes × 3 "
+                                  "channels (effects.dual_response = 'table')")

@@ -67,6 +67,7 @@ from marschner_wgpu.gpu.uniforms import frame_record, light_records, marschner_p
 from marschner_wgpu.hair import HairModel, grow_strands
 from marschner_wgpu.lut import REBAKE_DUAL_COMMAND, load_luts
 from marschner_wgpu.passes import PASS_CLASSES, Frame, FrameResources, ShadowMapPass
+from marschner_wgpu.passes.lut_bake import bake_dual_response
 from marschner_wgpu.plan.drawn import check_finite_points, drawn_hair_bounds, plan_drawn
 from marschner_wgpu.render.result import RenderResult
 from marschner_wgpu.scene import Scene, default_scene_path, load_scene, scene_hair_model
@@ -81,7 +82,7 @@ DEFAULT_MAX_TOTAL_BYTES = 2 * 1024**3
 #: Passes the renderer knows (the plan's names).
 KNOWN_PASSES = tuple(PASS_CLASSES)
 #: Plan passes that the LUT step covers: LUTs are baked (or fetched) before the frame.
-LUT_PASSES = ("bake_m", "bake_n", "bake_dual")
+LUT_PASSES = ("bake_m", "bake_n", "bake_dual", "bake_dual_response")
 #: More hair points than this get a :class:`LargeModelWarning` ("will take very long"):
 #: lavapipe draws ≈ 1 M points per second at 512² 4× MSAA, and generating or reading a
 #: model costs about as much again.
@@ -317,17 +318,24 @@ class Renderer:
                 self._dummy_luts = luts_from_arrays(zeros, self.device, "rgba16float")
             return self._dummy_luts
 
-    def _lut_group(self, luts: Any, lut_filter: str, filterable: bool) -> Any:
-        key = (id(luts.m_texture), id(luts.n_texture), lut_filter, filterable)
+    def _lut_group(self, luts: Any, lut_filter: str, filterable: bool,
+                   response: Any = None) -> Any:
+        key = (id(luts.m_texture), id(luts.n_texture), lut_filter, filterable, id(response))
         with self._lock:
             hit = self._lut_groups.get(key)
             if hit is not None and hit[0] is luts:
                 return hit[1]
-            group = lut_bind_group(luts, lut_filter, filterable)
+            group = lut_bind_group(luts, lut_filter, filterable, response)
             if len(self._lut_groups) > 8:
                 self._lut_groups.clear()
             self._lut_groups[key] = (luts, group)
             return group
+
+    def _dual_response(self, plan: Any, luts: Any) -> Any:
+        """``lut_dual_response`` baked from ``luts``' dual table when the plan reads it."""
+        if "bake_dual_response" not in plan.passes:
+            return None
+        return bake_dual_response(luts.dual_texture, plan.params)
 
     def _luts(self, plan: Any) -> Any:
         """The LUT step of the plan (``bake_m``/``bake_n``): the LUTs the hair passes
@@ -448,7 +456,8 @@ class Renderer:
         with self._frame_resources(r.width, r.height, plan.msaa) as res:
             frame = Frame(scene=scene, plan=plan, resources=res, hair=hair, head=head,
                           bounds=bounds, luts=luts,
-                          lut_group=self._lut_group(luts, plan.lut_filter, lut_filterable),
+                          lut_group=self._lut_group(luts, plan.lut_filter, lut_filterable,
+                                                    self._dual_response(plan, luts)),
                           lut_filterable=lut_filterable,
                           shadow_group=self._pass(ShadowMapPass).dummy_group())
             planes = {"bounds": bounds} if bounds is not None else {}

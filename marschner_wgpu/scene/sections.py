@@ -352,6 +352,12 @@ class Effects:
     smooth_rate: str = dataclasses.field(
         default="vertex", metadata=check_with(choice(*V.SMOOTH_RATES))
     )
+    #: How the multiple-scattering response F(S = 0) is evaluated: "table" (baked over
+    #: (θ_i, θ_r, n), one texture sample) or "analytic" (8 dual-table reads and the widened
+    #: lobes per evaluation) (plan.evaluation).
+    dual_response: str = dataclasses.field(
+        default="table", metadata=check_with(choice(*V.DUAL_RESPONSES))
+    )
 
     def __post_init__(self) -> None:
         validate(self)

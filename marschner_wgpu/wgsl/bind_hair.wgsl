@@ -21,6 +21,9 @@
 //   @group(1) @binding(3) lut_dual   texture_2d<f32>  dual-scattering table (mw_dual.wgsl;
 //                         read with MW_MULTIPLE_SCATTERING, or MW_AMBIENT with Marschner
 //                         shading; a zero dummy otherwise)
+//   @group(1) @binding(4) lut_dual_response texture_3d<f32>  mw_dual_response(…, S = 0) over
+//                         (θ_i, θ_r, n) (mw_dual_response_table; read with MW_DUAL_TABLE, a
+//                         zero dummy otherwise)
 //   @group(2) @binding(0) shadow_frames  uniform MwShadows (mw_shadow.wgsl; MW_SHADOWS ≠ 0)
 //   @group(2) @binding(1) shadow_maps    texture_2d_array<f32>  opacity planes, 4 per layer
 //   @group(2) @binding(2) shadow_first_depth texture_depth_2d_array  head depth, z₀ (MW_SHADOWS 2)
@@ -65,6 +68,9 @@
 //                   the specular becomes mw_dual_response(…, n, S) with n =
 //                   mw_shadow_light_strands (0 when MW_SHADOWS = 0); the diffuse filler
 //                   keeps the direct transmittance e^(−n)
+//   MW_DUAL_TABLE   the multiple-scattering response F(S = 0) from lut_dual_response (one
+//                   trilinear sample; plan.evaluation "multiple scattering from a table")
+//                   instead of mw_dual_response's 8 lut_dual reads and widened lobes
 
 override MW_SHADING: u32 = 2u;
 override MW_LOBE_R: bool = true;
@@ -83,6 +89,7 @@ override MW_ECCENTRIC: bool = false;
 override MW_SHADOWS: u32 = 0u;
 override MW_SHADOW_LAYERS: u32 = 16u;
 override MW_MULTIPLE_SCATTERING: bool = false;
+override MW_DUAL_TABLE: bool = false;
 
 @group(0) @binding(0) var<uniform> frame: MwFrame;
 @group(0) @binding(1) var<uniform> lights: MwLights;
@@ -91,6 +98,7 @@ override MW_MULTIPLE_SCATTERING: bool = false;
 @group(1) @binding(1) var lut_n: texture_2d_array<f32>;
 @group(1) @binding(2) var lut_sampler: sampler;
 @group(1) @binding(3) var lut_dual: texture_2d<f32>;
+@group(1) @binding(4) var lut_dual_response: texture_3d<f32>;
 @group(2) @binding(0) var<uniform> shadow_frames: MwShadows;
 @group(2) @binding(1) var shadow_maps: texture_2d_array<f32>;
 @group(2) @binding(2) var shadow_first_depth: texture_depth_2d_array;
@@ -192,11 +200,16 @@ fn hair_shade(p: vec3f, t: vec3f, c: vec3f, axis: vec3f, sharp: bool, soft: bool
         }
         if (MW_SHADING >= 2u && soft && MW_MULTIPLE_SCATTERING) {
             let theta_i = mw_safe_asin(angles.x);
-            let theta_d = 0.5 * (mw_safe_asin(angles.y) - theta_i);
-            let d = mw_dual_sample(lut_dual, lut_sampler, theta_i, theta_d);
-            let F = mw_dual_response(angles.x, angles.y, angles.w, n_strands, vec3f(0.0), d,
-                                     hp.alpha, hp.beta,
-                                     hp.longitudinal == MW_LONGITUDINAL_PAPER);
+            let theta_r = mw_safe_asin(angles.y);
+            var F = vec3f(0.0);
+            if (MW_DUAL_TABLE) {
+                F = mw_dual_response_table(lut_dual_response, lut_sampler, theta_i, theta_r,
+                                           n_strands);
+            } else {
+                let d = mw_dual_sample(lut_dual, lut_sampler, theta_i, 0.5 * (theta_r - theta_i));
+                F = mw_dual_response(angles.x, angles.y, angles.w, n_strands, vec3f(0.0), d,
+                                     hp.alpha, hp.beta, hp.longitudinal == MW_LONGITUDINAL_PAPER);
+            }
             sh.soft += mw_specular_radiance(F, ls.irradiance, angles.x);
         }
         if (MW_DIFFUSE && soft) {

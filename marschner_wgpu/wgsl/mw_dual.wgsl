@@ -31,6 +31,9 @@ const MW_DUAL_STRANDS_MIN: f32 = 1.0e-4;
 // Density factors d_f, d_b [Z08] (dual.DENSITY_FORWARD, dual.DENSITY_BACK).
 const MW_DUAL_DENSITY_FORWARD: f32 = 0.3;
 const MW_DUAL_DENSITY_BACK: f32 = 0.7;
+// The n axis of lut_dual_response (dual.RESPONSE_N_HALF): slice fraction u = n/(n + N_HALF),
+// slice k at u = k/(K − 1) (mw_texel_center_fraction); the last slice is n = ∞.
+const MW_DUAL_RESPONSE_N_HALF: f32 = 4.0;
 
 // The local backscatter [Z08] eqs. 14–17.
 struct MwDualBack {
@@ -146,6 +149,24 @@ fn mw_dual_response(sin_theta_i: f32, sin_theta_r: f32, cos_theta_d: f32, n_stra
     let sg = min(g / c2, vec3f(MW_S_MAX));
     return sp.direct * (single + MW_DUAL_DENSITY_BACK * back0) +
         sp.scattered * (sg + MW_DUAL_DENSITY_BACK * back_s);
+}
+
+// The slice fraction of n on lut_dual_response's n axis: u = n/(n + N_HALF) ∈ [0, 1).
+fn mw_dual_response_fraction(n_strands: f32) -> f32 {
+    let n = max(n_strands, 0.0);
+    return n / (n + MW_DUAL_RESPONSE_N_HALF);
+}
+
+// mw_dual_response(…, S = 0) read from its baked table lut_dual_response
+// (entry_bake_dual_response.wgsl; reference twin dual.dual_response_table): texture_3d, x θ_i,
+// y θ_r (both the lut_dual θ axis, mw_theta_to_u), z the n fraction (mw_dual_response_fraction);
+// one trilinear sample instead of 8 lut_dual reads and 5 widened lobes × 3 channels.
+fn mw_dual_response_table(t: texture_3d<f32>, s: sampler, theta_i: f32, theta_r: f32,
+                          n_strands: f32) -> vec3f {
+    let size = textureDimensions(t);
+    let uvw = vec3f(mw_theta_to_u(theta_i, size.x), mw_theta_to_u(theta_r, size.y),
+                    mw_fraction_to_u(mw_dual_response_fraction(n_strands), size.z));
+    return textureSampleLevel(t, s, uvw, 0.0).rgb;
 }
 
 // Radiance toward the eye from a uniform sky of radiance `sky` (the scene's ambient_color)

@@ -54,7 +54,7 @@ def test_backlit_plan_two_lights_nothing_culled():
     p = build_plan(_scene("backlit"))
     assert p.lobes == ("R", "TT", "TRT") and p.culled == ()
     assert p.light_count == 2 and p.constants["hair"]["MW_LIGHT_COUNT"] == 2
-    assert p.passes == ("bake_m", "bake_n", "bake_dual", "shadow_depth", "shadow_opacity",
+    assert p.passes == ("bake_m", "bake_n", "bake_dual", "bake_dual_response", "shadow_depth", "shadow_opacity",
                         "head", "head_depth", "hair_oit", "oit_composite", "tonemap")
     # every enabled lobe's bound is recorded in its decision, and is above the threshold
     for lobe in ("R", "TT", "TRT"):
@@ -224,7 +224,9 @@ def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name):
     assert not a["N_TRT"].any() and not a["M"][..., 2].any()  # TRT channels never written
     assert a["N_TT"].max() > 0 and a["M"][..., 1].max() > 0
     full, d = _delta(lambda: renderer.render(off.with_overrides(ALL_ON)))
-    assert d["dispatches"] == 3  # bake_m, bake_n and bake_dual (ALL_ON reads the dual table)
+    # bake_m, bake_n and bake_dual (ALL_ON reads the dual table), and bake_dual_response
+    # with dual scattering
+    assert d["dispatches"] == 3 + ("bake_dual_response" in full.plan.passes)
     full_luts = _used_luts(full.plan)
     assert full_luts.n_layers == (2 if off.material.params.rgb else 1)
     assert full_luts.to_numpy()["N_TRT"].max() > 0

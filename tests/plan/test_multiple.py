@@ -62,7 +62,7 @@ def test_none_bakes_and_runs_nothing_dual(renderer):
         result = renderer.render_hair(model, scene)
         counts[mode] = gpu.stats.dispatches - before
         assert ("bake_dual" in result.plan.passes) == (mode == "dual")
-    assert counts == {"none": 2, "dual": 3}
+    assert counts == {"none": 2, "dual": 4}  # dual: bake_dual and bake_dual_response
 
 
 def test_analytic_dual_bakes_the_dual_table_alone(renderer):
@@ -82,7 +82,7 @@ def test_analytic_dual_bakes_the_dual_table_alone(renderer):
     clear_cache()
     before = gpu.stats.dispatches
     result = renderer.render_hair(model, scene)
-    assert gpu.stats.dispatches - before == 1
+    assert gpu.stats.dispatches - before == 2  # bake_dual and bake_dual_response
     plan = result.plan
     assert "bake_dual" in plan.passes and "bake_m" not in plan.passes
     full = bake_luts(plan.params, m_size=plan.lut_size, n_size=plan.lut_size,

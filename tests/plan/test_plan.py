@@ -34,7 +34,7 @@ def test_default_plan_runs_everything():
     # effects.shadows = "auto": deep opacity maps; the hair is single-sampled and
     # coverage-weighted (issue 17): under MSAA the head's depth is drawn again, single-sampled,
     # for the hair's depth test; the dual table serves dual scattering and the environment.
-    assert p.passes == ("bake_m", "bake_n", "bake_dual", "shadow_depth", "shadow_opacity",
+    assert p.passes == ("bake_m", "bake_n", "bake_dual", "bake_dual_response", "shadow_depth", "shadow_opacity",
                         "head", "head_depth", "hair_oit", "oit_composite", "tonemap")
     assert p.primitive == "line" and p.strand_width_px is None  # no model: width unknown
     assert p.luts == ("M_R", "M_TT", "M_TRT", "cos_theta_d", "N_R", "N_TT", "N_TRT") + DUAL_LUTS
@@ -45,7 +45,8 @@ def test_default_plan_runs_everything():
         "MW_RGB": True, "MW_DIFFUSE": False, "MW_AMBIENT": True, "MW_LIGHT_COUNT": 1,
         "MW_PER_VERTEX": False, "MW_N_AXIS_PHI": True, "MW_TRT_CAUSTIC": True,
         "MW_ABSORPTION_PAPER": False, "MW_ECCENTRIC": False, "MW_SHADOWS": 2,
-        "MW_SHADOW_LAYERS": 16, "MW_MULTIPLE_SCATTERING": True}
+        "MW_SHADOW_LAYERS": 16, "MW_MULTIPLE_SCATTERING": True,
+        "MW_SMOOTH_PER_VERTEX": True, "MW_DUAL_TABLE": True}  # plan.evaluation (issue 21)
     # the dual bake: the material's modes, and the quadrature of the float64 table it mirrors
     assert p.constants["bake_dual"] == {"MW_TRT_CAUSTIC": True, "MW_ABSORPTION_PAPER": False,
                                         "MW_DUAL_THETA_R": dual.DUAL_THETA_R,

@@ -245,8 +245,8 @@ def test_plan_passes_and_constants():
                                                 "MW_SHADOW_DEEP": False}
     deep = build_plan(_scene("effects.shadows=deep"))
     # the default scene scatters dual (issue 16): its table is baked before the shadow maps
-    assert deep.passes[:5] == ("bake_m", "bake_n", "bake_dual", "shadow_depth",
-                               "shadow_opacity")
+    assert deep.passes[:6] == ("bake_m", "bake_n", "bake_dual", "bake_dual_response",
+                               "shadow_depth", "shadow_opacity")
     assert deep.constants["hair"]["MW_SHADOWS"] == 2
     assert deep.constants["shadow_opacity"]["MW_SHADOW_LAYERS"] == 16
     assert build_plan(_scene("effects.shadows=deep", "effects.shadow_layers=8")

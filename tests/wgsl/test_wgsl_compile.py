@@ -80,7 +80,7 @@ def test_entry_points_and_bindings_kept_their_names_and_numbers():
     assert points(["entry_hair_ribbon.wgsl"]) == {"vs_hair_ribbon", "fs_hair_ribbon"}
     hair = {("0", "0", "frame"), ("0", "1", "lights"), ("0", "2", "hair_material"),
             ("1", "0", "lut_m"), ("1", "1", "lut_n"), ("1", "2", "lut_sampler"),
-            ("1", "3", "lut_dual"),
+            ("1", "3", "lut_dual"), ("1", "4", "lut_dual_response"),
             ("2", "0", "shadow_frames"), ("2", "1", "shadow_maps"),
             ("2", "2", "shadow_first_depth"), ("2", "3", "shadow_sampler")}
     # Group 3 (issue 17): the coverage passes' MwStrandRaster, and the ribbon's storage.
