@@ -16,6 +16,10 @@ by how fast they change across a strand's pixels:
   per-fragment work of the default frame (16 deep planes, 8 dual-table reads and 5 widened
   lobes × 3 channels per light) then runs once per vertex.
 
+The multiple-scattering response F(S = 0) itself is read from a table baked over
+(θ_i, θ_r, n) when :func:`plan_dual_response` says so (``effects.dual_response = "table"``,
+the default): one trilinear sample per light instead of the widened lobes.
+
 F = mw_dual_response(…, S) is linear in S, so the split sum e^(−n)·S + F(S = 0) is the same
 F; what changes is only where n and F(0) are sampled. The accuracy against every term per
 fragment is measured in ``docs/shadows.md`` ("Where the terms are evaluated").
