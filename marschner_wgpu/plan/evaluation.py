@@ -30,6 +30,8 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from marschner_wgpu.model.dual import DUAL_SIZE, RESPONSE_N_SLICES
+
 __all__ = ["SPLIT_LIGHTS_MAX", "DualResponsePlan", "EvaluationPlan", "plan_dual_response",
            "plan_evaluation"]
 
@@ -105,7 +107,8 @@ def plan_dual_response(scene: Any, multiple_scattering: bool) -> DualResponsePla
         return DualResponsePlan(False, f"render.lut_filter = {scene.render.lut_filter!r}: the "
                                        "table needs trilinear sampling; widened lobes "
                                        "evaluated at every shading point")
+    size = f"{DUAL_SIZE} × {DUAL_SIZE} × {RESPONSE_N_SLICES}"
     return DualResponsePlan(True, "F(S = 0) baked over (θ_i, θ_r, n) (bake_dual_response, "
-                                  "64 × 64 × 32 from lut_dual): one trilinear sample per "
+                                  f"{size} from lut_dual): one trilinear sample per "
                                   "light instead of 8 lut_dual reads and 5 widened lobes × 3 "
                                   "channels (effects.dual_response = 'table')")
