@@ -12,7 +12,7 @@ from marschner_wgpu.model.dual import DUAL_PHI, DUAL_ROWS, DUAL_THETA_R
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.plan.bounds import irradiance_bound
 from marschner_wgpu.plan.effect_plan import Culled, Decision, EffectPlan
-from marschner_wgpu.plan.evaluation import plan_evaluation
+from marschner_wgpu.plan.evaluation import plan_dual_response, plan_evaluation
 from marschner_wgpu.plan.lobes import plan_lobes
 from marschner_wgpu.plan.lod import plan_lod
 from marschner_wgpu.plan.multiple import plan_multiple_scattering
@@ -71,19 +71,23 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     ev = plan_evaluation(scene, shading, shadows=shadow.mode, multiple_scattering=ms.enabled,
                          diffuse=diffuse, ambient=ambient)
     decisions.append(Decision("smooth terms per vertex", ev.smooth_per_vertex, ev.reason))
+    response = plan_dual_response(scene, ms.enabled)
+    decisions.append(Decision("multiple scattering from a table", response.table,
+                              response.reason))
     uses_lut = shading == "lut" and bool(lobes)
     # The dual table: read by dual scattering and by the environment (ambient) term.
     dual_table = ms.enabled or (ambient and marschner)
     # The hair is single-sampled (coverage is its anti-aliasing): under MSAA its depth test
     # needs a single-sample depth of the head.
     passes = (["bake_m", "bake_n"] if uses_lut else []) + (
-        ["bake_dual"] if dual_table else []) + list(shadow.passes) + (
+        ["bake_dual"] if dual_table else []) + (
+        ["bake_dual_response"] if response.table else []) + list(shadow.passes) + (
         ["head"] if head else []) + (["head_depth"] if head and r.msaa > 1 else []) + [
         "hair_oit", "oit_composite", "tonemap"]
     constants = plan_constants(scene, shading, lobes, uses_lut=uses_lut, dual_table=dual_table,
                                diffuse=diffuse, ambient=ambient, eccentric=eccentric,
                                multiple=ms.enabled, shadow=shadow,
-                               evaluation=ev.hair_constants)
+                               evaluation={**ev.hair_constants, **response.hair_constants})
     if head:  # the head reads the hair's shadow maps (plan.shadows.head_constants)
         constants["head"] = head_constants(shadow, ms.enabled)
     return EffectPlan(
