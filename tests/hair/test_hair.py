@@ -44,8 +44,10 @@ PUBLIC = {
     "generate": ["Seed", "Style", "generate_hair", "grow_strands", "mesh_collider", "sample_scalp"],
     "usd": ["USD_SUFFIXES", "is_usd_path", "read_usd", "read_usd_mesh", "split_prim_path",
             "usd_stage_info", "write_usd"],
+    "styles": ["STYLES", "STYLE_NAMES", "GroomStyle"],
+    "groom": ["groom_hair", "sample_hairline_scalp", "simulate_guides"],
 }
-MODULES = ["model", "hairfile", "head", "generate", "cross_section", "usd"]
+MODULES = ["model", "hairfile", "head", "generate", "cross_section", "usd", "styles", "groom"]
 
 
 @pytest.fixture(autouse=True)
