@@ -42,7 +42,7 @@ def test_default_plan_runs_everything():
     assert p.rgb and not p.diffuse and p.ambient and p.head_pass and p.msaa == 4
     assert p.constants["hair"] == {
         "MW_SHADING": 2, "MW_LOBE_R": True, "MW_LOBE_TT": True, "MW_LOBE_TRT": True,
-        "MW_RGB": True, "MW_DIFFUSE": False, "MW_AMBIENT": True, "MW_LIGHT_COUNT": 1,
+        "MW_RGB": True, "MW_DIFFUSE": False, "MW_AMBIENT": True, "MW_LIGHT_COUNT": 2,
         "MW_PER_VERTEX": False, "MW_N_AXIS_PHI": True, "MW_TRT_CAUSTIC": True,
         "MW_ABSORPTION_PAPER": False, "MW_ECCENTRIC": False, "MW_SHADOWS": 2,
         "MW_SHADOW_LAYERS": 16, "MW_MULTIPLE_SCATTERING": True,
@@ -53,6 +53,9 @@ def test_default_plan_runs_everything():
                                         "MW_DUAL_PHI": dual.DUAL_PHI}
     assert p.constants["bake_n"]["MW_TRT_CAUSTIC"] is True
     assert p.constants["bake_n"]["MW_SUPERSAMPLE"] == 1
+    # the head reads the same shadow maps as the hair (deep, 16 planes)
+    assert p.constants["head"] == {"MW_SHADOWS": 2, "MW_SHADOW_LAYERS": 16,
+                                   "MW_HEAD_FORWARD": True}
 
 
 def test_only_requested_lobes_are_baked_and_compiled():
@@ -199,8 +202,10 @@ def test_tt_geometric_bound_is_an_upper_bound(params, kappa):
 def test_front_light_culls_tt_by_light_direction_with_hair_bounds():
     from marschner_wgpu.render import plan_for
 
-    scene = load_scene({"head": {"enabled": False}, "hair": {"strands": 50}})
-    p = plan_for(scene)  # the default key light is on the camera's side
+    # the default scene's key light alone (its rim light is behind the hair, where TT shows)
+    key = {"type": "directional", "direction": [-1.0, 1.0, 1.5], "intensity": 3.0}
+    scene = load_scene({"head": {"enabled": False}, "hair": {"strands": 50}, "lights": [key]})
+    p = plan_for(scene)  # the key light is on the camera's side
     assert "TT" not in p.lobes
     assert any(c.effect == "lobe TT" and "light-direction bound" in c.reason for c in p.culled)
     # without hair bounds the light direction cannot be used
