@@ -32,6 +32,11 @@ MAP = 128
 COVERAGE = 0.3
 
 
+#: One directional light straight above, in place of the default scene's key and rim lights:
+#: the known answers are for one light whose shadow the test's layers cast.
+LIGHT_ABOVE = "lights=[{type='directional', direction=[0.0, 1.0, 0.0], intensity=2.0}]"
+
+
 def _scene(*overrides: str):
     from marschner_wgpu.scene import assets_dir
 
@@ -81,7 +86,7 @@ def _sheet_scene(mode: str, opacity: float = 1.0, kappa: float = 1.0):
                   "head.enabled=false", "render.primitive=line",
                   "effects.ambient=false", "render.background=[0, 0, 0]",
                   "camera.eye=[0, 0, 3]", "camera.target=[0, 0, 0]", "camera.fov_deg=20",
-                  "lights[0].direction=[0, 1, 0]", "lights[0].intensity=2",
+                  LIGHT_ABOVE,
                   f"effects.shadows={mode}", f"effects.shadow_resolution={MAP}",
                   f"effects.shadow_kappa={kappa}", f"material.opacity={opacity}")
 
@@ -212,7 +217,7 @@ def test_head_is_opaque_to_light(renderer, mode):
                       counts=[7] * 6)
     scene = _scene("render.shading=kajiya-kay", "effects.diffuse=true", "render.msaa=1",
                    "effects.ambient=false",
-                   "render.background=[0, 0, 0]", "lights[0].direction=[0, 1, 0]",
+                   "render.background=[0, 0, 0]", LIGHT_ABOVE,
                    "camera.eye=[0.8, -1.6, 5]", "camera.target=[0.8, -1.6, 0]",
                    f"effects.shadows={mode}", f"effects.shadow_resolution={MAP}")
     res = renderer.render_hair(model, scene)
@@ -264,9 +269,12 @@ def test_plan_passes_and_constants():
 def test_shadow_passes_do_not_run_when_off(renderer):
     """gpu.stats: shadows off draws head + hair chunks + OIT composite + tonemap only;
     opacity adds one head and one hair draw per light; deep adds head depth, hair depth and
-    hair opacity (its head is a depth map, not in the opacity planes)."""
+    hair opacity per light (its head is a depth map, not in the opacity planes). The default
+    scene's two lights (key and rim): each has its own map."""
     base = _scene("render.msaa=1", "hair.strands=200", "render.width=48", "render.height=48",
                   "effects.shadow_resolution=64")
+    n_lights = len(base.lights)
+    assert n_lights == 2
     counts = {}
     for mode in ("none", "opacity", "deep"):
         scene = base.with_overrides([f"effects.shadows={mode}"])
@@ -276,8 +284,8 @@ def test_shadow_passes_do_not_run_when_off(renderer):
         counts[mode] = gpu.stats.draws - before
         assert np.isfinite(res.hdr).all()
     assert counts["none"] == 1 + 1 + 1 + 1  # head, one hair chunk, OIT composite, tonemap
-    assert counts["opacity"] == counts["none"] + 2
-    assert counts["deep"] == counts["none"] + 3
+    assert counts["opacity"] == counts["none"] + 2 * n_lights
+    assert counts["deep"] == counts["none"] + 3 * n_lights
 
 
 @pytest.mark.parametrize("scattering", ["none", "dual"])
