@@ -314,13 +314,12 @@ def test_everything_enabled_renders_the_default_golden(renderer, golden):
     base = _scene("default", "render.width=256", "render.height=256")
     every = base.with_overrides(ALL_ON)
     a, b = renderer.render(base, hdr=False), renderer.render(every, hdr=False)
-    # The default scene's key light is on the camera's side, so auto-cull drops TT by the
-    # light-direction bound; everything else is the same plan, and the images agree to the
-    # culling bound.
-    assert [c.effect for c in a.plan.culled] == ["lobe TT"] and b.plan.culled == ()
+    # The default scene's rim light is behind the hair, where TT shows, so auto-cull keeps
+    # every lobe: the default is everything enabled, the same plan, and the images agree to
+    # the culling bound (as before).
+    assert a.plan.culled == () and b.plan.culled == ()
     assert b.plan.passes == a.plan.passes
-    assert {k: v for k, v in b.plan.constants["hair"].items() if k != "MW_LOBE_TT"} == {
-        k: v for k, v in a.plan.constants["hair"].items() if k != "MW_LOBE_TT"}
+    assert b.plan.constants == a.plan.constants
     diff = int(np.abs(a.image.astype(np.int16) - b.image.astype(np.int16)).max())
     assert diff <= planmod.CULLED_MAX_8BIT_DIFF
     golden("render_default_256", b.image)  # the golden of tests/test_render.py
