@@ -9,6 +9,7 @@ import warnings
 import pytest
 
 from marschner_wgpu.hair import HairModel
+from marschner_wgpu.plan.lod import plan_lod
 from marschner_wgpu.render import Renderer
 from marschner_wgpu.render.renderer import (
     LONG_RENDER_POINTS,
@@ -22,8 +23,10 @@ pytestmark = pytest.mark.gpu
 
 
 def _scene(strands: int, segments: int):
+    # hair.lod = "full": the model drawn has every one of ``strands`` strands (the default
+    # styled hair's level of detail would draw, and so check, fewer: plan.lod).
     return load_scene({"render": {"width": 32, "height": 32, "msaa": 1},
-                       "hair": {"strands": strands, "segments": segments}})
+                       "hair": {"strands": strands, "segments": segments, "lod": "full"}})
 
 
 def test_more_memory_than_the_machine_has(device):
@@ -43,6 +46,21 @@ def test_very_many_points(device):
     with pytest.raises(LargeModelWarning, match=r"12,800,000 points \(more than 10,000,000\): "
                                                 "the render will take very long"):
         Renderer().load_hair(scene)
+
+
+def test_the_drawn_level_of_detail_is_what_is_checked(device):
+    # Styled hair under hair.lod = "auto" draws strands / level strands: the size checked is
+    # that of the model drawn (and generated), not of the full count.
+    scene = load_scene({"render": {"width": 32, "height": 32, "msaa": 1},
+                        "hair": {"strands": 1_000_000, "segments": 65535}})
+    lod = plan_lod(scene)
+    assert lod.level > 1 and lod.strands < 1_000_000
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LargeModelWarning)
+        with pytest.raises(LargeModelWarning, match=rf"hair.strands = {lod.strands} × 65536 "
+                                                    rf"points: the hair model has "
+                                                    rf"{lod.strands * 65536:,} points"):
+            Renderer().load_hair(scene)
 
 
 def test_a_given_model_is_checked_once(device, monkeypatch):
