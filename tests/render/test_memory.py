@@ -69,8 +69,11 @@ def test_large_model_peak_stays_within_the_estimate():
     from marschner_wgpu import gpu
     from marschner_wgpu.render.renderer import estimate_host_bytes
 
-    row = _run("peak", "--set", "hair.strands=60000", "--set", "render.width=128",
-               "--set", "render.height=128", "--set", "render.lut_size=64")
+    # hair.lod=full: every one of the 60 000 strands drawn (the default styled hair would draw
+    # 30 000 of them under its level of detail, plan.lod).
+    row = _run("peak", "--set", "hair.strands=60000", "--set", "hair.lod=full",
+               "--set", "render.width=128", "--set", "render.height=128",
+               "--set", "render.lut_size=64")
     assert row["points"] == 60000 * 32
     bound = estimate_host_bytes(row["points"], gpu.is_fallback(gpu.get_adapter().info))
     used = (row["peak_mb"] - row["base_mb"]) * 2**20
