@@ -97,7 +97,9 @@ def _underflow_is_zero(fn):
 
 #: Floor on cos θ_d inside the Bravais indices. η' = √(η² − sin²θ_d)/cos θ_d diverges at
 #: θ_d = 90°; with the floor η' ≤ ≈ 1.2e3 and c = asin(1/η') ≥ 8e-4, which keeps the cubic's
-#: coefficients representable in f32. Affects only θ_d > 89.94°.
+#: coefficients representable in f32. Affects only θ_d > 89.94°. Also the floor of cos θ_d
+#: in σ_a′ = σ_a/√(1 − sin²θ_d/η²) (``sigma_a_prime``), which is σ_a/0 at θ_d = 90° when η
+#: is 1 in f32 (η = 1 + 2e-16 is accepted): with it σ_a′ ≤ 1e3 σ_a.
 COS_THETA_D_MIN = 1.0e-3
 #: Floor on cos²θ_d in S = Σ M N / cos²θ_d ([SPEC] §2). CS used 0.2 after seeing artefacts;
 #: 0.01 leaves every θ_d ≤ 84.3° exact, and S_MAX bounds what remains.
@@ -463,8 +465,13 @@ def transmittance(sigma_a_prime, cos_gamma_t, absorption: str):
 
 @_underflow_is_zero
 def sigma_a_prime(sigma_a, eta, cos_theta_d):
-    """σ_a′ = σ_a / cos θ_t, cos θ_t = √(1 − sin²θ_d/η²) (refracted inclination)."""
-    c = np.clip(np.asarray(cos_theta_d, dtype=np.float64), 0.0, 1.0)
+    """σ_a′ = σ_a / cos θ_t, cos θ_t = √(1 − sin²θ_d/η²) (refracted inclination).
+
+    cos θ_d is clamped to [COS_THETA_D_MIN, 1], as in the Bravais indices: at θ_d = 90° and
+    η → 1 (η = 1 exactly once rounded to f32) cos θ_t → 0, and σ_a / 0 would be inf (0/0 for
+    σ_a = 0); with the floor cos θ_t ≥ COS_THETA_D_MIN (at η = 1), so σ_a′ ≤ 1e3 σ_a.
+    """
+    c = np.clip(np.asarray(cos_theta_d, dtype=np.float64), COS_THETA_D_MIN, 1.0)
     sin2 = 1.0 - c * c
     cos_t = np.sqrt(1.0 - sin2 / (np.asarray(eta, np.float64) ** 2))
     return np.asarray(sigma_a, dtype=np.float64) / cos_t

@@ -41,7 +41,7 @@ const MW_LONGITUDINAL_PAPER: u32 = 1u;
 const MW_MAX_LIGHTS: u32 = 8u;
 
 // ---- numerical guards (reference.GUARDS) ---------------------------------------------------
-// Floor on cos θ_d inside the Bravais indices (η' ≤ ≈1.2e3, c ≥ 8e-4).
+// Floor on cos θ_d inside the Bravais indices (η' ≤ ≈1.2e3, c ≥ 8e-4) and σ_a′ (≤ 1e3 σ_a).
 const MW_COS_THETA_D_MIN: f32 = 1.0e-3;
 // Floor on cos²θ_d in S = Σ M N / cos²θ_d.
 const MW_COS2_THETA_D_MIN: f32 = 1.0e-2;

@@ -251,9 +251,10 @@ fn mw_transmittance(sigma_a_prime: vec3f, cos_gamma_t: f32, absorption: u32) -> 
     return exp(-sigma_a_prime * path);
 }
 
-// σ_a′ = σ_a / cos θ_t, cos θ_t = √(1 − sin²θ_d/η²); cos θ_d clamped to [0, 1].
+// σ_a′ = σ_a / cos θ_t, cos θ_t = √(1 − sin²θ_d/η²); cos θ_d clamped to
+// [MW_COS_THETA_D_MIN, 1] (at θ_d = 90° and η = 1 in f32, cos θ_t would be 0: σ_a/0).
 fn mw_sigma_a_prime(sigma_a: vec3f, eta: f32, cos_theta_d: f32) -> vec3f {
-    let c = clamp(cos_theta_d, 0.0, 1.0);
+    let c = clamp(cos_theta_d, MW_COS_THETA_D_MIN, 1.0);
     let sin2 = (1.0 - c) * (1.0 + c);
     return sigma_a / sqrt(1.0 - sin2 / (eta * eta));
 }

@@ -13,9 +13,11 @@ example: the parameters travel per row). Hypothesis runs derandomized (fixed seq
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from support.hard_cases import m_peak, n_bound
 
@@ -41,7 +43,8 @@ _sigma = _edge_or(st.floats(-6, 4).map(lambda e: min(10.0**e, SIGMA_A_MAX)), 0.0
 
 PARAMS = st.builds(
     MarschnerParams,
-    eta=_edge_or(_floats(1.0, ETA_MAX, exclude_min=True), 1.0 + 1e-6, 1.55, 2.0, ETA_MAX),
+    eta=_edge_or(_floats(1.0, ETA_MAX, exclude_min=True), math.nextafter(1.0, 2.0), 1.0 + 1e-6,
+                 1.55, 2.0, ETA_MAX),
     sigma_a=st.one_of(_sigma, st.tuples(_sigma, _sigma, _sigma)),
     alpha_r_deg=_edge_or(_floats(-30.0, 30.0), -30.0, -10.0, -5.0, 0.0, 30.0),
     beta_r_deg=_edge_or(_floats(BETA_R_MIN_DEG, 45.0), BETA_R_MIN_DEG, 5.0, 10.0, 45.0),
@@ -119,6 +122,13 @@ def test_reference_is_finite_nonnegative_bounded(params, seed):
 @pytest.mark.gpu
 @SETTINGS
 @given(params=PARAMS, seed=st.integers(0, 2**32 - 1))
+# Found by this test: η = 1 + 2e-16 is 1 in f32, and at θ_d = 90° (triple 67 of seed 4)
+# σ_a′ = σ_a / cos θ_t was 0/0 (N_TRT NaN) before the COS_THETA_D_MIN floor in σ_a′.
+@example(params=MarschnerParams(eta=math.nextafter(1.0, 2.0), sigma_a=0.0, alpha_r_deg=-30.0,
+                                beta_r_deg=BETA_R_MIN_DEG, glint_scale=0.0,
+                                caustic_width_deg=0.5, caustic_fade=1e-3, caustic_limit=0.0,
+                                eccentricity=ECCENTRICITY_MIN),
+         seed=4)
 def test_wgsl_chain_is_finite_nonnegative_bounded(params, seed):
     from support.probe import marschner_chain
 
