@@ -254,7 +254,7 @@ def reference_inputs(scene: Any, model: Any, ref: Reference, spp: int,
     ``effects``, our render settings and look terms), the hair (a hash of points, counts and
     per-point radii), spp, bounces, shadows, size, radius, Mitsuba's version and a hash of the
     code that writes and renders the Mitsuba scene."""
-    from marschner_wgpu.pathtrace.mitsuba_scene import strand_radii
+    from marschner_wgpu.pathtrace.mitsuba_scene import drawn_model, strand_radii
 
     radii = strand_radii(model, radius) if model.n_points else np.zeros(0)
     return {
@@ -376,7 +376,7 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
     """
     from marschner_wgpu.errors import MarschnerError
     from marschner_wgpu.pathtrace import require_mitsuba
-    from marschner_wgpu.pathtrace.mitsuba_scene import strand_radii
+    from marschner_wgpu.pathtrace.mitsuba_scene import drawn_model, strand_radii
     from marschner_wgpu.scene import default_scene_path, load_scene
 
     require_mitsuba()  # before any work: one line naming the extra
@@ -403,7 +403,7 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
         scene = load_scene(src, overrides=[*base, melanin_override(melanin)])
         hair_table = scene.to_dict()["hair"], scene.to_dict()["head"]
         if hair_seen != "given" and (model is None or hair_table != hair_seen):
-            model, hair_seen = scene.hair_model(), hair_table
+            model, hair_seen = drawn_model(scene), hair_table  # the level of detail's
         radius = None  # Mitsuba gets our per-point radii, taper included (strand_radii)
         radius_used = float(strand_radii(model, radius).mean()) if model.n_points else 0.0
         ref_metrics: dict[str, dict[str, Any]] = {}

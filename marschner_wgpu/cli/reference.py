@@ -71,9 +71,11 @@ def run(args: argparse.Namespace) -> int:
     if args.no_shadows and args.bounces != 2:
         raise UsageError(f"--no-shadows is single scattering only (--bounces 2), got "
                          f"--bounces {args.bounces}")
-    overrides = dict(parse_set(item) for item in args.set_items)
+    for item in args.set_items:
+        parse_set(item)  # "--set expects key=value" before anything else
+    # the strings in order, as `render` passes them: "hair={...}" replaces the whole table
     source = args.scene if args.scene is not None else default_scene_path()
-    scene = load_scene(source, overrides=overrides or None)
+    scene = load_scene(source, overrides=args.set_items or None, overrides_label="--set")
     out: Path = args.output
     for label, path in (("output", out), ("--hdr", args.hdr)):
         if path is not None and not path.parent.is_dir():

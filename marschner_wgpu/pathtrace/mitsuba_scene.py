@@ -55,6 +55,7 @@ __all__ = [
     "DEFAULT_RADIUS",
     "SINGLE_SCATTERING",
     "curve_control_points",
+    "drawn_model",
     "scene_xml",
     "strand_radii",
     "write_curves",
@@ -65,6 +66,15 @@ __all__ = [
 DEFAULT_MAX_DEPTH = 32
 #: ``max_depth`` of single scattering: the camera ray's first hit lit directly (with shadows).
 SINGLE_SCATTERING = 2
+
+
+def drawn_model(scene: Scene) -> HairModel:
+    """The hair our renderer draws for ``scene`` (``Renderer.load_hair``): the strands of its
+    level of detail (``plan.lod.plan_lod``: ``strands / level`` strands ``level`` × as wide),
+    so that Mitsuba gets the same strands with the same per-point radii."""
+    from marschner_wgpu.plan.lod import plan_lod
+
+    return scene.hair_model(plan_lod(scene).level)
 
 
 def strand_radii(model: HairModel, radius: float | None = None) -> np.ndarray:
@@ -221,13 +231,13 @@ def write_mitsuba_scene(scene: Scene, folder: str | os.PathLike[str], *,
                         integrator: str = "path") -> Path:
     """Write ``scene.xml`` and ``hair.txt`` (the curves) into ``folder``; return the XML's path.
 
-    ``model`` defaults to ``scene.hair_model()``; the XML names the curve file by its absolute
+    ``model`` defaults to :func:`drawn_model` (what our renderer draws); the XML names the curve file by its absolute
     path, so ``mitsuba scene.xml`` renders it from anywhere.
     """
     folder = Path(folder)
     if not folder.is_dir():
         raise ArgumentError(f"folder {str(folder)!r} does not exist")
-    model = scene.hair_model() if model is None else model
+    model = drawn_model(scene) if model is None else model
     curves = folder / "hair.txt"
     n = write_curves(model, curves, radius) if model.n_strands else 0
     xml = scene_xml(scene, str(curves.resolve()) if n else None, spp=spp, max_depth=max_depth,

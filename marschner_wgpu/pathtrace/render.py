@@ -30,6 +30,7 @@ from marschner_wgpu.pathtrace.material import DEFAULT_AZIMUTHAL_ROUGHNESS
 from marschner_wgpu.pathtrace.mitsuba_scene import (
     DEFAULT_MAX_DEPTH,
     SINGLE_SCATTERING,
+    drawn_model,
     strand_radii,
     write_mitsuba_scene,
 )
@@ -143,7 +144,8 @@ def reference_render(scene: Scene, *, model: HairModel | None = None, spp: int =
         Camera, lights, hair, head, material and ``render`` (size, background, exposure) are
         used; ``effects`` and our look terms (diffuse, ambient, opacity) are not.
     model : HairModel, optional
-        The hair to draw (default ``scene.hair_model()``, what our renderer draws).
+        The hair to draw (default ``mitsuba_scene.drawn_model(scene)``: what our renderer
+        draws, at the scene's level of detail).
     spp : int
         Samples per pixel.
     bounces : int
@@ -180,7 +182,7 @@ def reference_render(scene: Scene, *, model: HairModel | None = None, spp: int =
                             f"(bounces={SINGLE_SCATTERING}), got bounces={bounces}")
     integrator = "path" if shadows else "mw_single_unshadowed"
     t0 = time.perf_counter()
-    model = scene.hair_model() if model is None else model
+    model = drawn_model(scene) if model is None else model
     mean_radius = float(strand_radii(model, radius).mean()) if model.n_points else 0.0
     with tempfile.TemporaryDirectory(prefix="mw-reference-") as tmp:
         folder = Path(keep_dir) if keep_dir is not None else Path(tmp)

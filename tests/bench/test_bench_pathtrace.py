@@ -340,10 +340,15 @@ CI_CASES = {"hair": False, "head": True}
 @pytest.fixture(scope="module")
 def dual_runs(renderer):
     require_module("mitsuba", "pip install 'marschner-wgpu[reference]'")
+    from marschner_wgpu.pathtrace.mitsuba_scene import drawn_model
     from marschner_wgpu.scene import default_scene_path, load_scene
 
     rows = [r for r in bp.ROWS if r.name == "dual_shadowed"]
-    model = load_scene(default_scene_path()).hair_model()  # once for both cases
+    # once for both cases: the strands our renderer draws at 96² (the level of detail: 30 000
+    # of the 120 000, 4× as wide), the same strands and per-point radii in Mitsuba
+    scene = load_scene(default_scene_path(), overrides=["render.width=96", "render.height=96"])
+    model = drawn_model(scene)
+    assert model.n_strands == 30000
     return {name: bp.bench_pathtrace(melanins=(1.3,), size=96, spp=32, strands=None,
                                      rows=rows, cache_dir=None, renderer=renderer,
                                      head=head, own_ratios=False, model=model)

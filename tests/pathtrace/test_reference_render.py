@@ -61,8 +61,9 @@ def test_arguments_are_checked(mitsuba):
 def test_reference_command_writes_png_and_hdr(mitsuba, cli_main, capsys, tmp_path):
     out, hdr = tmp_path / "r.png", tmp_path / "r.npy"
     args = ["reference", "-o", str(out), "--hdr", str(hdr), "--spp", "4", "--bounces", "2",
-            "--set", "head.enabled=false", "--set", "hair.strands=40",
-            "--set", "hair.scalp=sphere", "--width", "24", "--height", "16",
+            "--set", "head.enabled=false",
+            # a whole hair table: the default scene's hair is a hair.style (head scalp only)
+            "--set", "hair={generator='straight', strands=40, scalp='sphere'}", "--width", "24", "--height", "16",
             "--keep-scene", str(tmp_path / "scene")]
     assert cli_main(args) == 0
     text = capsys.readouterr()
