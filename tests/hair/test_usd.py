@@ -445,13 +445,14 @@ def test_unknown_suffixes_and_misplaced_options(tmp_path):
 # --------------------------------------------------------------------------------------------
 
 
-def test_prim_and_time_need_a_usd_file(tmp_path):
+def test_prim_and_time_need_a_usd_file(tmp_path, monkeypatch):
     m = HairModel(points=[[0, 0, 0], [0, 1, 0]], counts=[2])
     m.save(tmp_path / "x.hair")
+    # The message shortens long values (an xdist worker's tmp_path ends 'x.h... (PosixPath)').
+    monkeypatch.chdir(tmp_path)
     with pytest.raises(SceneError, match=r"hair\.prim: expected a USD hair\.file .* found "
-                                         r"file '.*x\.hair'"):
-        load_scene({"head": {"enabled": False},
-                    "hair": {"file": str(tmp_path / "x.hair"), "prim": "/a"}})
+                                         r"file '.*x\.h"):
+        load_scene({"head": {"enabled": False}, "hair": {"file": "x.hair", "prim": "/a"}})
     with pytest.raises(SceneError, match=r"hair\.time: expected a USD hair\.file .* found no "
                                          r"hair\.file"):
         load_scene({"head": {"enabled": False}, "hair": {"scalp": "sphere", "time": 1.0}})
