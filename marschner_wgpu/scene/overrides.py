@@ -6,7 +6,8 @@ A string's value is parsed as a TOML value, falling back to the plain string (so
 ``"section=value"`` replaces a whole table. A dict holds the same dotted keys (or section →
 sub-dict) with Python values. Relative paths given in overrides resolve against the working
 directory. The hair source follows the last override: ``hair.file=…`` drops the generator
-keys, and a generator key drops ``hair.file``. See ``docs/scene-format.md`` (Overrides).
+keys, and a generator key drops ``hair.file``; ``hair.generator=…`` drops ``hair.style`` (and
+its controls), ``hair.style=…`` drops ``hair.generator``. See ``docs/scene-format.md`` (Overrides).
 
 Errors name the override they come from: ``<file>: override 'render.widht=256': render.widht:
 unknown key; …`` (the CLI calls overrides ``--set``: ``<file>: --set 'render.widht=256': …``),
@@ -27,7 +28,12 @@ from typing import Any
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.scene.assets import resolve_path
 from marschner_wgpu.scene.build import expect_table
-from marschner_wgpu.scene.sections import HAIR_FILE_KEYS, HAIR_GENERATOR_KEYS, default_lights
+from marschner_wgpu.scene.sections import (
+    HAIR_FILE_KEYS,
+    HAIR_GENERATOR_KEYS,
+    HAIR_STYLE_KEYS,
+    default_lights,
+)
 from marschner_wgpu.scene.tables import PATH_KEYS, SECTION_ORDER, SECTIONS, as_table
 
 __all__ = ["apply_overrides", "blame_overrides"]
@@ -76,6 +82,11 @@ def _set_override(raw: dict[str, Any], key: str, value: Any, label: str, text: s
             if sub in HAIR_GENERATOR_KEYS
             else ()
         ):
+            table.pop(other, None)
+        # Likewise between the two growers: hair.generator replaces a style and its own
+        # controls, hair.style replaces the generator.
+        for other in (("style", "lod", "lod_budget", *HAIR_STYLE_KEYS) if sub == "generator"
+                      else ("generator",) if sub == "style" else ()):
             table.pop(other, None)
     table[sub] = _cwd_path(section, sub, value)
 

@@ -95,3 +95,15 @@ def test_styled_scene_model_is_the_prefix_of_the_full_count():
     np.testing.assert_array_equal(np.asarray(lod.points),
                                   np.asarray(full.points)[:200 * n])
     np.testing.assert_allclose(lod.uniform_radius, 4 * full.uniform_radius, rtol=1e-6)
+
+
+def test_generator_override_replaces_the_default_style_and_back():
+    """``--set hair.generator=…`` on the styled default draws the generator's hair (the style
+    and its controls are dropped), and ``--set hair.style=…`` replaces a generator."""
+    from marschner_wgpu.scene import load_scene
+
+    s = load_scene("bundled:scenes/default.toml",
+                   overrides=["hair.generator=straight", "hair.strands=10"])
+    assert s.hair.generator == "straight" and not s.hair.styled
+    s = load_scene({"hair": {"generator": "wavy"}}, overrides=["hair.style=curly"])
+    assert s.hair.styled and s.hair.style == "curly"
