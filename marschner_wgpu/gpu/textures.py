@@ -125,7 +125,26 @@ def _arrays_params(arrays: Mapping[str, Any]) -> MarschnerParams | None:
     return None
 
 
-_dummy_dual: dict[int, Any] = {}
+#: Zero rgba16float textures bound where a LUT is absent, per (device, label): (texture, view).
+_zero_textures: dict[tuple[int, str], Any] = {}
+
+
+def _zero_view(label: str, size: tuple[int, int, int], dimension: str) -> Any:
+    """The view of a zero rgba16float texture of ``size`` (made once per device and label)."""
+    device = get_device()
+    key = (id(device), label)
+    if key not in _zero_textures:
+        wgpu = import_wgpu()
+        w, h, d = size
+        tex = device.create_texture(label=label, size=size, format="rgba16float",
+                                    dimension=dimension, mip_level_count=1,
+                                    usage=wgpu.TextureUsage.TEXTURE_BINDING
+                                    | wgpu.TextureUsage.COPY_DST)
+        device.queue.write_texture({"texture": tex, "mip_level": 0, "origin": (0, 0, 0)},
+                                   bytes(w * h * d * 8), {"offset": 0, "bytes_per_row": w * 8,
+                                                          "rows_per_image": h}, size)
+        _zero_textures[key] = (tex, tex.create_view(dimension=dimension))
+    return _zero_textures[key][1]
 
 
 def _dual_view(luts: Any) -> Any:
@@ -134,39 +153,14 @@ def _dual_view(luts: Any) -> Any:
     view = getattr(luts, "dual_view", None)
     if view is not None:
         return view
-    device = get_device()
-    if id(device) not in _dummy_dual:
-        wgpu = import_wgpu()
-        tex = device.create_texture(label="lut_dual (dummy)", size=(2, 9, 1),
-                                    format="rgba16float", dimension="2d", mip_level_count=1,
-                                    usage=wgpu.TextureUsage.TEXTURE_BINDING
-                                    | wgpu.TextureUsage.COPY_DST)
-        device.queue.write_texture({"texture": tex, "mip_level": 0, "origin": (0, 0, 0)},
-                                   bytes(2 * 9 * 8), {"offset": 0, "bytes_per_row": 16,
-                                                      "rows_per_image": 9}, (2, 9, 1))
-        _dummy_dual[id(device)] = (tex, tex.create_view(dimension="2d"))
-    return _dummy_dual[id(device)][1]
-
-
-_dummy_response: dict[int, Any] = {}
+    return _zero_view("lut_dual (dummy)", (2, 9, 1), "2d")
 
 
 def _response_view(response: Any) -> Any:
     """The 3d view of ``response`` (``lut_dual_response``), or a 2 × 2 × 2 zero texture's."""
     if response is not None:
         return response.create_view(dimension="3d")
-    device = get_device()
-    if id(device) not in _dummy_response:
-        wgpu = import_wgpu()
-        tex = device.create_texture(label="lut_dual_response (dummy)", size=(2, 2, 2),
-                                    format="rgba16float", dimension="3d", mip_level_count=1,
-                                    usage=wgpu.TextureUsage.TEXTURE_BINDING
-                                    | wgpu.TextureUsage.COPY_DST)
-        device.queue.write_texture({"texture": tex, "mip_level": 0, "origin": (0, 0, 0)},
-                                   bytes(2 * 2 * 2 * 8), {"offset": 0, "bytes_per_row": 16,
-                                                          "rows_per_image": 2}, (2, 2, 2))
-        _dummy_response[id(device)] = (tex, tex.create_view(dimension="3d"))
-    return _dummy_response[id(device)][1]
+    return _zero_view("lut_dual_response (dummy)", (2, 2, 2), "3d")
 
 
 def lut_bind_group(luts: Any, lut_filter: str, filterable: bool, response: Any = None) -> Any:
