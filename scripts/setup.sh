@@ -97,8 +97,14 @@ else
     say "no adapter can render here: $(cat .venv/.probe-error)"
     apt_install "lavapipe (Mesa's Vulkan CPU driver) provides a Vulkan adapter" \
         mesa-vulkan-drivers
-    adapter=$(probe 2>.venv/.probe-error) ||
-        die "rendering still fails after installing mesa-vulkan-drivers: $(cat .venv/.probe-error) (check 'vulkaninfo --summary', package vulkan-tools)"
+    if ! adapter=$(probe 2>.venv/.probe-error); then
+        # A driver list in the environment hides the driver just installed from the Vulkan loader.
+        icd=""
+        for v in VK_ICD_FILENAMES VK_DRIVER_FILES; do
+            [ -n "${!v:-}" ] && icd="$icd; $v=${!v} is set: the Vulkan loader reads only those files (unset it to let it find lavapipe)"
+        done
+        die "rendering still fails after installing mesa-vulkan-drivers: $(cat .venv/.probe-error)$icd (check 'vulkaninfo --summary', package vulkan-tools)"
+    fi
     say "rendering works on: $adapter"
 fi
 rm -f .venv/.probe-error
