@@ -39,6 +39,7 @@ __all__ = [
     "SHADING_MODES",
     "SHADING_RATES",
     "SMOOTH_RATES",
+    "VISIBILITY_MODES",
     "SHADOW_MODES",
     "SUPERSAMPLE_MAX",
     "TRT_MODES",
@@ -118,6 +119,8 @@ SHADING_RATES = ("fragment", "vertex")
 SMOOTH_RATES = ("vertex", "fragment")
 #: Scene ``effects.dual_response`` values (scene, plan.evaluation).
 DUAL_RESPONSES = ("table", "analytic")
+#: Scene ``effects.visibility`` values (scene, plan.visibility).
+VISIBILITY_MODES = ("eye", "weighted")
 #: Scene ``effects.shadows`` values (scene, plan, passes.shadow_maps).
 SHADOW_MODES = ("auto", "none", "opacity", "deep")
 

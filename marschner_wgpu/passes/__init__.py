@@ -12,9 +12,11 @@ plan pass name(s)      class                           what it records
 ``head_depth``                                         its depth alone, single-sampled (MSAA)
 ``hair``               :class:`.hair.HairPass`         opaque unweighted 1-px line strips (the
                                                        benchmark's pre-coverage baseline only)
-``hair_oit``,          :class:`.oit.OitPass`           the hair, coverage-weighted lines or
-``oit_composite``                                      ribbons, by weighted blended OIT, and its
-                                                       composite over the opaque image
+``eye_depth``,         :class:`.oit.OitPass`           the hair's visibility from the eye (first
+``eye_opacity``,                                       depth, optical-depth planes), the hair,
+``hair_oit``,                                          coverage-weighted lines or ribbons, by
+``oit_composite``                                      weighted blended OIT, and its composite
+                                                       over the opaque image
 ``tonemap``            :class:`.tonemap.TonemapPass`   HDR → sRGB rgba8unorm
 =====================  ==============================  ==========================================
 
@@ -40,6 +42,7 @@ PASS_CLASSES = {
     "bake_dual_response": LutBakePass,
     "shadow_depth": ShadowMapPass, "shadow_opacity": ShadowMapPass,
     "head": HeadPass, "head_depth": HeadPass, "hair": HairPass,
-    "hair_oit": OitPass, "oit_composite": OitPass,
+    "eye_depth": OitPass, "eye_opacity": OitPass, "hair_oit": OitPass,
+    "oit_composite": OitPass,
     "tonemap": TonemapPass,
 }

@@ -18,6 +18,7 @@ from marschner_wgpu.plan.lod import plan_lod
 from marschner_wgpu.plan.multiple import plan_multiple_scattering
 from marschner_wgpu.plan.primitive import plan_primitive
 from marschner_wgpu.plan.shadows import head_constants, plan_shadows, plan_transparency
+from marschner_wgpu.plan.visibility import plan_visibility
 
 __all__ = ["SHADING_CODES", "build_plan", "plan_constants", "plan_eccentricity",
            "plan_fillers", "plan_lut_channels"]
@@ -61,6 +62,8 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     prim = plan_primitive(scene, radius_range, hair_bounds)
     decisions.append(Decision("primitive", True, f"{prim.primitive}: {prim.reason}; fragments "
                               "weighted by coverage, blended by weighted blended OIT [MB13]"))
+    vis = plan_visibility(scene)
+    decisions.append(Decision("visibility from the eye", vis.eye, vis.reason))
     decisions.append(Decision("longitudinal", marschner, _longitudinal_reason(params, shading)))
     eccentric = plan_eccentricity(params, shading, lobes, decisions)
     ms = plan_multiple_scattering(scene.effects.multiple_scattering, shading, bool(lobes),
@@ -82,12 +85,14 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     passes = (["bake_m", "bake_n"] if uses_lut else []) + (
         ["bake_dual"] if dual_table else []) + (
         ["bake_dual_response"] if response.table else []) + list(shadow.passes) + (
-        ["head"] if head else []) + (["head_depth"] if head and r.msaa > 1 else []) + [
-        "hair_oit", "oit_composite", "tonemap"]
+        ["head"] if head else []) + (["head_depth"] if head and r.msaa > 1 else []) + list(
+        vis.passes) + ["hair_oit", "oit_composite", "tonemap"]
     constants = plan_constants(scene, shading, lobes, uses_lut=uses_lut, dual_table=dual_table,
                                diffuse=diffuse, ambient=ambient, eccentric=eccentric,
                                multiple=ms.enabled, shadow=shadow,
                                evaluation={**ev.hair_constants, **response.hair_constants})
+    constants["hair_oit"].update(vis.hair_constants)
+    constants.update(vis.pass_constants)
     if head:  # the head reads the hair's shadow maps (plan.shadows.head_constants)
         constants["head"] = head_constants(shadow, ms.enabled)
     return EffectPlan(

@@ -470,6 +470,17 @@ class Effects:
     dual_response: str = dataclasses.field(
         default="table", metadata=check_with(choice(*V.DUAL_RESPONSES))
     )
+    #: How the coverage-weighted strands of a pixel share its colour: "eye" (each fragment
+    #: weighted by its visibility from the eye, from deep opacity planes built from the
+    #: camera; hidden fragments are not shaded) or "weighted" ([MB13]'s depth weight alone)
+    #: (plan.visibility).
+    visibility: str = dataclasses.field(
+        default="eye", metadata=check_with(choice(*V.VISIBILITY_MODES))
+    )
+    #: Depth of the eye visibility planes behind each pixel's first hair, scene units.
+    visibility_depth: float = dataclasses.field(
+        default=0.1, metadata=check_with(real(0.0, COORD_MAX, lo_open=True))
+    )
 
     def __post_init__(self) -> None:
         validate(self)

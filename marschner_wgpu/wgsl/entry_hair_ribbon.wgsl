@@ -1,11 +1,13 @@
-// requires: bind_hair.wgsl, mw_oit.wgsl
+// requires: bind_oit.wgsl
 //
 // entry_hair_ribbon.wgsl — entry points of the hair drawn as camera-facing ribbons: a quad per
 // strand segment built in the vertex shader by vertex pulling (no vertex buffer; the points
 // and the line-strip indices of the line passes are read from storage buffers, nothing is
 // duplicated on the host), single-sampled, each fragment weighted by its analytic coverage
 // (mw_coverage.wgsl: mw_ribbon_coverage) times the strand-point alpha and accumulated by
-// weighted blended OIT (mw_oit.wgsl), depth-tested against the head, no depth write.
+// weighted blended OIT (mw_oit.wgsl) with each fragment's visibility from the eye
+// (bind_oit.wgsl: the eye_depth and eye_opacity passes draw the same quads), depth-tested
+// against the head, no depth write.
 //
 // Draw: non-indexed triangle list, 6 vertices per segment s of the index buffer: vertex
 // 6·s + c is corner c of the quad of the segment from point indices[s] to indices[s + 1]
@@ -24,7 +26,7 @@
 //
 // References: [MB13] (mw_oit.wgsl); [M03], [GG2], [CS], [SPEC] — see mw_hair_shading.wgsl.
 //
-// Bindings: bind_hair.wgsl (groups 0–3) and
+// Bindings: bind_hair.wgsl (groups 0–3), bind_oit.wgsl (group 3, bindings 4–6) and
 //   @group(3) @binding(1) ribbon_points  storage array<f32>: 13 floats per point, the vertex
 //                         buffer 0 layout of bind_hair.wgsl (MW_RIBBON_POINT_FLOATS)
 //   @group(3) @binding(2) ribbon_indices storage array<u32>: the line-strip index buffer
@@ -149,6 +151,23 @@ fn vs_hair_ribbon(@builtin(vertex_index) vid: u32) -> HairRibbonVertexOut {
 fn fs_hair_ribbon(f: HairRibbonVertexOut) -> MwOitOut {
     let h = HairVertexOut(f.clip, f.world, f.tangent, f.color, f.axis, f.screen_px, f.dir_px,
                           f.width_px, f.smooth_rad, f.direct);
-    let coverage = mw_ribbon_coverage(f.width_px, f.dir_px, f.d_px);
-    return mw_oit_output(hair_fragment_radiance(h), f.alpha * coverage, f.clip.z);
+    let alpha = f.alpha * mw_ribbon_coverage(f.width_px, f.dir_px, f.d_px);
+    let w = oit_weight(f.world, f.clip.xy, f.clip.z);
+    if (oit_hidden(alpha, w)) {
+        discard;
+    }
+    return mw_oit_output_weighted(hair_fragment_radiance(h), alpha, w);
+}
+
+// eye_depth: ℓ₀ (bind_oit.wgsl).
+@fragment
+fn fs_hair_ribbon_eye_depth(f: HairRibbonVertexOut) -> @builtin(frag_depth) f32 {
+    return oit_eye_depth(f.world);
+}
+
+// eye_opacity: the fragment's τ into the eye planes (bind_oit.wgsl).
+@fragment
+fn fs_hair_ribbon_eye_opacity(f: HairRibbonVertexOut) -> EyePlanes {
+    return oit_eye_planes(f.world, f.clip.xy,
+                          f.alpha * mw_ribbon_coverage(f.width_px, f.dir_px, f.d_px));
 }

@@ -9,6 +9,8 @@
 //
 //   accum  (rgba16float, blend one + one)              Σ (C·α·w, α·w)
 //   reveal (r16float, blend zero + (1 − src))          Π (1 − α)
+//   w      the fragment's visibility from the eye when the plan builds it (mw_visibility.wgsl,
+//          entry files' MW_EYE_VISIBILITY), else [MB13]'s depth weight:
 //   w(d) = clamp(MW_OIT_WEIGHT_MAX·(1 − d)³, MW_OIT_WEIGHT_MIN, MW_OIT_WEIGHT_MAX) with d the
 //   fragment's window depth ∈ [0, 1] (the camera's near/far are fitted to the scene bounds):
 //   [MB13] eq. 10 with its range compressed from [1e-2, 3e3] to [1e-2, 8], so that
@@ -32,10 +34,17 @@ fn mw_oit_weight(depth: f32) -> f32 {
 }
 
 // The two targets' values of a fragment of radiance `radiance`, alpha `alpha` ∈ [0, 1] and
-// window depth `depth`.
-fn mw_oit_output(radiance: vec3f, alpha: f32, depth: f32) -> MwOitOut {
+// weight `weight` ≥ 0 (mw_oit_weight of its depth, or its visibility from the eye:
+// mw_visibility.wgsl, weight ≤ 1).
+fn mw_oit_output_weighted(radiance: vec3f, alpha: f32, weight: f32) -> MwOitOut {
     let c = min(radiance, vec3f(MW_OIT_RADIANCE_MAX));
     let a = clamp(alpha, 0.0, 1.0);
-    let aw = a * mw_oit_weight(depth);
+    let aw = a * max(weight, 0.0);
     return MwOitOut(vec4f(c * aw, aw), a);
+}
+
+// The two targets' values of a fragment of radiance `radiance`, alpha `alpha` ∈ [0, 1] and
+// window depth `depth`, weighted by [MB13]'s depth weight.
+fn mw_oit_output(radiance: vec3f, alpha: f32, depth: f32) -> MwOitOut {
+    return mw_oit_output_weighted(radiance, alpha, mw_oit_weight(depth));
 }
