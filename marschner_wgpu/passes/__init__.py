@@ -13,7 +13,8 @@ plan pass name(s)      class                           what it records
 ``hair``               :class:`.hair.HairPass`         opaque unweighted 1-px line strips (the
                                                        benchmark's pre-coverage baseline only)
 ``eye_depth``,         :class:`.oit.OitPass`           the hair's visibility from the eye (first
-``eye_opacity``,                                       depth, optical-depth planes), the hair,
+``eye_opacity``,                                       depth, optical-depth planes, the depth
+``eye_cut``,                                           cut of what it hides), the hair,
 ``hair_oit``,                                          coverage-weighted lines or ribbons, by
 ``oit_composite``                                      weighted blended OIT, and its composite
                                                        over the opaque image
@@ -42,7 +43,7 @@ PASS_CLASSES = {
     "bake_dual_response": LutBakePass,
     "shadow_depth": ShadowMapPass, "shadow_opacity": ShadowMapPass,
     "head": HeadPass, "head_depth": HeadPass, "hair": HairPass,
-    "eye_depth": OitPass, "eye_opacity": OitPass, "hair_oit": OitPass,
+    "eye_depth": OitPass, "eye_opacity": OitPass, "eye_cut": OitPass, "hair_oit": OitPass,
     "oit_composite": OitPass,
     "tonemap": TonemapPass,
 }

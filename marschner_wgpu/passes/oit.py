@@ -48,10 +48,11 @@ EYE_DTYPE = struct_dtype("MwEyeVisibility", "mw_visibility.wgsl")
 EYE_PLANES_FORMAT = "rgba16float"
 EYE_DEPTH_FORMAT = "depth32float"
 #: Fragment entry points per primitive and pass.
-_FRAGMENTS = {"line": {"hair_oit": "fs_hair_oit", "eye_depth": "fs_hair_oit_eye_depth",
-                       "eye_opacity": "fs_hair_oit_eye_opacity"},
-              "ribbon": {"hair_oit": "fs_hair_ribbon", "eye_depth": "fs_hair_ribbon_eye_depth",
+#: (eye_depth has none: the vertex stage alone writes the first depth).
+_FRAGMENTS = {"line": {"hair_oit": "fs_hair_oit", "eye_opacity": "fs_hair_oit_eye_opacity"},
+              "ribbon": {"hair_oit": "fs_hair_ribbon",
                          "eye_opacity": "fs_hair_ribbon_eye_opacity"}}
+CUT_SHADER = "entry_eye_cut.wgsl"
 #: Vertices per strand segment of a ribbon draw (two triangles).
 RIBBON_SEGMENT_VERTICES = 6
 _REVEAL = {"color": {"src_factor": "zero", "dst_factor": "one-minus-src", "operation": "add"},
@@ -65,27 +66,24 @@ _layouts: dict[tuple, Any] = {}
 _layout_lock = threading.Lock()
 
 
-def eye_record(eye: Any, bounds: tuple[Any, Any] | None, depth: float,
+def eye_record(camera: Any, bounds: tuple[Any, Any] | None, depth: float,
                layers: int) -> np.ndarray:
-    """``MwEyeVisibility`` of an eye at ``eye`` over the box ``bounds`` (min, max corners; None:
-    a unit range): near = the eye's distance to the box, far = its farthest corner's, and K =
-    ``layers`` planes over ``depth`` scene units behind each pixel's first hair."""
-    e = np.asarray(eye, dtype=np.float64)
-    if bounds is None:
-        near, far = 0.0, 1.0
-    else:
-        lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
-        near = float(np.linalg.norm(e - np.clip(e, lo, hi)))
-        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                            for z in (lo[2], hi[2])])
-        far = float(np.linalg.norm(corners - e, axis=1).max())
-    span = max(far - near, 1e-6 * max(1.0, far))
+    """``MwEyeVisibility`` of ``camera`` with the frame's near/far planes (``near_far`` of the
+    hair's ``bounds``, as the camera passes' projection has them; None: the default planes)
+    and K = ``layers`` planes over ``depth`` scene units behind each pixel's first hair."""
+    from marschner_wgpu.scene.camera import DEFAULT_FAR, DEFAULT_NEAR
+
+    near, far = camera.near_far(*bounds) if bounds is not None else (DEFAULT_NEAR, DEFAULT_FAR)
+    span = far - near
     a = np.zeros(1, dtype=EYE_DTYPE)
-    a["eye"] = e
+    a["eye"] = camera.eye
     a["near"] = near
+    a["forward"] = camera.forward
     a["inv_range"] = 1.0 / span
     a["layer_depth"] = float(depth) / int(layers) / span
     a["layers"] = int(layers)
+    a["depth_a"] = near * far / (near - far)
+    a["depth_b"] = far / (far - near)
     return a
 
 
@@ -138,7 +136,7 @@ class OitPass:
         shader = RIBBON_SHADER if ribbon else LINE_SHADER
         src = wgsl.source(shader)
         consts = {str(k): v for k, v in constants.items()}
-        fragment = _FRAGMENTS[primitive][stage]
+        fragment = _FRAGMENTS[primitive].get(stage)
         if stage == "hair_oit":
             depth = {"format": DEPTH_FORMAT, "depth_write_enabled": False,
                      "depth_compare": "less"}
@@ -168,8 +166,9 @@ class OitPass:
             return device.create_render_pipeline(
                 label=f"OitPass ({stage}, {primitive})", layout=layout, vertex=vertex,
                 primitive=prim, depth_stencil=depth, multisample={"count": 1},
-                fragment={"module": module, "entry_point": fragment, "constants": consts,
-                          "targets": targets},
+                fragment=None if fragment is None else {
+                    "module": module, "entry_point": fragment, "constants": consts,
+                    "targets": targets},
             )
         key = ("hair_oit", stage, primitive, gpu.source_hash(src), gpu.constants_key(consts),
                filterable, planes)
@@ -188,6 +187,23 @@ class OitPass:
                           "targets": [{"format": HDR_FORMAT, "blend": _OVER}]},
             )
         return gpu.render_pipeline(("oit_composite", gpu.source_hash(src)), factory)
+
+    def cut_pipeline(self) -> Any:
+        """The eye cut (``entry_eye_cut.wgsl``): the hair's depth target, test "less"."""
+        src = wgsl.source(CUT_SHADER)
+
+        def factory(device: Any) -> Any:
+            module = gpu.shader_module(src, CUT_SHADER)
+            return device.create_render_pipeline(
+                label="OitPass (eye_cut)", layout="auto",
+                vertex={"module": module, "entry_point": "vs_eye_cut", "buffers": []},
+                primitive={"topology": "triangle-list"},
+                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
+                               "depth_compare": "less"},
+                multisample={"count": 1},
+                fragment={"module": module, "entry_point": "fs_eye_cut", "targets": []},
+            )
+        return gpu.render_pipeline(("eye_cut", gpu.source_hash(src)), factory)
 
     def _targets(self, width: int, height: int) -> dict[str, Any]:
         wgpu = gpu.import_wgpu()
@@ -235,10 +251,16 @@ class OitPass:
             first = dev.create_texture(label="OitPass.eye_first_depth", size=(w, h, 1),
                                        format=EYE_DEPTH_FORMAT,
                                        usage=tu.RENDER_ATTACHMENT | tu.TEXTURE_BINDING)
+            array_view, first_view = planes.create_view(dimension="2d-array"), first.create_view()
+            cut_group = dev.create_bind_group(
+                label="OitPass.eye_cut", layout=self.cut_pipeline().get_bind_group_layout(0),
+                entries=[{"binding": 0, "resource": {"buffer": t["eye"]}},
+                         {"binding": 1, "resource": array_view},
+                         {"binding": 2, "resource": first_view}])
             maps = t["eye_maps"][layers] = (
                 planes, [planes.create_view(dimension="2d", base_array_layer=i,
                                             array_layer_count=1) for i in range(n)],
-                planes.create_view(dimension="2d-array"), first, first.create_view())
+                array_view, first, first_view, cut_group)
         return maps
 
     def _group3(self, t: dict[str, Any], stage: str, layers: int, hair: Any, alpha: list[Any],
@@ -293,6 +315,7 @@ class OitPass:
         alpha = hair.alpha(frame.scene.material.opacity) if hair else []
         group3 = self._group3(t, stage, layers, hair, alpha, ribbon) if hair else []
         consts = frame.plan.constants["hair_oit" if stage == "hair_oit" else stage]
+        # eye_depth draws no fragments: its targets are the depth alone
         for g, group in enumerate(groups):
             colour, depth = attachments(g, g == len(groups) - 1)
             hpass = encoder.begin_render_pass(label=f"OitPass.{stage}",
@@ -328,7 +351,7 @@ class OitPass:
             "eye_opacity" in plan.passes) else 0
         if layers and frame.hair:
             q.write_buffer(t["eye"], 0, eye_record(
-                frame.scene.camera.eye, frame.bounds, frame.scene.effects.visibility_depth,
+                frame.scene.camera, frame.bounds, frame.scene.effects.visibility_depth,
                 layers).tobytes())
             maps = self._eye_maps(t, layers)
 
@@ -347,6 +370,14 @@ class OitPass:
 
             self._draw_hair(encoder, frame, t, "eye_depth", layers, first_depth)
             self._draw_hair(encoder, frame, t, "eye_opacity", layers, planes)
+            if "eye_cut" in plan.passes:
+                cpass = encoder.begin_render_pass(
+                    label="OitPass.eye_cut", color_attachments=[],
+                    depth_stencil_attachment=frame.hair_depth_attachment(write=True))
+                cpass.set_pipeline(self.cut_pipeline())
+                cpass.set_bind_group(0, maps[5])
+                gpu.draw(cpass, 3)
+                cpass.end()
 
         def oit_targets(g: int, last: bool) -> tuple[list[Any], dict[str, Any]]:
             atts = []

@@ -46,7 +46,7 @@ class VisibilityPlan:
 
     @property
     def passes(self) -> tuple[str, ...]:
-        return ("eye_depth", "eye_opacity") if self.eye else ()
+        return ("eye_depth", "eye_opacity", "eye_cut") if self.eye else ()
 
     @property
     def hair_constants(self) -> dict[str, bool | int]:
@@ -60,7 +60,7 @@ class VisibilityPlan:
             return {}
         cheap = {"MW_PER_VERTEX": False, "MW_SMOOTH_PER_VERTEX": False}
         return {"eye_depth": dict(cheap),
-                "eye_opacity": {**cheap, "MW_EYE_LAYERS": self.layers}}
+                "eye_opacity": {**cheap, "MW_EYE_LAYERS": self.layers}, "eye_cut": {}}
 
 
 def plan_visibility(scene: Any, draws_hair: bool = True) -> VisibilityPlan:
@@ -75,4 +75,5 @@ def plan_visibility(scene: Any, draws_hair: bool = True) -> VisibilityPlan:
         f"effects.visibility = 'eye': each fragment weighted by its visibility from the eye, "
         f"exp(−τ in front), from {EYE_LAYERS} planes of optical depth over "
         f"{fx.visibility_depth:g} scene units behind each pixel's first hair (passes "
-        f"eye_depth, eye_opacity); fragments hidden below 2^-10 are not shaded"))
+        f"eye_depth, eye_opacity); fragments whose visibility is below 2^-10 are not shaded: "
+        f"the depth test rejects those past the first plane that reaches it (eye_cut)"))

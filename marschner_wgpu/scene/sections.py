@@ -441,7 +441,7 @@ class Effects:
         default="auto", metadata=check_with(choice(*V.SHADOW_MODES))
     )
     #: Side of each light's square shadow maps, texels (marschner_wgpu.passes.shadow_maps).
-    shadow_resolution: int = dataclasses.field(default=512, metadata=check_with(integer(16, 4096)))
+    shadow_resolution: int = dataclasses.field(default=1024, metadata=check_with(integer(16, 4096)))
     #: Opacity planes per light: 4, 8, 12 or 16; absent: 16 ("opacity") or 4 ("deep").
     shadow_layers: int | None = dataclasses.field(
         default=None, metadata=check_with(optional(choice(4, 8, 12, 16)))

@@ -3,8 +3,8 @@
 // bind_oit.wgsl — the bindings, override constants and fragment helpers shared by the two
 // coverage-weighted hair entry files (entry_hair_oit.wgsl: line strips, entry_hair_ribbon.wgsl:
 // ribbons) for their three passes over the same strands, each with the same vertex stage:
-//   eye_depth    fs_*_eye_depth: ℓ₀, the first hair depth of each pixel (frag_depth, depth
-//                test "less"; no colour target);
+//   eye_depth    the first hair depth of each pixel (the vertex stage alone: depth test
+//                "less" on the strands' own clip positions; no fragment stage);
 //   eye_opacity  fs_*_eye_opacity: each fragment's optical depth τ = −ln(1 − α) into the
 //                planes behind ℓ₀ (additive, up to four rgba16float targets);
 //   hair_oit     fs_hair_oit / fs_hair_ribbon: the shaded fragment, weighted by its visibility
@@ -16,7 +16,7 @@
 // Bindings (group 3, with bind_hair.wgsl's binding 0 and the ribbon's 1–3)
 //   @group(3) @binding(4) eye_visibility    uniform MwEyeVisibility (mw_visibility.wgsl)
 //   @group(3) @binding(5) eye_planes        texture_2d_array<f32> (K/4 layers; hair_oit)
-//   @group(3) @binding(6) eye_first_depth   texture_depth_2d (ℓ₀; eye_opacity and hair_oit)
+//   @group(3) @binding(6) eye_first_depth   texture_depth_2d (d₀; eye_opacity and hair_oit)
 // (a pass binds 1×1 dummies for what it writes itself).
 //
 // Override constants (marschner_wgpu.plan, keys "hair_oit", "eye_depth", "eye_opacity"):
@@ -38,16 +38,16 @@ struct EyePlanes {
     @location(3) p3: vec4f,
 }
 
-// ℓ₀ pass: the fragment's ℓ as its depth.
-fn oit_eye_depth(world: vec3f) -> f32 {
-    return mw_eye_depth(eye_visibility, world);
+// ℓ₀ of the pixel at framebuffer position `pixel`.
+fn oit_eye_first(pixel: vec2f) -> f32 {
+    return mw_eye_depth_of_window(eye_visibility,
+                                  textureLoad(eye_first_depth, vec2i(floor(pixel)), 0));
 }
 
 // Planes pass: τ of a fragment of alpha `alpha` at world point `world` in the pixel at
 // framebuffer position `pixel`, into the planes it lies in front of.
 fn oit_eye_planes(world: vec3f, pixel: vec2f, alpha: f32) -> EyePlanes {
-    let first = textureLoad(eye_first_depth, vec2i(floor(pixel)), 0);
-    let dz = mw_eye_depth(eye_visibility, world) - first;
+    let dz = mw_eye_depth(eye_visibility, world) - oit_eye_first(pixel);
     let tau = mw_eye_optical_depth(alpha);
     let d = eye_visibility.layer_depth;
     var out: EyePlanes;
@@ -64,10 +64,8 @@ fn oit_weight(world: vec3f, pixel: vec2f, depth: f32) -> f32 {
     if (!MW_EYE_VISIBILITY) {
         return mw_oit_weight(depth);
     }
-    let texel = vec2i(floor(pixel));
-    let first = textureLoad(eye_first_depth, texel, 0);
-    return mw_eye_visibility(eye_planes, texel, first, mw_eye_depth(eye_visibility, world),
-                             eye_visibility);
+    return mw_eye_visibility(eye_planes, vec2i(floor(pixel)), oit_eye_first(pixel),
+                             mw_eye_depth(eye_visibility, world), eye_visibility);
 }
 
 // True when a fragment of alpha `alpha` and OIT weight `weight` adds nothing worth shading:

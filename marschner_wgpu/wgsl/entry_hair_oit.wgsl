@@ -7,7 +7,7 @@
 // major-axis column) times the strand-point alpha, accumulated by weighted blended
 // order-independent transparency [MB13] (mw_oit.wgsl) into two targets, each fragment
 // weighted by its visibility from the eye (the eye_depth and eye_opacity passes of
-// bind_oit.wgsl: fs_hair_oit_eye_depth, fs_hair_oit_eye_opacity), depth-tested against
+// bind_oit.wgsl: the vertex stage alone, then fs_hair_oit_eye_opacity), depth-tested against
 // a single-sample depth of the opaque head (no depth write); entry_oit_composite.wgsl then
 // blends the result over the opaque image. Widths above f are capped at one pixel
 // (docs/coverage.md): wider strands are drawn as ribbons (entry_hair_ribbon.wgsl).
@@ -57,12 +57,6 @@ fn fs_hair_oit(f: HairOitVertexOut) -> MwOitOut {
         discard;
     }
     return mw_oit_output_weighted(hair_fragment_radiance(h), alpha, w);
-}
-
-// eye_depth: ℓ₀ (bind_oit.wgsl).
-@fragment
-fn fs_hair_oit_eye_depth(f: HairOitVertexOut) -> @builtin(frag_depth) f32 {
-    return oit_eye_depth(f.world);
 }
 
 // eye_opacity: the fragment's τ into the eye planes (bind_oit.wgsl).

@@ -159,12 +159,6 @@ fn fs_hair_ribbon(f: HairRibbonVertexOut) -> MwOitOut {
     return mw_oit_output_weighted(hair_fragment_radiance(h), alpha, w);
 }
 
-// eye_depth: ℓ₀ (bind_oit.wgsl).
-@fragment
-fn fs_hair_ribbon_eye_depth(f: HairRibbonVertexOut) -> @builtin(frag_depth) f32 {
-    return oit_eye_depth(f.world);
-}
-
 // eye_opacity: the fragment's τ into the eye planes (bind_oit.wgsl).
 @fragment
 fn fs_hair_ribbon_eye_opacity(f: HairRibbonVertexOut) -> EyePlanes {

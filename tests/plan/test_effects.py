@@ -56,7 +56,8 @@ def test_backlit_plan_two_lights_nothing_culled():
     assert p.lobes == ("R", "TT", "TRT") and p.culled == ()
     assert p.light_count == 2 and p.constants["hair"]["MW_LIGHT_COUNT"] == 2
     assert p.passes == ("bake_m", "bake_n", "bake_dual", "bake_dual_response", "shadow_depth", "shadow_opacity",
-                        "head", "head_depth", "hair_oit", "oit_composite", "tonemap")
+                        "head", "head_depth", "eye_depth", "eye_opacity", "eye_cut", "hair_oit",
+                        "oit_composite", "tonemap")
     # every enabled lobe's bound is recorded in its decision, and is above the threshold
     for lobe in ("R", "TT", "TRT"):
         d = _decision(p, f"lobe {lobe}")
@@ -77,7 +78,8 @@ def test_physics_strand_plan_analytic_no_bake_no_fillers():
     assert p.lobes == ("R", "TT", "TRT")  # analytic evaluates the lobes, auto_cull off
     # single scattering, unshadowed (the scene turns dual scattering and shadows off): no LUT
     assert p.luts == () and "bake_n" not in p.constants and "bake_m" not in p.constants
-    assert p.passes == ("hair_oit", "oit_composite", "tonemap")
+    assert p.passes == ("eye_depth", "eye_opacity", "eye_cut", "hair_oit", "oit_composite",
+                        "tonemap")
     assert not p.diffuse and not p.ambient and not p.head_pass
     assert _decision(p, "diffuse").reason == "off in effects"
     assert _decision(p, "head pass").reason == "head.enabled = false"
@@ -260,8 +262,9 @@ def test_head_disabled_draws_one_fewer(renderer):
     assert "head" in with_head.plan.passes and "head" not in no_head.plan.passes
     assert with_head.stats["chunks"] == no_head.stats["chunks"]
     assert d_on["draws"] - d_off["draws"] == 1  # the head is one indexed draw
-    # head + hair chunks + OIT composite + tonemap
-    assert d_on["draws"] == with_head.stats["chunks"] + 3
+    # head + hair chunks × (eye_depth, eye_opacity, hair_oit) + eye cut + OIT composite +
+    # tonemap
+    assert d_on["draws"] == 3 * with_head.stats["chunks"] + 4
 
 
 # --- auto-culled vs forced full render ---------------------------------------------------------

@@ -35,7 +35,8 @@ def test_default_plan_runs_everything():
     # coverage-weighted (issue 17): under MSAA the head's depth is drawn again, single-sampled,
     # for the hair's depth test; the dual table serves dual scattering and the environment.
     assert p.passes == ("bake_m", "bake_n", "bake_dual", "bake_dual_response", "shadow_depth", "shadow_opacity",
-                        "head", "head_depth", "hair_oit", "oit_composite", "tonemap")
+                        "head", "head_depth", "eye_depth", "eye_opacity", "eye_cut", "hair_oit",
+                        "oit_composite", "tonemap")
     assert p.primitive == "line" and p.strand_width_px is None  # no model: width unknown
     assert p.luts == ("M_R", "M_TT", "M_TRT", "cos_theta_d", "N_R", "N_TT", "N_TRT") + DUAL_LUTS
     # the Kajiya–Kay filler is off by default (issue 16: dual scattering is its physical form)
@@ -100,7 +101,8 @@ def test_no_lights_means_no_specular_no_diffuse_no_bake():
 
 def test_head_off_and_kajiya_kay():
     p = plan_of({"head": {"enabled": False}, "render": {"shading": "kajiya-kay"}})
-    assert p.passes == ("hair_oit", "oit_composite", "tonemap") and p.luts == () and p.lobes == ()
+    assert p.passes == ("eye_depth", "eye_opacity", "eye_cut", "hair_oit", "oit_composite",
+                        "tonemap") and p.luts == () and p.lobes == ()
     assert p.constants["hair"]["MW_SHADING"] == 1
 
 

@@ -76,8 +76,11 @@ def test_entry_points_and_bindings_kept_their_names_and_numbers():
                               _strip_comments(wgsl.source(name))))
 
     assert points(["entry_hair_lines.wgsl"]) == {"vs_hair", "fs_hair"}
-    assert points(["entry_hair_oit.wgsl"]) == {"vs_hair_oit", "fs_hair_oit"}
-    assert points(["entry_hair_ribbon.wgsl"]) == {"vs_hair_ribbon", "fs_hair_ribbon"}
+    # The eye-visibility planes (plan.visibility) add one fragment entry to each.
+    assert points(["entry_hair_oit.wgsl"]) == {"vs_hair_oit", "fs_hair_oit",
+                                               "fs_hair_oit_eye_opacity"}
+    assert points(["entry_hair_ribbon.wgsl"]) == {"vs_hair_ribbon", "fs_hair_ribbon",
+                                                  "fs_hair_ribbon_eye_opacity"}
     hair = {("0", "0", "frame"), ("0", "1", "lights"), ("0", "2", "hair_material"),
             ("1", "0", "lut_m"), ("1", "1", "lut_n"), ("1", "2", "lut_sampler"),
             ("1", "3", "lut_dual"), ("1", "4", "lut_dual_response"),
@@ -85,8 +88,10 @@ def test_entry_points_and_bindings_kept_their_names_and_numbers():
             ("2", "2", "shadow_first_depth"), ("2", "3", "shadow_sampler")}
     # Group 3 (issue 17): the coverage passes' MwStrandRaster, and the ribbon's storage.
     hair |= {("3", "0", "strand_raster")}
-    assert bindings("entry_hair_lines.wgsl") == bindings("entry_hair_oit.wgsl") == hair
-    assert bindings("entry_hair_ribbon.wgsl") == hair | {
+    eye = {("3", "4", "eye_visibility"), ("3", "5", "eye_planes"), ("3", "6", "eye_first_depth")}
+    assert bindings("entry_hair_lines.wgsl") == hair
+    assert bindings("entry_hair_oit.wgsl") == hair | eye
+    assert bindings("entry_hair_ribbon.wgsl") == hair | eye | {
         ("3", "1", "ribbon_points"), ("3", "2", "ribbon_indices"), ("3", "3", "ribbon_alpha")}
     assert bindings("entry_bake_m.wgsl") == bindings("entry_bake_n.wgsl") == {
         ("0", "0", "mw_bake_params"), ("0", "1", "mw_bake_out")}

@@ -1,0 +1,181 @@
+"""Visibility from the eye (plan.visibility, wgsl/mw_visibility.wgsl, passes.oit): the float64
+twin's composite against the exact front-to-back one, the GPU's pixel against the twin for
+layered strands, the plan's passes and reasons, and the guards at their edges."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from marschner_wgpu.hair import HairModel
+from marschner_wgpu.model import visibility as vis
+from marschner_wgpu.plan import build_plan
+from marschner_wgpu.scene import load_scene
+
+from tests.support.probe import cols, probe
+
+SIZE = 64
+LAYERS = 8
+
+
+def _exact(colors, alphas):
+    """Front-to-back 'over' of layers sorted front first, over black."""
+    out, t = np.zeros(3), 1.0
+    for c, a in zip(colors, alphas, strict=True):
+        out += t * a * np.asarray(c, dtype=np.float64)
+        t *= 1.0 - a
+    return out
+
+
+# --- the float64 twin ---------------------------------------------------------------------
+
+
+def test_layers_two_planes_apart_composite_exactly():
+    """Layers just over 2Δ apart: every fragment reads exactly the optical depth of the layers
+    in front (the half-plane offset lands between two planes holding the same sum), so the
+    composite is the exact front-to-back one."""
+    d = 0.01
+    colors = [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1)]
+    alphas = [0.5, 0.3, 0.8, 0.6]
+    depths = [0.2 + 2.05 * d * i for i in range(4)]  # just over 2Δ: no plane on a layer
+    got = vis.eye_composite(colors, depths, alphas, LAYERS, d)
+    np.testing.assert_allclose(got, _exact(colors, alphas), rtol=1e-12, atol=1e-15)
+
+
+def test_weighted_blended_oit_would_average_the_layers():
+    """What the eye weight fixes: [MB13]'s depth weight over a 0.1-deep stack gives the
+    hidden layers nearly the front layer's share (a dense pixel averages its layers)."""
+    colors = [(1, 1, 1)] + [(0, 0, 0)] * 9
+    alphas = [0.5] * 10
+    depths = np.linspace(0.3, 0.4, 10)
+    exact = _exact(colors, alphas)[0]
+    w = 8.0 * (1.0 - depths) ** 3
+    wboit = (w[0] * 0.5) / (w * 0.5).sum() * (1 - 0.5 ** 10)
+    eye = vis.eye_composite(colors, depths, alphas, LAYERS, 0.1 / LAYERS)[0]
+    assert exact == pytest.approx(0.5)
+    assert wboit < 0.2                      # the front layer's share averaged away
+    assert abs(eye - exact) < 0.1 * exact   # nearly the exact share
+
+
+def test_alpha_guard_at_its_edge():
+    """ALPHA_MAX: a fully covering fragment counts as τ = −ln(1e-3), finite."""
+    assert vis.eye_optical_depth(1.0) == pytest.approx(-math.log(1 - vis.ALPHA_MAX))
+    assert vis.eye_optical_depth(vis.ALPHA_MAX) == vis.eye_optical_depth(1.0)
+    assert vis.eye_optical_depth(-0.5) == 0.0
+    assert np.isfinite(vis.eye_optical_depth(np.array([0.0, 0.5, 1.0, 2.0]))).all()
+
+
+def test_cut_is_where_visibility_falls_below_its_minimum():
+    """eye_cut: every fragment behind the cut has V ≤ VISIBLE_MIN, one just in front more."""
+    d = 0.01
+    depths = 0.1 + d * np.arange(12)
+    planes = vis.eye_planes(depths, np.full(12, 0.6), LAYERS, d)
+    cut = vis.eye_cut(planes, float(depths[0]), d)
+    assert cut is not None
+    behind = vis.eye_visibility(planes, depths[0], np.array([cut, cut + 0.03]), d)
+    assert (behind <= vis.VISIBLE_MIN * (1 + 1e-12)).all()
+    before = vis.eye_visibility(planes, depths[0], np.array([cut - d]), d)
+    assert before[0] > vis.VISIBLE_MIN
+    assert vis.eye_cut(np.full(LAYERS, 0.1), 0.0, d) is None
+    assert vis.CUT_DEPTH == pytest.approx(-math.log(vis.VISIBLE_MIN))
+
+
+def test_wgsl_twin_optical_depth_and_depth_mapping(device):
+    """mw_eye_optical_depth and the window-depth ↔ ℓ mapping against the twin, at the alpha
+    guard's edge too."""
+    a = np.array([0.0, 0.25, 0.5, 0.9, 0.999, 1.0, 1.5, -0.1])
+    got = probe("o[0] = vec4f(mw_eye_optical_depth(a.x), 0.0, 0.0, 0.0);", cols(a),
+                requires="mw_visibility.wgsl")[:, 0, 0]
+    np.testing.assert_allclose(got, vis.eye_optical_depth(a), rtol=2e-6, atol=2e-6)
+    near, far = 2.5, 7.0
+    body = f"""
+        var v: MwEyeVisibility;
+        v.near = {near};
+        v.inv_range = {1.0 / (far - near)};
+        v.depth_a = {near * far / (near - far)};
+        v.depth_b = {far / (far - near)};
+        let d = mw_eye_window_of_depth(v, a.x);
+        o[0] = vec4f(d, mw_eye_depth_of_window(v, d), 0.0, 0.0);"""
+    ell = np.linspace(0.0, 1.0, 11)
+    out = probe(body, cols(ell), requires="mw_visibility.wgsl")[:, 0]
+    w = near + ell * (far - near)
+    want_d = (near * far / (near - far)) / w + far / (far - near)
+    np.testing.assert_allclose(out[:, 0], want_d, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(out[:, 1], ell, atol=2e-5)
+
+
+# --- the plan -------------------------------------------------------------------------------
+
+
+def _scene(*overrides: str):
+    from marschner_wgpu.scene import assets_dir
+
+    return load_scene(assets_dir() / "scenes" / "physics_strand.toml", overrides=[
+        f"render.width={SIZE}", f"render.height={SIZE}", "render.msaa=1",
+        "render.background=[0.0, 0.0, 0.0]", *overrides])
+
+
+def test_plan_runs_the_eye_passes_with_a_reason():
+    p = build_plan(_scene())
+    i = p.passes.index("hair_oit")
+    assert p.passes[i - 3:i] == ("eye_depth", "eye_opacity", "eye_cut")
+    d = {x.effect: x for x in p.decisions}["visibility from the eye"]
+    assert d.enabled and "eye_depth" in d.reason and "2^-10" in d.reason
+    assert p.constants["hair_oit"]["MW_EYE_VISIBILITY"] is True
+    assert p.constants["eye_opacity"]["MW_EYE_LAYERS"] == LAYERS
+    # the eye passes' vertex stage is the transform alone
+    assert p.constants["eye_depth"]["MW_SMOOTH_PER_VERTEX"] is False
+    assert p.constants["eye_opacity"]["MW_PER_VERTEX"] is False
+    off = build_plan(_scene("effects.visibility='weighted'"))
+    assert not {"eye_depth", "eye_opacity", "eye_cut"} & set(off.passes)
+    assert "MW_EYE_VISIBILITY" not in off.constants["hair_oit"]
+    assert "'weighted'" in {x.effect: x for x in off.decisions}["visibility from the eye"].reason
+
+
+def test_bad_visibility_values_are_refused():
+    from marschner_wgpu.errors import SceneError
+
+    with pytest.raises(SceneError, match="visibility"):
+        _scene("effects.visibility='sorted'")
+    with pytest.raises(SceneError, match="visibility_depth"):
+        _scene("effects.visibility_depth=0")
+
+
+# --- the GPU against the twin -----------------------------------------------------------------
+
+
+def _sheets(depth_gap: float):
+    """Three wide strands along x, one behind the other (z = 0, −gap, −2 gap), red, green and
+    blue, each covering the middle rows fully: a pixel there holds three fragments."""
+    x = np.linspace(-0.8, 0.8, 9)
+    strands, colors = [], []
+    for i, c in enumerate([(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)]):
+        strands.append(np.stack([x, np.zeros_like(x), np.full_like(x, -depth_gap * i)], 1))
+        colors.append(np.tile(c, (len(x), 1)))
+    return HairModel(points=np.concatenate(strands), counts=[len(x)] * 3,
+                     colors=np.concatenate(colors), default_thickness=0.3, taper=0.0)
+
+
+def _flat_plan(scene):
+    return build_plan(scene, shading="flat", strand_alpha_min=1.0)
+
+
+@pytest.mark.parametrize("alpha", [0.5, 0.8])
+def test_layered_strands_composite_front_to_back(renderer, alpha):
+    """Three half-transparent ribbons 2.2 planes apart (gap 0.05, Δ = 0.18/8): the middle pixels are the exact
+    front-to-back composite (red in front), which [MB13]'s depth weight does not give. Tolerance 2e-3: f16 targets (accumulation, planes) and flat colours."""
+    model = _sheets(0.05)
+    scene = _scene(f"material.opacity={alpha}", "material.diffuse_color=[1.0, 1.0, 1.0]",
+                   "render.primitive='ribbon'", "effects.visibility_depth=0.18")
+    # flat shading (diffuse_color · c): the strand colours themselves
+    res = renderer.render_hair(model, scene, plan=_flat_plan(scene))
+    assert "eye_opacity" in res.plan.passes
+    mid = res.hdr[SIZE // 2 - 2:SIZE // 2 + 2, SIZE // 4:3 * SIZE // 4, :3].reshape(-1, 3)
+    want = _exact([(1, 0, 0), (0, 1, 0), (0, 0, 1)], [alpha] * 3)
+    np.testing.assert_allclose(mid, np.broadcast_to(want, mid.shape), atol=2e-3)
+    wscene = scene.with_overrides(["effects.visibility='weighted'"])
+    weighted = renderer.render_hair(model, wscene, plan=_flat_plan(wscene))
+    wmid = weighted.hdr[SIZE // 2, SIZE // 2, :3]
+    assert np.abs(wmid - want).max() > 0.02  # [MB13]'s weight shares it otherwise
