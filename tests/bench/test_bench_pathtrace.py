@@ -329,24 +329,21 @@ def test_head_on_case_keeps_the_head_and_mitsuba_gets_per_point_radii():
 #: (the run before issue 17) is hair 100× thinner optically, where dual scattering's
 #: dense-hair model overshoots (blond 1.65 / 1.49 / 1.28).
 CI_RADIANCE_BAND, CI_CHROMA_BAND = 0.35, 0.15
-#: The tiles at 96², 32 spp (hair only and head on): measured 0.43–2.11 / 0.53–1.03 today
-#: (luminance; Σ rgb gave 0.45–1.94 / 0.53–1.02) (issue 23's
-#: "light in the wrong places"), so the CI band only catches a worse regression; issue 23's
+#: The tiles at 96², 32 spp (hair only and head on). Before the eye visibility (the hair's
+#: fragments weighted by [MB13]'s depth weight alone) and the 1024² maps, today's default read
+#: 0.14–1.42 hair only (0.61 / 0.54 / 0.46) and 0.31–1.02 head on; with them, at 256², 32 spp
+#: (``marschner-wgpu bench pathtrace [--head] --melanin 1.3 --size 256 --spp 32``) the hair
+#: only is 1.01 / 0.94 / 0.81, tiles 0.44–1.67, and the head on 0.94 / 0.94 / 0.92, tiles
+#: 0.26–1.03: every tile but two inside issue 23's band. The two are the rim light's: the
+#: crown under it (0.26; 0.31 before) and the right edge (0.48), where our deep maps of the
+#: rim light are darker than Mitsuba's shadow rays (its single_shadowed tiles there 0.03–0.3;
+#: at 2048² maps 0.16–0.62). So the CI band is a regression catcher around today's state:
+#: 0.2 below (the crown tile), 2.0 above (the hair only's top, 2.11 before); issue 23's
 #: target, TILE_BAND [0.75, 1.33], is the strict xfail below.
-CI_TILE_BAND = (0.3, 2.5)
+CI_TILE_BAND = (0.2, 2.0)
 #: One melanin for the hair only and one for the head on: 2 Mitsuba renders, no own ratios.
 CI_CASES = {"hair": False, "head": True}
-#: The bands above were measured on the default scene before hairstyles (hair.generator
-#: "straight", 30 000 strands of 1× radius, the key light only; still 1.25 / 1.24 / 1.28, tiles
-#: 0.43–2.11 there). On today's default (long_straight, 30 000 of 120 000 strands 4× as wide,
-#: key + rim light; Mitsuba given the same strands and radii) the hair-only case reads
-#: 0.61 / 0.54 / 0.46, tiles 0.14–1.42, and it is our shadows: single_shadowed 0.67 / 0.58 /
-#: 0.47 against unshadowed single 0.81 / 0.82 / 0.84, the top tiles (the crown, hair away from
-#: the key light) 0.14–0.2. The head-on case stays inside (0.84 / 0.82 / 0.81, 0.31–1.02).
-HAIR_ONLY_GAP = pytest.mark.xfail(strict=True, reason=(
-    "long_straight hair without the head: our deep shadows darker than Mitsuba's "
-    "(image mean 0.61/0.54/0.46, tiles 0.14-1.42; single_shadowed 0.58 g vs single 0.82)"))
-CI_PARAMS = [pytest.param(c, marks=HAIR_ONLY_GAP) if c == "hair" else c for c in CI_CASES]
+CI_PARAMS = list(CI_CASES)
 
 
 @pytest.fixture(scope="module")
@@ -397,7 +394,8 @@ def test_dual_shadowed_tiles_within_ci_band(dual_runs, case):
         f"{np.round(t['ratio'], 2)}")
 
 
-@pytest.mark.xfail(strict=True, reason="issue 23: light in the wrong places (tiles 0.4–2.1)")
+@pytest.mark.xfail(strict=True, reason="issue 23: the rim light's tiles (crown 0.26, right edge "
+                                        "0.48 head on; 0.44–1.67 hair only)")
 @pytest.mark.parametrize("case", list(CI_CASES))
 def test_dual_shadowed_tiles_within_issue_23_band(dual_runs, case):
     assert _row(dual_runs, case)["tiles_inside"], "some tile outside [0.75, 1.33]"
