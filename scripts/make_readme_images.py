@@ -18,6 +18,7 @@ import numpy as np
 
 from marschner_wgpu import Renderer
 from marschner_wgpu.pathtrace import reference_render
+from marschner_wgpu.pathtrace.mitsuba_scene import drawn_model
 from marschner_wgpu.scene import load_scene
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
@@ -33,8 +34,9 @@ def main() -> None:
     r.render("bundled:scenes/backlit.toml").save(DOCS / "backlit_deep.png")
     size = [f"render.width={args.size}", f"render.height={args.size}"]
     scene = load_scene("bundled:scenes/default.toml", overrides=size)
-    ours = r.render_hair(scene.hair_model(), scene).image[..., :3]
-    ref = reference_render(scene, spp=args.spp).image[..., :3]
+    model = drawn_model(scene)  # the level of detail's strands, in both renderers
+    ours = r.render_hair(model, scene).image[..., :3]
+    ref = reference_render(scene, model=model, spp=args.spp).image[..., :3]
     gap = np.full((args.size, 4, 3), 255, dtype=np.uint8)
     iio.imwrite(DOCS / "vs_pathtracer.png", np.concatenate([ours, gap, ref], axis=1))
 

@@ -267,7 +267,8 @@ def test_plan_passes_and_constants():
 
 
 def test_shadow_passes_do_not_run_when_off(renderer):
-    """gpu.stats: shadows off draws head + hair chunks + OIT composite + tonemap only;
+    """gpu.stats: shadows off draws head + hair chunks (three passes: plan.visibility) + eye
+    cut + OIT composite + tonemap only;
     opacity adds one head and one hair draw per light; deep adds head depth, hair depth and
     hair opacity per light (its head is a depth map, not in the opacity planes). The default
     scene's two lights (key and rim): each has its own map."""
@@ -283,7 +284,9 @@ def test_shadow_passes_do_not_run_when_off(renderer):
         res = renderer.render(scene)
         counts[mode] = gpu.stats.draws - before
         assert np.isfinite(res.hdr).all()
-    assert counts["none"] == 1 + 1 + 1 + 1  # head, one hair chunk, OIT composite, tonemap
+    # head, one hair chunk × (eye_depth, eye_opacity, hair_oit), eye cut, OIT composite,
+    # tonemap
+    assert counts["none"] == 1 + 3 + 1 + 1 + 1
     assert counts["opacity"] == counts["none"] + 2 * n_lights
     assert counts["deep"] == counts["none"] + 3 * n_lights
 
