@@ -241,13 +241,22 @@ def _drop_alpha(data: Any, fmt: str) -> Any:
 
 
 def _encode_png(data: Any) -> bytes:
-    import imageio.v3 as iio
+    """PNG bytes from Pillow directly: the bytes imageio's pillow plugin writes
+    (``tests/cli/test_png_bytes.py``), without importing imageio, whose pillow plugin loads
+    every Pillow format plugin (issue 22: a tiny render's start-up)."""
+    import io
 
-    return bytes(iio.imwrite("<bytes>", _drop_alpha(data, "png"), plugin="pillow",
-                             extension=".png"))
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(_drop_alpha(data, "png")).save(buf, format="PNG")
+    return buf.getvalue()
 
 
 def _write_image(tmp: Path, data: Any, fmt: str) -> None:
+    if fmt == "png":
+        tmp.write_bytes(_encode_png(data))
+        return
     import imageio.v3 as iio
 
     iio.imwrite(tmp, _drop_alpha(data, fmt), plugin="pillow", extension=tmp.suffix.lower())

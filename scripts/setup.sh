@@ -54,6 +54,10 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ] ||
         die "pip install -e '.[test,plot]' failed (see the output above)"
     printf '%s\n' "$want" >"$stamp"
 fi
+# Byte-compiled modules for every later process: where PYTHONDONTWRITEBYTECODE is set, each
+# command would otherwise compile the package's modules from source (a fifth of a tiny
+# render's start-up, issue 22). A module edited since is compiled in memory as usual.
+.venv/bin/python -m compileall -q -j 0 marschner_wgpu >/dev/null || true
 
 # --- wgpu adapter ------------------------------------------------------------------------------
 # Mesa wants an existing XDG_RUNTIME_DIR (else it prints an error line); same folder as gpu.py.

@@ -28,7 +28,7 @@ import numpy as np
 
 from marschner_wgpu.errors import DeviceError, RenderError
 from marschner_wgpu.gpu.device import get_device, import_wgpu
-from marschner_wgpu.hair import HairModel, load_head_mesh, vertex_normals
+from marschner_wgpu.hair import HairModel, load_mesh_arrays, vertex_normals
 from marschner_wgpu.hair.cross_section import vertex_axes
 from marschner_wgpu.hair.usd import split_prim_path
 from marschner_wgpu.plan.shadows import strand_alpha
@@ -364,7 +364,7 @@ class HeadGeometry:
         """Load the mesh at ``path`` and upload it."""
         wgpu = import_wgpu()
         device = get_device()
-        mesh = load_head_mesh(path)
+        mesh = load_mesh_arrays(path)
         v = np.asarray(mesh.vertices, dtype=np.float32)
         nrm = vertex_normals(mesh.vertices, mesh.faces).astype(np.float32)
         if not (np.isfinite(v).all() and np.isfinite(nrm).all()):

@@ -16,7 +16,7 @@ import numpy.typing as npt
 
 from marschner_wgpu.errors import ArgumentError
 from marschner_wgpu.hair.hairfile import MAX_STRAND_POINTS, PathLike
-from marschner_wgpu.hair.head import HEAD_SCALP_CONE, load_head_mesh, vertex_normals
+from marschner_wgpu.hair.head import HEAD_SCALP_CONE, load_mesh_arrays, vertex_normals
 from marschner_wgpu.hair.model import (
     BLOCK_POINTS,
     DEFAULT_RADIUS,
@@ -391,9 +391,9 @@ def generate_hair(
     s_scalp, s_grow = np.random.SeedSequence(seed).spawn(2)
     mesh: Any
     if isinstance(scalp, str) and scalp in ("sphere", "head"):
-        mesh = load_head_mesh() if scalp == "head" else None
+        mesh = load_mesh_arrays() if scalp == "head" else None
     elif isinstance(scalp, str | os.PathLike):
-        mesh = load_head_mesh(scalp)
+        mesh = load_mesh_arrays(scalp)
     else:
         mesh = scalp  # a trimesh.Trimesh
     if mesh is None:

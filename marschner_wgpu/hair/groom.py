@@ -23,6 +23,7 @@ prefix: ``plan.lod``). Vectorised over strands in blocks; no per-strand Python l
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import os
 import threading
@@ -31,6 +32,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from marschner_wgpu import cache
 from marschner_wgpu.errors import ArgumentError
 from marschner_wgpu.hair.hairfile import MAX_STRAND_POINTS
 from marschner_wgpu.hair.head import (
@@ -39,14 +41,16 @@ from marschner_wgpu.hair.head import (
     HEAD_COLLIDERS,
     head_angles,
     hairline_elevation,
-    load_head_mesh,
+    load_mesh_arrays,
     vertex_normals,
 )
 from marschner_wgpu.hair.model import DEFAULT_RADIUS, DEFAULT_TAPER, HairModel, unit_rows
 from marschner_wgpu.hair.styles import GroomStyle, get_style
 
 __all__ = [
+    "GROOM_CACHE_KIND",
     "GROOM_SEGMENTS",
+    "forget_grooms",
     "groom_hair",
     "push_out_of_colliders",
     "sample_hairline_scalp",
@@ -78,6 +82,13 @@ _FACE_ROUND = 0.35
 #: Simulated guides by (style, segments, seed, mesh, colliders): 16 at most, oldest dropped.
 _GUIDE_CACHE: dict[tuple, tuple[np.ndarray, ...]] = {}
 _GUIDE_LOCK = threading.Lock()
+#: Persistent-cache kind of groomed points (``_cached_points``).
+GROOM_CACHE_KIND = "groom"
+#: The process's last grooms (``_cached_points``): at most this many, and this many bytes
+#: (a 120 000-strand groom is 46 MB).
+_POINTS_MEMO: dict[tuple, np.ndarray] = {}
+_POINTS_MEMO_ENTRIES = 4
+_POINTS_MEMO_BYTES = 200 << 20
 #: Shortest cut, as a fraction of the strand length (keeps every strand drawable).
 _MIN_LENGTH_FRACTION = 0.02
 
@@ -104,7 +115,7 @@ def _scalp_samples(n: int, mesh: Any, seed: int | np.random.SeedSequence
     n = int(n)
     if n < 0:
         raise ArgumentError(f"sample_hairline_scalp(): n must be >= 0; got {n}")
-    mesh = load_head_mesh() if mesh is None else mesh
+    mesh = load_mesh_arrays() if mesh is None else mesh
     verts = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces, dtype=np.int64)
     tri = verts[faces]
@@ -404,7 +415,67 @@ def groom_hair(n_strands: int, style: str | GroomStyle = "long_straight", *,
         raise ArgumentError(f"groom_hair(): expected radius > 0 and taper in [0, 1]; got "
                             f"{radius!r}, {taper!r}")
     if mesh is None or isinstance(mesh, str | os.PathLike):
-        mesh = load_head_mesh(mesh)
+        mesh = load_mesh_arrays(mesh)
+    points = _cached_points(st, n, mesh, seed, segments, colliders)
+    name = style if isinstance(style, str) else "custom"
+    return HairModel(points=points, counts=np.full(n, segments + 1, dtype=np.uint32),
+                     info=f"marschner_wgpu style {name}").with_radius(radius, taper)
+
+
+def _cached_points(st: GroomStyle, n: int, mesh: Any, seed: int, segments: int,
+                   colliders: dict[str, Any]) -> np.ndarray:
+    """``_groom_points``, from the process's last grooms (``_POINTS_MEMO``) or the persistent
+    cache (``marschner_wgpu.cache``, kind :data:`GROOM_CACHE_KIND`) when it was grown before:
+    the default scene's 120 000 strands take seconds to groom, on every render (issue 22).
+    Keyed by everything the points depend on (the style's fields, count, seed, segments, the
+    mesh's contents and the colliders; the persistent key also by the code's fingerprint)."""
+    if not isinstance(seed, int | np.integer):  # a SeedSequence etc.: not keyed, grown
+        return _groom_points(st, n, mesh, seed, segments, colliders)
+    verts = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
+    faces = np.ascontiguousarray(mesh.faces, dtype=np.int64)
+    digest = hashlib.sha1(verts.tobytes() + faces.tobytes()).hexdigest()
+    memo_key = (st, n, int(seed), segments, digest, repr(colliders))
+    with _GUIDE_LOCK:
+        hit = _POINTS_MEMO.get(memo_key)
+    if hit is not None:
+        return hit
+    shape = (n * (segments + 1), 3)
+    points, key = None, None
+    if cache.cache_root() is not None:
+        key = cache.entry_key(GROOM_CACHE_KIND, {
+            "style": dataclasses.asdict(st), "n": n, "seed": int(seed), "segments": segments,
+            "mesh": digest, "colliders": repr(colliders)})
+        stored = cache.load_arrays(GROOM_CACHE_KIND, key)
+        points = None if stored is None else stored.get("points")
+        if points is not None and (points.shape != shape or points.dtype != np.float32):
+            cache.discard(GROOM_CACHE_KIND, key, f"points {points.shape} {points.dtype}, "
+                          f"expected {shape} float32")
+            points = None
+    if points is None:
+        points = _groom_points(st, n, mesh, seed, segments, colliders)
+        if key is not None:
+            cache.store_arrays(GROOM_CACHE_KIND, key, {"points": points})
+    points.setflags(write=False)
+    with _GUIDE_LOCK:
+        while _POINTS_MEMO and (len(_POINTS_MEMO) >= _POINTS_MEMO_ENTRIES
+                                or sum(p.nbytes for p in _POINTS_MEMO.values())
+                                + points.nbytes > _POINTS_MEMO_BYTES):
+            _POINTS_MEMO.pop(next(iter(_POINTS_MEMO)))
+        if points.nbytes <= _POINTS_MEMO_BYTES:
+            _POINTS_MEMO[memo_key] = points
+    return points
+
+
+def forget_grooms() -> None:
+    """Forget the process's last grooms (``groom_hair`` then reads the persistent cache or
+    grows the strands again); the persistent cache is kept."""
+    with _GUIDE_LOCK:
+        _POINTS_MEMO.clear()
+
+
+def _groom_points(st: GroomStyle, n: int, mesh: Any, seed: Any, segments: int,
+                  colliders: dict[str, Any]) -> np.ndarray:
+    """The points (n · (segments + 1), 3) float32 of ``groom_hair``'s strands."""
     n_pts = segments + 1
     (s_roots, s_guides, s_len, s_phase, s_jit, s_amp, s_freq, s_frizz,
      s_clump) = np.random.SeedSequence(seed).spawn(9)
@@ -474,6 +545,4 @@ def groom_hair(n_strands: int, style: str | GroomStyle = "long_straight", *,
             curve += frizz_profile * frizz_rng.standard_normal((c, n_pts, 3), dtype=f32)
         push_out_of_colliders(curve[:, 1:], colliders, sides[sl, None])
         points[sl.start * n_pts:sl.stop * n_pts] = curve.reshape(-1, 3)
-    name = style if isinstance(style, str) else "custom"
-    return HairModel(points=points, counts=np.full(n, n_pts, dtype=np.uint32),
-                     info=f"marschner_wgpu style {name}").with_radius(radius, taper)
+    return points

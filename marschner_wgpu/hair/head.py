@@ -5,10 +5,11 @@ hair file ``DEFAULT_HAIR``. How the assets were made is in ``docs/hair.md`` (Ass
 
 from __future__ import annotations
 
+import functools
 import os
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -30,7 +31,9 @@ __all__ = [
     "hairline_elevation",
     "head_angles",
     "load_default_hair",
+    "TriangleMesh",
     "load_head_mesh",
+    "load_mesh_arrays",
     "vertex_normals",
 ]
 
@@ -98,6 +101,50 @@ def load_head_mesh(path: PathLike | None = None) -> Any:
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise ArgumentError(f"load_head_mesh(): {os.fspath(p)!r} holds no triangle mesh")
     return mesh
+
+
+class TriangleMesh(NamedTuple):
+    """A triangle mesh as the hair generators and the renderer read it: ``vertices`` (V, 3)
+    float64 and ``faces`` (F, 3) int64, both read-only (``load_mesh_arrays``)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+
+
+def load_mesh_arrays(path: PathLike | None = None) -> Any:
+    """The mesh at ``path`` (default: the bundled head) for reading its vertices and faces.
+
+    The bundled head is read here, without trimesh, as a :class:`TriangleMesh` (once per
+    process and file version): importing trimesh is about a third of a small render's
+    start-up (issue 22). Its ``v`` and ``f`` lines give the same arrays as
+    ``load_head_mesh`` (``tests/hair/test_head_arrays.py``). Any other file is
+    ``load_head_mesh(path)``, a ``trimesh.Trimesh``.
+    """
+    bundled = asset_path(HEAD_MESH)
+    if path is not None and Path(path).resolve() != bundled.resolve():
+        return load_head_mesh(path)
+    st = os.stat(bundled)
+    return _read_bundled_obj(bundled, st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=2)
+def _read_bundled_obj(path: Path, mtime_ns: int, size: int) -> TriangleMesh:
+    """The ``v`` and ``f`` lines of the bundled head's OBJ (triangles, ``f a//a b//b c//c``)."""
+    del mtime_ns, size  # the cache key only
+    verts, faces = [], []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if line.startswith("v "):
+            verts.append(line.split()[1:4])
+        elif line.startswith("f "):
+            faces.append([t.split("/", 1)[0] for t in line.split()[1:]])
+    v = np.array(verts, dtype=np.float64)
+    f = np.array(faces, dtype=np.int64) - 1
+    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3 or not len(f):
+        raise ArgumentError(f"load_mesh_arrays(): {os.fspath(path)!r} is not a triangle "
+                            "mesh of 'v x y z' and 'f a b c' lines")
+    v.flags.writeable = False
+    f.flags.writeable = False
+    return TriangleMesh(v, f)
 
 
 def vertex_normals(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> np.ndarray:

@@ -105,25 +105,45 @@ class _Layout:
     kind: str    # "scalar", "vector", "matrix", "array", "struct"
 
 
+#: What ends or starts a comment (``_strip_comments`` scans from one to the next).
+_COMMENT_MARK = re.compile(r"//|/\*|\*/")
+
+
 def _strip_comments(text: str) -> str:
-    """``text`` without ``//`` line comments and (nested) ``/* */`` block comments."""
-    out, i, depth, n = [], 0, 0, len(text)
-    while i < n:
-        two = text[i:i + 2]
-        if depth == 0 and two == "//":
-            j = text.find("\n", i)
-            i = n if j < 0 else j
-        elif two == "/*":
-            depth, i = depth + 1, i + 2
-        elif depth and two == "*/":
-            depth, i = depth - 1, i + 2
+    """``text`` without ``//`` line comments and (nested) ``/* */`` block comments.
+
+    Jumps from one comment mark to the next (a per-character loop took a quarter of a tiny
+    render's start-up, issue 22); the same result as reading ``text`` a character at a time
+    (``tests/wgsl/test_layout_comments.py``)."""
+    out, pos, depth, n = [], 0, 0, len(text)
+    while pos < n:
+        m = _COMMENT_MARK.search(text, pos)
+        if m is None:
+            if depth == 0:
+                out.append(text[pos:])
+            break
+        k, mark = m.start(), m.group()
+        if depth == 0:
+            out.append(text[pos:k])
+        if depth == 0 and mark == "//":
+            j = text.find("\n", k)
+            pos = n if j < 0 else j
+        elif mark == "/*":
+            depth, pos = depth + 1, k + 2
+        elif depth and mark == "*/":
+            depth, pos = depth - 1, k + 2
             out.append(" ")
-        elif depth:
-            i += 1
-        else:
-            out.append(text[i])
-            i += 1
+        else:  # "*/" outside a comment is text; "//" inside one is nothing: one character on
+            if depth == 0:
+                out.append(text[k])
+            pos = k + 1
     return "".join(out)
+
+
+def _brace_depth(text: str) -> np.ndarray:
+    """Brace depth after each character of ``text`` (``{`` +1, ``}`` −1), as an array."""
+    codes = np.frombuffer(text.encode("utf-32-le"), dtype=np.uint32)
+    return np.cumsum((codes == ord("{")).astype(np.int64) - (codes == ord("}")))
 
 
 _DECL = re.compile(r"\b(struct|const|override|alias)\s+([A-Za-z_]\w*)")
@@ -135,7 +155,7 @@ def _declarations(parts: list[tuple[str, str]]) -> dict[str, _Decl]:
     decls: dict[str, _Decl] = {}
     for where, raw in parts:
         text = _strip_comments(raw)
-        depth = np.cumsum([{"{": 1, "}": -1}.get(c, 0) for c in text]) if text else []
+        depth = _brace_depth(text)
         for m in _DECL.finditer(text):
             if m.start() > 0 and depth[m.start() - 1] != 0:
                 continue  # inside a function or struct body
