@@ -23,8 +23,15 @@ for a single string (``Parser._get_type_and_quals``, function types as function 
 same ctype object cffi would build (``tests/gpu/test_cffi_speedup.py`` re-parses every primed
 string the normal way and checks identity).
 
+The syntax trees of the two big parses of a process (``wgpu.h`` itself, in wgpu-py's
+``ffi.cdef``, ≈ 0.2 s; and the batch above) are kept in the persistent cache
+(``marschner_wgpu.cache``, kind :data:`AST_CACHE_KIND`, pickled): pycparser's tree is a pure
+function of the text it parses, so the key is a hash of that text and the cffi and pycparser
+versions (and, as every key, the package's fingerprint). :func:`install` sets this up before
+it imports wgpu-py's backend; an unreadable entry is parsed again, with one warning.
+
 It uses cffi internals (``FFI._parser``, ``_parsed_types``, ``_lock``, ``_get_cached_btype``,
-``Parser._parse``, ``_get_type_and_quals``), so it runs only on the versions it was checked
+``Parser._parse``, ``_get_type_and_quals``, ``cparser._get_parser``), so it runs only on the versions it was checked
 with (:data:`TESTED_CFFI`, :data:`TESTED_WGPU`; pinned in ``pyproject.toml``). On any other
 version, or if anything unexpected happens, it does nothing but record why
 (:func:`status`, shown by ``marschner-wgpu info``): everything still works, only slower.
@@ -39,7 +46,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ENV", "TESTED_CFFI", "TESTED_WGPU", "install", "status", "wgpu_type_strings"]
+__all__ = ["AST_CACHE_KIND", "ENV", "TESTED_CFFI", "TESTED_WGPU", "install", "status", "wgpu_type_strings"]
 
 #: cffi versions whose internals this was checked against: [low, high).
 TESTED_CFFI = ((1, 17), (2, 2))
@@ -49,6 +56,11 @@ TESTED_WGPU = ((0, 32),)
 #: A call that hands a C type string literal to cffi (``new_struct`` appends ``" *"``).
 _CALL = re.compile(r'\b(new_struct_p|new_struct|new_array|ffi\.new|ffi\.cast|ffi\.callback|'
                    r'ffi\.typeof|ffi\.sizeof|ffi\.from_buffer)\(\s*"([^"\\]+)"')
+
+#: Persistent-cache kind of pickled pycparser syntax trees (``_CachedParser``).
+AST_CACHE_KIND = "cffi-ast"
+#: Texts shorter than this are parsed as usual (cffi's own small parses: not worth an entry).
+_AST_MIN_CHARS = 20_000
 
 #: Set to ``0`` to leave cffi alone (A/B timings; the speed-up is then off, with that reason).
 ENV = "MARSCHNER_WGPU_CFFI_SPEEDUP"
@@ -108,11 +120,13 @@ def install() -> dict[str, Any]:
 def _install() -> str | None:
     import cffi
     import wgpu
-    from wgpu.backends.wgpu_native import _ffi
 
     why = _versions_supported(wgpu.__version__, cffi.__version__)
     if why:
         return why
+    _cache_syntax_trees()
+    from wgpu.backends.wgpu_native import _ffi
+
     t0 = time.perf_counter()
     ffi = _ffi.ffi
     strings = wgpu_type_strings(Path(_ffi.__file__).parent)
@@ -142,6 +156,54 @@ def _install() -> str | None:
     _state["primed"] = len(primed)
     _state["seconds"] = time.perf_counter() - t0
     return None
+
+
+class _CachedParser:
+    """A pycparser ``CParser`` whose big parses go through the persistent cache."""
+
+    def __init__(self, parser: Any) -> None:
+        self._parser = parser
+
+    def parse(self, text: str, *args: Any, **kw: Any) -> Any:
+        from marschner_wgpu import cache
+
+        if args or kw or len(text) < _AST_MIN_CHARS or cache.cache_root() is None:
+            return self._parser.parse(text, *args, **kw)
+        import hashlib
+        import pickle
+
+        import cffi
+        import numpy as np
+        import pycparser
+
+        key = cache.entry_key(AST_CACHE_KIND, {
+            "text": hashlib.sha256(text.encode()).hexdigest(), "cffi": cffi.__version__,
+            "pycparser": pycparser.__version__})
+        stored = cache.load_arrays(AST_CACHE_KIND, key)
+        if stored is not None:
+            try:
+                return pickle.loads(stored["pickle"].tobytes())
+            except Exception as e:  # noqa: BLE001 - a bad entry is parsed again
+                cache.discard(AST_CACHE_KIND, key, f"{type(e).__name__}: {e}")
+        ast = self._parser.parse(text)
+        data = pickle.dumps(ast, protocol=pickle.HIGHEST_PROTOCOL)
+        cache.store_arrays(AST_CACHE_KIND, key, {"pickle": np.frombuffer(data, np.uint8)})
+        return ast
+
+
+def _cache_syntax_trees() -> None:
+    """Route cffi's pycparser runs through :class:`_CachedParser` (once per process)."""
+    import cffi.cparser as cp
+
+    if getattr(cp._get_parser, "_marschner_cached", False):
+        return
+    plain = cp._get_parser
+
+    def get_parser() -> Any:
+        return _CachedParser(plain())
+
+    get_parser._marschner_cached = True  # type: ignore[attr-defined]
+    cp._get_parser = get_parser
 
 
 def status() -> dict[str, Any]:
