@@ -28,7 +28,8 @@ import numpy as np
 
 from marschner_wgpu.errors import DeviceError, RenderError
 from marschner_wgpu.gpu.device import get_device, import_wgpu
-from marschner_wgpu.hair import HairModel, load_mesh_arrays, vertex_normals
+from marschner_wgpu.hair import HairModel, vertex_normals
+from marschner_wgpu.hair.head import load_mesh_arrays
 from marschner_wgpu.hair.cross_section import vertex_axes
 from marschner_wgpu.hair.usd import split_prim_path
 from marschner_wgpu.plan.shadows import strand_alpha

@@ -67,7 +67,6 @@ from marschner_wgpu.hair.head import (
     asset_path,
     load_default_hair,
     load_head_mesh,
-    load_mesh_arrays,
     vertex_normals,
 )
 from marschner_wgpu.hair.model import FALLBACK_TANGENT, PRIMITIVE_RESTART, HairModel
@@ -111,7 +110,6 @@ __all__ = [
     "is_usd_path",
     "load_default_hair",
     "load_head_mesh",
-    "load_mesh_arrays",
     "mesh_collider",
     "read_hair",
     "read_usd",

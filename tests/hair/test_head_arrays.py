@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from marschner_wgpu.hair import HEAD_MESH, asset_path, load_head_mesh, load_mesh_arrays
-from marschner_wgpu.hair.head import TriangleMesh
+from marschner_wgpu.hair import HEAD_MESH, asset_path, load_head_mesh
+from marschner_wgpu.hair.head import TriangleMesh, load_mesh_arrays
 
 
 def test_bundled_head_matches_trimesh():
