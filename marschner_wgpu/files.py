@@ -240,22 +240,26 @@ def _drop_alpha(data: Any, fmt: str) -> Any:
     return a
 
 
-def _encode_png(data: Any) -> bytes:
-    """PNG bytes from Pillow directly: the bytes imageio's pillow plugin writes
-    (``tests/cli/test_png_bytes.py``), without importing imageio, whose pillow plugin loads
-    every Pillow format plugin (issue 22: a tiny render's start-up)."""
-    import io
-
+def _save_png(data: Any, dest: Any) -> None:
+    """Write ``data`` as PNG to ``dest`` (a path or a binary file) with Pillow directly: the
+    bytes imageio's pillow plugin writes (``tests/cli/test_png_bytes.py``), without importing
+    imageio, whose pillow plugin loads every Pillow format plugin (issue 22: start-up)."""
     from PIL import Image
 
+    Image.fromarray(_drop_alpha(data, "png")).save(dest, format="PNG")
+
+
+def _encode_png(data: Any) -> bytes:
+    import io
+
     buf = io.BytesIO()
-    Image.fromarray(_drop_alpha(data, "png")).save(buf, format="PNG")
+    _save_png(data, buf)
     return buf.getvalue()
 
 
 def _write_image(tmp: Path, data: Any, fmt: str) -> None:
     if fmt == "png":
-        tmp.write_bytes(_encode_png(data))
+        _save_png(data, tmp)
         return
     import imageio.v3 as iio
 

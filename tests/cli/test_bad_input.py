@@ -237,14 +237,14 @@ def test_hair_model_larger_than_the_renderer_allows(device, monkeypatch, capsys,
 
 
 def test_failure_while_writing_the_png_keeps_the_old_file(device, monkeypatch, capsys, files):
-    import imageio.v3 as iio
+    from PIL import Image  # PNGs are written by Pillow directly (files._save_png)
 
-    def broken_write(path, *args, **kwargs):
+    def broken_write(self, path, *args, **kwargs):
         with open(path, "wb") as fh:
             fh.write(b"half a png")
         raise OSError(errno.ENOSPC, "disk full (simulated)")
 
-    monkeypatch.setattr(iio, "imwrite", broken_write)
+    monkeypatch.setattr(Image.Image, "save", broken_write)
     code, _, err = run_main(capsys, "render", *SMALL, "-o", str(files["out"]))
     _one_line(code, err, "disk full")
     _assert_outputs_untouched(files)
