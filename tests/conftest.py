@@ -43,6 +43,15 @@ def device():
         pytest.skip(f"no wgpu adapter: {e}")
 
 
+@pytest.fixture(scope="session")
+def child_cache(tmp_path_factory):
+    """A persistent-cache folder (``MARSCHNER_WGPU_CACHE``) for the child processes of this
+    worker's tests, as a user's processes share theirs: what one child computes (plan bounds,
+    bakes, grooms, wgpu.h's parse) the next one reads. Never the user's folder; the test
+    processes themselves keep the cache off (above)."""
+    return tmp_path_factory.mktemp("child-cache")
+
+
 @pytest.fixture(autouse=True)
 def _gpu_marker(request):
     """Tests marked ``gpu`` get the device (and so skip or fail as above)."""

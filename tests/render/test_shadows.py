@@ -386,13 +386,14 @@ np.savez(out, **res)
 """
 
 
-def _run_child(tmp_path, mode: str, layers: int, *extra: str) -> dict[str, np.ndarray]:
+def _run_child(tmp_path, cache, mode: str, layers: int, *extra: str) -> dict[str, np.ndarray]:
     import os
     import subprocess
     import sys
 
     out = tmp_path / f"{mode}_{layers}.npz"
     env = {k: v for k, v in os.environ.items() if k != "MARSCHNER_WGPU_TRACEBACK"}
+    env["MARSCHNER_WGPU_CACHE"] = str(cache)  # the children share plan bounds, bakes, grooms
     proc = subprocess.run([sys.executable, "-c", _MULTI_LIGHT_CHILD, mode, str(layers),
                            str(out), *extra], capture_output=True, text=True, env=env,
                           timeout=300)
@@ -406,7 +407,7 @@ def _run_child(tmp_path, mode: str, layers: int, *extra: str) -> dict[str, np.nd
 @pytest.mark.parametrize(("mode", "layers", "extra"), [
     ("opacity", 4, ()), ("opacity", 16, ()), ("deep", 4, ()), ("deep", 8, ()),
     ("opacity", 8, ("render.msaa=4",))])
-def test_multi_light_shadows_subprocess(device, tmp_path, mode, layers, extra):
+def test_multi_light_shadows_subprocess(device, tmp_path, child_cache, mode, layers, extra):
     """Two and three shadowed directional lights render (no crash), stay finite, and each
     light is shadowed by its own map: without ambient or background the HDR image is
     linear in the lights, so render(a, b) = render(a) + render(b) and render(a, b, c) =
@@ -415,7 +416,7 @@ def test_multi_light_shadows_subprocess(device, tmp_path, mode, layers, extra):
     the sums). Tolerance: rgba16float HDR rounding in each term (≈5e-4 relative).
     The 400 strands have radius 0.01 (Σ r ≈ 4, the default 30 000 × 3.5e-4 ≈ 10): at the
     physical radius 400 strands cast almost no shadow (b/b_lit = 0.9996 in total)."""
-    r = _run_child(tmp_path, mode, layers, *extra)
+    r = _run_child(tmp_path, child_cache, mode, layers, *extra)
     for v in r.values():
         assert np.isfinite(v).all()
     assert r["b"].sum() < 0.995 * r["b_lit"].sum()  # light b casts self-shadows
@@ -451,7 +452,7 @@ for line in sys.argv[1:]:
 """
 
 
-def test_shadow_light_and_layer_matrix_subprocess(device):
+def test_shadow_light_and_layer_matrix_subprocess(device, child_cache):
     """Every plane count with 1, 2, 3 and 8 lights, and 2 lights with MSAA, OIT, per-vertex
     shading and other shading models, in a child process (a driver crash fails the test
     and names the configuration reached)."""
@@ -467,6 +468,7 @@ def test_shadow_light_and_layer_matrix_subprocess(device):
         (8, "render.shading_rate='vertex' material.opacity=0.5"),
         (4, "render.shading='kajiya-kay'"), (12, "render.shading='analytic'"))]
     env = {k: v for k, v in os.environ.items() if k != "MARSCHNER_WGPU_TRACEBACK"}
+    env["MARSCHNER_WGPU_CACHE"] = str(child_cache)
     proc = subprocess.run([sys.executable, "-c", _CRASH_MATRIX_CHILD, *configs],
                           capture_output=True, text=True, env=env, timeout=600)
     done = [ln[3:] for ln in proc.stdout.splitlines() if ln.startswith("ok ")]
