@@ -2,6 +2,8 @@
 
     .venv/bin/python scripts/startup_steps.py [tiny|default]
 
+``tiny``: 16×16, 10 straight strands (issue 22's tiny render); ``default``: the README scene.
+
 Each step runs once, in order, in this one process; cffi's C type parser is timed by wrapping
 ``cffi.cparser.Parser.parse_type_and_quals`` (calls and seconds). Run it more than once on a
 loaded machine and compare ratios.
@@ -59,15 +61,16 @@ def main(which: str) -> None:
 
     step("get_adapter()", gpu.get_adapter)
     step("get_device() after it", gpu.get_device)
-    over = (["render.width=16", "render.height=16", "hair.strands=10"] if which == "tiny"
-            else [])
+    over = (["render.width=16", "render.height=16", "hair.generator=straight",
+             "hair.strands=10"] if which == "tiny" else [])
     scene = step("load_scene", lambda: load_scene({}, overrides=over))
-    plan = step("plan_for", lambda: plan_for(scene))
+    r = Renderer()
+    model = step("load_hair (groom, or the groom cache)", lambda: r.load_hair(scene))
+    plan = step("plan_for", lambda: plan_for(scene, model))
     step("first bake_luts", lambda: bake_luts(
         plan.params, m_size=plan.lut_size, n_size=plan.lut_size, format=plan.lut_format,
         supersample=plan.supersample, lobes=plan.bake_lobes, n_axis=plan.n_axis,
         dual="bake_dual" in plan.passes, mn="bake_m" in plan.passes) if plan.luts else None)
-    r = step("Renderer()", Renderer)
     step("first render", lambda: r.render(scene))
     step("second render (warm)", lambda: r.render(scene))
     print(f"scene: {which}; gpu stats {gpu.stats.snapshot()}")

@@ -78,7 +78,7 @@ _DEGENERATE_ULPS = 4.0
 
 def _float_array(field: str, value: Any, shape_tail: tuple[int, ...]) -> np.ndarray:
     """Convert ``value`` to a fresh read-only float32 array of shape (n, *shape_tail); a
-    read-only float32 array that owns its data (or views immutable bytes) is kept as it is."""
+    read-only float32 array that owns its data is kept as it is (no copy)."""
     a = np.asarray(value)
     if a.dtype.kind not in "iuf":
         raise ArgumentError(f"HairModel.{field} must be a real numeric array; got dtype {a.dtype}")
@@ -95,7 +95,7 @@ def _float_array(field: str, value: Any, shape_tail: tuple[int, ...]) -> np.ndar
         if a.dtype.itemsize > 4 and a.size and float(np.abs(a).max()) > _F32_MAX:
             raise ArgumentError(f"HairModel.{field} has values beyond the float32 range")
     if (a.dtype == np.float32 and a.flags.c_contiguous and not a.flags.writeable
-            and (a.flags.owndata or isinstance(a.base, bytes))):
+            and a.flags.owndata):
         return a  # frozen already (another model's, a cached groom's): no copy to make
     out = np.array(a, dtype=np.float32, order="C", copy=True)
     out.flags.writeable = False

@@ -22,7 +22,8 @@ def test_writable_arrays_and_read_only_views_are_copied():
 def test_a_frozen_array_is_shared_and_still_checked():
     model = HairModel(points=np.ones((4, 3)), counts=[4])
     assert model.with_radius(0.01).points is model.points
-    frozen = np.frombuffer(np.ones((4, 3), np.float32).tobytes(), np.float32).reshape(4, 3)
+    frozen = np.ones((4, 3), np.float32)
+    frozen.flags.writeable = False
     assert HairModel(points=frozen, counts=[4]).points is frozen
     bad = np.full((4, 3), np.nan, np.float32)
     bad.flags.writeable = False
