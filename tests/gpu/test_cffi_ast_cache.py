@@ -16,11 +16,11 @@ from marschner_wgpu.gpu import cffi_speedup
 
 pytestmark = pytest.mark.gpu
 
-#: Every declaration of wgpu.h as cffi holds it: typedefs (C name, size, struct fields and
-#: offsets), functions and constants by their model types' C names; and the priming's status.
+#: Every declaration of wgpu.h as cffi's parser holds it: each model type's C name, and a
+#: struct's or union's fields, field types and bit sizes (model objects only: no parse per
+#: name); and the priming's status.
 CHILD = r"""
-import json, warnings
-warnings.simplefilter("always")
+import json
 from marschner_wgpu import gpu
 from marschner_wgpu.gpu import cffi_speedup
 gpu.get_adapter()
@@ -28,12 +28,8 @@ from wgpu.backends.wgpu_native._ffi import ffi
 out = {}
 for name, (tp, quals) in sorted(ffi._parser._declarations.items()):
     row = [repr(tp), quals]
-    if name.startswith("typedef "):
-        t = ffi.typeof(name[8:])
-        row.append(t.cname)
-        if t.kind == "struct":
-            row.append([(f, ft.type.cname, ft.offset) for f, ft in t.fields])
-            row.append(ffi.sizeof(t))
+    if getattr(tp, "fldnames", None) is not None:
+        row += [list(tp.fldnames), [repr(t) for t in tp.fldtypes], list(tp.fldbitsize)]
     out[name] = row
 print(json.dumps({"decls": out, "active": cffi_speedup.status()["active"]}))
 """
@@ -58,6 +54,7 @@ def test_stored_trees_declare_what_a_fresh_parse_declares(tmp_path):
     root = tmp_path / "c"
     parsed, _ = _child("off")
     assert len(parsed) > 400 and "typedef WGPUTextureDescriptor" in parsed
+    assert any(len(row) == 5 and row[2] for row in parsed.values())  # struct fields compared
     filled, _ = _child(str(root))
     entries = _entries(root)
     assert len(entries) == 2  # wgpu.h and the batch of type strings
