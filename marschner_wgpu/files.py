@@ -240,14 +240,27 @@ def _drop_alpha(data: Any, fmt: str) -> Any:
     return a
 
 
-def _encode_png(data: Any) -> bytes:
-    import imageio.v3 as iio
+def _save_png(data: Any, dest: Any) -> None:
+    """Write ``data`` as PNG to ``dest`` (a path or a binary file) with Pillow directly: the
+    bytes imageio's pillow plugin writes (``tests/cli/test_png_bytes.py``), without importing
+    imageio, whose pillow plugin loads every Pillow format plugin (issue 22: start-up)."""
+    from PIL import Image
 
-    return bytes(iio.imwrite("<bytes>", _drop_alpha(data, "png"), plugin="pillow",
-                             extension=".png"))
+    Image.fromarray(_drop_alpha(data, "png")).save(dest, format="PNG")
+
+
+def _encode_png(data: Any) -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    _save_png(data, buf)
+    return buf.getvalue()
 
 
 def _write_image(tmp: Path, data: Any, fmt: str) -> None:
+    if fmt == "png":
+        _save_png(data, tmp)
+        return
     import imageio.v3 as iio
 
     iio.imwrite(tmp, _drop_alpha(data, fmt), plugin="pillow", extension=tmp.suffix.lower())
