@@ -174,36 +174,32 @@ class OitPass:
                filterable, planes)
         return gpu.render_pipeline(key, factory)
 
-    def composite_pipeline(self) -> Any:
-        src = wgsl.source(COMPOSITE_SHADER)
+    @staticmethod
+    def _fullscreen_pipeline(shader: str, stage: str, entries: tuple[str, str],
+                             targets: list[Any], depth: Mapping[str, Any] | None = None) -> Any:
+        """A fullscreen-triangle pipeline of ``shader``, ``entries`` = (vertex, fragment)."""
+        src = wgsl.source(shader)
 
         def factory(device: Any) -> Any:
-            module = gpu.shader_module(src, COMPOSITE_SHADER)
+            module = gpu.shader_module(src, shader)
             return device.create_render_pipeline(
-                label="OitPass (oit_composite)", layout="auto",
-                vertex={"module": module, "entry_point": "vs_oit_fullscreen", "buffers": []},
-                primitive={"topology": "triangle-list"},
-                fragment={"module": module, "entry_point": "fs_oit_composite",
-                          "targets": [{"format": HDR_FORMAT, "blend": _OVER}]},
+                label=f"OitPass ({stage})", layout="auto",
+                vertex={"module": module, "entry_point": entries[0], "buffers": []},
+                primitive={"topology": "triangle-list"}, depth_stencil=depth,
+                fragment={"module": module, "entry_point": entries[1], "targets": targets},
             )
-        return gpu.render_pipeline(("oit_composite", gpu.source_hash(src)), factory)
+        return gpu.render_pipeline((stage, gpu.source_hash(src)), factory)
+
+    def composite_pipeline(self) -> Any:
+        """The OIT composite over the opaque image (``entry_oit_composite.wgsl``)."""
+        return self._fullscreen_pipeline(COMPOSITE_SHADER, "oit_composite",
+                                         ("vs_oit_fullscreen", "fs_oit_composite"),
+                                         [{"format": HDR_FORMAT, "blend": _OVER}])
 
     def cut_pipeline(self) -> Any:
         """The eye cut (``entry_eye_cut.wgsl``): the hair's depth target, test "less"."""
-        src = wgsl.source(CUT_SHADER)
-
-        def factory(device: Any) -> Any:
-            module = gpu.shader_module(src, CUT_SHADER)
-            return device.create_render_pipeline(
-                label="OitPass (eye_cut)", layout="auto",
-                vertex={"module": module, "entry_point": "vs_eye_cut", "buffers": []},
-                primitive={"topology": "triangle-list"},
-                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
-                               "depth_compare": "less"},
-                multisample={"count": 1},
-                fragment={"module": module, "entry_point": "fs_eye_cut", "targets": []},
-            )
-        return gpu.render_pipeline(("eye_cut", gpu.source_hash(src)), factory)
+        return self._fullscreen_pipeline(CUT_SHADER, "eye_cut", ("vs_eye_cut", "fs_eye_cut"), [], {
+            "format": DEPTH_FORMAT, "depth_write_enabled": True, "depth_compare": "less"})
 
     def _targets(self, width: int, height: int) -> dict[str, Any]:
         wgpu = gpu.import_wgpu()

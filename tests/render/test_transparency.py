@@ -39,7 +39,9 @@ def test_plan_decides_transparency():
     assert "hair" not in half.passes
     d = {x.effect: x for x in half.decisions}["transparency"]
     assert d.enabled and "material.opacity = 0.5" in d.reason
-    assert half.constants["hair_oit"] == half.constants["hair"]
+    # the OIT pass's constants are the hair's plus the eye visibility's (plan.visibility)
+    assert half.constants["hair_oit"] == {**half.constants["hair"], "MW_EYE_VISIBILITY": True,
+                                          "MW_EYE_LAYERS": 8}
     per_point = build_plan(_scene(), strand_alpha_min=0.25)
     assert "hair_oit" in per_point.passes
     assert "per-point transparency" in {x.effect: x for x in
