@@ -49,8 +49,10 @@ FRAGMENT = ("effects.smooth_rate='fragment'", "effects.dual_response='analytic'"
 #: The rows, in order; the first is the baseline of × flat.
 VARIANTS: list[FrameVariant] = [
     FrameVariant("flat", ("render.shading='kajiya-kay'", "effects.shadows='none'",
-                          "effects.ambient=false", "effects.diffuse=false"),
-                 "Kajiya–Kay colour, no shadows, no ambient, the same coverage lines"),
+                          "effects.ambient=false", "effects.diffuse=false",
+                          "effects.visibility='weighted'"),
+                 "Kajiya–Kay colour, no shadows, no ambient, the same coverage lines (one "
+                 "hair pass: [MB13]'s weight, no eye visibility passes)"),
     FrameVariant("single (no shadows)", ("effects.multiple_scattering='none'",
                                         "effects.shadows='none'"),
                  "single scattering from the LUTs"),
@@ -69,6 +71,10 @@ VARIANTS: list[FrameVariant] = [
                                                  "effects.smooth_rate='vertex'"),
                  "n, multiple scattering (response table), environment, diffuse per "
                  "vertex; R/TT/TRT per fragment (the default)"),
+    FrameVariant("dual + deep (vertex smooth) weighted OIT",
+                 ("effects.multiple_scattering='dual'", "effects.shadows='deep'",
+                  "effects.smooth_rate='vertex'", "effects.visibility='weighted'"),
+                 "as the default without the eye visibility passes ([MB13]'s depth weight)"),
     FrameVariant("dual + deep (vertex smooth) analytic response",
                  ("effects.multiple_scattering='dual'", "effects.shadows='deep'",
                   "effects.smooth_rate='vertex'", "effects.dual_response='analytic'"),
@@ -85,7 +91,7 @@ VARIANTS: list[FrameVariant] = [
     FrameVariant("dual + deep 256² maps (vertex smooth)",
                  ("effects.multiple_scattering='dual'", "effects.shadows='deep'",
                   "effects.smooth_rate='vertex'", "effects.shadow_resolution=256"),
-                 "as the default with 256² shadow maps instead of 512²"),
+                 "as the default with 256² shadow maps instead of 1024²"),
     FrameVariant("all per vertex", ("render.shading_rate='vertex'",),
                  "render.shading_rate = 'vertex': every term per vertex"),
     FrameVariant("all per vertex 8 planes", ("render.shading_rate='vertex'",
