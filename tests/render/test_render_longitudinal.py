@@ -1,6 +1,7 @@
 """``material.longitudinal`` through the renderer: the paper mode renders exactly the images
-it rendered before the energy-conserving M became the default (its goldens are the former
-default goldens, byte for byte); both shading paths follow the reference in both modes; the
+it rendered before the energy-conserving M became the default (its goldens began as the
+former default goldens, and were re-rendered with every later change of the frame that is
+not the longitudinal function: see the test's docstring); both shading paths follow the reference in both modes; the
 energy-conserving specular is about half the paper's; ``--explain`` names the mode."""
 
 from __future__ import annotations
@@ -35,8 +36,9 @@ def test_paper_mode_renders_the_former_goldens(renderer, golden, name):
     shadows and single scattering only (effects.shadows became "auto" and
     effects.multiple_scattering "dual" with issue 16), so they are rendered without both;
     regenerated for issue 17 (strands weighted by their coverage; then the bundled scenes'
-    physical radius and strand counts), as those were, and for issue 21 (the environment term
-    evaluated per vertex, effects.smooth_rate)."""
+    physical radius and strand counts), as those were, for issue 21 (the environment term
+    evaluated per vertex, effects.smooth_rate) and for issue 23 (each fragment weighted by its
+    visibility from the eye, effects.visibility; 1024² shadow maps)."""
     result = renderer.render(bundled_scene(name, "render.width=256", "render.height=256",
                                            PAPER, "effects.shadows=none",
                                            "effects.multiple_scattering=none"))
