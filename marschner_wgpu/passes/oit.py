@@ -311,7 +311,6 @@ class OitPass:
         alpha = hair.alpha(frame.scene.material.opacity) if hair else []
         group3 = self._group3(t, stage, layers, hair, alpha, ribbon) if hair else []
         consts = frame.plan.constants["hair_oit" if stage == "hair_oit" else stage]
-        # eye_depth draws no fragments: its targets are the depth alone
         for g, group in enumerate(groups):
             colour, depth = attachments(g, g == len(groups) - 1)
             hpass = encoder.begin_render_pass(label=f"OitPass.{stage}",

@@ -24,7 +24,10 @@ References
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
+
+from marschner_wgpu.model.visibility import VISIBLE_MIN
 
 __all__ = ["EYE_LAYERS", "VisibilityPlan", "plan_visibility"]
 
@@ -75,5 +78,6 @@ def plan_visibility(scene: Any, draws_hair: bool = True) -> VisibilityPlan:
         f"effects.visibility = 'eye': each fragment weighted by its visibility from the eye, "
         f"exp(−τ in front), from {EYE_LAYERS} planes of optical depth over "
         f"{fx.visibility_depth:g} scene units behind each pixel's first hair (passes "
-        f"eye_depth, eye_opacity); fragments whose visibility is below 2^-10 are not shaded: "
+        f"eye_depth, eye_opacity); fragments whose visibility is below "
+        f"2^{math.log2(VISIBLE_MIN):.0f} are not shaded: "
         f"the depth test rejects those past the first plane that reaches it (eye_cut)"))

@@ -8,7 +8,9 @@
 //             start at each texel's first depth); [MB13] McGuire & Bavoil, "Weighted Blended
 //             Order-Independent Transparency", JCGT 2(2), 2013 (the composite this weights);
 //             docs/coverage.md "Visibility from the eye".
-// Reference twin: marschner_wgpu/model/visibility.py (mw_eye_<name> ↔ visibility.eye_<name>).
+// Reference twin: marschner_wgpu/model/visibility.py (mw_eye_optical_depth, mw_eye_visibility,
+// mw_eye_cut ↔ eye_optical_depth, eye_visibility, eye_cut); the depth mapping's A, B, near
+// and range come from passes.oit.eye_record.
 //
 // Why: a pixel of sub-pixel strands is the front-to-back composite
 //   C = Σ_i C_i α_i Π_{j in front of i} (1 − α_j),

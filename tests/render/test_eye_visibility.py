@@ -44,19 +44,30 @@ def test_layers_two_planes_apart_composite_exactly():
     np.testing.assert_allclose(got, _exact(colors, alphas), rtol=1e-12, atol=1e-15)
 
 
-def test_weighted_blended_oit_would_average_the_layers():
-    """What the eye weight fixes: [MB13]'s depth weight over a 0.1-deep stack gives the
-    hidden layers nearly the front layer's share (a dense pixel averages its layers)."""
+def test_a_dense_stack_gives_the_front_layer_nearly_its_exact_share():
+    """Ten layers of α = 0.5 within 0.1 (a dense pixel), only the front one lit: the eye
+    weight gives it nearly its exact share, 0.5 (what [MB13]'s depth weight spreads over the
+    hidden layers: the GPU test below)."""
     colors = [(1, 1, 1)] + [(0, 0, 0)] * 9
     alphas = [0.5] * 10
     depths = np.linspace(0.3, 0.4, 10)
     exact = _exact(colors, alphas)[0]
-    w = 8.0 * (1.0 - depths) ** 3
-    wboit = (w[0] * 0.5) / (w * 0.5).sum() * (1 - 0.5 ** 10)
     eye = vis.eye_composite(colors, depths, alphas, LAYERS, 0.1 / LAYERS)[0]
     assert exact == pytest.approx(0.5)
-    assert wboit < 0.2                      # the front layer's share averaged away
     assert abs(eye - exact) < 0.1 * exact   # nearly the exact share
+
+
+def test_visibility_constants_are_the_same_in_wgsl_and_python():
+    """Each guard of mw_visibility.wgsl is named once per language and held equal here; the
+    planes are read with the shadow maps' receiver offset."""
+    from marschner_wgpu.plan.shadows import RECEIVER_OFFSET
+    from marschner_wgpu.wgsl.layout import const_value
+
+    f = "mw_visibility.wgsl"
+    assert const_value("MW_EYE_ALPHA_MAX", f) == vis.ALPHA_MAX
+    assert const_value("MW_EYE_VISIBLE_MIN", f) == vis.VISIBLE_MIN
+    assert const_value("MW_EYE_CUT_DEPTH", f) == pytest.approx(vis.CUT_DEPTH, rel=1e-15)
+    assert vis.RECEIVER_OFFSET == RECEIVER_OFFSET == const_value("MW_SHADOW_RECEIVER_OFFSET", f)
 
 
 def test_alpha_guard_at_its_edge():
