@@ -139,6 +139,9 @@ def scene_for(case: SceneCase, mode: Mode, variant: Variant | None = None
     if variant.strands is not None:
         n = scene.hair.strands or 0
         extra.append(f"hair.strands={max(1, round(n * variant.strands))}")
+    if variant.drawn is not None:
+        n = min(scene.hair.strands or 0, scene.hair.lod_budget)
+        extra.append(f"hair.lod_budget={max(1, round(n * variant.drawn))}")
     try:
         return load_scene(scene, overrides=extra), None
     except SceneError as e:
@@ -146,6 +149,16 @@ def scene_for(case: SceneCase, mode: Mode, variant: Variant | None = None
         if ': override "' in why:  # "<file>: override "k=v": k: unknown key; expected ..."
             why = why.split(': override "', 1)[1].split('": ', 1)[-1]
         return None, f"n/a: {why.split('; expected')[0]}"
+
+
+def full_count(scene: Any) -> Any:
+    """``scene`` with every strand drawn (``hair.lod = "full"``) where its hair is a style
+    (only styles have levels of detail); otherwise ``scene`` itself."""
+    from marschner_wgpu.scene import load_scene
+
+    if not scene.hair.styled or scene.hair.lod == "full":
+        return scene
+    return load_scene(scene, overrides=["hair.lod='full'"])
 
 
 # --- the sweep -----------------------------------------------------------------------------
@@ -222,7 +235,8 @@ class _Sweep:
         for v in variants(self.mode.name == "quick"):
             scene, why = scene_for(case, self.mode, v)
             base = dict(knob=v.knob, overrides=" ".join(v.overrides) + (
-                f" hair.strands×{v.strands:g}" if v.strands is not None else ""))
+                f" hair.strands×{v.strands:g}" if v.strands is not None else "") + (
+                f" drawn strands×{v.drawn:g}" if v.drawn is not None else ""))
             if scene is None:
                 rows.append(new_row("ours", case, v.name, status=why, **base))
                 self.log(f"  {case.name:8s} {v.name:28s} {why}")
@@ -348,8 +362,7 @@ def bench_accuracy(out_dir: str | os.PathLike[str], *, quick: bool = False,
     ``scenes``: names from :data:`SCENES` (default: the mode's). ``repeats``: timed frames
     per median (default the mode's). ``command``: time ``marschner-wgpu render`` too.
     """
-    from marschner_wgpu import gpu
-    from marschner_wgpu.bench.accuracy_reference import converged_reference, mitsuba_version
+    from marschner_wgpu.bench.accuracy_reference import converged_reference
     from marschner_wgpu.errors import ArgumentError
     from marschner_wgpu.pathtrace import require_mitsuba
 
@@ -379,6 +392,10 @@ def bench_accuracy(out_dir: str | os.PathLike[str], *, quick: bool = False,
         for name in names:
             case = known[name]
             scene, _ = scene_for(case, mode)
+            drawn = sweep.model(scene)
+            # The path tracer renders every strand (a real head's count): our level of detail
+            # is one of the approximations the error measures.
+            scene = full_count(scene)
             model = sweep.model(scene)
             exposure = scene.render.exposure + EV_OFFSET
             t0 = time.perf_counter()
@@ -400,17 +417,31 @@ def bench_accuracy(out_dir: str | os.PathLike[str], *, quick: bool = False,
                           "reference_seconds": ref["seconds"], "cached": ref["cached"],
                           "noise_floor": floor["flip_ldr"],
                           "noise_floor_hdr": floor["flip_hdr"],
-                          "strands": int(model.n_strands), "exposure": exposure,
+                          "strands": int(model.n_strands),
+                          "drawn_strands": int(drawn.n_strands), "exposure": exposure,
                           "command_ms": cmd}
+            if name != names[-1]:  # the finished scenes, in case the run is stopped
+                _write_results(out, rows, info, mode, hdr_flip, time.perf_counter() - t_start)
     finally:
         bake.CACHE_SIZE = cache_size
+    return _write_results(out, rows, info, mode, hdr_flip, time.perf_counter() - t_start)
+
+
+def _write_results(out: Path, rows: list[dict[str, Any]], info: dict[str, dict[str, Any]],
+                   mode: Mode, hdr_flip: bool, seconds: float) -> AccuracyRun:
+    """Mark the fronts, compute the speed-ups and write every output file for the scenes in
+    ``info`` (also after each scene of a long run, so that a stopped run keeps its finished
+    scenes)."""
+    from marschner_wgpu import gpu
+    from marschner_wgpu.bench.accuracy_reference import mitsuba_version
+
     mark_fronts(rows)
-    for name in names:
+    for name in info:
         info[name]["speedup"] = speedups(rows, name, info[name]["command_ms"])
     adapter = gpu.adapter_info()
     settings = {"mode": mode, "adapter": f"{adapter['name']} ({adapter['backend_type']})",
                 "mitsuba": mitsuba_version(), "hdr_flip": hdr_flip, "ev": EV_OFFSET,
-                "seconds": time.perf_counter() - t_start}
+                "seconds": seconds}
     files = {"csv": out / "results.csv", "md": out / "results.md",
              "readme": out / "readme-section.md"}
     write_csv(files["csv"], rows)
@@ -502,7 +533,8 @@ def format_markdown(rows: Sequence[dict[str, Any]], info: dict[str, dict[str, An
         sr = [r for r in rows if r["scene"] == scene]
         lines += [f"## `{scene}`: {s['note']}", "",
                   f"Reference: Mitsuba full path tracing (32 bounces), {s['reference_spp']} spp "
-                  f"(two seeds of {s['reference_spp'] // 2}), {s['strands']} strands, "
+                  f"(two seeds of {s['reference_spp'] // 2}), {s['strands']} strands "
+                  f"(every strand; our default draws {s.get('drawn_strands', s['strands'])}), "
                   f"{s['reference_seconds']:.0f} s{' (from the cache)' if s['cached'] else ''}; "
                   f"noise floor (FLIP between the two seeds) {s['noise_floor']:.4f}"
                   + (f" (HDR {s['noise_floor_hdr']:.4f})"

@@ -37,27 +37,31 @@ SCENES: list[SceneCase] = [
               note="the default scene's straight brown hair, head off, black background"),
     SceneCase("head", "default", (), note="the default scene, head on"),
     SceneCase("backlit", "backlit", (), note="wavy blond hair lit from behind, head on"),
-    SceneCase("curly", "default", (*HAIR_ONLY, "hair.generator='curly'"),
-              note="the default scene with curly hair, head off, black background"),
+    SceneCase("curly", "default", (*HAIR_ONLY, "hair.style='curly'"),
+              note="the default scene with the curly style, head off, black background"),
 ]
 
 
 @dataclasses.dataclass(frozen=True)
 class Variant:
     """One of our configurations: ``overrides`` on top of the scene; ``strands``, when set,
-    multiplies the scene's ``hair.strands``. ``knob`` groups rows in the tables; ``quick``:
-    part of ``--quick``."""
+    multiplies the scene's ``hair.strands`` (fewer hairs: a different head of hair, held
+    against the reference of the full count); ``drawn``, when set, multiplies the strands the
+    level of detail draws (``hair.lod_budget`` set to that share of min(strands, budget): the
+    same head of hair, fewer and wider strands). ``knob`` groups rows in the tables;
+    ``quick``: part of ``--quick``."""
 
     name: str
     overrides: tuple[str, ...] = ()
     knob: str = ""
     quick: bool = False
     strands: float | None = None
+    drawn: float | None = None
 
 
 def _v(name: str, knob: str, *overrides: str, quick: bool = False,
-       strands: float | None = None) -> Variant:
-    return Variant(name, tuple(overrides), knob, quick, strands)
+       strands: float | None = None, drawn: float | None = None) -> Variant:
+    return Variant(name, tuple(overrides), knob, quick, strands, drawn)
 
 
 #: Every knob one at a time around the scene's defaults (the first row is the default).
@@ -75,7 +79,9 @@ OURS: list[Variant] = [
     # where the terms are evaluated
     _v("shading_rate vertex", "shading_rate", "render.shading_rate='vertex'", quick=True),
     _v("smooth_rate fragment", "smooth_rate", "effects.smooth_rate='fragment'", quick=True),
-    _v("smooth_rate vertex", "smooth_rate", "effects.smooth_rate='vertex'"),
+    _v("dual response analytic", "dual_response", "effects.dual_response='analytic'"),
+    # visibility of the strands from the eye
+    _v("visibility weighted", "visibility", "effects.visibility='weighted'", quick=True),
     # rasterisation
     _v("primitive line", "primitive", "render.primitive='line'"),
     _v("primitive ribbon", "primitive", "render.primitive='ribbon'"),
@@ -85,18 +91,21 @@ OURS: list[Variant] = [
     _v("shadows opacity", "shadows", "effects.shadows='opacity'", quick=True),
     _v("shadows opacity 8 planes", "shadows", "effects.shadows='opacity'",
        "effects.shadow_layers=8"),
-    _v("shadows deep", "shadows", "effects.shadows='deep'"),
     _v("shadows deep 256", "shadows", "effects.shadows='deep'",
        "effects.shadow_resolution=256", quick=True),
-    _v("shadows deep 1024", "shadows", "effects.shadows='deep'",
-       "effects.shadow_resolution=1024"),
+    _v("shadows deep 512", "shadows", "effects.shadows='deep'",
+       "effects.shadow_resolution=512"),
     _v("shadows deep 8 planes", "shadows", "effects.shadows='deep'", "effects.shadow_layers=8"),
+    _v("shadows deep 4 planes", "shadows", "effects.shadows='deep'", "effects.shadow_layers=4"),
     # multiple scattering
     _v("multiple scattering none", "multiple_scattering",
        "effects.multiple_scattering='none'", quick=True),
-    # strand count (the scene's hair.strands times a factor)
+    # level of detail: the same hair drawn as fewer, wider strands, or every strand
+    _v("lod drawn ×0.5", "lod", drawn=0.5, quick=True),
+    _v("lod drawn ×0.25", "lod", drawn=0.25),
+    _v("lod full", "lod", "hair.lod='full'"),
+    # strand count (the scene's hair.strands times a factor: a thinner head of hair)
     _v("strands ×0.5", "strands", strands=0.5, quick=True),
-    _v("strands ×0.25", "strands", strands=0.25),
 ]
 
 #: Combinations of knobs that are candidates for the front (cheap corners).
@@ -107,7 +116,9 @@ COMBOS: list[Variant] = [
     _v("deep 256, msaa 1, lut 64²", "combo", "effects.shadows='deep'",
        "effects.shadow_resolution=256", "render.msaa=1", "render.lut_size=64", quick=True),
     _v("vertex rate, msaa 1", "combo", "render.shading_rate='vertex'", "render.msaa=1"),
-    _v("strands ×0.5, msaa 1", "combo", "render.msaa=1", strands=0.5),
+    _v("lod drawn ×0.5, msaa 1", "combo", "render.msaa=1", drawn=0.5),
+    _v("lod drawn ×0.5, deep 512, 8 planes", "combo", "effects.shadow_resolution=512",
+       "effects.shadow_layers=8", drawn=0.5),
 ]
 
 

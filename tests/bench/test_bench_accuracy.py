@@ -30,7 +30,8 @@ def test_quick_grid_covers_the_knobs_the_issue_names():
     quick = grid.variants(quick=True)
     assert len(quick) >= 10
     knobs = {v.knob for v in quick}
-    assert {"shadows", "multiple_scattering", "shading_rate", "strands"} <= knobs
+    assert {"shadows", "multiple_scattering", "shading_rate", "strands", "lod",
+            "visibility"} <= knobs
     assert quick[0].name == "default" and not quick[0].overrides
     assert len({v.name for v in grid.variants(quick=False)}) == len(grid.variants(quick=False))
     assert len(grid.QUICK.spp) >= 3 and grid.QUICK.spp == tuple(sorted(grid.QUICK.spp))
@@ -48,6 +49,30 @@ def test_scene_for_applies_variants_and_names_unknown_keys():
     assert half.hair.strands == mode.strands // 2
     none, why = ba.scene_for(case, mode, grid.Variant("x", ("effects.no_such_knob=1",)))
     assert none is None and why.startswith("n/a: ") and "no_such_knob" in why
+    # drawn: a share of the strands the level of detail draws, min(strands, budget)
+    fewer, _ = ba.scene_for(case, mode, grid.Variant("d", drawn=0.5))
+    assert fewer.hair.strands == mode.strands and fewer.hair.lod_budget == mode.strands // 2
+    full, _ = ba.scene_for(case, grid.FULL, grid.Variant("d", drawn=0.25))
+    assert full.hair.lod_budget == min(full.hair.strands, scene.hair.lod_budget) // 4
+
+
+def test_every_scene_and_variant_of_the_full_grid_loads():
+    """A scene case or variant the scene format refuses would be an n/a row of a run that
+    takes an hour: each one loads here."""
+    for case in grid.SCENES:
+        for v in [None, *grid.variants(quick=False)]:
+            scene, why = ba.scene_for(case, grid.FULL, v)
+            assert why is None, (case.name, v and v.name, why)
+
+
+def test_the_reference_renders_every_strand():
+    """The path tracer gets the real count: our level of detail is one of the measured
+    approximations (``bench_accuracy``'s reference scene)."""
+    scene, _ = ba.scene_for(grid.SCENES[0], grid.FULL)
+    assert scene.hair.styled and scene.hair.lod == "auto"
+    assert ba.full_count(scene).hair.lod == "full"
+    full = ba.full_count(scene)
+    assert ba.full_count(full) is full
 
 
 # --- fronts and the equal-error interpolation ------------------------------------------------
