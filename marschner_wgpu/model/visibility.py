@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["ALPHA_MAX", "CUT_DEPTH", "RECEIVER_OFFSET", "VISIBLE_MIN", "eye_composite",
-           "eye_cut", "eye_optical_depth", "eye_planes", "eye_visibility"]
+           "eye_cut", "eye_optical_depth", "eye_planes", "eye_visibility", "plane_opacity"]
 
 #: MW_EYE_ALPHA_MAX: the largest α whose optical depth is stored.
 ALPHA_MAX = 0.999
@@ -43,9 +43,10 @@ def eye_planes(depths: Any, alphas: Any, layers: int, layer_depth: float) -> np.
     return (tau[None, :] * (dz[None, :] < k[:, None] * layer_depth)).sum(axis=1)
 
 
-def _opacity(planes: np.ndarray, t: np.ndarray) -> np.ndarray:
+def plane_opacity(planes: np.ndarray, t: np.ndarray) -> np.ndarray:
     """The piecewise-linear interpolation through (0, 0), (k, τ_k), constant past K
-    (``mw_shadow_plane_weights``)."""
+    (``mw_shadow_plane_weights``; ``mw_shadow_opacity_texel`` reads it from the two planes
+    around t)."""
     k = len(planes)
     xs = np.arange(0, k + 1, dtype=np.float64)
     ys = np.concatenate([[0.0], planes])
@@ -56,7 +57,7 @@ def eye_visibility(planes: Any, first: float, depth: Any, layer_depth: float) ->
     """V = exp(−τ(ℓ − ρΔ)) of fragments at ℓ = ``depth`` in a pixel whose first hair depth is
     ``first`` and whose planes are ``planes`` (:func:`eye_planes`)."""
     t = (np.asarray(depth, dtype=np.float64) - first) / max(layer_depth, 1e-12) - RECEIVER_OFFSET
-    return np.exp(-_opacity(np.asarray(planes, dtype=np.float64), t))
+    return np.exp(-plane_opacity(np.asarray(planes, dtype=np.float64), t))
 
 
 def eye_cut(planes: Any, first: float, layer_depth: float) -> float | None:

@@ -161,15 +161,31 @@ fn mw_shadow_on_map(uv: vec2f) -> bool {
     return all(uv >= vec2f(0.0)) && all(uv <= vec2f(1.0));
 }
 
-// O at one texel from textureLoad: Σ_k w_k(t)·O_k (mw_shadow_plane_weights) at plane position t.
+// The planes around plane position t for the piecewise-linear O of
+// mw_shadow_opacity_texel: (k, f), k = min(⌊t_c⌋, K − 1) ∈ [0, K − 1], f = t_c − k ∈ [0, 1],
+// t_c = clamp(t, 0, K), so that O(t) = (1 − f)·O_k + f·O_(k+1) with O_0 = 0.
+fn mw_shadow_plane_pair(t: f32, layers: u32) -> vec2f {
+    let kk = f32(layers);
+    let tc = clamp(t, 0.0, kk);
+    let k = min(floor(tc), kk - 1.0);
+    return vec2f(k, tc - k);
+}
+
+// O at one texel from textureLoad at plane position t: Σ_k w_k(t)·O_k
+// (mw_shadow_plane_weights), the piecewise-linear O through (0, 0), (k, O_k), k = 1..K,
+// O_K past the last plane, read from the two planes around t alone (two loads, not one per
+// array layer: at most two hats are non-zero): t_c = clamp(t, 0, K), k = min(⌊t_c⌋, K − 1),
+// O = (1 − f)·O_k + f·O_(k+1), f = t_c − k, O_0 = 0. Plane q (1-based) is channel
+// (q − 1) mod 4 of array layer layer_base + (q − 1)/4.
 fn mw_shadow_opacity_texel(maps: texture_2d_array<f32>, texel: vec2i, layer_base: u32,
                            layers: u32, t: f32) -> f32 {
-    var o = 0.0;
-    for (var j = 0u; j < (layers + 3u) / 4u; j++) {
-        let v = textureLoad(maps, texel, i32(layer_base + j), 0);
-        o += dot(max(v, vec4f(0.0)), mw_shadow_plane_weights(t, j, layers));
-    }
-    return o;
+    let pair = mw_shadow_plane_pair(t, layers);
+    let f = pair.y;
+    let hi = u32(pair.x);        // plane k + 1, 0-based
+    let lo = max(hi, 1u) - 1u;   // plane k, 0-based (unused when k = 0: O_0 = 0)
+    let o_hi = textureLoad(maps, texel, i32(layer_base + hi / 4u), 0)[hi % 4u];
+    let o_lo = textureLoad(maps, texel, i32(layer_base + lo / 4u), 0)[lo % 4u];
+    return mix(select(0.0, max(o_lo, 0.0), hi >= 1u), max(o_hi, 0.0), f);
 }
 
 // Deep opacity maps [YK08], filtered by hand: n = Ō − ln V over the 2×2 texels i around uv,
