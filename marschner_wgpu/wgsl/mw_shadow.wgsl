@@ -173,10 +173,9 @@ fn mw_shadow_plane_pair(t: f32, layers: u32) -> vec2f {
 
 // O at one texel from textureLoad at plane position t: Σ_k w_k(t)·O_k
 // (mw_shadow_plane_weights), the piecewise-linear O through (0, 0), (k, O_k), k = 1..K,
-// O_K past the last plane, read from the two planes around t alone (two loads, not one per
-// array layer: at most two hats are non-zero): t_c = clamp(t, 0, K), k = min(⌊t_c⌋, K − 1),
-// O = (1 − f)·O_k + f·O_(k+1), f = t_c − k, O_0 = 0. Plane q (1-based) is channel
-// (q − 1) mod 4 of array layer layer_base + (q − 1)/4.
+// O_K past the last plane, read from the two planes around t alone (mw_shadow_plane_pair; at
+// most two hats are non-zero, so two loads, not one per array layer). Plane q (1-based) is
+// channel (q − 1) mod 4 of array layer layer_base + (q − 1)/4.
 fn mw_shadow_opacity_texel(maps: texture_2d_array<f32>, texel: vec2i, layer_base: u32,
                            layers: u32, t: f32) -> f32 {
     let pair = mw_shadow_plane_pair(t, layers);

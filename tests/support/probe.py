@@ -63,14 +63,19 @@ def probe_source(body: str, k: int = 1, requires: str | Sequence[str] = "mw_mars
     return lib + PROBE.format(k=k, m=m, loads=loads, body=body)
 
 
+#: The texture a probe with ``maps`` reads (``probe_rows``).
+_MAPS_DECL = "@group(0) @binding(2) var probe_maps: texture_2d_array<f32>;\n"
+
+
 def probe_rows(body: str, *inputs, k: int = 1,
                requires: str | Sequence[str] = "mw_marschner.wgsl",
-               check_finite: bool = True) -> np.ndarray:
+               check_finite: bool = True, maps: np.ndarray | None = None) -> np.ndarray:
     """Run ``body`` once per row of the (n, 4) arrays ``inputs`` (1 to 8 of them, visible as
     vec4f ``a``, ``b``, … ``h``); returns the outputs as (n, k, 4) float64.
 
     ``check_finite`` asserts on the host that every output is finite (callers that want to
-    name the failing case check themselves and pass False).
+    name the failing case check themselves and pass False). ``maps`` (L, 4): the body also
+    sees ``probe_maps``, a 1×1 rgba32float array texture of L layers, one row each.
     """
     import wgpu
 
@@ -83,6 +88,8 @@ def probe_rows(body: str, *inputs, k: int = 1,
         raise ValueError("probe_rows: every input needs the same number of rows")
     m = len(arrs)
     src = probe_source(body, k=k, requires=requires, m=m)
+    if maps is not None:
+        src = src.replace("@group(0) @binding(0)", _MAPS_DECL + "@group(0) @binding(0)", 1)
     device = gpu.get_device()
     label = requires if isinstance(requires, str) else "+".join(requires)
     pipe = gpu.compute_pipeline(src, "probe_main", label=f"probe {label}")
@@ -90,9 +97,18 @@ def probe_rows(body: str, *inputs, k: int = 1,
     buf_in = device.create_buffer_with_data(data=inp.tobytes(), usage=wgpu.BufferUsage.STORAGE)
     buf_out = device.create_buffer(size=n * k * 16,
                                    usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC)
-    bg = device.create_bind_group(layout=pipe.get_bind_group_layout(0), entries=[
-        {"binding": 0, "resource": {"buffer": buf_in}},
-        {"binding": 1, "resource": {"buffer": buf_out}}])
+    entries = [{"binding": 0, "resource": {"buffer": buf_in}},
+               {"binding": 1, "resource": {"buffer": buf_out}}]
+    if maps is not None:
+        layers = np.ascontiguousarray(maps, dtype=np.float32).reshape(-1, 4)
+        tex = device.create_texture(
+            size=(1, 1, len(layers)), format="rgba32float",
+            usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
+        device.queue.write_texture({"texture": tex}, layers.tobytes(),
+                                   {"bytes_per_row": 16, "rows_per_image": 1},
+                                   (1, 1, len(layers)))
+        entries.append({"binding": 2, "resource": tex.create_view(dimension="2d-array")})
+    bg = device.create_bind_group(layout=pipe.get_bind_group_layout(0), entries=entries)
     enc = device.create_command_encoder()
     cp = enc.begin_compute_pass()
     cp.set_pipeline(pipe)

@@ -111,34 +111,33 @@ def test_receiver_offset_is_the_same_in_wgsl_and_python():
 
 @pytest.mark.parametrize("layers", [4, 8, 16])
 def test_plane_pair_reads_the_same_opacity_as_the_plane_weights(layers):
-    """mw_shadow_opacity_texel reads O from two planes (mw_shadow_plane_pair) where the
-    sampled path weighs every plane (mw_shadow_plane_weights): both are the float64
-    piecewise-linear O of model.visibility at every edge: t < 0, t = 0, on a plane, between
-    the last two planes, at the last plane and past it."""
+    """mw_shadow_opacity_texel reads O from two planes (mw_shadow_plane_pair) of a real array
+    texture, where the sampled path weighs every plane (mw_shadow_plane_weights): both are the
+    float64 piecewise-linear O of model.visibility at every edge: t < 0, t = 0, on a plane,
+    between two planes of different array layers, between the last two planes, at the last
+    plane and past it. The planes start at layer_base 1 behind a decoy layer."""
     from marschner_wgpu.model.visibility import plane_opacity
 
     rng = np.random.default_rng(3)
     planes = np.cumsum(rng.uniform(0.0, 2.0, layers))  # cumulative O_1..O_K
-    t = np.array([-3.0, -1e-6, 0.0, 0.25, 1.0, 1.5, 2.0, layers / 2 + 0.3, layers - 1.0,
-                  layers - 0.5, layers - 1e-4, float(layers), layers + 0.5, layers + 40.0])
+    t = np.array([-3.0, -1e-6, 0.0, 0.25, 1.0, 1.5, 2.0, layers / 2 + 0.3, 4.5, 7.99, 8.0,
+                  12.5, layers - 1.0, layers - 0.5, layers - 1e-4, float(layers),
+                  layers + 0.5, layers + 40.0])
     o = np.zeros((4, 4))
     o.reshape(-1)[:layers] = planes
+    maps = np.concatenate([np.full((1, 4), 1.0e6), o])  # layer 0: a decoy
     rows = np.zeros((len(t), 4))
     rows[:, 0] = t
     body = (f"let K = {layers}u;\n"
-            "    var O = array<f32, 17>();\n"
-            "    let P = array<vec4f, 4>(b, c, d, e);\n"
-            "    for (var q = 0u; q < K; q++) { O[q + 1u] = P[q / 4u][q % 4u]; }\n"
-            "    let pair = mw_shadow_plane_pair(a.x, K);\n"
-            "    let k = u32(pair.x);\n"
-            "    let two = mix(O[k], O[k + 1u], pair.y);\n"
+            "    let two = mw_shadow_opacity_texel(probe_maps, vec2i(0), 1u, K, a.x);\n"
             "    var all = 0.0;\n"
             "    for (var j = 0u; j < (K + 3u) / 4u; j++) {\n"
-            "        all += dot(P[j], mw_shadow_plane_weights(a.x, j, K));\n"
+            "        let v = textureLoad(probe_maps, vec2i(0), i32(1u + j), 0);\n"
+            "        all += dot(v, mw_shadow_plane_weights(a.x, j, K));\n"
             "    }\n"
+            "    let pair = mw_shadow_plane_pair(a.x, K);\n"
             "    o[0] = vec4f(two, all, pair.x, pair.y);")
-    got = probe_rows(body, rows, *(np.broadcast_to(o[j], (len(t), 4)) for j in range(4)),
-                     requires="mw_shadow.wgsl")[:, 0]
+    got = probe_rows(body, rows, requires="mw_shadow.wgsl", maps=maps)[:, 0]
     want = plane_opacity(planes, t)
     np.testing.assert_allclose(got[:, 0], want, rtol=4 * F32_EPS, atol=1e-6)
     np.testing.assert_allclose(got[:, 1], want, rtol=4 * F32_EPS, atol=1e-6)
