@@ -125,9 +125,10 @@ def hair_vertex_data(model: HairModel, strands: tuple[int, int] | None = None) -
                           "finite radius ≥ 0 for every point")
     out = np.empty((pb - pa, VERTEX_STRIDE // 4), dtype=np.float32)
     out[:, 0:3] = points
-    out[:, 3:6] = model.tangents((lo, hi))
+    tangents = model.tangents((lo, hi))
+    out[:, 3:6] = tangents
     out[:, 6:9] = colors
-    out[:, 9:12] = vertex_axes(model, (lo, hi))
+    out[:, 9:12] = vertex_axes(model, (lo, hi), tangents)
     out[:, 12] = radius
     return out
 

@@ -72,21 +72,28 @@ def _reference_axis(t: np.ndarray) -> np.ndarray:
     return r / np.linalg.norm(r, axis=-1, keepdims=True)  # |r|² ≥ 2/3 for a unit t
 
 
-def vertex_axes(model: HairModel, strands: tuple[int, int] | None = None) -> np.ndarray:
+def vertex_axes(model: HairModel, strands: tuple[int, int] | None = None,
+                tangents: np.ndarray | None = None) -> np.ndarray:
     """(N, 3) float32 unit major axes of the cross section, ⊥ the vertex tangents: see the
     module docstring (reference axis rotated by ψ_s at the root, parallel transport along the
     strand). Vectorised over strands; the loop runs over the longest strand's vertex count.
 
     ``strands = (lo, hi)``: only the rows of strands ``lo … hi − 1`` (the same values as in
     the full array: ψ_s keeps each strand's index in ``model``), for building vertex data
-    block by block."""
+    block by block. ``tangents``: ``model.tangents(strands)`` when the caller has them
+    already (:func:`marschner_wgpu.gpu.geometry.hair_vertex_data`: computed once, not twice)."""
     lo, hi = (0, model.n_strands) if strands is None else (int(strands[0]), int(strands[1]))
     offsets = model.offsets
     n = int(offsets[hi] - offsets[lo])
     out = np.zeros((n, 3), dtype=np.float64)
     if n == 0:
         return out.astype(np.float32)
-    t = model.tangents((lo, hi)).astype(np.float64)
+    if tangents is None:
+        tangents = model.tangents((lo, hi))
+    elif tangents.shape != (n, 3):
+        raise ValueError(f"tangents of shape {tangents.shape}: expected ({n}, 3), the points "
+                         f"of strands {lo} … {hi - 1}")
+    t = tangents.astype(np.float64)
     t /= np.linalg.norm(t, axis=1, keepdims=True)  # unit up to float32 rounding already
     counts = np.asarray(model.counts[lo:hi], dtype=np.int64)
     starts = offsets[lo:hi] - offsets[lo]

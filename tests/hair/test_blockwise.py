@@ -59,6 +59,20 @@ def test_strand_ranges_match_the_whole_arrays():
         assert np.array_equal(hair_vertex_data(drawn, (lo, hi)), v[sl])
 
 
+def test_vertex_axes_from_given_tangents_are_the_same():
+    """hair_vertex_data hands its tangents to vertex_axes (computed once): the same axes, and
+    tangents of another range are refused by name."""
+    drawn, _ = _awkward_model().drawable()
+    lo, hi = 3, 17
+    t = drawn.tangents((lo, hi))
+    assert np.array_equal(vertex_axes(drawn, (lo, hi), t), vertex_axes(drawn, (lo, hi)))
+    v = hair_vertex_data(drawn, (lo, hi))
+    assert np.array_equal(v[:, 3:6], t)
+    assert np.array_equal(v[:, 9:12], vertex_axes(drawn, (lo, hi)))
+    with pytest.raises(ValueError, match=r"tangents of shape .*expected"):
+        vertex_axes(drawn, (lo, hi), t[:-1])
+
+
 def test_strand_blocks_cover_whole_strands():
     m = _awkward_model()
     off = m.offsets
