@@ -97,6 +97,8 @@ OURS: list[Variant] = [
        "effects.shadow_resolution=512"),
     _v("shadows deep 8 planes", "shadows", "effects.shadows='deep'", "effects.shadow_layers=8"),
     _v("shadows deep 4 planes", "shadows", "effects.shadows='deep'", "effects.shadow_layers=4"),
+    _v("shadow strands every 2nd", "shadows", "effects.shadow_strand_step=2"),
+    _v("shadow strands every 4th", "shadows", "effects.shadow_strand_step=4"),
     # multiple scattering
     _v("multiple scattering none", "multiple_scattering",
        "effects.multiple_scattering='none'", quick=True),

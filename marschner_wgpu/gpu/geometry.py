@@ -271,7 +271,7 @@ class HairGeometry:
                                                   for c in self.chunks]
         uploader.flush()
         self._alpha: dict[float, list[Any]] = {}
-        self._pass_draws: dict[int, list[list[Draw]]] = {}
+        self._pass_draws: dict[tuple[int, int], list[list[Draw]]] = {}
 
     def _upload(self, device: Any, wgpu: Any, uploader: _Uploader,
                 c: Chunk) -> tuple[Any, Any, int]:
@@ -299,30 +299,65 @@ class HairGeometry:
         assert v_at == c.vertex_bytes and i_at == c.index_count * 4, (c, v_at, i_at)
         return vb, ib, c.index_count
 
-    def pass_draws(self, max_points: int | None = None) -> list[list[Draw]]:
+    def pass_draws(self, max_points: int | None = None, step: int = 1) -> list[list[Draw]]:
         """The draws of the model grouped into render passes of at most ``max_points``
         points each (default :data:`PASS_POINTS`; a single longer strand gets a pass of its
-        own), in strand order. One group when the model is that small."""
+        own), in strand order. One group when the model is that small.
+
+        ``step = k > 1``: only every k-th strand (strands 0, k, 2k, … of each chunk), from an
+        index buffer of those strands made once per k (:meth:`_step_spans`), for the
+        light-space passes of ``effects.shadow_strand_step``."""
         max_points = PASS_POINTS if max_points is None else int(max_points)
-        groups = self._pass_draws.get(max_points)
+        step = int(step)
+        if step < 1:
+            raise ValueError(f"step = {step}: expected an integer ≥ 1")
+        groups = self._pass_draws.get((max_points, step))
         if groups is not None:
             return groups
         model, off = self.model, self.model.offsets
         groups, current, size = [], [], 0
         for k, (c, (vb, ib, _)) in enumerate(zip(self.chunks, self.draws, strict=True)):
-            for a, b in model.strand_blocks(c.strand_lo, c.strand_hi, max_points):
-                points = int(off[b] - off[a])
+            if step == 1:
+                spans = [(ib, int(off[a]) - c.point_lo + (a - c.strand_lo),
+                          int(off[b] - off[a]), b - a)
+                         for a, b in model.strand_blocks(c.strand_lo, c.strand_hi, max_points)]
+            else:
+                spans = self._step_spans(k, c, step, max_points)
+            for buf, first, points, strands in spans:
                 if current and size + points > max_points:
                     groups.append(current)
                     current, size = [], 0
-                # Strand a's root is index (its local point offset) + (restarts before it).
-                first = int(off[a]) - c.point_lo + (a - c.strand_lo)
-                current.append(Draw(k, vb, ib, first, points + (b - a) - 1, points))
+                current.append(Draw(k, vb, buf, first, points + strands - 1, points))
                 size += points
         if current:
             groups.append(current)
-        self._pass_draws[max_points] = groups
+        self._pass_draws[(max_points, step)] = groups
         return groups
+
+    def _step_spans(self, k: int, c: Chunk, step: int,
+                    max_points: int) -> list[tuple[Any, int, int, int]]:
+        """(index buffer, first index, points, strands) of runs of chunk ``k``'s every
+        ``step``-th strand, each run of at most ``max_points`` points (or one strand)."""
+        counts = self.model.counts[c.strand_lo:c.strand_hi:step].astype(np.int64)
+        if not counts.size:
+            return []
+        starts = self.model.offsets[c.strand_lo:c.strand_hi:step].astype(np.int64) - c.point_lo
+        within = np.arange(int(counts.sum()), dtype=np.int64) - np.repeat(
+            np.cumsum(counts) - counts, counts)
+        idx = (np.repeat(starts, counts) + within).astype(np.uint32)
+        idx = np.insert(idx, np.cumsum(counts)[:-1], np.uint32(RESTART_INDEX))
+        wgpu = import_wgpu()
+        buf = get_device().create_buffer_with_data(
+            label=f"HairGeometry.indices [{c.strand_lo}:{c.strand_hi}:{step}]",
+            data=idx.tobytes(), usage=wgpu.BufferUsage.INDEX | wgpu.BufferUsage.COPY_SRC)
+        cum = np.concatenate([[0], np.cumsum(counts)])
+        spans, a = [], 0
+        while a < len(counts):
+            b = int(np.searchsorted(cum, cum[a] + max_points, side="right")) - 1
+            b = min(max(b, a + 1), len(counts))
+            spans.append((buf, int(cum[a]) + a, int(cum[b] - cum[a]), b - a))
+            a = b
+        return spans
 
     def __len__(self) -> int:
         return len(self.draws)

@@ -72,6 +72,7 @@ def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any],
         out[i]["kappa"] = fx.shadow_kappa
         out[i]["texel_size"] = frame.texel_size(fx.shadow_resolution)
         out[i]["line_rule"] = line_rule
+        out[i]["strand_weight"] = fx.shadow_strand_step
         out[i]["layer_base"] = i * per_light
         out[i]["depth_layer"] = 2 * i  # head depth; hair z₀ in 2i + 1
     return out
@@ -173,6 +174,7 @@ class ShadowMapPass:
         rec[0]["kappa"] = 1.0
         rec[0]["texel_size"] = 1.0
         rec[0]["line_rule"] = 1
+        rec[0]["strand_weight"] = 1.0
         k = LINE_PROBE_LINES
         span = 0.5 * n  # texels along each axis
         clip = 2.0 / n  # clip units per texel
@@ -303,7 +305,8 @@ class ShadowMapPass:
         consts = plan.constants["shadow_opacity"]
         # A large model is drawn in several passes (geometry.PASS_POINTS: lavapipe's memory);
         # the first clears, the others load.
-        groups = hair.pass_draws() if hair else []
+        # effects.shadow_strand_step = k: every k-th strand (MwShadowLight.strand_weight = k).
+        groups = hair.pass_draws(step=fx.shadow_strand_step) if hair else []
         for i in range(n):
             q.write_buffer(pf.light_bufs[i], 0, records[i:i + 1].tobytes())
             if deep:  # layer 2i: the head's depth; layer 2i + 1: z₀, the first hair depth

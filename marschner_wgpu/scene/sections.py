@@ -449,6 +449,10 @@ class Effects:
     #: κ, a calibration factor of the strand count n in front of a receiver (T = exp(−κ·n));
     #: 1 is physical: n counts the strands a light ray crosses (strand radius over texel size).
     shadow_kappa: float = dataclasses.field(default=1.0, metadata=check_with(real(0.01, 10.0)))
+    #: The shadow maps draw every k-th drawn strand, each counting k times (so the expected
+    #: strand count n is kept; its spread across texels grows): 1 (every strand), 2, 4 or 8.
+    #: k× fewer light-space vertices and fragments (plan.shadows, docs/shadows.md).
+    shadow_strand_step: int = dataclasses.field(default=1, metadata=check_with(choice(1, 2, 4, 8)))
     #: Total depth of the deep opacity layers behind the first hair, scene units.
     shadow_deep_depth: float = dataclasses.field(
         default=0.25, metadata=check_with(real(0.0, COORD_MAX, lo_open=True))

@@ -39,14 +39,17 @@ struct ShadowPlanes {
     @location(3) p3: vec4f,
 }
 
-// A hair vertex adds α·c to the planes (c: mw_shadow_strand_coverage, interpolated along the
-// segment), from the vertex's own radius (the camera passes' radius, taper included).
+// A hair vertex adds α·c·k to the planes (c: mw_shadow_strand_coverage, interpolated along
+// the segment), from the vertex's own radius (the camera passes' radius, taper included); k =
+// MwShadowLight.strand_weight ≥ 1: the pass draws every k-th strand (effects.
+// shadow_strand_step), so each stands for k (the expected n is kept).
 @vertex
 fn vs_shadow_hair(@location(0) position: vec3f, @location(1) alpha: f32,
                   @location(2) tangent: vec3f, @location(3) radius: f32) -> ShadowVertexOut {
     var out: ShadowVertexOut;
     out.clip = shadow_light.view_proj * vec4f(position, 1.0);
-    out.alpha = clamp(alpha, 0.0, 1.0) * mw_shadow_strand_coverage(shadow_light, radius, tangent);
+    out.alpha = clamp(alpha, 0.0, 1.0) * mw_shadow_strand_coverage(shadow_light, radius, tangent)
+        * max(shadow_light.strand_weight, 1.0);
     return out;
 }
 

@@ -79,8 +79,9 @@ struct MwShadowLight {
     texel_size: f32,      // s, world size of one (square) shadow-map texel
     line_rule: u32,       // fragments of a 1-px line: 0 one per major-axis texel (diamond
                           // exit), 1 one per texel of length (rectangular lines: lavapipe)
+    strand_weight: f32,   // k, the strands each drawn strand stands for (effects.
+                          // shadow_strand_step: every k-th strand drawn, α·c·k each)
     _pad0: f32,           // padding to a 16-byte row
-    _pad1: f32,           // padding to a 16-byte row
 }
 
 // Every light's shadow frame (uniform); entries at and above the light count are unused.

@@ -50,6 +50,32 @@ def test_pass_draws_cover_every_strand_once(device):
     assert geo.pass_draws() == [[d for g in geo.pass_draws() for d in g]]  # small: one pass
 
 
+@pytest.mark.parametrize("step", [2, 3])
+def test_pass_draws_with_a_step_draw_every_kth_strand_of_each_chunk(device, step):
+    """pass_draws(step=k) (effects.shadow_strand_step): across several chunks and passes,
+    exactly the vertices of strands lo, lo + k, … of each chunk, each strand whole, in
+    order."""
+    model = generate_hair(500, "straight", "sphere", segments=9)
+    geo = HairGeometry(model, 12_000, 1 << 30)
+    groups = geo.pass_draws(1000, step=step)
+    assert len(groups) > 1 and all(sum(d.points for d in g) <= 1000 for g in groups)
+    got = []
+    for g in groups:
+        for d in g:
+            idx = gpu.read_buffer(d.indices, np.uint32)[d.first_index:d.first_index
+                                                            + d.index_count].astype(np.int64)
+            assert idx[0] != geometry.RESTART_INDEX and idx[-1] != geometry.RESTART_INDEX
+            restart = np.flatnonzero(idx == geometry.RESTART_INDEX)
+            base = geo.chunks[d.chunk].point_lo
+            got += [x[x != geometry.RESTART_INDEX] + base for x in np.split(idx, restart)]
+    off = model.offsets
+    want = [np.arange(off[s], off[s + 1]) for c in geo.chunks
+            for s in range(c.strand_lo, c.strand_hi, step)]
+    assert len(got) == len(want) and all(np.array_equal(a, b) for a, b in zip(got, want))
+    with pytest.raises(ValueError, match="step = 0: expected an integer ≥ 1"):
+        geo.pass_draws(step=0)
+
+
 SMALL = {"render": {"width": 64, "height": 64, "lut_size": 32},
          "hair": {"strands": 400, "segments": 10}}
 

@@ -168,6 +168,36 @@ def test_shadow_map_holds_each_strands_projected_area(renderer, angle_deg):
     np.testing.assert_allclose(got, want, rtol=AREA_RTOL)
 
 
+@pytest.mark.parametrize("step", [2, 4])
+def test_strand_step_draws_every_kth_strand_k_times(renderer, step):
+    """effects.shadow_strand_step = k: the shadow pass draws strands 0, k, 2k, … of the
+    model, each adding k·α·c, and no other strand: eight strands (model indices 2 … 9, after
+    the two anchors) on separate light-space rows, each row's plane-16 sum against the same
+    row at k = 1 is k for a drawn strand and 0 for a skipped one (f16 planes: 1e-3)."""
+    frame = _frame()
+    m = frame.view_proj
+    anchors = [np.array([[-1.0, -1.0, -1.0], [-0.95, -1.0, -1.0]]),
+               np.array([[1.0, 1.0, 1.0], [0.95, 1.0, 1.0]])]
+    rows = [MAP // 2 - 28 + 8 * j for j in range(8)]
+    x = np.linspace(-0.4, 0.4, 9)
+    strands = anchors + [np.stack([x, np.full_like(x, 0.5), np.full_like(
+        x, (1.0 - 2.0 * (j + 0.5) / MAP - m[1, 3]) / m[1, 2])], axis=1) for j in rows]
+    model = HairModel(points=np.concatenate(strands).astype(np.float32),
+                      counts=[len(x) for x in strands], taper=0.0,
+                      default_thickness=COVERAGE * frame.texel_size(MAP))
+
+    def row_sums(k: int) -> np.ndarray:
+        scene = _sheet_scene("opacity").with_overrides([f"effects.shadow_strand_step={k}"])
+        maps, _ = renderer.render_hair(model, scene).outputs["shadow_maps"]
+        last = gpu.read_texture(maps)[3, :, :, 3].astype(np.float64)
+        return np.array([last[j - 2:j + 3, 8:-8].sum() for j in rows])
+
+    full, stepped = row_sums(1), row_sums(step)
+    assert (full > 1.0).all()
+    want = np.array([step if (2 + j) % step == 0 else 0 for j in range(8)], dtype=np.float64)
+    np.testing.assert_allclose(stepped / full, want, rtol=1e-3, atol=1e-6)
+
+
 def test_strand_along_the_light_casts_no_shadow(renderer):
     """The edge of mw_shadow_strand_coverage: a strand exactly along the light projects to a
     point; its degenerate lines draw no fragment on lavapipe (measured), so it adds nothing
