@@ -146,10 +146,10 @@ def plan_shadows(scene: Any, shading: str) -> ShadowPlan:
            f"Marschner's ({shading}); " if auto else "")
     kappa = ("" if fx.shadow_kappa == 1.0 else
              f", n scaled by effects.shadow_kappa = {fx.shadow_kappa:g}")
-    step = ("" if fx.shadow_strand_step == 1 else
-            f"; every {fx.shadow_strand_step}th strand drawn, each counting "
-            f"{fx.shadow_strand_step}× (effects.shadow_strand_step: "
-            f"{fx.shadow_strand_step}× fewer light-space vertices and fragments)")
+    k = fx.shadow_strand_step
+    step = ("" if k == 1 else
+            f"; every {k}{'nd' if k == 2 else 'th'} strand drawn, each counting {k}× "
+            f"(effects.shadow_strand_step: {k}× fewer light-space vertices and fragments)")
     reason = (f"{how}{what}: {layers} planes per light, {n} directional light(s), "
               f"{fx.shadow_resolution}² texels, T = exp(−n) with n the strands crossed "
               f"(strand radius over texel size){kappa}{step}")

@@ -287,7 +287,12 @@ def test_plan_passes_and_constants():
     assert build_plan(_scene("effects.shadows=deep", "effects.shadow_layers=8")
                       ).constants["hair"]["MW_SHADOW_LAYERS"] == 8
     d = {x.effect: x for x in deep.decisions}["shadows"]
-    assert d.enabled and "deep opacity maps" in d.reason
+    assert d.enabled and "deep opacity maps" in d.reason and "strand drawn" not in d.reason
+    for k, word in ((2, "2nd"), (8, "8th")):
+        stepped = build_plan(_scene("effects.shadows=deep", f"effects.shadow_strand_step={k}"))
+        why = {x.effect: x for x in stepped.decisions}["shadows"].reason
+        assert f"every {word} strand drawn, each counting {k}×" in why
+        assert stepped.passes == deep.passes and stepped.constants == deep.constants
     js = deep.to_json_dict()
     assert "shadow_depth" in js["passes"] and js["constants"]["hair"]["MW_SHADOWS"] == 2
     # no lights: nothing to shadow, the plan says why
