@@ -31,6 +31,7 @@ from marschner_wgpu.gpu.device import get_device, import_wgpu
 from marschner_wgpu.hair import HairModel, vertex_normals
 from marschner_wgpu.hair.head import load_mesh_arrays
 from marschner_wgpu.hair.cross_section import vertex_axes
+from marschner_wgpu.hair.model import offset_blocks
 from marschner_wgpu.hair.usd import split_prim_path
 from marschner_wgpu.plan.shadows import strand_alpha
 
@@ -342,22 +343,17 @@ class HairGeometry:
         if not counts.size:
             return []
         starts = self.model.offsets[c.strand_lo:c.strand_hi:step].astype(np.int64) - c.point_lo
-        within = np.arange(int(counts.sum()), dtype=np.int64) - np.repeat(
-            np.cumsum(counts) - counts, counts)
-        idx = (np.repeat(starts, counts) + within).astype(np.uint32)
-        idx = np.insert(idx, np.cumsum(counts)[:-1], np.uint32(RESTART_INDEX))
+        cum = np.concatenate([[0], np.cumsum(counts)])
+        # The strips of these strands as if consecutive, each shifted to its own first point.
+        idx = strip_indices(counts)
+        idx[idx != RESTART_INDEX] += np.repeat(starts - cum[:-1], counts).astype(np.uint32)
         wgpu = import_wgpu()
         buf = get_device().create_buffer_with_data(
             label=f"HairGeometry.indices [{c.strand_lo}:{c.strand_hi}:{step}]",
             data=idx.tobytes(), usage=wgpu.BufferUsage.INDEX | wgpu.BufferUsage.COPY_SRC)
-        cum = np.concatenate([[0], np.cumsum(counts)])
-        spans, a = [], 0
-        while a < len(counts):
-            b = int(np.searchsorted(cum, cum[a] + max_points, side="right")) - 1
-            b = min(max(b, a + 1), len(counts))
-            spans.append((buf, int(cum[a]) + a, int(cum[b] - cum[a]), b - a))
-            a = b
-        return spans
+        # Run a … b − 1 starts at index cum[a] + a (a restart before each earlier strand).
+        return [(buf, int(cum[a]) + a, int(cum[b] - cum[a]), b - a)
+                for a, b in offset_blocks(cum, 0, len(counts), max_points)]
 
     def __len__(self) -> int:
         return len(self.draws)

@@ -39,6 +39,7 @@ __all__ = [
     "PRIMITIVE_RESTART",
     "TAPER_TIP_FRACTION",
     "HairModel",
+    "offset_blocks",
     "register_format",
     "unit_rows",
 ]
@@ -150,6 +151,21 @@ def unit_rows(v: np.ndarray) -> np.ndarray:
     """Normalise the rows (last axis) of a float64 array; rows of zero length stay zero."""
     n = np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
     return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
+
+
+def offset_blocks(offsets: np.ndarray, lo: int, hi: int,
+                  block_points: int) -> list[tuple[int, int]]:
+    """Consecutive ranges ``[a, b)`` covering items ``[lo, hi)`` of cumulative point
+    ``offsets`` (item i holds points offsets[i] … offsets[i + 1] − 1), each of at most
+    ``block_points`` points (one item when that item alone has more)."""
+    out = []
+    a = lo
+    while a < hi:
+        b = int(np.searchsorted(offsets, offsets[a] + block_points, side="right")) - 1
+        b = min(max(b, a + 1), hi)
+        out.append((a, b))
+        a = b
+    return out
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -438,15 +454,7 @@ class HairModel:
         alone has more)."""
         hi = self.n_strands if hi is None else int(hi)
         block_points = BLOCK_POINTS if block_points is None else int(block_points)
-        off = self.offsets
-        out = []
-        a = int(lo)
-        while a < hi:
-            b = int(np.searchsorted(off, off[a] + block_points, side="right")) - 1
-            b = min(max(b, a + 1), hi)
-            out.append((a, b))
-            a = b
-        return out
+        return offset_blocks(self.offsets, int(lo), hi, block_points)
 
     def _degenerate_tolerance(self) -> float:
         """Segments shorter than this are zero-length: ``_DEGENERATE_ULPS`` float32 ulps of

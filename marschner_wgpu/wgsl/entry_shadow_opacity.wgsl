@@ -41,15 +41,15 @@ struct ShadowPlanes {
 
 // A hair vertex adds α·c·k to the planes (c: mw_shadow_strand_coverage, interpolated along
 // the segment), from the vertex's own radius (the camera passes' radius, taper included); k =
-// MwShadowLight.strand_weight ≥ 1: the pass draws every k-th strand (effects.
-// shadow_strand_step), so each stands for k (the expected n is kept).
+// MwShadowLight.strand_weight, at least MW_SHADOW_STRAND_WEIGHT_MIN: the pass draws every
+// k-th strand (effects.shadow_strand_step), so each stands for k (the expected n is kept).
 @vertex
 fn vs_shadow_hair(@location(0) position: vec3f, @location(1) alpha: f32,
                   @location(2) tangent: vec3f, @location(3) radius: f32) -> ShadowVertexOut {
     var out: ShadowVertexOut;
     out.clip = shadow_light.view_proj * vec4f(position, 1.0);
     out.alpha = clamp(alpha, 0.0, 1.0) * mw_shadow_strand_coverage(shadow_light, radius, tangent)
-        * max(shadow_light.strand_weight, 1.0);
+        * max(shadow_light.strand_weight, MW_SHADOW_STRAND_WEIGHT_MIN);
     return out;
 }
 

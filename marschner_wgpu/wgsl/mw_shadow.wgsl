@@ -64,6 +64,9 @@ const MW_SHADOW_HEAD_OPACITY: f32 = 8192.0;
 // the head, bilinearly weighted) for which n = Ō − ln V is evaluated; below it the receiver
 // is behind the head (n = MW_SHADOW_HEAD_OPACITY). exp(−n) ≤ 1e-6 there anyway.
 const MW_SHADOW_VISIBLE_MIN: f32 = 1.0e-6;
+// Smallest MwShadowLight.strand_weight used: a record below it (0: a host that leaves the
+// former padding float zero) counts each drawn strand once, never zero times.
+const MW_SHADOW_STRAND_WEIGHT_MIN: f32 = 1.0;
 // Receiver offset ρ toward the light, in plane spacings Δ (see O(z) above;
 // plan.shadows.RECEIVER_OFFSET).
 const MW_SHADOW_RECEIVER_OFFSET: f32 = 0.5;

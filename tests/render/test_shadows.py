@@ -198,6 +198,33 @@ def test_strand_step_draws_every_kth_strand_k_times(renderer, step):
     np.testing.assert_allclose(stepped / full, want, rtol=1e-3, atol=1e-6)
 
 
+def test_strand_weight_below_its_floor_counts_each_strand_once(renderer, monkeypatch):
+    """The edge of MW_SHADOW_STRAND_WEIGHT_MIN: a record whose strand_weight is 0 (a host
+    leaving the former padding float zero) gives the planes of strand_weight 1, bit for
+    bit, not empty ones."""
+    from marschner_wgpu.passes import shadow_maps
+    from marschner_wgpu.wgsl.layout import const_value
+
+    assert const_value("MW_SHADOW_STRAND_WEIGHT_MIN", "mw_shadow.wgsl") == 1.0
+    model = _layered_model(2)
+    scene = _sheet_scene("opacity")
+
+    def planes() -> np.ndarray:
+        maps, _ = renderer.render_hair(model, scene).outputs["shadow_maps"]
+        return gpu.read_texture(maps)
+
+    once = planes()
+    records = shadow_maps.shadow_light_records
+
+    def zero_weight(*args, **kwargs):
+        out = records(*args, **kwargs)
+        out["strand_weight"] = 0.0
+        return out
+
+    monkeypatch.setattr(shadow_maps, "shadow_light_records", zero_weight)
+    assert once.max() > 0.0 and np.array_equal(planes(), once)
+
+
 def test_strand_along_the_light_casts_no_shadow(renderer):
     """The edge of mw_shadow_strand_coverage: a strand exactly along the light projects to a
     point; its degenerate lines draw no fragment on lavapipe (measured), so it adds nothing
