@@ -161,7 +161,8 @@ def bench_frame(variants: Sequence[FrameVariant] | None = None, overrides: Seque
 
 
 def _short(name: str) -> str:
-    return {"shadow_depth+shadow_opacity": "shadow", "shadow_opacity": "shadow",
+    return {"shadow_depth+shadow_cut+shadow_opacity": "shadow",
+            "shadow_depth+shadow_opacity": "shadow", "shadow_opacity": "shadow",
             "hair_oit+oit_composite": "hair", "head+head_depth": "head"}.get(name, name)
 
 

@@ -7,7 +7,8 @@ plan pass name(s)      class                           what it records
 ``bake_m``, ``bake_n`` :class:`.lut_bake.LutBakePass`  the M and N LUT bake (compute; run by
                                                        ``bake_luts``, cached, before the frame)
 ``shadow_depth``,      :class:`.shadow_maps.ShadowMapPass`  per light: deep-map depth pre-passes,
-``shadow_opacity``                                     then the opacity planes
+``shadow_cut``,                                        the depth cut of the hair that adds to
+``shadow_opacity``                                     no plane, then the opacity planes
 ``head``,              :class:`.head.HeadPass`         the opaque head (Lambert, shadowed, + sky);
 ``head_depth``                                         its depth alone, single-sampled (MSAA)
 ``hair``               :class:`.hair.HairPass`         opaque unweighted 1-px line strips (the
@@ -41,7 +42,7 @@ __all__ = ["PASS_CLASSES", "Frame", "FrameResources", "HairPass", "HeadPass", "L
 PASS_CLASSES = {
     "bake_m": LutBakePass, "bake_n": LutBakePass, "bake_dual": LutBakePass,
     "bake_dual_response": LutBakePass,
-    "shadow_depth": ShadowMapPass, "shadow_opacity": ShadowMapPass,
+    "shadow_depth": ShadowMapPass, "shadow_cut": ShadowMapPass, "shadow_opacity": ShadowMapPass,
     "head": HeadPass, "head_depth": HeadPass, "hair": HairPass,
     "eye_depth": OitPass, "eye_opacity": OitPass, "eye_cut": OitPass, "hair_oit": OitPass,
     "oit_composite": OitPass,

@@ -1,5 +1,6 @@
-"""``shadow_depth`` + ``shadow_opacity``: opacity shadow maps [KN01, GG2] and deep opacity maps
-[YK08] per directional light (``entry_shadow_deep.wgsl``, ``entry_shadow_opacity.wgsl``).
+"""``shadow_depth`` + ``shadow_cut`` + ``shadow_opacity``: opacity shadow maps [KN01, GG2] and
+deep opacity maps [YK08] per directional light (``entry_shadow_deep.wgsl``,
+``entry_shadow_cut.wgsl``, ``entry_shadow_opacity.wgsl``).
 
 The plan decides the mode, layers and constants (:mod:`marschner_wgpu.plan.shadows`); the
 method and its artefacts are in ``docs/shadows.md``. The pass leaves the hair passes' group 2
@@ -35,6 +36,11 @@ OPACITY_FORMAT = "rgba16float"
 DEPTH_FORMAT = "depth32float"
 OPACITY_SHADER = "entry_shadow_opacity.wgsl"
 DEPTH_SHADER = "entry_shadow_deep.wgsl"
+CUT_SHADER = "entry_shadow_cut.wgsl"
+#: The opacity pass's depth test against the cut (``shadow_cut``): a fragment at the cut's
+#: depth is kept (``mw_shadow_cut_depth`` already adds MW_SHADOW_CUT_SLACK), never written.
+CUT_TEST = {"format": DEPTH_FORMAT, "depth_write_enabled": False,
+            "depth_compare": "less-equal"}
 #: The hair vertex buffer read by ``vs_shadow_hair``: position (location 0, offset 0), unit
 #: tangent (location 2, offset 12) and radius (location 3, ``RADIUS_OFFSET``) for each
 #: fragment's coverage (alpha is location 1): the camera's per-point radius, taper included.
@@ -94,6 +100,7 @@ class _PerFrame:
         self.config: tuple | None = None
         self.maps: Any = None
         self.depth: Any = None
+        self.cut: Any = None
         self.groups: dict[str, Any] = {}
 
 
@@ -219,8 +226,9 @@ class ShadowMapPass:
         per_texel = fragments / (k * span)
         return int(per_texel > LINE_RULE_THRESHOLD)
 
-    def _textures(self, pf: _PerFrame, size: int, layers: int, depth_layers: int) -> None:
-        config = (size, layers, depth_layers)
+    def _textures(self, pf: _PerFrame, size: int, layers: int, depth_layers: int,
+                  cut_layers: int) -> None:
+        config = (size, layers, depth_layers, cut_layers)
         if pf.config == config:
             return
         tu = gpu.import_wgpu().TextureUsage
@@ -232,10 +240,16 @@ class ShadowMapPass:
         pf.depth = dev.create_texture(
             label="ShadowMapPass.first_depth", size=(dsize, dsize, max(depth_layers, 1)),
             format=DEPTH_FORMAT, usage=tu.RENDER_ATTACHMENT | tu.TEXTURE_BINDING)
+        pf.cut = dev.create_texture(
+            label="ShadowMapPass.cut", size=(size, size, cut_layers), format=DEPTH_FORMAT,
+            usage=tu.RENDER_ATTACHMENT) if cut_layers else None
         pf.config = config
         pf.groups = {"receiver": self.receiver_group(pf.shadows_buf, pf.maps, pf.depth)}
 
-    def opacity_pipeline(self, constants: Mapping[str, Any], hair: bool, targets: int) -> Any:
+    def opacity_pipeline(self, constants: Mapping[str, Any], hair: bool, targets: int,
+                         cut: bool = False) -> Any:
+        """The opacity planes' pipeline; ``cut``: tested against the ``shadow_cut`` depth
+        (:data:`CUT_TEST`)."""
         src = wgsl.source(OPACITY_SHADER)
         consts = {str(k): v for k, v in constants.items()}
 
@@ -254,8 +268,10 @@ class ShadowMapPass:
                           "constants": consts,
                           "targets": [{"format": OPACITY_FORMAT,
                                        "blend": ADDITIVE_BLEND}] * targets},
+                depth_stencil=CUT_TEST if cut else None,
             )
-        key = ("shadow_opacity", gpu.source_hash(src), gpu.constants_key(consts), hair, targets)
+        key = ("shadow_opacity", gpu.source_hash(src), gpu.constants_key(consts), hair, targets,
+               cut)
         return gpu.render_pipeline(key, factory)
 
     def depth_pipeline(self, hair: bool) -> Any:
@@ -276,6 +292,28 @@ class ShadowMapPass:
             )
         return gpu.render_pipeline(("shadow_depth", gpu.source_hash(src), hair), factory)
 
+    def cut_pipeline(self, constants: Mapping[str, Any]) -> Any:
+        """The depth cut (``entry_shadow_cut.wgsl``): a fullscreen triangle writing every
+        texel's depth ("always")."""
+        src = wgsl.source(CUT_SHADER)
+        consts = {str(k): v for k, v in constants.items()}
+
+        def factory(device: Any) -> Any:
+            module = gpu.shader_module(src, CUT_SHADER)
+            layout = device.create_pipeline_layout(label="ShadowMapPass.cut",
+                                                   bind_group_layouts=[self.pass_layout])
+            return device.create_render_pipeline(
+                label="ShadowMapPass cut", layout=layout,
+                vertex={"module": module, "entry_point": "vs_shadow_cut", "buffers": []},
+                primitive={"topology": "triangle-list"},
+                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
+                               "depth_compare": "always"},
+                fragment={"module": module, "entry_point": "fs_shadow_cut",
+                          "constants": consts, "targets": []},
+            )
+        return gpu.render_pipeline(("shadow_cut", gpu.source_hash(src),
+                                    gpu.constants_key(consts)), factory)
+
     # ---- recording ---------------------------------------------------------------------
 
     def encode(self, encoder: Any, frame: Frame) -> None:
@@ -285,6 +323,7 @@ class ShadowMapPass:
             return
         fx = scene.effects
         deep = "shadow_depth" in plan.passes
+        cut = "shadow_cut" in plan.passes
         layers = int(plan.constants["shadow_opacity"]["MW_SHADOW_LAYERS"])
         per_light = (layers + 3) // 4
         n = len(scene.lights)
@@ -295,7 +334,7 @@ class ShadowMapPass:
             raise DeviceError(f"shadow maps of {size}² × {n * per_light} layers exceed this "
                               "device's texture limits: lower effects.shadow_resolution")
         pf = frame.resources.slot(self, _PerFrame)
-        self._textures(pf, size, n * per_light, 2 * n if deep else 0)
+        self._textures(pf, size, n * per_light, 2 * n if deep else 0, n if cut else 0)
         hair = frame.hair
         records = shadow_light_records(scene, plan, frame.bounds, self.line_rule())
         q = gpu.get_device().queue
@@ -311,8 +350,10 @@ class ShadowMapPass:
             q.write_buffer(pf.light_bufs[i], 0, records[i:i + 1].tobytes())
             if deep:  # layer 2i: the head's depth; layer 2i + 1: z₀, the first hair depth
                 self._encode_depth(encoder, pf, i, head, groups)
+            if cut:  # layer i: what the opacity pass's depth test keeps
+                self._encode_cut(encoder, pf, i, plan.constants["shadow_cut"])
             self._encode_opacity(encoder, pf, i, per_light, head if not deep else None,
-                                 groups, alpha, consts)
+                                 groups, alpha, consts, cut)
         frame.outputs["shadow_maps"] = (pf.maps, pf.depth)
         frame.outputs["shadow_lights"] = records
         frame.shadow_group = pf.groups["receiver"]
@@ -343,14 +384,35 @@ class ShadowMapPass:
                                      d.first_index)
                 dpass.end()
 
-    def _encode_opacity(self, encoder: Any, pf: _PerFrame, i: int, per_light: int, head: Any,
-                        groups: list[list[Any]], alpha: list[Any],
-                        consts: Mapping[str, Any]) -> None:
-        """Light ``i``'s opacity planes: the head (None with deep maps, where the head is its
-        depth layer), then the hair with its per-point alpha."""
-        group = self._group(pf, f"opacity {i}", self.pass_layout, [
+    def _encode_cut(self, encoder: Any, pf: _PerFrame, i: int,
+                    consts: Mapping[str, Any]) -> None:
+        """Light ``i``'s depth cut into layer i of ``pf.cut`` (``entry_shadow_cut.wgsl``)."""
+        cpass = encoder.begin_render_pass(
+            label=f"ShadowMapPass cut light {i}", color_attachments=[],
+            depth_stencil_attachment={
+                "view": pf.cut.create_view(dimension="2d", base_array_layer=i,
+                                           array_layer_count=1),
+                "depth_load_op": "clear", "depth_clear_value": 1.0,
+                "depth_store_op": "store"})
+        cpass.set_pipeline(self.cut_pipeline(consts))
+        cpass.set_bind_group(0, self._opacity_group(pf, i))
+        gpu.draw(cpass, 3)
+        cpass.end()
+
+    def _opacity_group(self, pf: _PerFrame, i: int) -> Any:
+        """Light ``i``'s record and the depth layers (z₀, the head), the opacity and cut
+        passes' group 0."""
+        return self._group(pf, f"opacity {i}", self.pass_layout, [
             {"binding": 0, "resource": {"buffer": pf.light_bufs[i]}},
             {"binding": 1, "resource": pf.depth.create_view(dimension="2d-array")}])
+
+    def _encode_opacity(self, encoder: Any, pf: _PerFrame, i: int, per_light: int, head: Any,
+                        groups: list[list[Any]], alpha: list[Any],
+                        consts: Mapping[str, Any], cut: bool = False) -> None:
+        """Light ``i``'s opacity planes: the head (None with deep maps, where the head is its
+        depth layer), then the hair with its per-point alpha; ``cut``: depth-tested against
+        layer i of ``pf.cut``."""
+        group = self._opacity_group(pf, i)
         for g, draws in enumerate(groups or [[]]):
             load = {"load_op": "load"} if g else {"load_op": "clear",
                                                   "clear_value": (0.0, 0.0, 0.0, 0.0)}
@@ -358,14 +420,19 @@ class ShadowMapPass:
                 "view": pf.maps.create_view(dimension="2d", base_array_layer=i * per_light + j,
                                             array_layer_count=1),
                 "store_op": "store", **load} for j in range(per_light)]
+            depth = {"view": pf.cut.create_view(dimension="2d", base_array_layer=i,
+                                                array_layer_count=1),
+                     "depth_load_op": "load", "depth_store_op": "store"} if cut else None
             opass = encoder.begin_render_pass(label=f"ShadowMapPass opacity light {i}",
-                                              color_attachments=attachments)
+                                              color_attachments=attachments,
+                                              depth_stencil_attachment=depth)
             opass.set_bind_group(0, group)
             if g == 0 and head is not None:
                 opass.set_pipeline(self.opacity_pipeline(consts, hair=False, targets=per_light))
                 gpu.draw_indexed(opass, [head.vertices], head.indices, head.index_count)
             if draws:
-                opass.set_pipeline(self.opacity_pipeline(consts, hair=True, targets=per_light))
+                opass.set_pipeline(self.opacity_pipeline(consts, hair=True, targets=per_light,
+                                                         cut=cut))
             for d in draws:
                 gpu.draw_indexed(opass, [d.vertices, alpha[d.chunk]], d.indices, d.index_count,
                                  d.first_index)

@@ -27,6 +27,8 @@ from marschner_wgpu.model.coverage import COVERAGE_DIR_MIN, line_coverage
 
 __all__ = [
     "RECEIVER_OFFSET",
+    "CUT_HEAD_PLANES",
+    "CUT_SLACK",
     "AUTO_MODE",
     "COVERAGE_DIR_MIN",
     "DEFAULT_LAYERS",
@@ -41,6 +43,7 @@ __all__ = [
     "head_constants",
     "plan_shadows",
     "strand_coverage",
+    "cut_depth",
     "plan_transparency",
     "strand_alpha",
     "strand_alpha_min",
@@ -63,6 +66,12 @@ VISIBLE_MIN = 1.0e-6
 #: MW_SHADOW_RECEIVER_OFFSET of ``wgsl/mw_shadow.wgsl``: the receiver reads the opacity
 #: O(z − ρΔ), ρ plane spacings toward the light (``docs/shadows.md``).
 RECEIVER_OFFSET = 0.5
+#: MW_SHADOW_CUT_HEAD_PLANES of ``wgsl/mw_shadow.wgsl``: the deep maps' depth cut keeps this
+#: many plane spacings of hair behind the head (a receiver reads at most 2 − ρ of them).
+CUT_HEAD_PLANES = 2.0
+#: MW_SHADOW_CUT_SLACK of ``wgsl/mw_shadow.wgsl``: added to the cut (light clip z) for the
+#: rounding of z₀ + K·Δ.
+CUT_SLACK = 1.0e-6
 #: The mode ``effects.shadows = "auto"`` picks when it applies (:func:`plan_shadows`).
 AUTO_MODE = "deep"
 #: Shadings ``"auto"`` shadows (the calibrated n is Marschner's: dual scattering needs it).
@@ -80,6 +89,18 @@ class ShadowPlan(NamedTuple):
     passes: tuple[str, ...]
     hair_constants: dict[str, bool | int | float]
     pass_constants: dict[str, dict[str, bool | int | float]]
+
+
+def cut_depth(z0: Any, z_head: Any, layer_depth: float, layers: int) -> np.ndarray:
+    """Float64 twin of ``mw_shadow_cut_depth``: the deep maps' depth cut of a texel,
+    min(z₀ + K·Δ, z_head + CUT_HEAD_PLANES·Δ) + CUT_SLACK clamped to [0, 1]. The opacity pass
+    keeps the hair fragments at or in front of it; those behind add to no plane (past z₀ +
+    K·Δ) or to planes no receiver reads (a receiver is read only where z − Δ < z_head, and
+    reads planes up to (1 − ρ)Δ behind itself)."""
+    d = max(float(layer_depth), 0.0)
+    cut = np.minimum(np.asarray(z0, dtype=np.float64) + int(layers) * d,
+                     np.asarray(z_head, dtype=np.float64) + CUT_HEAD_PLANES * d)
+    return np.clip(cut + CUT_SLACK, 0.0, 1.0)
 
 
 def strand_coverage(view_proj: Any, radius: float, texel_size: float, tangent: Any,
@@ -153,11 +174,17 @@ def plan_shadows(scene: Any, shading: str) -> ShadowPlan:
     reason = (f"{how}{what}: {layers} planes per light, {n} directional light(s), "
               f"{fx.shadow_resolution}² texels, T = exp(−n) with n the strands crossed "
               f"(strand radius over texel size){kappa}{step}")
-    passes = ("shadow_depth", "shadow_opacity") if mode == "deep" else ("shadow_opacity",)
+    if mode == "deep":
+        reason += ("; a depth cut per texel (shadow_cut: the last plane, or "
+                   f"{CUT_HEAD_PLANES:g} spacings behind the head) lets the depth test skip "
+                   "the hair that adds to no plane a receiver reads")
+    passes = (("shadow_depth", "shadow_cut", "shadow_opacity") if mode == "deep" else
+              ("shadow_opacity",))
     pass_constants: dict[str, dict[str, bool | int | float]] = {
         "shadow_opacity": {"MW_SHADOW_LAYERS": layers, "MW_SHADOW_DEEP": mode == "deep"}}
     if mode == "deep":
-        pass_constants = {"shadow_depth": {}, **pass_constants}
+        pass_constants = {"shadow_depth": {}, "shadow_cut": {"MW_SHADOW_LAYERS": layers},
+                          **pass_constants}
     return ShadowPlan(mode, reason, layers, passes,
                       {"MW_SHADOWS": SHADOW_CODES[mode], "MW_SHADOW_LAYERS": layers},
                       pass_constants)

@@ -71,6 +71,15 @@ const MW_SHADOW_STRAND_WEIGHT_MIN: f32 = 1.0;
 // plan.shadows.RECEIVER_OFFSET).
 const MW_SHADOW_RECEIVER_OFFSET: f32 = 0.5;
 
+// Deep maps, the opacity pass's depth cut (entry_shadow_cut.wgsl): a hair fragment at z adds
+// to no plane when z − z₀ ≥ K·Δ, and no receiver reads its planes when it lies more than
+// (2 − ρ)Δ behind the head (a receiver at z reads planes up to z − z₀ + (1 − ρ)Δ, and only
+// where z − Δ < z_head). The cut keeps MW_SHADOW_CUT_HEAD_PLANES = 2 ≥ 2 − ρ spacings behind
+// the head, plus MW_SHADOW_CUT_SLACK in z for the rounding of z₀ + K·Δ, so the depth test
+// drops only fragments that would change nothing a receiver reads.
+const MW_SHADOW_CUT_HEAD_PLANES: f32 = 2.0;
+const MW_SHADOW_CUT_SLACK: f32 = 1.0e-6;
+
 // One light's shadow frame (uniform; host layout gpu.structs.SHADOW_LIGHT_DTYPE, generated
 // from this struct).
 struct MwShadowLight {
@@ -97,6 +106,15 @@ struct MwShadows {
 fn mw_shadow_coords(light: MwShadowLight, p: vec3f) -> vec3f {
     let c = light.view_proj * vec4f(p, 1.0);
     return vec3f(0.5 + 0.5 * c.x, 0.5 - 0.5 * c.y, c.z);
+}
+
+// The depth cut of one texel (deep maps): min(z₀ + K·Δ, z_head + MW_SHADOW_CUT_HEAD_PLANES·Δ)
+// + MW_SHADOW_CUT_SLACK, clamped to [0, 1] (a window depth); the opacity pass's depth test
+// ("less-equal") skips the hair fragments behind it (see MW_SHADOW_CUT_HEAD_PLANES).
+fn mw_shadow_cut_depth(z0: f32, z_head: f32, layer_depth: f32, layers: u32) -> f32 {
+    let d = max(layer_depth, 0.0);
+    let cut = min(z0 + f32(layers) * d, z_head + MW_SHADOW_CUT_HEAD_PLANES * d);
+    return clamp(cut + MW_SHADOW_CUT_SLACK, 0.0, 1.0);
 }
 
 // Which of planes k = 4j + 1 … 4j + 4 a fragment at z − z₀ = dz adds its α to:

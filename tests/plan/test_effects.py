@@ -55,7 +55,8 @@ def test_backlit_plan_two_lights_nothing_culled():
     p = build_plan(_scene("backlit"))
     assert p.lobes == ("R", "TT", "TRT") and p.culled == ()
     assert p.light_count == 2 and p.constants["hair"]["MW_LIGHT_COUNT"] == 2
-    assert p.passes == ("bake_m", "bake_n", "bake_dual", "bake_dual_response", "shadow_depth", "shadow_opacity",
+    assert p.passes == ("bake_m", "bake_n", "bake_dual", "bake_dual_response",
+                        "shadow_depth", "shadow_cut", "shadow_opacity",
                         "head", "head_depth", "eye_depth", "eye_opacity", "eye_cut", "hair_oit",
                         "oit_composite", "tonemap")
     # every enabled lobe's bound is recorded in its decision, and is above the threshold

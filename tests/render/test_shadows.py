@@ -225,6 +225,47 @@ def test_strand_weight_below_its_floor_counts_each_strand_once(renderer, monkeyp
     assert once.max() > 0.0 and np.array_equal(planes(), once)
 
 
+def _without_cut(plan):
+    import dataclasses
+
+    return dataclasses.replace(plan, passes=tuple(p for p in plan.passes if p != "shadow_cut"))
+
+
+@pytest.mark.parametrize("head", [True, False])
+def test_depth_cut_changes_no_pixel(renderer, monkeypatch, head):
+    """The deep maps' depth cut (shadow_cut) only skips hair that adds to no plane a receiver
+    reads: the frame with it is the frame without it, bit for bit (hair and head receivers,
+    two lights, dual scattering). Planted cuts one step too tight change it, so the test
+    sees the cut: the last plane dropped (K − 1 planes kept), or no spacing kept behind the
+    head (MW_SHADOW_CUT_HEAD_PLANES = 0: receivers just in front of it lose hair they read)."""
+    from marschner_wgpu import wgsl
+    from marschner_wgpu.render import plan_for
+
+    scene = _scene("hair.strands=3000", "effects.shadow_resolution=256", "render.msaa=1",
+                   f"head.enabled={str(head).lower()}")
+    model = renderer.load_hair(scene)
+    plan = plan_for(scene, model)
+    assert "shadow_cut" in plan.passes
+    cut = renderer.render_hair(model, scene, plan=plan).hdr
+    full = renderer.render_hair(model, scene, plan=_without_cut(plan)).hdr
+    assert np.isfinite(cut).all() and np.array_equal(cut, full)
+    source = wgsl.source
+    plants = [("f32(layers) * d, z_head", "f32(layers - 1u) * d, z_head")]
+    if head:
+        plants.append(("MW_SHADOW_CUT_HEAD_PLANES: f32 = 2.0",
+                       "MW_SHADOW_CUT_HEAD_PLANES: f32 = 0.0"))
+    for old, new in plants:
+        def planted(name, _old=old, _new=new):
+            text = source(name)
+            return text.replace(_old, _new) if name == "entry_shadow_cut.wgsl" else text
+
+        assert old in source("entry_shadow_cut.wgsl")
+        monkeypatch.setattr(wgsl, "source", planted)
+        tight = renderer.render_hair(model, scene, plan=plan).hdr
+        monkeypatch.setattr(wgsl, "source", source)
+        assert not np.array_equal(tight, full), new
+
+
 def test_strand_along_the_light_casts_no_shadow(renderer):
     """The edge of mw_shadow_strand_coverage: a strand exactly along the light projects to a
     point; its degenerate lines draw no fragment on lavapipe (measured), so it adds nothing
@@ -307,14 +348,17 @@ def test_plan_passes_and_constants():
                                                 "MW_SHADOW_DEEP": False}
     deep = build_plan(_scene("effects.shadows=deep"))
     # the default scene scatters dual (issue 16): its table is baked before the shadow maps
-    assert deep.passes[:6] == ("bake_m", "bake_n", "bake_dual", "bake_dual_response",
-                               "shadow_depth", "shadow_opacity")
+    assert deep.passes[:7] == ("bake_m", "bake_n", "bake_dual", "bake_dual_response",
+                               "shadow_depth", "shadow_cut", "shadow_opacity")
+    assert deep.constants["shadow_cut"] == {"MW_SHADOW_LAYERS": 16}
+    assert "shadow_cut" not in opac.passes
     assert deep.constants["hair"]["MW_SHADOWS"] == 2
     assert deep.constants["shadow_opacity"]["MW_SHADOW_LAYERS"] == 16
     assert build_plan(_scene("effects.shadows=deep", "effects.shadow_layers=8")
                       ).constants["hair"]["MW_SHADOW_LAYERS"] == 8
     d = {x.effect: x for x in deep.decisions}["shadows"]
     assert d.enabled and "deep opacity maps" in d.reason and "strand drawn" not in d.reason
+    assert "depth cut per texel (shadow_cut" in d.reason
     for k, word in ((2, "2nd"), (8, "8th")):
         stepped = build_plan(_scene("effects.shadows=deep", f"effects.shadow_strand_step={k}"))
         why = {x.effect: x for x in stepped.decisions}["shadows"].reason
@@ -331,8 +375,9 @@ def test_plan_passes_and_constants():
 def test_shadow_passes_do_not_run_when_off(renderer):
     """gpu.stats: shadows off draws head + hair chunks (three passes: plan.visibility) + eye
     cut + OIT composite + tonemap only;
-    opacity adds one head and one hair draw per light; deep adds head depth, hair depth and
-    hair opacity per light (its head is a depth map, not in the opacity planes). The default
+    opacity adds one head and one hair draw per light; deep adds head depth, hair depth, the
+    depth cut and hair opacity per light (its head is a depth map, not in the opacity
+    planes). The default
     scene's two lights (key and rim): each has its own map."""
     base = _scene("render.msaa=1", "hair.strands=200", "render.width=48", "render.height=48",
                   "effects.shadow_resolution=64")
@@ -350,7 +395,7 @@ def test_shadow_passes_do_not_run_when_off(renderer):
     # tonemap
     assert counts["none"] == 1 + 3 + 1 + 1 + 1
     assert counts["opacity"] == counts["none"] + 2 * n_lights
-    assert counts["deep"] == counts["none"] + 3 * n_lights
+    assert counts["deep"] == counts["none"] + 4 * n_lights
 
 
 @pytest.mark.parametrize("scattering", ["none", "dual"])

@@ -143,3 +143,38 @@ def test_plane_pair_reads_the_same_opacity_as_the_plane_weights(layers):
     np.testing.assert_allclose(got[:, 1], want, rtol=4 * F32_EPS, atol=1e-6)
     assert (got[:, 2] >= 0).all() and (got[:, 2] <= layers - 1).all()
     assert (got[:, 3] >= 0).all() and (got[:, 3] <= 1).all()
+
+
+def test_cut_constants_are_the_same_in_wgsl_and_python():
+    """The deep maps' depth cut keeps CUT_HEAD_PLANES ≥ 2 − ρ spacings behind the head (what
+    a receiver in front of the head can read) and CUT_SLACK ≥ 8 f32 ulps of a depth near 1."""
+    from marschner_wgpu.plan.shadows import CUT_HEAD_PLANES, CUT_SLACK, RECEIVER_OFFSET
+
+    assert const_value("MW_SHADOW_CUT_HEAD_PLANES", "mw_shadow.wgsl") == CUT_HEAD_PLANES
+    assert const_value("MW_SHADOW_CUT_SLACK", "mw_shadow.wgsl") == pytest.approx(
+        CUT_SLACK, rel=F32_EPS)
+    assert CUT_HEAD_PLANES >= 2.0 - RECEIVER_OFFSET
+    assert CUT_SLACK >= 8 * F32_EPS
+
+
+def test_cut_depth_matches_its_twin_at_the_edges():
+    """mw_shadow_cut_depth against cut_depth: the last plane nearer than the head, the head
+    nearer, a texel without hair (z₀ = 1: the clamp at 1), without head (z_head = 1), Δ = 0
+    (cut at z₀ + slack), a negative Δ (counted as 0) and K = 4, 16."""
+    from marschner_wgpu.plan.shadows import CUT_SLACK, cut_depth
+
+    cases = np.array([
+        # z0, z_head, Δ, K
+        [0.30, 0.90, 0.01, 16], [0.30, 0.35, 0.01, 16], [1.0, 1.0, 0.01, 16],
+        [0.50, 1.0, 0.02, 4], [0.99, 1.0, 0.01, 16], [0.40, 0.41, 0.0, 16],
+        [0.40, 0.60, -0.01, 16], [0.0, 0.0, 0.0, 4]])
+    got = probe_rows("o[0] = vec4f(mw_shadow_cut_depth(a.x, a.y, a.z, u32(a.w)), 0.0, 0.0, 0.0);",
+                     cases, requires="mw_shadow.wgsl")[:, 0, 0]
+    want = np.array([float(cut_depth(np.float32(z0), np.float32(zh), float(np.float32(d)), int(k)))
+                     for z0, zh, d, k in cases])
+    np.testing.assert_allclose(got, want, rtol=0.0, atol=4 * F32_EPS)
+    assert want[0] == pytest.approx(0.30 + 0.16 + CUT_SLACK, abs=1e-7)   # the last plane
+    assert want[1] == pytest.approx(0.35 + 0.02 + CUT_SLACK, abs=1e-7)   # 2Δ behind the head
+    assert want[2] == want[4] == 1.0                                     # clamped at 1
+    assert want[5] == want[6] == pytest.approx(0.40 + CUT_SLACK, abs=1e-7)
+    assert want[7] == pytest.approx(CUT_SLACK, abs=1e-9)
