@@ -2,7 +2,8 @@
 
 ``growth``: one ``Renderer``, ``--warmup`` renders, then ``--renders`` more of the same scene,
 with the resident set size (``/proc/self/statm``) after every ``--every`` renders; for each
-``--variant`` (a small scene: 64², 200 strands × 9 points, LUTs 32², plus the variant's keys),
+``--variant`` (a small scene: 64², 200 strands × 9 points, LUTs 32², 128² shadow maps, plus the
+variant's keys),
 one after another in this process. ``peak``: one render of a scene (the bundled default scene
 plus ``--set`` overrides): the peak resident set size during it (``VmHWM``, reset before the
 render) and the resident set before it (after a 10-strand render of the same settings:
@@ -32,6 +33,10 @@ from typing import Any
 BASE_SCENE: dict[str, Any] = {
     "render": {"width": 64, "height": 64, "msaa": 1, "lut_size": 32},
     "hair": {"strands": 200, "segments": 8},
+    # 128² shadow maps, not the default 1024²: what the growth test renders is every
+    # pipeline once per frame, not a map's texels (clearing two lights' 1024² planes was
+    # half of each small frame's time).
+    "effects": {"shadow_resolution": 128},
 }
 #: Scene variants of ``growth``: together they use every hair pipeline (each shading path,
 #: lights of both kinds, shadows, transparency, MSAA), so that a pipeline whose shader

@@ -75,10 +75,10 @@ VARIANTS: list[Variant] = [
             "dual scattering with the deep maps' strand count (the default)"),
 ]
 
-#: ``--quick``: two scenes, small frames and LUTs, so the whole run takes seconds.
+#: ``--quick``: two scenes, small frames, LUTs and shadow maps, so the whole run takes seconds.
 QUICK = {"scenes": ("default", "backlit"),
          "overrides": ("render.width=96", "render.height=96", "render.lut_size=64",
-                       "hair.strands=500"),
+                       "hair.strands=500", "effects.shadow_resolution=128"),
          "repeats": 5}
 
 def add_variant(variant: Variant) -> None:

@@ -218,8 +218,9 @@ def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name, monkeypatch):
     monkeypatch.setenv("MARSCHNER_WGPU_CACHE", "off")  # no stored bake: the bake dispatches
     bake.clear_cache()
     # auto_cull off: with format-2 LUTs the light-direction bound proves TT invisible here
+    # 3000 strands: the test is about what is baked and written, not the default's density
     off = _scene(scene_name, *SMALL, "render.lut_size=64", "effects.lobes=['R', 'TT']",
-                 "effects.auto_cull=false", *NO_DUAL)
+                 "effects.auto_cull=false", "hair.strands=3000", *NO_DUAL)
     res, d = _delta(lambda: renderer.render(off))
     assert d["dispatches"] == 2  # bake_m and bake_n ran
     assert res.plan.bake_lobes == ("R", "TT")
@@ -301,8 +302,12 @@ CULL_SCENES = {
 
 @pytest.mark.parametrize("case", sorted(CULL_SCENES))
 def test_culled_render_within_bound_of_full_render(renderer, case):
+    """A culled lobe adds at most its bound: the auto-culled frame is within
+    CULLED_MAX_8BIT_DIFF of the frame with every lobe. Unshadowed (effects.shadows = none):
+    the bound assumes every light unblocked, so the shadowless frame is where a culled lobe
+    shows most (and the frame skips the two lights' 1024² shadow maps)."""
     name, overrides, expect_culled = CULL_SCENES[case]
-    scene = _scene(name, *SMALL, *overrides)
+    scene = _scene(name, *SMALL, *overrides, "effects.shadows=none")
     culled = renderer.render(scene, hdr=False)
     full = renderer.render(scene.with_overrides(["effects.auto_cull=false"]), hdr=False)
     assert [c.effect for c in culled.plan.culled] == expect_culled  # culling happened

@@ -179,8 +179,9 @@ def test_non_finite_points_are_rejected(renderer):
 def test_camera_change_does_not_rebake(renderer):
     # auto_cull off: the light-direction bound culls TT from one eye and not the other (new
     # constants, a new pipeline), which earlier tests of this module used to have warmed.
+    # 3000 strands: what is counted is bakes and pipelines, not the default's 120 000 strands
     scene = _scene("default", "render.width=64", "render.height=64", "render.msaa=1",
-                   "effects.auto_cull=false")
+                   "effects.auto_cull=false", "hair.strands=3000")
     renderer.render(scene)
     before = gpu.stats.snapshot()
     moved = scene.with_overrides(["camera.eye=[1.0, 0.5, 4.0]"])
@@ -253,7 +254,8 @@ def test_rgba32float_linear_needs_feature(renderer, monkeypatch):
 
 
 def test_tonemap_applies_exposure_and_srgb(renderer):
-    scene = _scene("default", "render.width=64", "render.height=64", "render.msaa=1")
+    scene = _scene("default", "render.width=64", "render.height=64", "render.msaa=1",
+                   "hair.strands=3000")
     a = renderer.render(scene)
     b = renderer.render(scene.with_overrides(["render.exposure=1.0"]))
     np.testing.assert_array_equal(a.hdr, b.hdr)  # hdr is before exposure
@@ -319,7 +321,7 @@ def test_cli_turntable_gif(device, tmp_path, capsys):
 
     gif = tmp_path / "t.gif"
     assert main(["render", "--set", "render.width=32", "--set", "render.height=32",
-                 "--turntable", "3", "-o", str(gif)]) == 0
+                 "--set", "hair.strands=2000", "--turntable", "3", "-o", str(gif)]) == 0
     assert iio.imread(gif).shape[0] == 3
     captured = capsys.readouterr()  # stderr is no terminal here: no progress line (issue 14)
     assert "(3 frames)" in captured.out and captured.err == ""

@@ -407,11 +407,12 @@ def test_shadows_darken_the_default_scene_and_stay_finite(renderer, scattering):
     can exceed the unshadowed single scattering away from its peaks (measured: up to 1.15×
     at a few hundred of 9216 pixels)."""
     ms = f"effects.multiple_scattering={scattering}"
+    # 6000 of the default style's strands: dense enough that most receivers are shadowed
     lit = renderer.render(_scene("render.msaa=1", "effects.shadow_resolution=128",
-                                 "effects.shadows=none", ms))
+                                 "effects.shadows=none", "hair.strands=6000", ms))
     for mode in ("opacity", "deep"):
         res = renderer.render(_scene("render.msaa=1", f"effects.shadows={mode}",
-                                     "effects.shadow_resolution=128", ms))
+                                     "effects.shadow_resolution=128", "hair.strands=6000", ms))
         assert np.isfinite(res.hdr).all()
         if scattering == "none":
             assert (res.hdr[..., :3] <= lit.hdr[..., :3] * (1 + 2e-3) + 1e-4).all()

@@ -189,7 +189,8 @@ import pytest
 
 @pytest.fixture(scope="module")
 def image(renderer):
-    return renderer.render({"render": {"width": 16, "height": 16, "msaa": 1}}).image
+    return renderer.render({"render": {"width": 16, "height": 16, "msaa": 1},
+                            "hair": {"strands": 100}}).image
 
 def test_uses_renderer(image):
     assert image.shape == (16, 16, 4)
