@@ -37,6 +37,7 @@ resource must never be destroyed before its last submit (that aborts the process
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import logging
 import os
@@ -390,7 +391,10 @@ def is_lavapipe() -> bool:
 # --- shaders and pipelines ------------------------------------------------------------------
 
 
+@functools.lru_cache(maxsize=256)
 def source_hash(source: str) -> str:
+    """SHA-256 of a shader's text (pipeline cache keys), remembered for the last 256 texts:
+    the passes look their pipelines up by it at every frame."""
     return hashlib.sha256(source.encode()).hexdigest()
 
 

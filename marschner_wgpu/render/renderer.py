@@ -84,6 +84,9 @@ DEFAULT_MAX_TOTAL_BYTES = 2 * 1024**3
 KNOWN_PASSES = tuple(PASS_CLASSES)
 #: Plan passes that the LUT step covers: LUTs are baked (or fetched) before the frame.
 LUT_PASSES = ("bake_m", "bake_n", "bake_dual", "bake_dual_response")
+#: Plans remembered per drawn hair model (:meth:`Renderer._plan`): a turntable or a sweep
+#: renders one model under a few scenes in turn.
+PLANS_PER_MODEL = 8
 #: More hair points than this get a :class:`LargeModelWarning` ("will take very long"):
 #: lavapipe draws ≈ 1 M points per second at 512² 4× MSAA, and generating or reading a
 #: model costs about as much again.
@@ -178,6 +181,8 @@ class Renderer:
         self._lock = threading.RLock()
         self._building: dict[tuple, threading.Lock] = {}
         self._size_checked: weakref.WeakSet[HairModel] = weakref.WeakSet()
+        self._plans: weakref.WeakKeyDictionary[HairModel, OrderedDict[Scene, Any]] = (
+            weakref.WeakKeyDictionary())
         self._passes: dict[type, Any] = {}
         self._hair_models: OrderedDict[tuple, HairModel] = OrderedDict()
         self._hair_geometry: OrderedDict[int, HairGeometry] = OrderedDict()
@@ -391,6 +396,25 @@ class Renderer:
                       f"parameters than the scene's: {diff}; the specular follows the LUTs "
                       "(warned once per Renderer)", LutMaterialWarning, stacklevel=5)
 
+    def _plan(self, scene: Scene, model: HairModel) -> Any:
+        """``plan_drawn(scene, model)``, remembered for the last :data:`PLANS_PER_MODEL`
+        scenes drawn with ``model`` (a drawn model, immutable): the plan is a pure function
+        of the two, and its cull bounds cost ≈ 15 ms a frame, the largest host cost of a
+        small render (``bench render``). A ``Scene`` is frozen, hashed by value."""
+        with self._lock:
+            plans = self._plans.get(model)
+            plan = None if plans is None else plans.get(scene)
+            if plan is not None:
+                plans.move_to_end(scene)
+                return plan
+        plan = plan_drawn(scene, model)
+        with self._lock:
+            plans = self._plans.setdefault(model, OrderedDict())
+            plans[scene] = plan
+            while len(plans) > PLANS_PER_MODEL:
+                plans.popitem(last=False)
+        return plan
+
     # ---- rendering ---------------------------------------------------------------------
 
     def render(self, scene: Any, *, overrides: Mapping[str, Any] | Sequence[str] | None = None,
@@ -430,7 +454,7 @@ class Renderer:
         model, _ = hair_model.drawable()
         bounds = drawn_hair_bounds(model)
         if plan is None:
-            plan = plan_drawn(scene, model)  # the same plan as plan_for()
+            plan = self._plan(scene, model)  # the same plan as plan_for()
         self._check_plan(plan)
         head = self._head(scene.head.mesh) if "head" in plan.passes else None
         if head is not None:

@@ -140,7 +140,14 @@ def requirements(name: str) -> list[str]:
 
 def source(name: str, with_requirements: bool = True) -> str:
     """WGSL source of ``name``, by default preceded by all its requirements (each with a
-    ``// ---- <file> ----`` banner line), ready for ``create_shader_module``."""
-    name = canonical_name(name)
+    ``// ---- <file> ----`` banner line), ready for ``create_shader_module``.
+
+    Assembled once per name (the files are read once, :func:`read`): every pass looks its
+    pipeline up by this text at every frame."""
+    return _assembled(canonical_name(name), with_requirements)
+
+
+@functools.cache
+def _assembled(name: str, with_requirements: bool) -> str:
     names = [*requirements(name), name] if with_requirements else [name]
     return "\n".join(f"// ---- {n} ----\n{read(n)}" for n in names)

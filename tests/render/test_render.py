@@ -30,6 +30,7 @@ from marschner_wgpu.render import (
     Renderer,
     RenderError,
     luts_from_arrays,
+    plan_for,
 )
 
 SCENES = "marschner_wgpu/assets/scenes"
@@ -193,6 +194,25 @@ def test_camera_change_does_not_rebake(renderer):
     # while a material change does bake again
     renderer.render(moved.with_overrides(["material.eta=1.6"]))
     assert gpu.stats.dispatches > after["dispatches"]
+
+
+def test_plan_is_remembered_per_scene_and_model(renderer):
+    """The renderer plans a (scene, drawn model) once (``Renderer._plan``): the same scene
+    again renders with the very plan it had; a changed scene, or another model, gets its own
+    plan, equal to ``plan_for``'s (a memo keyed on the model alone would serve the first)."""
+    scene = _scene("default", "render.width=32", "render.height=32", "render.msaa=1",
+                   "hair.strands=100")
+    model = renderer.load_hair(scene)
+    first = renderer.render_hair(model, scene, hdr=False).plan
+    assert renderer.render_hair(model, scene, hdr=False).plan is first
+    assert first == plan_for(scene, model)
+    unshadowed = scene.with_overrides(["effects.shadows='none'"])
+    plan = renderer.render_hair(model, unshadowed, hdr=False).plan
+    assert "shadow_depth" in first.passes and "shadow_depth" not in plan.passes
+    assert plan == plan_for(unshadowed, model)
+    other = renderer.load_hair(scene.with_overrides(["hair.strands=50"]))
+    plan = renderer.render_hair(other, scene, hdr=False).plan
+    assert plan is not first and plan == plan_for(scene, other)
 
 
 def test_head_occludes_hair(renderer):
