@@ -57,6 +57,7 @@ from marschner_wgpu.bench.accuracy_grid import (
     Variant,
     variants,
 )
+from marschner_wgpu.bench.common import frame_renderer
 
 __all__ = ["COLUMNS", "EV_OFFSET", "AccuracyRun", "bench_accuracy", "equal_error_seconds",
            "format_markdown", "image_errors", "knee", "mark_fronts", "new_row", "pareto_front",
@@ -187,10 +188,8 @@ def new_row(family: str, case: SceneCase, name: str, **kw: Any) -> dict[str, Any
 
 class _Sweep:
     def __init__(self, mode: Mode, hdr_flip: bool, log: Callable[[str], None]) -> None:
-        from marschner_wgpu.render import Renderer
-
         self.mode, self.hdr_flip, self.log = mode, hdr_flip, log
-        self.renderer = Renderer()
+        self.renderer = frame_renderer()
         self._models: dict[str, Any] = {}
         self._bakes: dict[tuple, float] = {}
 

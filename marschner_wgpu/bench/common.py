@@ -13,7 +13,18 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["emit", "int_list", "median_ms"]
+__all__ = ["emit", "frame_renderer", "int_list", "median_ms"]
+
+
+def frame_renderer() -> Any:
+    """A ``Renderer`` that draws every pass of every frame: ``reuse_shadow_maps`` off, so a
+    block of identical frames times the shadow maps each time (what a frame costs), not
+    once."""
+    from marschner_wgpu.render import Renderer
+
+    renderer = Renderer()
+    renderer.reuse_shadow_maps = False
+    return renderer
 
 
 def emit(rows: Sequence[dict[str, Any]], as_json: bool,

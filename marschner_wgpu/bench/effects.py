@@ -30,7 +30,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from marschner_wgpu.bench.common import emit, median_ms
+from marschner_wgpu.bench.common import emit, frame_renderer, median_ms
 
 __all__ = ["FULL", "QUICK", "VARIANTS", "Variant", "add_variant", "bench_effects",
            "format_table", "run_bench_effects"]
@@ -104,7 +104,7 @@ def bench_effects(scenes: Sequence[str] | None = None, variants: Sequence[Varian
     ``overrides`` apply to every scene before :data:`FULL` and the variant's own.
     """
     from marschner_wgpu import bake
-    from marschner_wgpu.render import Renderer, plan_for
+    from marschner_wgpu.render import plan_for
     from marschner_wgpu.scene import assets_dir, load_scene
 
     if repeats < 5:
@@ -113,7 +113,7 @@ def bench_effects(scenes: Sequence[str] | None = None, variants: Sequence[Varian
     if not variants or variants[0].name != "full":
         raise ValueError("the first variant must be 'full' (the baseline of every ratio), got "
                          f"{[v.name for v in variants][:1]}")
-    renderer = Renderer()
+    renderer = frame_renderer()
     rows: list[dict[str, Any]] = []
     for name in scenes if scenes is not None else bundled_scenes():
         path = Path(assets_dir() / "scenes" / f"{name}.toml")

@@ -25,11 +25,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import statistics
 from collections.abc import Sequence
 from typing import Any
 
-from marschner_wgpu.bench.common import emit, median_ms
+from marschner_wgpu.bench.common import emit, frame_renderer, median_ms
+from marschner_wgpu.scene.camera import turntable_eyes
 
 __all__ = ["VARIANTS", "FrameVariant", "bench_frame", "format_table", "run_bench_frame"]
 
@@ -41,6 +43,9 @@ class FrameVariant:
     name: str
     overrides: tuple[str, ...] = ()
     note: str = ""
+    #: Frames of a turntable: each frame's camera 90° on from the last, the renderer keeping
+    #: the shadow maps (``Renderer.reuse_shadow_maps``; every other row draws them each frame).
+    turntable: bool = False
 
 
 #: Today's evaluation (every term per fragment), for the rows that compare against it.
@@ -96,6 +101,9 @@ VARIANTS: list[FrameVariant] = [
                  "as the default, the shadow maps drawing every 2nd strand twice as dense"),
     FrameVariant("shadow strands every 4th", ("effects.shadow_strand_step=4",),
                  "as the default, the shadow maps drawing every 4th strand 4× as dense"),
+    FrameVariant("the default as a turntable (shadow maps reused)", (),
+                 "as the default, each frame's camera 90° on about the target: the shadow "
+                 "maps are drawn once (Renderer.reuse_shadow_maps)", turntable=True),
     FrameVariant("all per vertex", ("render.shading_rate='vertex'",),
                  "render.shading_rate = 'vertex': every term per vertex"),
     FrameVariant("all per vertex 8 planes", ("render.shading_rate='vertex'",
@@ -120,13 +128,13 @@ def bench_frame(variants: Sequence[FrameVariant] | None = None, overrides: Seque
     block's median), ``frame_ratio`` (to the first row, per round, then the median),
     ``rounds`` (each round's ms) and ``pass_ms`` ({pass: ms} of the last round's timed
     frame)."""
-    from marschner_wgpu.render import Renderer, plan_for
+    from marschner_wgpu.render import plan_for
     from marschner_wgpu.scene import default_scene_path, load_scene
 
     if repeats < 1 or rounds < 1:
         raise ValueError(f"repeats = {repeats!r}, rounds = {rounds!r}: expected ≥ 1 each")
     variants = list(VARIANTS if variants is None else variants)
-    renderer = Renderer()
+    renderer = frame_renderer()
     base = load_scene(default_scene_path(), overrides=list(overrides))
     model = renderer.load_hair(base)
     rows: dict[str, dict[str, Any]] = {}
@@ -134,19 +142,29 @@ def bench_frame(variants: Sequence[FrameVariant] | None = None, overrides: Seque
         first = None
         for v in variants:
             scene = base.with_overrides(list(v.overrides))
-            plan = plan_for(scene, model)
+            views = [scene.with_overrides([f"camera.eye={list(eye)}"]) for eye in
+                     turntable_eyes(scene.camera.eye, scene.camera.target, scene.camera.up,
+                                    4)] if v.turntable else [scene]
+            plans = [plan_for(view, model) for view in views]
+            turn = itertools.count()
 
-            def frame(scene: Any = scene, plan: Any = plan) -> None:
-                renderer.render_hair(model, scene, hdr=False, plan=plan)
+            def frame() -> None:
+                k = next(turn) % len(views)
+                renderer.render_hair(model, views[k], hdr=False, plan=plans[k])
 
-            for _ in range(2):
-                frame()
-            ms = median_ms(frame, repeats)
-            timed = renderer.render_hair(model, scene, hdr=False, plan=plan,
-                                         pass_timings=True)
+            renderer.reuse_shadow_maps = v.turntable
+            try:
+                for _ in range(2):
+                    frame()
+                ms = median_ms(frame, repeats)
+                k = next(turn) % len(views)
+                timed = renderer.render_hair(model, views[k], hdr=False, plan=plans[k],
+                                             pass_timings=True)
+            finally:
+                renderer.reuse_shadow_maps = False
             first = ms if first is None else first
             row = rows.setdefault(v.name, {"variant": v.name, "note": v.note,
-                                           "passes": list(plan.passes), "rounds": [],
+                                           "passes": list(plans[0].passes), "rounds": [],
                                            "ratios": []})
             row["rounds"].append(ms)
             row["ratios"].append(ms / first)

@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from marschner_wgpu.bench.common import frame_renderer
 from marschner_wgpu.pathtrace import tiles as _tiles
 
 __all__ = ["CHROMA_BAND", "FORCED", "MELANINS", "RADIANCE_BAND", "REFERENCES", "ROWS",
@@ -393,9 +394,7 @@ def bench_pathtrace(source: Any = None, *, melanins: Sequence[float] = MELANINS,
             *overrides, *forced(head)]
     src = default_scene_path() if source is None else scene_source(source)
     if renderer is None:
-        from marschner_wgpu.render import Renderer
-
-        renderer = Renderer()
+        renderer = frame_renderer()
     refs: list[dict[str, Any]] = []
     out_rows: list[dict[str, Any]] = []
     hair_seen: Any = None if model is None else "given"

@@ -25,7 +25,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from marschner_wgpu.bench.common import emit, int_list, median_ms
+from marschner_wgpu.bench.common import emit, frame_renderer, int_list, median_ms
 
 __all__ = ["PRIMITIVE_ROWS", "SHADINGS", "bench_primitives", "bench_render", "format_table",
            "format_primitives_table", "run_bench_render"]
@@ -47,12 +47,11 @@ def bench_render(strands: tuple[int, ...] = (10_000, 50_000), sizes: tuple[int, 
     s, ``<s>_ms`` and ``<s>_ratio`` (to flat)."""
     from marschner_wgpu.hair import generate_hair
     from marschner_wgpu.plan import build_plan
-    from marschner_wgpu.render import Renderer
     from marschner_wgpu.scene import load_scene
 
     if repeats < 1:
         raise ValueError(f"repeats = {repeats!r}: expected ≥ 1")
-    renderer = Renderer()
+    renderer = frame_renderer()
     rows = []
     for n in strands:
         model = generate_hair(n, "straight", scalp="sphere", seed=0, segments=31)
@@ -108,12 +107,11 @@ def bench_primitives(strands: tuple[int, ...] = (10_000, 100_000), size: int = 5
     ``unweighted``)."""
     from marschner_wgpu.hair import generate_hair
     from marschner_wgpu.plan.drawn import plan_for
-    from marschner_wgpu.render import Renderer
     from marschner_wgpu.scene import load_scene
 
     if repeats < 1:
         raise ValueError(f"repeats = {repeats!r}: expected ≥ 1")
-    renderer = Renderer()
+    renderer = frame_renderer()
     rows = []
     for n in strands:
         model = generate_hair(n, "straight", scalp="sphere", seed=0, segments=31)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from marschner_wgpu.bench.common import emit, median_ms
+from marschner_wgpu.bench.common import emit, frame_renderer, median_ms
 
 __all__ = ["MODES", "format_table", "run_bench_shadows", "shadow_rows"]
 
@@ -30,7 +30,6 @@ def shadow_rows(quick: bool = False, repeats: int = 5) -> list[dict[str, Any]]:
     ``quick``: 2000 strands at 256² with 256² maps, and 512² with 512² maps, 3 frames each;
     otherwise 2000 and 10 000 strands at 512² with 512² maps (the defaults), 5 frames.
     """
-    from marschner_wgpu.render import Renderer
     from marschner_wgpu.scene import default_scene_path, load_scene
 
     if repeats < 1:
@@ -39,7 +38,7 @@ def shadow_rows(quick: bool = False, repeats: int = 5) -> list[dict[str, Any]]:
         configs, repeats = [(2000, 256, 256), (2000, 512, 512)], min(repeats, 3)
     else:
         configs = [(2000, 512, 512), (10_000, 512, 512)]
-    renderer = Renderer()
+    renderer = frame_renderer()
     rows = []
     for strands, size, res in configs:
         base = load_scene(default_scene_path(), overrides=[

@@ -35,12 +35,11 @@ image, and needs no GPU. The plan printed or written is the one the frame is ren
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["configure", "run", "turntable_eyes"]
+__all__ = ["configure", "run"]
 
 
 def configure(parser: argparse.ArgumentParser) -> Any:
@@ -77,26 +76,6 @@ def configure(parser: argparse.ArgumentParser) -> Any:
     parser.add_argument("-q", "--quiet", action="store_true",
                         help="no progress line and no 'wrote …' lines (errors still print)")
     return run
-
-
-def turntable_eyes(eye: Any, target: Any, up: Any, n: int) -> list[tuple[float, float, float]]:
-    """N eye positions: ``eye`` rotated about the axis ``up`` through ``target`` by 2πk/N
-    (Rodrigues' rotation), k = 0 … N − 1."""
-    import numpy as np
-
-    e = np.asarray(eye, dtype=np.float64)
-    t = np.asarray(target, dtype=np.float64)
-    k = np.asarray(up, dtype=np.float64)
-    k = k / np.linalg.norm(k)
-    v = e - t
-    out = []
-    for i in range(n):
-        a = 2.0 * math.pi * i / n
-        c, s = math.cos(a), math.sin(a)
-        with np.errstate(under="ignore"):
-            r = v * c + np.cross(k, v) * s + k * float(np.dot(k, v)) * (1.0 - c)
-        out.append(tuple(float(x) for x in t + r))
-    return out
 
 
 def _check_outputs(args: argparse.Namespace) -> tuple[Any, Any, Any]:
@@ -198,6 +177,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
 
     import dataclasses
+
+    from marschner_wgpu.scene.camera import turntable_eyes
 
     n = args.turntable
     cam = scene.camera

@@ -123,6 +123,13 @@ class Frame:
         when the plan has none).
     outputs : dict
         What passes leave for the caller (``"shadow_maps"``: the planes, for tests).
+    reuse_shadow_maps : bool
+        The shadow pass may keep the planes these resources already hold when they were
+        drawn from the same strands, head, lights and settings (``Renderer.reuse_shadow_maps``;
+        the camera is not among them).
+    after_submit : list of callables
+        Run by the renderer once the frame's commands are submitted (a pass notes there
+        what its targets hold, never for a frame that failed before its submit).
     """
 
     scene: Any
@@ -136,6 +143,8 @@ class Frame:
     lut_filterable: bool
     shadow_group: Any
     outputs: dict[str, Any] = dataclasses.field(default_factory=dict)
+    reuse_shadow_maps: bool = False
+    after_submit: list[Any] = dataclasses.field(default_factory=list)
     _cleared: bool = False
     _hair_depth_written: bool = False
 

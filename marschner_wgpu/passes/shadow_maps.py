@@ -10,6 +10,7 @@ in ``frame.shadow_group`` (a group of 1×1 dummies, never read, when the plan ha
 from __future__ import annotations
 
 import threading
+import weakref
 from collections.abc import Mapping
 from typing import Any
 
@@ -84,6 +85,11 @@ def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any],
     return out
 
 
+def _weak(obj: Any) -> Any:
+    """A weak reference to ``obj``, or a callable returning None for None."""
+    return (lambda: None) if obj is None else weakref.ref(obj)
+
+
 class _PerFrame:
     """A frame's shadow objects: uniform buffers (written every frame) and the planes."""
 
@@ -98,6 +104,9 @@ class _PerFrame:
                                              size=SHADOW_LIGHT_DTYPE.itemsize * MAX_LIGHTS,
                                              usage=u)
         self.config: tuple | None = None
+        #: What the planes were last drawn from (:meth:`ShadowMapPass.encode`): the key of
+        #: the records, constants and settings, and weak references to the hair and head.
+        self.drawn_from: tuple | None = None
         self.maps: Any = None
         self.depth: Any = None
         self.cut: Any = None
@@ -244,6 +253,7 @@ class ShadowMapPass:
             label="ShadowMapPass.cut", size=(size, size, cut_layers), format=DEPTH_FORMAT,
             usage=tu.RENDER_ATTACHMENT) if cut_layers else None
         pf.config = config
+        pf.drawn_from = None
         pf.groups = {"receiver": self.receiver_group(pf.shadows_buf, pf.maps, pf.depth)}
 
     def opacity_pipeline(self, constants: Mapping[str, Any], hair: bool, targets: int,
@@ -339,13 +349,30 @@ class ShadowMapPass:
         records = shadow_light_records(scene, plan, frame.bounds, self.line_rule())
         q = gpu.get_device().queue
         q.write_buffer(pf.shadows_buf, 0, records.tobytes())
-        alpha = hair.alpha(scene.material.opacity) if hair else []
+        frame.outputs["shadow_maps"] = (pf.maps, pf.depth)
+        frame.outputs["shadow_lights"] = records
+        frame.shadow_group = pf.groups["receiver"]
         head = frame.head
         consts = plan.constants["shadow_opacity"]
         # A large model is drawn in several passes (geometry.PASS_POINTS: lavapipe's memory);
         # the first clears, the others load.
         # effects.shadow_strand_step = k: every k-th strand (MwShadowLight.strand_weight = k).
         groups = hair.pass_draws(step=fx.shadow_strand_step) if hair else []
+        # What the planes are drawn from: everything the passes below read but the vertex
+        # and index buffers, which are the hair's and the head's (held by identity). The
+        # camera is not in it: a turntable's frames share one set of planes.
+        key = (records.tobytes(), float(scene.material.opacity), gpu.constants_key(consts),
+               gpu.constants_key(plan.constants.get("shadow_cut", {})), deep, cut,
+               tuple(len(draws) for draws in groups),
+               tuple(gpu.source_hash(wgsl.source(name))
+                     for name in (OPACITY_SHADER, DEPTH_SHADER, CUT_SHADER)))
+        made = pf.drawn_from
+        if (frame.reuse_shadow_maps and made is not None and made[0] == key
+                and made[1]() is hair and made[2]() is head):
+            frame.outputs["shadow_maps_reused"] = True
+            return
+        pf.drawn_from = None  # until this frame's passes are submitted
+        alpha = hair.alpha(scene.material.opacity) if hair else []
         for i in range(n):
             q.write_buffer(pf.light_bufs[i], 0, records[i:i + 1].tobytes())
             if deep:  # layer 2i: the head's depth; layer 2i + 1: z₀, the first hair depth
@@ -354,9 +381,8 @@ class ShadowMapPass:
                 self._encode_cut(encoder, pf, i, plan.constants["shadow_cut"])
             self._encode_opacity(encoder, pf, i, per_light, head if not deep else None,
                                  groups, alpha, consts, cut)
-        frame.outputs["shadow_maps"] = (pf.maps, pf.depth)
-        frame.outputs["shadow_lights"] = records
-        frame.shadow_group = pf.groups["receiver"]
+        drawn = (key, _weak(hair), _weak(head))
+        frame.after_submit.append(lambda: setattr(pf, "drawn_from", drawn))
 
     def _encode_depth(self, encoder: Any, pf: _PerFrame, i: int, head: Any,
                       groups: list[list[Any]]) -> None:

@@ -181,6 +181,11 @@ class Renderer:
         self._lock = threading.RLock()
         self._building: dict[tuple, threading.Lock] = {}
         self._size_checked: weakref.WeakSet[HairModel] = weakref.WeakSet()
+        #: Keep the shadow maps a frame's targets already hold when the next frame draws
+        #: them from the same strands, head, lights and shadow settings (the camera is not
+        #: among them: a turntable draws its maps once). The image is the same bit for bit;
+        #: benchmarks that time whole frames turn it off.
+        self.reuse_shadow_maps = True
         self._plans: weakref.WeakKeyDictionary[HairModel, OrderedDict[Scene, Any]] = (
             weakref.WeakKeyDictionary())
         self._passes: dict[type, Any] = {}
@@ -485,7 +490,8 @@ class Renderer:
                           lut_group=self._lut_group(luts, plan.lut_filter, lut_filterable,
                                                     self._dual_response(plan, luts)),
                           lut_filterable=lut_filterable,
-                          shadow_group=self._pass(ShadowMapPass).dummy_group())
+                          shadow_group=self._pass(ShadowMapPass).dummy_group(),
+                          reuse_shadow_maps=self.reuse_shadow_maps)
             planes = {"bounds": bounds} if bounds is not None else {}
             q = self.device.queue
             q.write_buffer(res.frame_buf, 0, frame_record(scene, plan, planes).tobytes())
@@ -513,6 +519,8 @@ class Renderer:
 
                 t3 = time.perf_counter()
                 gpu.submit(command_buffer)
+            for note in frame.after_submit:
+                note()
             image = gpu.read_texture(res.ldr)
             hdr_img = gpu.read_texture(res.resolved) if hdr else None
             gpu_ms = (time.perf_counter() - t3) * 1e3

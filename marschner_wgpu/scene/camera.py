@@ -26,6 +26,7 @@ __all__ = [
     "MIN_EYE_TARGET",
     "NEAR_FAR_MIN_RATIO",
     "Camera",
+    "turntable_eyes",
     "unit_vector",
 ]
 
@@ -201,3 +202,21 @@ class Camera:
         ``M`` is uploaded as ``M.T``; pass the result straight to ``queue.write_buffer``.
         """
         return np.ascontiguousarray(self.view_proj(width, height, **planes).T)
+
+
+def turntable_eyes(eye: Any, target: Any, up: Any, n: int) -> list[tuple[float, float, float]]:
+    """N eye positions: ``eye`` rotated about the axis ``up`` through ``target`` by 2πk/N
+    (Rodrigues' rotation), k = 0 … N − 1: the cameras of ``render --turntable N``."""
+    e = np.asarray(eye, dtype=np.float64)
+    t = np.asarray(target, dtype=np.float64)
+    k = np.asarray(up, dtype=np.float64)
+    k = k / np.linalg.norm(k)
+    v = e - t
+    out = []
+    for i in range(n):
+        a = 2.0 * math.pi * i / n
+        c, s = math.cos(a), math.sin(a)
+        with np.errstate(under="ignore"):
+            r = v * c + np.cross(k, v) * s + k * float(np.dot(k, v)) * (1.0 - c)
+        out.append(tuple(float(x) for x in t + r))
+    return out

@@ -348,7 +348,7 @@ def test_cli_turntable_gif(device, tmp_path, capsys):
 
 
 def test_cli_turntable_eyes_rotate_about_up():
-    from marschner_wgpu.cli.render import turntable_eyes
+    from marschner_wgpu.scene.camera import turntable_eyes
 
     eyes = np.array(turntable_eyes((0, 1, 2), (0, 1, 0), (0, 1, 0), 4))
     np.testing.assert_allclose(eyes, [[0, 1, 2], [2, 1, 0], [0, 1, -2], [-2, 1, 0]], atol=1e-12)

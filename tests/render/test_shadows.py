@@ -266,6 +266,74 @@ def test_depth_cut_changes_no_pixel(renderer, monkeypatch, head):
         assert not np.array_equal(tight, full), new
 
 
+#: What the shadow maps are drawn from, changed one at a time (each must draw them again).
+SHADOW_INPUTS = {
+    "a light's direction": "lights=[{type='directional', direction=[-1.0, 1.2, 1.5]}, "
+                           "{type='directional', direction=[0.7, 0.6, -1.0]}]",
+    "strand opacity": "material.opacity=0.6",
+    "kappa": "effects.shadow_kappa=0.5",
+    "deep span": "effects.shadow_deep_depth=0.2",
+    "strand step": "effects.shadow_strand_step=2",
+    "planes": "effects.shadow_layers=8",
+    "mode": "effects.shadows='opacity'",
+    "no head": "head.enabled=false",
+}
+
+
+@pytest.mark.parametrize("change", sorted(SHADOW_INPUTS))
+def test_moved_camera_reuses_the_maps_and_nothing_else_does(renderer, change):
+    """``Renderer.reuse_shadow_maps``: after a frame, the same scene seen from elsewhere
+    keeps its shadow maps (no shadow draw, the image bit for bit the one drawn afresh);
+    whatever the maps are drawn from, changed, draws them again (the image again the fresh
+    one: never a stale map). Two lights, deep maps, the head on."""
+    scene = _scene("render.msaa=1", "render.width=48", "render.height=48",
+                   "hair.strands=300", f"effects.shadow_resolution={MAP}")
+    model = renderer.load_hair(scene)
+
+    def fresh(s, m=model):
+        renderer.reuse_shadow_maps = False
+        try:
+            return renderer.render_hair(m, s)
+        finally:
+            renderer.reuse_shadow_maps = True
+
+    assert renderer.reuse_shadow_maps
+    moved = scene.with_overrides(["camera.eye=[1.5, 0.6, 4.0]"])
+    renderer.render_hair(model, scene)
+    draws = gpu.stats.draws
+    reused = renderer.render_hair(model, moved)
+    reused_draws = gpu.stats.draws - draws
+    assert reused.outputs.get("shadow_maps_reused") is True
+    draws = gpu.stats.draws
+    full = fresh(moved)
+    assert "shadow_maps_reused" not in full.outputs
+    assert gpu.stats.draws - draws > reused_draws
+    assert np.isfinite(reused.hdr).all() and np.array_equal(reused.hdr, full.hdr)
+
+    changed = moved.with_overrides([SHADOW_INPUTS[change]])
+    renderer.render_hair(model, moved)  # the maps of `moved` in the targets again
+    again = renderer.render_hair(model, changed)
+    assert "shadow_maps_reused" not in again.outputs, change
+    assert np.array_equal(again.hdr, fresh(changed).hdr), change
+
+
+def test_other_strands_draw_the_maps_again(renderer):
+    """Another drawn model in the same box (the light records, which hold the box, alike)
+    never reads the maps of the first: two layers over the target strand, then four, each
+    image the fresh one (one with the other's maps would shade the target alike)."""
+    scene = _sheet_scene("deep")
+    two, four = _layered_model(2), _layered_model(4)
+    first = renderer.render_hair(two, scene)
+    again = renderer.render_hair(four, scene)
+    assert "shadow_maps_reused" not in again.outputs
+    assert np.array_equal(first.outputs["shadow_lights"], again.outputs["shadow_lights"])
+    renderer.reuse_shadow_maps = False
+    try:
+        assert np.array_equal(again.hdr, renderer.render_hair(four, scene).hdr)
+    finally:
+        renderer.reuse_shadow_maps = True
+
+
 def test_strand_along_the_light_casts_no_shadow(renderer):
     """The edge of mw_shadow_strand_coverage: a strand exactly along the light projects to a
     point; its degenerate lines draw no fragment on lavapipe (measured), so it adds nothing
@@ -378,19 +446,25 @@ def test_shadow_passes_do_not_run_when_off(renderer):
     opacity adds one head and one hair draw per light; deep adds head depth, hair depth, the
     depth cut and hair opacity per light (its head is a depth map, not in the opacity
     planes). The default
-    scene's two lights (key and rim): each has its own map."""
+    scene's two lights (key and rim): each has its own map. Counted with
+    ``reuse_shadow_maps`` off: what every frame draws (the repeat would otherwise keep its
+    maps, test_moved_camera_reuses_the_maps_and_nothing_else_does)."""
     base = _scene("render.msaa=1", "hair.strands=200", "render.width=48", "render.height=48",
                   "effects.shadow_resolution=64")
     n_lights = len(base.lights)
     assert n_lights == 2
     counts = {}
-    for mode in ("none", "opacity", "deep"):
-        scene = base.with_overrides([f"effects.shadows={mode}"])
-        renderer.render(scene)  # warm (bake, pipelines, the shadow pass's line-rule probe)
-        before = gpu.stats.draws
-        res = renderer.render(scene)
-        counts[mode] = gpu.stats.draws - before
-        assert np.isfinite(res.hdr).all()
+    renderer.reuse_shadow_maps = False
+    try:
+        for mode in ("none", "opacity", "deep"):
+            scene = base.with_overrides([f"effects.shadows={mode}"])
+            renderer.render(scene)  # warm (bake, pipelines, the line-rule probe)
+            before = gpu.stats.draws
+            res = renderer.render(scene)
+            counts[mode] = gpu.stats.draws - before
+            assert np.isfinite(res.hdr).all()
+    finally:
+        renderer.reuse_shadow_maps = True
     # head, one hair chunk × (eye_depth, eye_opacity, hair_oit), eye cut, OIT composite,
     # tonemap
     assert counts["none"] == 1 + 3 + 1 + 1 + 1
