@@ -128,11 +128,12 @@ def run(args: argparse.Namespace) -> int:
     from marschner_wgpu.render import plan_for
 
     if args.dry_run:
-        from marschner_wgpu.plan.lod import plan_lod
+        from marschner_wgpu.plan.lod import lod_hair_model
         from marschner_wgpu.scene import scene_hair_model
 
         renderer = None
-        model = scene_hair_model(scene, plan_lod(scene).level)  # what the renderer draws
+        # what the renderer draws
+        model, _ = lod_hair_model(scene, lambda level: scene_hair_model(scene, level))
     else:
         from marschner_wgpu import gpu
         from marschner_wgpu.render import Renderer

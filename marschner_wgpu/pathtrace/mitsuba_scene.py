@@ -70,11 +70,11 @@ SINGLE_SCATTERING = 2
 
 def drawn_model(scene: Scene) -> HairModel:
     """The hair our renderer draws for ``scene`` (``Renderer.load_hair``): the strands of its
-    level of detail (``plan.lod.plan_lod``: ``strands / level`` strands ``level`` × as wide),
-    so that Mitsuba gets the same strands with the same per-point radii."""
-    from marschner_wgpu.plan.lod import plan_lod
+    level of detail (``plan.lod.lod_hair_model``: ``strands / level`` strands ``level`` × as
+    wide), so that Mitsuba gets the same strands with the same per-point radii."""
+    from marschner_wgpu.plan.lod import lod_hair_model
 
-    return scene.hair_model(plan_lod(scene).level)
+    return lod_hair_model(scene, scene.hair_model)[0]
 
 
 def strand_radii(model: HairModel, radius: float | None = None) -> np.ndarray:

@@ -57,7 +57,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     decisions.append(Decision("shadows", shadow.mode != "none", shadow.reason))
     oit, oit_reason = plan_transparency(scene, strand_alpha_min)
     decisions.append(Decision("transparency", oit, oit_reason))
-    lod = plan_lod(scene)
+    lod = plan_lod(scene, hair_bounds)
     decisions.append(Decision("level of detail", lod.level > 1, lod.reason))
     prim = plan_primitive(scene, radius_range, hair_bounds)
     decisions.append(Decision("primitive", True, f"{prim.primitive}: {prim.reason}; fragments "

@@ -15,7 +15,7 @@ import numpy as np
 from marschner_wgpu.errors import RenderError
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.plan import EffectPlan, build_plan
-from marschner_wgpu.plan.lod import plan_lod
+from marschner_wgpu.plan.lod import lod_hair_model
 from marschner_wgpu.plan.primitive import radius_range
 from marschner_wgpu.plan.shadows import strand_alpha_min
 from marschner_wgpu.scene import scene_hair_model
@@ -57,10 +57,10 @@ def plan_for(scene: Any, hair_model: HairModel | None = None, *,
     """The effect plan :meth:`Renderer.render_hair` builds for ``scene`` (a ``Scene``) and
     ``hair_model`` (default: the scene's own at its level of detail, as
     :meth:`Renderer.load_hair` draws it: :func:`marschner_wgpu.scene.scene_hair_model` at
-    :func:`marschner_wgpu.plan.lod.plan_lod`'s level); needs no device (``render --explain
-    --dry-run``)."""
+    :func:`marschner_wgpu.plan.lod.lod_hair_model`'s level); needs no device (``render
+    --explain --dry-run``)."""
     if hair_model is None:
-        hair_model = scene_hair_model(scene, plan_lod(scene).level)
+        hair_model, _ = lod_hair_model(scene, lambda level: scene_hair_model(scene, level))
     check_finite_points(hair_model)  # before drawable(): NaN segments look "empty"
     model, _ = hair_model.drawable()
     return plan_drawn(scene, model, shading)

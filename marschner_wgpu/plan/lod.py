@@ -11,21 +11,28 @@ in expectation; what changes is the noise of which pixels get a strand.
 :func:`plan_lod` picks the smallest ``k`` that brings the drawn count within
 ``hair.lod_budget``, unless that would make a strand wider than :data:`LOD_MAX_WIDTH_PX` at the
 depth of the camera target, where widened strands would start to show as strands (then
-``k`` is as large as that width allows). Only ``hair.style`` hair has levels; ``hair.lod =
-"full"`` draws every strand. ``docs/hair.md`` (Level of detail) has the measurements.
+``k`` is as large as that width allows). Given the drawn hair's box, ``k`` is also held so
+that the widest strand over the box stays within :data:`LINE_MAX_WIDTH_PX` whenever it does at
+``k = 1`` (``render.primitive = "auto"`` or ``"line"``): otherwise widening alone would switch
+every strand of the frame to ribbons (``plan.primitive``), at about 3× the frame, as from the
+side of the default head, whose nearest strands are nearer than the target.
+:func:`lod_hair_model` finds that level and its model. Only ``hair.style`` hair has levels;
+``hair.lod = "full"`` draws every strand. ``docs/hair.md`` (Level of detail) has the
+measurements.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from marschner_wgpu.plan.primitive import LINE_MAX_WIDTH_PX, focal_px
+from marschner_wgpu.plan.primitive import LINE_MAX_WIDTH_PX, focal_px, width_range
 
-__all__ = ["LOD_MAX_WIDTH_PX", "LodDecision", "plan_lod"]
+__all__ = ["LOD_MAX_WIDTH_PX", "LodDecision", "lod_hair_model", "plan_lod"]
 
 #: Widest (pixels, at the camera target's depth) a strand may be widened to: the width up to
 #: which a line's coverage min(1, w/f) is exact at every orientation (``LINE_MAX_WIDTH_PX``).
@@ -55,8 +62,9 @@ def _target_width_px(scene: Any, radius: float) -> float | None:
     return 2.0 * radius * focal_px(cam, scene.render.height) / depth
 
 
-def plan_lod(scene: Any) -> LodDecision:
-    """The level of detail of ``scene``'s hair (see the module docstring)."""
+def plan_lod(scene: Any, hair_bounds: tuple[Any, Any] | None = None) -> LodDecision:
+    """The level of detail of ``scene``'s hair (see the module docstring); ``hair_bounds``
+    the drawn hair's box, when known (:func:`lod_hair_model`)."""
     h = scene.hair
     r = float(h.radius)
     if h.file is not None or not getattr(h, "styled", False):
@@ -74,16 +82,54 @@ def plan_lod(scene: Any) -> LodDecision:
     if w1 is not None and w1 > 0:
         k = min(k, max(1, int(LOD_MAX_WIDTH_PX / w1)))
     w_txt = "" if w1 is None else f" ({w1:.3g} px wide at the camera target)"
+    # The widest strand over the box (plan.primitive's bound) at k = 1: while it is a line,
+    # widening stops where it would make it a ribbon (and with it every strand).
+    widths = width_range(scene, (r, r), hair_bounds)
+    held = ""
+    if widths is not None and scene.render.primitive != "ribbon" and widths[1] > 0:
+        k_lines = int(LINE_MAX_WIDTH_PX / widths[1])
+        if 1 <= k_lines < k:
+            k = k_lines
+            held = (f"the nearest strands stay lines ({widths[1]:.3g} → {k * widths[1]:.3g} px "
+                    f"over the hair's box, ≤ {LINE_MAX_WIDTH_PX:.3g} px)")
     if k == 1:
+        why = (f"widening them would pass {LINE_MAX_WIDTH_PX:.3g} px at the nearest strands "
+               f"({widths[1]:.3g} px over the hair's box)" if held else
+               f"widening them{w_txt} would pass {LOD_MAX_WIDTH_PX:.3g} px")
         return LodDecision(1, n, n, r, w1, f"every strand: {n:,} strands are over "
-                                           f"hair.lod_budget = {budget:,}, but widening them"
-                                           f"{w_txt} would pass {LOD_MAX_WIDTH_PX:.3g} px")
+                                           f"hair.lod_budget = {budget:,}, but {why}")
     drawn = max(1, round(n / k))
     wk = None if w1 is None else w1 * k
     width = "" if wk is None else f", {w1:.3g} → {wk:.3g} px at the camera target"
     return LodDecision(k, drawn, n, r * k, wk,
                        f"level {k}: {drawn:,} of {n:,} strands, each {k}× as wide (coverage "
                        f"and shadow density kept{width}): hair.lod_budget = {budget:,}"
-                       + ("" if drawn <= budget else
+                       + (f"; over budget, held there so that {held}" if held else
+                          "" if drawn <= budget else
                           f"; over budget, as widening further would pass "
                           f"{LOD_MAX_WIDTH_PX:.3g} px"))
+
+
+def lod_hair_model(scene: Any, model_at: Callable[[int], Any]) -> tuple[Any, LodDecision]:
+    """The hair model ``scene`` draws and its level: :func:`plan_lod` at the camera target,
+    then held by the drawn model's box (``model_at(level)``: the model of a level, read or
+    generated). A lower level draws a prefix that holds the higher level's strands, so its
+    box can only grow: the level only goes down, and the decision returned is the one of
+    the model returned's own box (what ``build_plan`` finds again from the drawn bounds)."""
+    lod = plan_lod(scene)
+    model = model_at(lod.level)
+    while lod.level > 1:
+        again = plan_lod(scene, _drawn_bounds(model))
+        if again.level >= lod.level:
+            return model, again
+        lod = again
+        model = model_at(lod.level)
+    return model, lod
+
+
+def _drawn_bounds(model: Any) -> tuple[Any, Any] | None:
+    drawn, _ = model.drawable()
+    if not drawn.n_points:
+        return None
+    lo, hi = drawn.bounds()
+    return np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)

@@ -69,7 +69,7 @@ from marschner_wgpu.lut import REBAKE_DUAL_COMMAND, load_luts
 from marschner_wgpu.passes import PASS_CLASSES, Frame, FrameResources, ShadowMapPass
 from marschner_wgpu.passes.lut_bake import bake_dual_response
 from marschner_wgpu.plan.drawn import check_finite_points, drawn_hair_bounds, plan_drawn
-from marschner_wgpu.plan.lod import plan_lod
+from marschner_wgpu.plan.lod import lod_hair_model
 from marschner_wgpu.render.result import RenderResult
 from marschner_wgpu.scene import Scene, default_scene_path, load_scene, scene_hair_model
 from marschner_wgpu.vocabulary import N_AXIS_UNMARKED
@@ -199,17 +199,24 @@ class Renderer:
     # ---- loading -----------------------------------------------------------------------
 
     def load_hair(self, scene: Any) -> HairModel:
-        """The scene's hair model (read or generated once per ``HairSpec``).
+        """The scene's hair model (read or generated once per ``HairSpec`` and level of
+        detail, :func:`~marschner_wgpu.plan.lod.lod_hair_model`).
 
         A generated model's size is checked (:class:`LargeModelWarning`) before it is
         generated."""
+        if scene.hair.from_file:
+            return self._hair_model(scene, 1)
+        return lod_hair_model(scene, lambda level: self._hair_model(scene, level))[0]
+
+    def _hair_model(self, scene: Any, level: int) -> HairModel:
+        """The scene's hair at a level of detail (strands / level, level × as wide), cached
+        (the last four)."""
         spec = scene.hair
-        lod = plan_lod(scene)  # the level of detail: strands / level, level × as wide
         if spec.from_file:
             st = os.stat(spec.file)
             key: tuple = (spec, st.st_mtime_ns, st.st_size)
         else:
-            key = (spec, scene.head.mesh if spec.scalp == "head" else None, lod.level)
+            key = (spec, scene.head.mesh if spec.scalp == "head" else None, level)
         with self._lock:
             model = self._hair_models.get(key)
             if model is not None:
@@ -221,9 +228,11 @@ class Renderer:
             if model is None:
                 if not spec.from_file:
                     segments = _DEFAULT_SEGMENTS if spec.segments is None else spec.segments
-                    self._check_size(lod.strands * (segments + 1),
-                                     f"hair.strands = {lod.strands} × {segments + 1} points")
-                model = scene_hair_model(scene, lod.level)
+                    strands = max(1, round(spec.strands / level))
+                    self._check_size(strands * (segments + 1),
+                                     f"hair.strands = {strands} × {segments + 1} points",
+                                     stacklevel=7)
+                model = scene_hair_model(scene, level)
                 if not spec.from_file:
                     self._size_checked.add(model)
             with self._lock:

@@ -107,3 +107,35 @@ def test_generator_override_replaces_the_default_style_and_back():
     assert s.hair.generator == "straight" and not s.hair.styled
     s = load_scene({"hair": {"generator": "wavy"}}, overrides=["hair.style=curly"])
     assert s.hair.styled and s.hair.style == "curly"
+
+
+def test_side_view_holds_the_level_so_the_nearest_strands_stay_lines():
+    """From the side of the default head, the nearest strands are nearer than the camera
+    target: level 4 (chosen at the target, as from the front) would widen them past
+    LINE_MAX_WIDTH_PX and switch every strand to ribbons. ``lod_hair_model`` holds the
+    level at 3, whose model is drawn as lines; the decision is the one ``build_plan`` finds
+    from the drawn bounds. From the front, and with ribbons asked for, nothing is held."""
+    from marschner_wgpu.plan.lod import lod_hair_model
+    from marschner_wgpu.plan.primitive import LINE_MAX_WIDTH_PX
+    from marschner_wgpu.render import plan_for
+
+    s = load_scene({})
+    models: dict[int, object] = {}
+
+    def model_at(level):
+        return models.setdefault(level, s.hair_model(level))
+
+    side = s.with_overrides(["camera.eye=[4.5, 0.3, 0.0]"])
+    assert plan_lod(side).level == 4
+    model, d = lod_hair_model(side, model_at)
+    assert (d.level, model.n_strands) == (3, 40000)
+    assert "nearest strands stay lines" in d.reason
+    plan = plan_for(side, model)
+    assert plan.primitive == "line" and plan.strand_width_px[1] <= LINE_MAX_WIDTH_PX
+    assert any(x.effect == "level of detail" and x.reason == d.reason for x in plan.decisions)
+    assert plan_for(side, model_at(4)).primitive == "ribbon"  # what holding avoids
+
+    front_model, front = lod_hair_model(s, model_at)
+    assert front.level == 4 and plan_for(s, front_model).primitive == "line"
+    ribbon = side.with_overrides(["render.primitive='ribbon'"])
+    assert lod_hair_model(ribbon, model_at)[1].level == 4
