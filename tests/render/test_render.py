@@ -303,7 +303,9 @@ def test_flat_shading_is_diffuse_colour(renderer):
 def test_result_save_and_repr_png(renderer, tmp_path):
     import imageio.v3 as iio
 
-    res = renderer.render(_scene("default", "render.width=32", "render.height=32"))
+    # 300 strands: what is checked is the file and the PNG repr, not the default's 120 000
+    res = renderer.render(_scene("default", "render.width=32", "render.height=32",
+                                 "hair.strands=300"))
     path = res.save(tmp_path / "x.png")
     np.testing.assert_array_equal(iio.imread(path), res.image)
     assert res._repr_png_().startswith(b"\x89PNG")
@@ -313,8 +315,10 @@ def test_result_save_and_repr_png(renderer, tmp_path):
 def test_render_scene_default(device):
     from marschner_wgpu.render import render_scene
 
-    res = render_scene(overrides=["render.width=32", "render.height=32"])
+    # the bundled default scene, drawing 300 of its strands (what is checked is the path)
+    res = render_scene(overrides=["render.width=32", "render.height=32", "hair.strands=300"])
     assert res.image.shape == (32, 32, 4)
+    assert res.scene.hair.style == "long_straight" and res.stats["strands"] == 300
 
 
 # --- CLI --------------------------------------------------------------------------------------
@@ -327,7 +331,7 @@ def test_cli_render_png_and_hdr(device, tmp_path, capsys):
 
     png, npy = tmp_path / "o.png", tmp_path / "o.npy"
     rc = main(["render", "--set", "render.width=48", "--set", "render.height=32",
-               "-o", str(png), "--hdr", str(npy)])
+               "--set", "hair.strands=300", "-o", str(png), "--hdr", str(npy)])
     assert rc == 0
     assert iio.imread(png).shape == (32, 48, 4)
     hdr = np.load(npy)
