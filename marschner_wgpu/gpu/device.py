@@ -39,11 +39,12 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import json
 import logging
 import os
 import tempfile
 import threading
-from collections.abc import Callable, Hashable, Iterable, Mapping
+from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -69,6 +70,7 @@ __all__ = [
     "draw",
     "draw_indexed",
     "features",
+    "fullscreen_pipeline",
     "get_adapter",
     "get_device",
     "import_wgpu",
@@ -470,6 +472,37 @@ def render_pipeline(key: Hashable, factory: Callable[[wgpu.GPUDevice], Any]) -> 
             _pipelines[full_key] = pipeline
             stats.pipelines_created += 1
         return pipeline
+
+
+def fullscreen_pipeline(source: str, name: str, label: str, entries: tuple[str, str],
+                        targets: Sequence[Mapping[str, Any]], *,
+                        depth_stencil: Mapping[str, Any] | None = None,
+                        constants: Mapping[str, float | int | bool] | None = None,
+                        bind_group_layouts: Sequence[Any] | None = None) -> Any:
+    """A pipeline that draws one fullscreen triangle (3 vertices, no vertex buffer) with the
+    WGSL ``source`` (``name``: its file, for naga's report), ``entries`` = (vertex, fragment),
+    colour ``targets``, an optional depth state, fragment ``constants`` and either the given
+    bind group layouts or ``"auto"``; made once per (label, source, entries, targets, depth,
+    constants), as :func:`render_pipeline`."""
+    consts = {str(k): v for k, v in (constants or {}).items()}
+    targets = [dict(t) for t in targets]
+    depth = None if depth_stencil is None else dict(depth_stencil)
+
+    def factory(device: Any) -> Any:
+        module = shader_module(source, name)
+        layout = "auto" if bind_group_layouts is None else device.create_pipeline_layout(
+            label=label, bind_group_layouts=list(bind_group_layouts))
+        fragment = {"module": module, "entry_point": entries[1], "targets": targets}
+        if consts:
+            fragment["constants"] = consts
+        return device.create_render_pipeline(
+            label=label, layout=layout,
+            vertex={"module": module, "entry_point": entries[0], "buffers": []},
+            primitive={"topology": "triangle-list"}, depth_stencil=depth, fragment=fragment)
+
+    shape = json.dumps([targets, depth], sort_keys=True, default=str)
+    return render_pipeline(("fullscreen", label, source_hash(source), tuple(entries), shape,
+                            constants_key(consts)), factory)
 
 
 # --- recording helpers that count -----------------------------------------------------------

@@ -174,32 +174,19 @@ class OitPass:
                filterable, planes)
         return gpu.render_pipeline(key, factory)
 
-    @staticmethod
-    def _fullscreen_pipeline(shader: str, stage: str, entries: tuple[str, str],
-                             targets: list[Any], depth: Mapping[str, Any] | None = None) -> Any:
-        """A fullscreen-triangle pipeline of ``shader``, ``entries`` = (vertex, fragment)."""
-        src = wgsl.source(shader)
-
-        def factory(device: Any) -> Any:
-            module = gpu.shader_module(src, shader)
-            return device.create_render_pipeline(
-                label=f"OitPass ({stage})", layout="auto",
-                vertex={"module": module, "entry_point": entries[0], "buffers": []},
-                primitive={"topology": "triangle-list"}, depth_stencil=depth,
-                fragment={"module": module, "entry_point": entries[1], "targets": targets},
-            )
-        return gpu.render_pipeline((stage, gpu.source_hash(src)), factory)
-
     def composite_pipeline(self) -> Any:
         """The OIT composite over the opaque image (``entry_oit_composite.wgsl``)."""
-        return self._fullscreen_pipeline(COMPOSITE_SHADER, "oit_composite",
-                                         ("vs_oit_fullscreen", "fs_oit_composite"),
-                                         [{"format": HDR_FORMAT, "blend": _OVER}])
+        return gpu.fullscreen_pipeline(wgsl.source(COMPOSITE_SHADER), COMPOSITE_SHADER,
+                                       "OitPass (oit_composite)",
+                                       ("vs_oit_fullscreen", "fs_oit_composite"),
+                                       [{"format": HDR_FORMAT, "blend": _OVER}])
 
     def cut_pipeline(self) -> Any:
         """The eye cut (``entry_eye_cut.wgsl``): the hair's depth target, test "less"."""
-        return self._fullscreen_pipeline(CUT_SHADER, "eye_cut", ("vs_eye_cut", "fs_eye_cut"), [], {
-            "format": DEPTH_FORMAT, "depth_write_enabled": True, "depth_compare": "less"})
+        return gpu.fullscreen_pipeline(
+            wgsl.source(CUT_SHADER), CUT_SHADER, "OitPass (eye_cut)", ("vs_eye_cut", "fs_eye_cut"),
+            [], depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
+                               "depth_compare": "less"})
 
     def _targets(self, width: int, height: int) -> dict[str, Any]:
         wgpu = gpu.import_wgpu()

@@ -305,24 +305,12 @@ class ShadowMapPass:
     def cut_pipeline(self, constants: Mapping[str, Any]) -> Any:
         """The depth cut (``entry_shadow_cut.wgsl``): a fullscreen triangle writing every
         texel's depth ("always")."""
-        src = wgsl.source(CUT_SHADER)
-        consts = {str(k): v for k, v in constants.items()}
-
-        def factory(device: Any) -> Any:
-            module = gpu.shader_module(src, CUT_SHADER)
-            layout = device.create_pipeline_layout(label="ShadowMapPass.cut",
-                                                   bind_group_layouts=[self.pass_layout])
-            return device.create_render_pipeline(
-                label="ShadowMapPass cut", layout=layout,
-                vertex={"module": module, "entry_point": "vs_shadow_cut", "buffers": []},
-                primitive={"topology": "triangle-list"},
-                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
-                               "depth_compare": "always"},
-                fragment={"module": module, "entry_point": "fs_shadow_cut",
-                          "constants": consts, "targets": []},
-            )
-        return gpu.render_pipeline(("shadow_cut", gpu.source_hash(src),
-                                    gpu.constants_key(consts)), factory)
+        return gpu.fullscreen_pipeline(
+            wgsl.source(CUT_SHADER), CUT_SHADER, "ShadowMapPass cut",
+            ("vs_shadow_cut", "fs_shadow_cut"), [], constants=constants,
+            bind_group_layouts=[self.pass_layout],
+            depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
+                           "depth_compare": "always"})
 
     # ---- recording ---------------------------------------------------------------------
 

@@ -19,18 +19,8 @@ class TonemapPass:
     """Writes ``frame.resources.ldr`` from the resolved HDR target."""
 
     def pipeline(self) -> Any:
-        src = wgsl.source(SHADER)
-
-        def factory(device: Any) -> Any:
-            module = gpu.shader_module(src, SHADER)
-            return device.create_render_pipeline(
-                label="TonemapPass (tonemap)", layout="auto",
-                vertex={"module": module, "entry_point": "vs_fullscreen", "buffers": []},
-                primitive={"topology": "triangle-list"},
-                fragment={"module": module, "entry_point": "fs_tonemap",
-                          "targets": [{"format": LDR_FORMAT}]},
-            )
-        return gpu.render_pipeline(("tonemap", gpu.source_hash(src)), factory)
+        return gpu.fullscreen_pipeline(wgsl.source(SHADER), SHADER, "TonemapPass (tonemap)",
+                                       ("vs_fullscreen", "fs_tonemap"), [{"format": LDR_FORMAT}])
 
     def _per_frame(self, res: Any) -> tuple[Any, Any]:
         wgpu = gpu.import_wgpu()
