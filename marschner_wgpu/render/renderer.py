@@ -152,6 +152,15 @@ class Renderer:
         format-3 file or arrays with ``dual``): without one its render is a ``RenderError``
         naming the bake command (the table is not baked behind the caller's LUTs).
 
+    Attributes
+    ----------
+    reuse_shadow_maps : bool
+        True (the default): a frame keeps the shadow maps its targets already hold when they
+        were drawn from the same strands, head, lights and shadow settings, so a camera
+        sweep or a turntable draws them once; the image is the same bit for bit
+        (``docs/shadows.md``, "Maps kept from frame to frame"). False: every frame draws
+        them (benchmarks that time frames).
+
     Raises
     ------
     ArgumentError
