@@ -59,19 +59,29 @@ def _gpu_marker(request):
         request.getfixturevalue("device")
 
 
-#: Test files that take longest, longest first (their top test durations summed, a run of the
-#: whole suite in 2 workers on 2 shared cores, lavapipe): an xdist worker starts on them while
-#: the other takes the many short files.
+#: Test files that take longest, longest first: each file's setup, call and teardown times
+#: summed (``--durations=0``, the whole suite in 2 workers on 2 cores, lavapipe, 2026-12-22).
+#: An xdist worker starts on them while the other takes the many short files, and the short
+#: ones fill the end. pyproject.toml passes ``--no-loadscope-reorder``: without it xdist
+#: orders the files by their number of tests, which put the slow few-test files (the memory
+#: subprocesses, the fresh virtual environment) last, as a tail of one busy worker.
 LONGEST_FIRST = (
-    "tests/plan/test_effects.py",            # 475 s: renders of the default scene per plan
-    "tests/bench/test_bench_pathtrace.py",   # 308 s: Mitsuba references of the default scene
-    "tests/render/test_shadows.py",          # 256 s
-    "tests/render/test_memory.py",           # 212 s: 400 renders
-    "tests/bench/test_bench_accuracy.py",    # 204 s
-    "tests/testing/test_testing.py",         # 151 s: pytest in subprocesses
-    "tests/testing/test_consumer_example.py",  # 102 s: a fresh virtual environment
-    "tests/package/test_hard_cases.py",      # 97 s
-    "tests/render/test_render.py",           # 83 s
+    "tests/plan/test_effects.py",              # 49 s: renders of the default scene per plan
+    "tests/render/test_shadows.py",            # 42 s
+    "tests/render/test_memory.py",             # 40 s: ≈ 1 050 renders in subprocesses
+    "tests/render/test_coverage.py",           # 31 s: the close-up golden, 120 000 strands
+    "tests/bench/test_bench_pathtrace.py",     # 29 s: two Mitsuba references
+    "tests/render/test_render.py",             # 27 s
+    "tests/package/test_hard_cases.py",        # 26 s
+    "tests/testing/test_consumer_example.py",  # 19 s: a fresh virtual environment
+    "tests/plan/test_plan.py",                 # 19 s
+    "tests/testing/test_testing.py",           # 18 s: pytest in subprocesses
+    "tests/bench/test_bench_effects.py",       # 16 s
+    "tests/render/test_renderer_luts.py",      # 11 s
+    "tests/model/test_furnace.py",             # 11 s
+    "tests/render/test_render_analytic.py",    # 10 s
+    "tests/cli/test_hair_cli.py",              # 10 s
+    "tests/cache/test_two_processes.py",       # 8 s
 )
 
 
