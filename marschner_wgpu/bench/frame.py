@@ -43,8 +43,9 @@ class FrameVariant:
     name: str
     overrides: tuple[str, ...] = ()
     note: str = ""
-    #: Frames of a turntable: each frame's camera 90° on from the last, the renderer keeping
-    #: the shadow maps (``Renderer.reuse_shadow_maps``; every other row draws them each frame).
+    #: Frames of a turntable: each frame's camera 90° on from the last, all drawn with the
+    #: first view's plan as ``render --turntable`` draws them, the renderer keeping the shadow
+    #: maps (``Renderer.reuse_shadow_maps``; every other row draws them each frame).
     turntable: bool = False
 
 
@@ -145,7 +146,8 @@ def bench_frame(variants: Sequence[FrameVariant] | None = None, overrides: Seque
             views = [scene.with_overrides([f"camera.eye={list(eye)}"]) for eye in
                      turntable_eyes(scene.camera.eye, scene.camera.target, scene.camera.up,
                                     4)] if v.turntable else [scene]
-            plans = [plan_for(view, model) for view in views]
+            # a turntable draws every view with the first view's plan (render --turntable)
+            plans = [plan_for(views[0], model)] * len(views)
             turn = itertools.count()
 
             def frame() -> None:
