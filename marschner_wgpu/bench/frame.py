@@ -147,26 +147,25 @@ def bench_frame(variants: Sequence[FrameVariant] | None = None, overrides: Seque
                      turntable_eyes(scene.camera.eye, scene.camera.target, scene.camera.up,
                                     4)] if v.turntable else [scene]
             # a turntable draws every view with the first view's plan (render --turntable)
-            plans = [plan_for(views[0], model)] * len(views)
+            plan = plan_for(views[0], model)
             turn = itertools.count()
 
             def frame() -> None:
-                k = next(turn) % len(views)
-                renderer.render_hair(model, views[k], hdr=False, plan=plans[k])
+                view = views[next(turn) % len(views)]
+                renderer.render_hair(model, view, hdr=False, plan=plan)
 
             renderer.reuse_shadow_maps = v.turntable
             try:
                 for _ in range(2):
                     frame()
                 ms = median_ms(frame, repeats)
-                k = next(turn) % len(views)
-                timed = renderer.render_hair(model, views[k], hdr=False, plan=plans[k],
-                                             pass_timings=True)
+                timed = renderer.render_hair(model, views[next(turn) % len(views)], hdr=False,
+                                             plan=plan, pass_timings=True)
             finally:
                 renderer.reuse_shadow_maps = False
             first = ms if first is None else first
             row = rows.setdefault(v.name, {"variant": v.name, "note": v.note,
-                                           "passes": list(plans[0].passes), "rounds": [],
+                                           "passes": list(plan.passes), "rounds": [],
                                            "ratios": []})
             row["rounds"].append(ms)
             row["ratios"].append(ms / first)

@@ -128,12 +128,10 @@ def run(args: argparse.Namespace) -> int:
     from marschner_wgpu.render import plan_for
 
     if args.dry_run:
-        from marschner_wgpu.plan.lod import lod_hair_model
-        from marschner_wgpu.scene import scene_hair_model
+        from marschner_wgpu.plan.drawn import lod_hair_model
 
         renderer = None
-        # what the renderer draws
-        model, _ = lod_hair_model(scene, lambda level: scene_hair_model(scene, level))
+        model, _ = lod_hair_model(scene, scene.hair_model)  # what the renderer draws
     else:
         from marschner_wgpu import gpu
         from marschner_wgpu.render import Renderer

@@ -70,9 +70,9 @@ SINGLE_SCATTERING = 2
 
 def drawn_model(scene: Scene) -> HairModel:
     """The hair our renderer draws for ``scene`` (``Renderer.load_hair``): the strands of its
-    level of detail (``plan.lod.lod_hair_model``: ``strands / level`` strands ``level`` × as
+    level of detail (``plan.drawn.lod_hair_model``: ``strands / level`` strands ``level`` × as
     wide), so that Mitsuba gets the same strands with the same per-point radii."""
-    from marschner_wgpu.plan.lod import lod_hair_model
+    from marschner_wgpu.plan.drawn import lod_hair_model
 
     return lod_hair_model(scene, scene.hair_model)[0]
 

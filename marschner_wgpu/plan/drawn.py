@@ -8,6 +8,7 @@ plan printed without a device is the plan rendered.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -15,12 +16,12 @@ import numpy as np
 from marschner_wgpu.errors import RenderError
 from marschner_wgpu.hair import HairModel
 from marschner_wgpu.plan import EffectPlan, build_plan
-from marschner_wgpu.plan.lod import lod_hair_model
+from marschner_wgpu.plan.lod import LodDecision, plan_lod
 from marschner_wgpu.plan.primitive import radius_range
 from marschner_wgpu.plan.shadows import strand_alpha_min
-from marschner_wgpu.scene import scene_hair_model
 
-__all__ = ["check_finite_points", "drawn_hair_bounds", "plan_drawn", "plan_for"]
+__all__ = ["check_finite_points", "drawn_hair_bounds", "lod_hair_model", "plan_drawn",
+           "plan_for"]
 
 
 def check_finite_points(model: HairModel) -> None:
@@ -40,6 +41,25 @@ def drawn_hair_bounds(model: HairModel) -> tuple[np.ndarray, np.ndarray] | None:
     return lo.astype(np.float64), hi.astype(np.float64)
 
 
+def lod_hair_model(scene: Any,
+                   model_at: Callable[[int], HairModel]) -> tuple[HairModel, LodDecision]:
+    """The hair model ``scene`` draws and its level: :func:`~marschner_wgpu.plan.lod.plan_lod`
+    at the camera target, then held by the drawn model's box (``model_at(level)``: the model
+    of a level, read or generated). A lower level draws a prefix that holds the higher
+    level's strands, so its box can only grow: the level only goes down, and the decision
+    returned is the one of the model returned's own drawn bounds (what ``build_plan`` finds
+    again in :func:`plan_drawn`)."""
+    lod = plan_lod(scene)
+    model = model_at(lod.level)
+    while lod.level > 1:
+        again = plan_lod(scene, drawn_hair_bounds(model.drawable()[0]))
+        if again.level >= lod.level:
+            return model, again
+        lod = again
+        model = model_at(lod.level)
+    return model, lod
+
+
 def plan_drawn(scene: Any, model: HairModel, shading: str | None = None) -> EffectPlan:
     """The plan of ``scene`` drawing ``model`` (already ``drawable()``).
 
@@ -57,10 +77,9 @@ def plan_for(scene: Any, hair_model: HairModel | None = None, *,
     """The effect plan :meth:`Renderer.render_hair` builds for ``scene`` (a ``Scene``) and
     ``hair_model`` (default: the scene's own at its level of detail, as
     :meth:`Renderer.load_hair` draws it: :func:`marschner_wgpu.scene.scene_hair_model` at
-    :func:`marschner_wgpu.plan.lod.lod_hair_model`'s level); needs no device (``render
-    --explain --dry-run``)."""
+    :func:`lod_hair_model`'s level); needs no device (``render --explain --dry-run``)."""
     if hair_model is None:
-        hair_model, _ = lod_hair_model(scene, lambda level: scene_hair_model(scene, level))
+        hair_model, _ = lod_hair_model(scene, scene.hair_model)
     check_finite_points(hair_model)  # before drawable(): NaN segments look "empty"
     model, _ = hair_model.drawable()
     return plan_drawn(scene, model, shading)

@@ -16,23 +16,22 @@ that the widest strand over the box stays within :data:`LINE_MAX_WIDTH_PX` whene
 ``k = 1`` (``render.primitive = "auto"`` or ``"line"``): otherwise widening alone would switch
 every strand of the frame to ribbons (``plan.primitive``), at about 3× the frame, as from the
 side of the default head, whose nearest strands are nearer than the target.
-:func:`lod_hair_model` finds that level and its model. Only ``hair.style`` hair has levels;
-``hair.lod = "full"`` draws every strand. ``docs/hair.md`` (Level of detail) has the
-measurements.
+:func:`marschner_wgpu.plan.drawn.lod_hair_model` finds that level and its model. Only
+``hair.style`` hair has levels; ``hair.lod = "full"`` draws every strand. ``docs/hair.md``
+(Level of detail) has the measurements.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from marschner_wgpu.plan.primitive import LINE_MAX_WIDTH_PX, focal_px, width_range
 
-__all__ = ["LOD_MAX_WIDTH_PX", "LodDecision", "lod_hair_model", "plan_lod"]
+__all__ = ["LOD_MAX_WIDTH_PX", "LodDecision", "plan_lod"]
 
 #: Widest (pixels, at the camera target's depth) a strand may be widened to: the width up to
 #: which a line's coverage min(1, w/f) is exact at every orientation (``LINE_MAX_WIDTH_PX``).
@@ -64,7 +63,7 @@ def _target_width_px(scene: Any, radius: float) -> float | None:
 
 def plan_lod(scene: Any, hair_bounds: tuple[Any, Any] | None = None) -> LodDecision:
     """The level of detail of ``scene``'s hair (see the module docstring); ``hair_bounds``
-    the drawn hair's box, when known (:func:`lod_hair_model`)."""
+    the drawn hair's box, when known (``plan.drawn.lod_hair_model``)."""
     h = scene.hair
     r = float(h.radius)
     if h.file is not None or not getattr(h, "styled", False):
@@ -108,28 +107,3 @@ def plan_lod(scene: Any, hair_bounds: tuple[Any, Any] | None = None) -> LodDecis
                           "" if drawn <= budget else
                           f"; over budget, as widening further would pass "
                           f"{LOD_MAX_WIDTH_PX:.3g} px"))
-
-
-def lod_hair_model(scene: Any, model_at: Callable[[int], Any]) -> tuple[Any, LodDecision]:
-    """The hair model ``scene`` draws and its level: :func:`plan_lod` at the camera target,
-    then held by the drawn model's box (``model_at(level)``: the model of a level, read or
-    generated). A lower level draws a prefix that holds the higher level's strands, so its
-    box can only grow: the level only goes down, and the decision returned is the one of
-    the model returned's own box (what ``build_plan`` finds again from the drawn bounds)."""
-    lod = plan_lod(scene)
-    model = model_at(lod.level)
-    while lod.level > 1:
-        again = plan_lod(scene, _drawn_bounds(model))
-        if again.level >= lod.level:
-            return model, again
-        lod = again
-        model = model_at(lod.level)
-    return model, lod
-
-
-def _drawn_bounds(model: Any) -> tuple[Any, Any] | None:
-    drawn, _ = model.drawable()
-    if not drawn.n_points:
-        return None
-    lo, hi = drawn.bounds()
-    return np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)

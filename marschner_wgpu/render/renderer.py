@@ -68,8 +68,12 @@ from marschner_wgpu.hair import HairModel, grow_strands
 from marschner_wgpu.lut import REBAKE_DUAL_COMMAND, load_luts
 from marschner_wgpu.passes import PASS_CLASSES, Frame, FrameResources, ShadowMapPass
 from marschner_wgpu.passes.lut_bake import bake_dual_response
-from marschner_wgpu.plan.drawn import check_finite_points, drawn_hair_bounds, plan_drawn
-from marschner_wgpu.plan.lod import lod_hair_model
+from marschner_wgpu.plan.drawn import (
+    check_finite_points,
+    drawn_hair_bounds,
+    lod_hair_model,
+    plan_drawn,
+)
 from marschner_wgpu.render.result import RenderResult
 from marschner_wgpu.scene import Scene, default_scene_path, load_scene, scene_hair_model
 from marschner_wgpu.vocabulary import N_AXIS_UNMARKED
@@ -209,12 +213,10 @@ class Renderer:
 
     def load_hair(self, scene: Any) -> HairModel:
         """The scene's hair model (read or generated once per ``HairSpec`` and level of
-        detail, :func:`~marschner_wgpu.plan.lod.lod_hair_model`).
+        detail, :func:`~marschner_wgpu.plan.drawn.lod_hair_model`).
 
         A generated model's size is checked (:class:`LargeModelWarning`) before it is
         generated."""
-        if scene.hair.from_file:
-            return self._hair_model(scene, 1)
         return lod_hair_model(scene, lambda level: self._hair_model(scene, level))[0]
 
     def _hair_model(self, scene: Any, level: int) -> HairModel:

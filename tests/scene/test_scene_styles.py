@@ -115,7 +115,7 @@ def test_side_view_holds_the_level_so_the_nearest_strands_stay_lines():
     LINE_MAX_WIDTH_PX and switch every strand to ribbons. ``lod_hair_model`` holds the
     level at 3, whose model is drawn as lines; the decision is the one ``build_plan`` finds
     from the drawn bounds. From the front, and with ribbons asked for, nothing is held."""
-    from marschner_wgpu.plan.lod import lod_hair_model
+    from marschner_wgpu.plan.drawn import lod_hair_model
     from marschner_wgpu.plan.primitive import LINE_MAX_WIDTH_PX
     from marschner_wgpu.render import plan_for
 
