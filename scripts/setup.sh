@@ -50,8 +50,12 @@ want=$(sha256sum pyproject.toml | cut -d' ' -f1)
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ] ||
         ! .venv/bin/python -c 'import marschner_wgpu' >/dev/null 2>&1; then
     say "installing marschner-wgpu (editable) with [test,plot] into .venv"
-    .venv/bin/python -m pip install -q --disable-pip-version-check -e '.[test,plot]' ||
-        die "pip install -e '.[test,plot]' failed (see the output above)"
+    # --no-compile: pip byte-compiles on one core; compileall below uses every core (on 2
+    # cores the install took 21.6 s with pip's compile, 15.0 + 4.6 s this way).
+    .venv/bin/python -m pip install -q --no-compile --disable-pip-version-check \
+        -e '.[test,plot]' || die "pip install -e '.[test,plot]' failed (see the output above)"
+    site=$(.venv/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')
+    .venv/bin/python -m compileall -q -j 0 "$site" >/dev/null || true
     printf '%s\n' "$want" >"$stamp"
 fi
 # Byte-compiled modules for every later process: where PYTHONDONTWRITEBYTECODE is set, each

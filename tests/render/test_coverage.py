@@ -128,13 +128,17 @@ def test_auto_picks_lines_for_thin_and_ribbons_for_wide_strands(renderer):
 
 # --- goldens: a zoomed-out and a close-up head ---------------------------------------------
 # Default scene and its physical strand radius (auto primitive). Tolerances: the package
-# defaults (see tests/render/test_render.py).
+# defaults (see tests/render/test_render.py). The close-up grows 40 000 strands, not the
+# default 120 000: its nearest strands hold the level of detail at 1 (plan.lod: they stay
+# lines), so it draws every strand it grows, and 40 000 lines test the near coverage as
+# 120 000 do at a third of the frame (≈ 6 s of the suite's 18 s for this golden).
 
 HEAD_GOLDENS = {
     "coverage_head_far_128": ["render.width=128", "render.height=128",
                               "camera.eye=[0.0, 0.3, 12.0]"],
     "coverage_head_close_128": ["render.width=128", "render.height=128",
-                                "camera.eye=[0.35, 0.55, 1.25]", "camera.target=[0.35, 0.5, 0.6]"],
+                                "camera.eye=[0.35, 0.55, 1.25]", "camera.target=[0.35, 0.5, 0.6]",
+                                "hair.strands=40000"],
 }
 
 
