@@ -41,6 +41,7 @@ __all__ = [
     "SMOOTH_RATES",
     "VISIBILITY_MODES",
     "SHADOW_MODES",
+    "SHADOW_RASTERS",
     "SUPERSAMPLE_MAX",
     "TRT_MODES",
     "check_choice",
@@ -123,6 +124,9 @@ DUAL_RESPONSES = ("table", "analytic")
 VISIBILITY_MODES = ("eye", "weighted")
 #: Scene ``effects.shadows`` values (scene, plan, passes.shadow_maps).
 SHADOW_MODES = ("auto", "none", "opacity", "deep")
+#: How the deep maps' light-space passes draw the hair (effects.shadow_raster,
+#: plan.shadows.plan_raster): "auto", "compute" (a splat in compute), "lines".
+SHADOW_RASTERS = ("auto", "compute", "lines")
 
 
 # ---- checks --------------------------------------------------------------------------------

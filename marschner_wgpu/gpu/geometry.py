@@ -350,7 +350,8 @@ class HairGeometry:
         wgpu = import_wgpu()
         buf = get_device().create_buffer_with_data(
             label=f"HairGeometry.indices [{c.strand_lo}:{c.strand_hi}:{step}]",
-            data=idx.tobytes(), usage=wgpu.BufferUsage.INDEX | wgpu.BufferUsage.COPY_SRC)
+            data=idx.tobytes(),
+            usage=wgpu.BufferUsage.INDEX | wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC)
         # Run a … b − 1 starts at index cum[a] + a (a restart before each earlier strand).
         return [(buf, int(cum[a]) + a, int(cum[b] - cum[a]), b - a)
                 for a, b in offset_blocks(cum, 0, len(counts), max_points)]

@@ -43,6 +43,7 @@ PASS_CLASSES = {
     "bake_m": LutBakePass, "bake_n": LutBakePass, "bake_dual": LutBakePass,
     "bake_dual_response": LutBakePass,
     "shadow_depth": ShadowMapPass, "shadow_cut": ShadowMapPass, "shadow_opacity": ShadowMapPass,
+    "shadow_splat": ShadowMapPass, "shadow_resolve": ShadowMapPass,
     "head": HeadPass, "head_depth": HeadPass, "hair": HairPass,
     "eye_depth": OitPass, "eye_opacity": OitPass, "eye_cut": OitPass, "hair_oit": OitPass,
     "oit_composite": OitPass,

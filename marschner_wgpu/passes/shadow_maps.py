@@ -1,6 +1,9 @@
 """``shadow_depth`` + ``shadow_cut`` + ``shadow_opacity``: opacity shadow maps [KN01, GG2] and
 deep opacity maps [YK08] per directional light (``entry_shadow_deep.wgsl``,
-``entry_shadow_cut.wgsl``, ``entry_shadow_opacity.wgsl``).
+``entry_shadow_cut.wgsl``, ``entry_shadow_opacity.wgsl``); or, for deep maps with
+``effects.shadow_raster = "compute"``, ``shadow_depth`` (the head alone) + ``shadow_splat`` +
+``shadow_resolve`` (``entry_shadow_splat.wgsl``, ``entry_shadow_resolve.wgsl``): the hair
+splatted into u32 slices by a compute shader, then written into the same maps.
 
 The plan decides the mode, layers and constants (:mod:`marschner_wgpu.plan.shadows`); the
 method and its artefacts are in ``docs/shadows.md``. The pass leaves the hair passes' group 2
@@ -28,7 +31,7 @@ from marschner_wgpu.gpu.geometry import (
 )
 from marschner_wgpu.gpu.structs import MAX_LIGHTS, SHADOW_LIGHT_DTYPE
 from marschner_wgpu.passes.frame import ADDITIVE_BLEND, Frame
-from marschner_wgpu.plan.shadows import light_frame
+from marschner_wgpu.plan.shadows import light_frame, slice_bytes
 
 __all__ = ["DEPTH_FORMAT", "HAIR_COVERAGE_BUFFER", "OPACITY_FORMAT", "ShadowMapPass",
            "shadow_light_records"]
@@ -38,6 +41,14 @@ DEPTH_FORMAT = "depth32float"
 OPACITY_SHADER = "entry_shadow_opacity.wgsl"
 DEPTH_SHADER = "entry_shadow_deep.wgsl"
 CUT_SHADER = "entry_shadow_cut.wgsl"
+SPLAT_SHADER = "entry_shadow_splat.wgsl"
+RESOLVE_SHADER = "entry_shadow_resolve.wgsl"
+#: Invocations per workgroup of the splat (``@workgroup_size(64)``): one per segment.
+SPLAT_WORKGROUP = 64
+#: Workgroups per row of a dispatch (WebGPU's default maxComputeWorkgroupsPerDimension).
+SPLAT_ROW = 65535
+#: Workgroup side of ``cs_shadow_resolve`` (``@workgroup_size(8, 8)``).
+RESOLVE_WORKGROUP = 8
 #: The opacity pass's depth test against the cut (``shadow_cut``): a fragment at the cut's
 #: depth is kept (``mw_shadow_cut_depth`` already adds MW_SHADOW_CUT_SLACK), never written.
 CUT_TEST = {"format": DEPTH_FORMAT, "depth_write_enabled": False,
@@ -65,7 +76,7 @@ def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any],
     ``line_rule`` the device's (:meth:`ShadowMapPass.line_rule`). The strands' radii come
     from the vertex buffer (per point, as in the camera passes)."""
     fx = scene.effects
-    layers = int(plan.constants["shadow_opacity"]["MW_SHADOW_LAYERS"])
+    layers = plane_count(plan)
     per_light = (layers + 3) // 4
     out = np.zeros(MAX_LIGHTS, dtype=SHADOW_LIGHT_DTYPE)
     for i, light in enumerate(scene.lights):
@@ -83,6 +94,12 @@ def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any],
         out[i]["layer_base"] = i * per_light
         out[i]["depth_layer"] = 2 * i  # head depth; hair z₀ in 2i + 1
     return out
+
+
+def plane_count(plan: Any) -> int:
+    """K, the planes per light of the plan's shadow maps (rasterised or splatted)."""
+    consts = plan.constants.get("shadow_opacity") or plan.constants["shadow_splat"]
+    return int(consts["MW_SHADOW_LAYERS"])
 
 
 def _weak(obj: Any) -> Any:
@@ -110,6 +127,9 @@ class _PerFrame:
         self.maps: Any = None
         self.depth: Any = None
         self.cut: Any = None
+        # shadow_splat: one light's first-depth bits and slices (u32), reused light by light
+        self.front: Any = None
+        self.slices: Any = None
         self.groups: dict[str, Any] = {}
 
 
@@ -128,6 +148,22 @@ class ShadowMapPass:
         self.depth_layout = dev.create_bind_group_layout(label="ShadowMapPass.depth", entries=[
             {"binding": 0, "visibility": wgpu.ShaderStage.VERTEX, "buffer": {"type": "uniform"}},
         ])
+        cs, ro, rw = wgpu.ShaderStage.COMPUTE, "read-only-storage", "storage"
+        self.splat_layout = dev.create_bind_group_layout(label="ShadowMapPass.splat", entries=[
+            {"binding": 0, "visibility": cs, "buffer": {"type": "uniform"}},
+            *({"binding": b, "visibility": cs, "buffer": {"type": ro}} for b in (1, 2, 3)),
+            *({"binding": b, "visibility": cs, "buffer": {"type": rw}} for b in (4, 5))])
+        self.front_layout = dev.create_bind_group_layout(label="ShadowMapPass.front", entries=[
+            {"binding": 0, "visibility": wgpu.ShaderStage.FRAGMENT, "buffer": {"type": ro}}])
+        self.resolve_layout = dev.create_bind_group_layout(label="ShadowMapPass.resolve",
+                                                           entries=[
+            {"binding": 1, "visibility": cs, "buffer": {"type": ro}},
+            {"binding": 2, "visibility": cs,
+             "storage_texture": {"access": "write-only", "format": OPACITY_FORMAT,
+                                 "view_dimension": "2d-array"}}])
+        self.splat_pipeline_layout, self.resolve_pipeline_layout = (
+            dev.create_pipeline_layout(label=f"ShadowMapPass.{name}", bind_group_layouts=[lay])
+            for name, lay in (("splat", self.splat_layout), ("resolve", self.resolve_layout)))
         self.sampler = dev.create_sampler(
             label="ShadowMapPass.sampler (linear)", address_mode_u="clamp-to-edge",
             address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge",
@@ -236,15 +272,22 @@ class ShadowMapPass:
         return int(per_texel > LINE_RULE_THRESHOLD)
 
     def _textures(self, pf: _PerFrame, size: int, layers: int, depth_layers: int,
-                  cut_layers: int) -> None:
-        config = (size, layers, depth_layers, cut_layers)
+                  cut_layers: int, slice_bytes: int = 0) -> None:
+        config = (size, layers, depth_layers, cut_layers, slice_bytes)
         if pf.config == config:
             return
-        tu = gpu.import_wgpu().TextureUsage
+        wgpu = gpu.import_wgpu()
+        tu = wgpu.TextureUsage
         dev = gpu.get_device()
         pf.maps = dev.create_texture(
             label="ShadowMapPass.opacity_planes", size=(size, size, layers),
-            format=OPACITY_FORMAT, usage=tu.RENDER_ATTACHMENT | tu.TEXTURE_BINDING | tu.COPY_SRC)
+            format=OPACITY_FORMAT, usage=tu.RENDER_ATTACHMENT | tu.TEXTURE_BINDING | tu.COPY_SRC
+            | (tu.STORAGE_BINDING if slice_bytes else 0))
+        bu = wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_DST | wgpu.BufferUsage.COPY_SRC
+        pf.front, pf.slices = (dev.create_buffer(label=f"ShadowMapPass.{name}", size=n, usage=bu)
+                               if slice_bytes else None
+                               for name, n in (("front", size * size * 4),
+                                               ("slices", slice_bytes)))
         dsize = size if depth_layers else 1
         pf.depth = dev.create_texture(
             label="ShadowMapPass.first_depth", size=(dsize, dsize, max(depth_layers, 1)),
@@ -284,6 +327,27 @@ class ShadowMapPass:
                cut)
         return gpu.render_pipeline(key, factory)
 
+    def splat_pipeline(self, entry: str, constants: Mapping[str, Any]) -> Any:
+        """``cs_shadow_splat_front`` or ``cs_shadow_splat_slices``."""
+        return gpu.compute_pipeline(wgsl.source(SPLAT_SHADER), entry, constants,
+                                    label=f"{SPLAT_SHADER} {entry}",
+                                    layout=self.splat_pipeline_layout)
+
+    def resolve_pipeline(self, constants: Mapping[str, Any]) -> Any:
+        """``cs_shadow_resolve``: the slices' running sums into one light's planes."""
+        return gpu.compute_pipeline(wgsl.source(RESOLVE_SHADER), "cs_shadow_resolve",
+                                    constants, label=RESOLVE_SHADER,
+                                    layout=self.resolve_pipeline_layout)
+
+    def front_pipeline(self, constants: Mapping[str, Any]) -> Any:
+        """``fs_shadow_front``: z₀ from the splat into a depth layer (fullscreen, "always")."""
+        return gpu.fullscreen_pipeline(
+            wgsl.source(RESOLVE_SHADER), RESOLVE_SHADER, "ShadowMapPass front",
+            ("vs_shadow_front", "fs_shadow_front"), [], constants=constants,
+            bind_group_layouts=[self.front_layout],
+            depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True,
+                           "depth_compare": "always"})
+
     def depth_pipeline(self, hair: bool) -> Any:
         src = wgsl.source(DEPTH_SHADER)
 
@@ -316,13 +380,14 @@ class ShadowMapPass:
 
     def encode(self, encoder: Any, frame: Frame) -> None:
         plan, scene = frame.plan, frame.scene
-        if "shadow_opacity" not in plan.passes or frame.bounds is None:
+        splat = "shadow_splat" in plan.passes
+        if not ("shadow_opacity" in plan.passes or splat) or frame.bounds is None:
             frame.shadow_group = self.dummy_group()
             return
         fx = scene.effects
         deep = "shadow_depth" in plan.passes
         cut = "shadow_cut" in plan.passes
-        layers = int(plan.constants["shadow_opacity"]["MW_SHADOW_LAYERS"])
+        layers = plane_count(plan)
         per_light = (layers + 3) // 4
         n = len(scene.lights)
         size = fx.shadow_resolution
@@ -332,7 +397,8 @@ class ShadowMapPass:
             raise DeviceError(f"shadow maps of {size}² × {n * per_light} layers exceed this "
                               "device's texture limits: lower effects.shadow_resolution")
         pf = frame.resources.slot(self, _PerFrame)
-        self._textures(pf, size, n * per_light, 2 * n if deep else 0, n if cut else 0)
+        self._textures(pf, size, n * per_light, 2 * n if deep else 0, n if cut else 0,
+                       slice_bytes(size, layers) if splat else 0)
         hair = frame.hair
         records = shadow_light_records(scene, plan, frame.bounds, self.line_rule())
         q = gpu.get_device().queue
@@ -341,7 +407,7 @@ class ShadowMapPass:
         frame.outputs["shadow_lights"] = records
         frame.shadow_group = pf.groups["receiver"]
         head = frame.head
-        consts = plan.constants["shadow_opacity"]
+        consts = plan.constants.get("shadow_opacity") or plan.constants["shadow_splat"]
         # A large model is drawn in several passes (geometry.PASS_POINTS: lavapipe's memory);
         # the first clears, the others load.
         # effects.shadow_strand_step = k: every k-th strand (MwShadowLight.strand_weight = k).
@@ -350,10 +416,11 @@ class ShadowMapPass:
         # and index buffers, which are the hair's and the head's (held by identity). The
         # camera is not in it: a turntable's frames share one set of planes.
         key = (records.tobytes(), float(scene.material.opacity), gpu.constants_key(consts),
-               gpu.constants_key(plan.constants.get("shadow_cut", {})), deep, cut,
+               gpu.constants_key(plan.constants.get("shadow_cut", {})), deep, cut, splat,
                tuple(len(draws) for draws in groups),
                tuple(gpu.source_hash(wgsl.source(name))
-                     for name in (OPACITY_SHADER, DEPTH_SHADER, CUT_SHADER)))
+                     for name in (OPACITY_SHADER, DEPTH_SHADER, CUT_SHADER, SPLAT_SHADER,
+                                  RESOLVE_SHADER)))
         made = pf.drawn_from
         if (frame.reuse_shadow_maps and made is not None and made[0] == key
                 and made[1]() is hair and made[2]() is head):
@@ -363,6 +430,12 @@ class ShadowMapPass:
         alpha = hair.alpha(scene.material.opacity) if hair else []
         for i in range(n):
             q.write_buffer(pf.light_bufs[i], 0, records[i:i + 1].tobytes())
+            if splat:  # layer 2i: the head's depth; z₀ and the planes from the splat
+                self._encode_depth(encoder, pf, i, head, [], hair_layer=False)
+                self._encode_splat(encoder, pf, i, per_light, size, groups, alpha,
+                                   plan.constants["shadow_splat"],
+                                   plan.constants["shadow_resolve"])
+                continue
             if deep:  # layer 2i: the head's depth; layer 2i + 1: z₀, the first hair depth
                 self._encode_depth(encoder, pf, i, head, groups)
             if cut:  # layer i: what the opacity pass's depth test keeps
@@ -373,11 +446,13 @@ class ShadowMapPass:
         frame.after_submit.append(lambda: setattr(pf, "drawn_from", drawn))
 
     def _encode_depth(self, encoder: Any, pf: _PerFrame, i: int, head: Any,
-                      groups: list[list[Any]]) -> None:
-        """Light ``i``'s depth layers: 2i the head, 2i + 1 the hair's first depth z₀."""
+                      groups: list[list[Any]], hair_layer: bool = True) -> None:
+        """Light ``i``'s depth layers: 2i the head, 2i + 1 the hair's first depth z₀ (not
+        drawn here when ``hair_layer`` is false: the splat writes it)."""
         group = self._group(pf, f"depth {i}", self.depth_layout,
                             [{"binding": 0, "resource": {"buffer": pf.light_bufs[i]}}])
-        for layer, is_hair in ((2 * i, False), (2 * i + 1, True)):
+        layers = ((2 * i, False), (2 * i + 1, True)) if hair_layer else ((2 * i, False),)
+        for layer, is_hair in layers:
             for g, draws in enumerate(groups if is_hair and groups else [[]]):
                 att = {"view": pf.depth.create_view(dimension="2d", base_array_layer=layer,
                                                     array_layer_count=1),
@@ -451,6 +526,61 @@ class ShadowMapPass:
                 gpu.draw_indexed(opass, [d.vertices, alpha[d.chunk]], d.indices, d.index_count,
                                  d.first_index)
             opass.end()
+
+    def _encode_splat(self, encoder: Any, pf: _PerFrame, i: int, per_light: int, size: int,
+                      groups: list[list[Any]], alpha: list[Any], consts: Mapping[str, Any],
+                      resolve_consts: Mapping[str, Any]) -> None:
+        """Light ``i``'s hair by the compute splat (``entry_shadow_splat.wgsl``): the first
+        depth into ``pf.front``, the samples into ``pf.slices``, then z₀ into depth layer
+        2i + 1 and the planes into array layers i·per_light … (``entry_shadow_resolve.wgsl``).
+        Each index buffer the draws use is walked whole (a chunk's, or its every-k-th-strand
+        buffer), one invocation per index."""
+        strips = {}
+        for draws in groups:
+            for d in draws:
+                strips.setdefault(id(d.indices), (d.vertices, d.indices, alpha[d.chunk]))
+        encoder.clear_buffer(pf.front)
+        encoder.clear_buffer(pf.slices)
+        dev = gpu.get_device()
+        binds = [dev.create_bind_group(label=f"ShadowMapPass splat {i}",
+                                       layout=self.splat_layout, entries=[
+            {"binding": 0, "resource": {"buffer": pf.light_bufs[i]}},
+            {"binding": 1, "resource": {"buffer": vb}},
+            {"binding": 2, "resource": {"buffer": ib}},
+            {"binding": 3, "resource": {"buffer": ab}},
+            {"binding": 4, "resource": {"buffer": pf.front}},
+            {"binding": 5, "resource": {"buffer": pf.slices}}]) for vb, ib, ab in strips.values()]
+        counts = [ib.size // 4 for _, ib, _ in strips.values()]
+        for entry in ("cs_shadow_splat_front", "cs_shadow_splat_slices"):
+            cpass = encoder.begin_compute_pass(label=f"ShadowMapPass {entry} light {i}")
+            cpass.set_pipeline(self.splat_pipeline(entry, consts))
+            for bind, count in zip(binds, counts, strict=True):
+                cpass.set_bind_group(0, bind)
+                groups_needed = -(-count // SPLAT_WORKGROUP)
+                rows = -(-groups_needed // SPLAT_ROW)
+                gpu.dispatch(cpass, min(groups_needed, SPLAT_ROW), rows)
+            cpass.end()
+        fpass = encoder.begin_render_pass(
+            label=f"ShadowMapPass front light {i}", color_attachments=[],
+            depth_stencil_attachment={
+                "view": pf.depth.create_view(dimension="2d", base_array_layer=2 * i + 1,
+                                             array_layer_count=1),
+                "depth_load_op": "clear", "depth_clear_value": 1.0, "depth_store_op": "store"})
+        fpass.set_pipeline(self.front_pipeline(resolve_consts))
+        fpass.set_bind_group(0, self._group(pf, "front", self.front_layout, [
+            {"binding": 0, "resource": {"buffer": pf.front}}]))
+        gpu.draw(fpass, 3)
+        fpass.end()
+        cpass = encoder.begin_compute_pass(label=f"ShadowMapPass resolve light {i}")
+        cpass.set_pipeline(self.resolve_pipeline(resolve_consts))
+        cpass.set_bind_group(0, self._group(pf, f"resolve {i}", self.resolve_layout, [
+            {"binding": 1, "resource": {"buffer": pf.slices}},
+            {"binding": 2, "resource": pf.maps.create_view(
+                dimension="2d-array", base_array_layer=i * per_light,
+                array_layer_count=per_light)}]))
+        n = -(-size // RESOLVE_WORKGROUP)
+        gpu.dispatch(cpass, n, n)
+        cpass.end()
 
     @staticmethod
     def _group(pf: _PerFrame, name: str, layout: Any, entries: list[dict[str, Any]]) -> Any:

@@ -44,6 +44,13 @@ __all__ = [
     "plan_shadows",
     "strand_coverage",
     "cut_depth",
+    "SLICE_BINDING_LIMIT",
+    "SLICE_SAMPLE_MAX",
+    "SLICE_SCALE",
+    "plan_raster",
+    "shadow_slice",
+    "slice_bytes",
+    "slice_units",
     "plan_transparency",
     "strand_alpha",
     "strand_alpha_min",
@@ -72,6 +79,14 @@ CUT_HEAD_PLANES = 2.0
 #: MW_SHADOW_CUT_SLACK of ``wgsl/mw_shadow.wgsl``: added to the cut (light clip z) for the
 #: rounding of z₀ + K·Δ.
 CUT_SLACK = 1.0e-6
+#: MW_SHADOW_SLICE_SCALE of ``wgsl/mw_shadow.wgsl``: slice units per strand crossing of the
+#: light-space splat (``effects.shadow_raster = "compute"``).
+SLICE_SCALE = 4096.0
+#: MW_SHADOW_SLICE_SAMPLE_MAX: the most one sample adds (α ≤ 1, c ≤ 1, k ≤ 8).
+SLICE_SAMPLE_MAX = 8.0
+#: WebGPU's default ``maxStorageBufferBindingSize`` (128 MiB), which every device offers: one
+#: light's slices (:func:`slice_bytes`) must fit it for the splat.
+SLICE_BINDING_LIMIT = 128 * 2**20
 #: The mode ``effects.shadows = "auto"`` picks when it applies (:func:`plan_shadows`).
 AUTO_MODE = "deep"
 #: Shadings ``"auto"`` shadows (the calibrated n is Marschner's: dual scattering needs it).
@@ -101,6 +116,66 @@ def cut_depth(z0: Any, z_head: Any, layer_depth: float, layers: int) -> np.ndarr
     cut = np.minimum(np.asarray(z0, dtype=np.float64) + int(layers) * d,
                      np.asarray(z_head, dtype=np.float64) + CUT_HEAD_PLANES * d)
     return np.clip(cut + CUT_SLACK, 0.0, 1.0)
+
+
+def shadow_slice(dz: Any, layer_depth: float, layers: int) -> np.ndarray:
+    """Float64 twin of ``mw_shadow_slice``: the slice a sample at ``dz`` = z − z₀ adds to,
+    #{k = 1..K : dz ≥ k·Δ} (K: none), so that slices 0 … k − 1 sum to O_k."""
+    k = np.arange(1, int(layers) + 1, dtype=np.float64)
+    dz = np.asarray(dz, dtype=np.float64)
+    return np.count_nonzero(dz[..., None] >= k * float(layer_depth), axis=-1)
+
+
+def slice_units(x: Any) -> np.ndarray:
+    """Float64 twin of ``mw_shadow_slice_units``: ⌊clamp(x, 0, SLICE_SAMPLE_MAX)·SLICE_SCALE
+    + ½⌋, a sample's α·c·k in slice units."""
+    return np.floor(np.clip(np.asarray(x, dtype=np.float64), 0.0, SLICE_SAMPLE_MAX)
+                    * SLICE_SCALE + 0.5).astype(np.int64)
+
+
+def slice_bytes(resolution: int, layers: int) -> int:
+    """Bytes of one light's splat slices: resolution² texels × K u32."""
+    return int(resolution) ** 2 * int(layers) * 4
+
+
+def plan_raster(fx: Any, layers: int) -> tuple[bool, str]:
+    """(compute, reason): how the deep maps' light-space passes draw the hair
+    (``effects.shadow_raster``).
+
+    Compute (``shadow_splat`` + ``shadow_resolve``): a compute shader walks each segment's
+    texels, one sample per major-axis column, keeps the first hair depth with an atomic max
+    and adds each sample's α·c·k to one u32 slice with an atomic add; the resolve writes z₀
+    and the cumulative planes. Lines (``shadow_depth`` + ``shadow_cut`` + ``shadow_opacity``):
+    rasterised line strips, blended into every plane. "auto" is compute where one light's
+    slices fit :data:`SLICE_BINDING_LIMIT`.
+
+    Raises
+    ------
+    SceneError
+        ``"compute"`` is asked for and the slices exceed the limit.
+    """
+    want = fx.shadow_raster
+    need = slice_bytes(fx.shadow_resolution, layers)
+    size = (f"{fx.shadow_resolution}² × {layers} slices × 4 bytes = {need / 2**20:.0f} MiB "
+            "per light")
+    if want == "lines":
+        return False, "effects.shadow_raster = 'lines': rasterised line strips"
+    if need > SLICE_BINDING_LIMIT:
+        if want == "compute":
+            raise SceneError(
+                f"effects.shadow_raster = 'compute' needs {size}, more than the "
+                f"{SLICE_BINDING_LIMIT // 2**20} MiB storage binding every WebGPU device "
+                "offers: lower effects.shadow_resolution or shadow_layers, or use 'auto' or "
+                "'lines'")
+        return False, (f"effects.shadow_raster = 'auto': rasterised line strips, as the "
+                       f"splat's slices ({size}) exceed WebGPU's default "
+                       f"{SLICE_BINDING_LIMIT // 2**20} MiB storage binding")
+    how = "'compute'" if want == "compute" else "'auto'"
+    return True, (f"effects.shadow_raster = {how}: a compute splat walks each segment's "
+                  "texels (one sample per major-axis column), keeps z₀ with an atomic max and "
+                  f"adds α·c·k to one u32 slice per sample ({size}, 1/{SLICE_SCALE:g} strand "
+                  "units); shadow_resolve writes z₀ and the planes (lavapipe runs compute on "
+                  "every core, its line rasteriser shades and bins on one)")
 
 
 def strand_coverage(view_proj: Any, radius: float, texel_size: float, tangent: Any,
@@ -174,17 +249,27 @@ def plan_shadows(scene: Any, shading: str) -> ShadowPlan:
     reason = (f"{how}{what}: {layers} planes per light, {n} directional light(s), "
               f"{fx.shadow_resolution}² texels, T = exp(−n) with n the strands crossed "
               f"(strand radius over texel size){kappa}{step}")
+    splat = False
     if mode == "deep":
-        reason += ("; a depth cut per texel (shadow_cut: the last plane, or "
-                   f"{CUT_HEAD_PLANES:g} spacings behind the head) lets the depth test skip "
-                   "the hair that adds to no plane a receiver reads")
-    passes = (("shadow_depth", "shadow_cut", "shadow_opacity") if mode == "deep" else
-              ("shadow_opacity",))
-    pass_constants: dict[str, dict[str, bool | int | float]] = {
-        "shadow_opacity": {"MW_SHADOW_LAYERS": layers, "MW_SHADOW_DEEP": mode == "deep"}}
-    if mode == "deep":
+        splat, why = plan_raster(fx, layers)
+        if not splat:
+            why += ("; a depth cut per texel (shadow_cut: the last plane, or "
+                    f"{CUT_HEAD_PLANES:g} spacings behind the head) lets the depth test skip "
+                    "the hair that adds to no plane a receiver reads")
+        reason += "; " + why
+    pass_constants: dict[str, dict[str, bool | int | float]] = {}
+    if splat:  # shadow_depth draws the head's depth layer alone
+        passes: tuple[str, ...] = ("shadow_depth", "shadow_splat", "shadow_resolve")
+        size = {"MW_SHADOW_LAYERS": layers, "MW_SHADOW_SIZE": fx.shadow_resolution}
+        pass_constants = {"shadow_depth": {}, "shadow_splat": size, "shadow_resolve": size}
+    elif mode == "deep":
+        passes = ("shadow_depth", "shadow_cut", "shadow_opacity")
         pass_constants = {"shadow_depth": {}, "shadow_cut": {"MW_SHADOW_LAYERS": layers},
-                          **pass_constants}
+                          "shadow_opacity": {"MW_SHADOW_LAYERS": layers, "MW_SHADOW_DEEP": True}}
+    else:
+        passes = ("shadow_opacity",)
+        pass_constants = {"shadow_opacity": {"MW_SHADOW_LAYERS": layers,
+                                             "MW_SHADOW_DEEP": False}}
     return ShadowPlan(mode, reason, layers, passes,
                       {"MW_SHADOWS": SHADOW_CODES[mode], "MW_SHADOW_LAYERS": layers},
                       pass_constants)

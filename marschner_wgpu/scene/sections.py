@@ -453,6 +453,14 @@ class Effects:
     #: strand count n is kept; its spread across texels grows): 1 (every strand), 2, 4 or 8.
     #: k× fewer light-space vertices and fragments (plan.shadows, docs/shadows.md).
     shadow_strand_step: int = dataclasses.field(default=1, metadata=check_with(choice(1, 2, 4, 8)))
+    #: How the deep maps' light-space passes draw the hair: "auto" (compute where the slices
+    #: fit WebGPU's default 128 MiB storage binding, else lines), "compute" (a compute shader
+    #: walks each segment's texels and adds to u32 slices with atomics; a resolve writes the
+    #: planes), "lines" (rasterised line strips, blended into ≤ 4 rgba16float targets).
+    #: plan.shadows, docs/shadows.md.
+    shadow_raster: str = dataclasses.field(
+        default="auto", metadata=check_with(choice(*V.SHADOW_RASTERS))
+    )
     #: Total depth of the deep opacity layers behind the first hair, scene units.
     shadow_deep_depth: float = dataclasses.field(
         default=0.25, metadata=check_with(real(0.0, COORD_MAX, lo_open=True))

@@ -127,6 +127,31 @@ fn mw_shadow_plane_mask(dz: f32, layer_depth: f32, j: u32, layers: u32) -> vec4f
     return select(vec4f(0.0), vec4f(1.0), inside & used);
 }
 
+// Light-space splatting (effects.shadow_raster = "compute", entry_shadow_splat.wgsl): each
+// strand sample adds its α·c·k to one u32 slice of its texel with an atomic add, instead of a
+// rasterised fragment blended into every plane it lies in front of; entry_shadow_resolve.wgsl
+// sums the slices into the planes. Fixed point, 1/MW_SHADOW_SLICE_SCALE strand crossings per
+// unit, rounded to nearest (finer than f16 blending, which keeps 11 bits of a plane's sum). One
+// sample adds at most MW_SHADOW_SLICE_SAMPLE_MAX (α ≤ 1, c ≤ 1, k ≤ 8: the largest
+// shadow_strand_step), so a slice holds 2^32 / (4096·8) = 131 072 samples before it wraps.
+const MW_SHADOW_SLICE_SCALE: f32 = 4096.0;
+const MW_SHADOW_SLICE_SAMPLE_MAX: f32 = 8.0;
+
+// The slice of a sample at dz = z − z₀: s = #{k = 1..K : dz ≥ k·Δ} = K − Σ_j (planes of
+// mw_shadow_plane_mask), the same test, so Σ_(s' < k) slice_s' = O_k; s = K: no plane.
+fn mw_shadow_slice(dz: f32, layer_depth: f32, layers: u32) -> u32 {
+    var inside = 0.0;
+    for (var j = 0u; j < 4u; j++) {
+        inside += dot(mw_shadow_plane_mask(dz, layer_depth, j, layers), vec4f(1.0));
+    }
+    return layers - u32(inside);
+}
+
+// A sample's α·c·k in slice units: round(clamp(x, 0, MW_SHADOW_SLICE_SAMPLE_MAX)·scale).
+fn mw_shadow_slice_units(x: f32) -> u32 {
+    return u32(clamp(x, 0.0, MW_SHADOW_SLICE_SAMPLE_MAX) * MW_SHADOW_SLICE_SCALE + 0.5);
+}
+
 // Interpolation weights of planes 4j + 1 … 4j + 4 at fractional plane position t = dz/Δ:
 // w_k = max(0, 1 − |t − k|) (a hat) for k < K, w_K = clamp(t − (K − 1), 0, 1) (O(z) = O_K
 // past the last plane), so Σ_k w_k·O_k is the piecewise-linear O through (0, 0), (k, O_k).

@@ -56,7 +56,7 @@ def test_backlit_plan_two_lights_nothing_culled():
     assert p.lobes == ("R", "TT", "TRT") and p.culled == ()
     assert p.light_count == 2 and p.constants["hair"]["MW_LIGHT_COUNT"] == 2
     assert p.passes == ("bake_m", "bake_n", "bake_dual", "bake_dual_response",
-                        "shadow_depth", "shadow_cut", "shadow_opacity",
+                        "shadow_depth", "shadow_splat", "shadow_resolve",
                         "head", "head_depth", "eye_depth", "eye_opacity", "eye_cut", "hair_oit",
                         "oit_composite", "tonemap")
     # every enabled lobe's bound is recorded in its decision, and is above the threshold
@@ -213,6 +213,14 @@ def _used_luts(plan):
     return luts
 
 
+def _splat_dispatches(res) -> int:
+    """The frame's own dispatches: the deep maps' splat (front and slices of the one hair chunk
+    these scenes have, then the resolve) per light, unless the maps were kept from the frame
+    before (Renderer.reuse_shadow_maps)."""
+    drawn = "shadow_splat" in res.plan.passes and "shadow_maps_reused" not in res.outputs
+    return 3 * len(res.scene.lights) if drawn else 0
+
+
 @pytest.mark.parametrize("scene_name", ["default", "single_channel"])
 def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name, monkeypatch):
     monkeypatch.setenv("MARSCHNER_WGPU_CACHE", "off")  # no stored bake: the bake dispatches
@@ -222,7 +230,7 @@ def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name, monkeypatch):
     off = _scene(scene_name, *SMALL, "render.lut_size=64", "effects.lobes=['R', 'TT']",
                  "effects.auto_cull=false", "hair.strands=3000", *NO_DUAL)
     res, d = _delta(lambda: renderer.render(off))
-    assert d["dispatches"] == 2  # bake_m and bake_n ran
+    assert d["dispatches"] == 2 + _splat_dispatches(res)  # bake_m and bake_n ran
     assert res.plan.bake_lobes == ("R", "TT")
     luts = _used_luts(res.plan)
     a = luts.to_numpy()
@@ -232,7 +240,8 @@ def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name, monkeypatch):
     full, d = _delta(lambda: renderer.render(off.with_overrides(ALL_ON)))
     # bake_m, bake_n and bake_dual (ALL_ON reads the dual table), and bake_dual_response
     # with dual scattering
-    assert d["dispatches"] == 3 + ("bake_dual_response" in full.plan.passes)
+    assert d["dispatches"] == 3 + ("bake_dual_response" in full.plan.passes) + (
+        _splat_dispatches(full))
     full_luts = _used_luts(full.plan)
     assert full_luts.n_layers == (2 if off.material.params.rgb else 1)
     assert full_luts.to_numpy()["N_TRT"].max() > 0

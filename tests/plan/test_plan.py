@@ -34,8 +34,9 @@ def test_default_plan_runs_everything():
     # effects.shadows = "auto": deep opacity maps; the hair is single-sampled and
     # coverage-weighted (issue 17): under MSAA the head's depth is drawn again, single-sampled,
     # for the hair's depth test; the dual table serves dual scattering and the environment.
+    # The deep maps' hair is splatted in compute (effects.shadow_raster = "auto").
     assert p.passes == ("bake_m", "bake_n", "bake_dual", "bake_dual_response",
-                        "shadow_depth", "shadow_cut", "shadow_opacity",
+                        "shadow_depth", "shadow_splat", "shadow_resolve",
                         "head", "head_depth", "eye_depth", "eye_opacity", "eye_cut", "hair_oit",
                         "oit_composite", "tonemap")
     assert p.primitive == "line" and p.strand_width_px is None  # no model: width unknown

@@ -24,8 +24,8 @@ def test_auto_is_the_default_and_picks_deep_maps_for_marschner_under_directional
         p = build_plan(load_scene({"render": {"shading": shading}}))
         assert load_scene({}).effects.shadows == "auto"
         assert p.shadows == AUTO_MODE == "deep"
-        assert p.passes.index("shadow_depth") < p.passes.index("shadow_opacity") < (
-            p.passes.index("hair_oit"))
+        assert p.passes.index("shadow_depth") < p.passes.index("shadow_splat") < (
+            p.passes.index("shadow_resolve")) < p.passes.index("hair_oit")
         assert p.constants["hair"]["MW_SHADOWS"] == 2
         d = _shadows(p)
         assert d.enabled and "effects.shadows = 'auto'" in d.reason
@@ -41,7 +41,7 @@ def test_auto_is_the_default_and_picks_deep_maps_for_marschner_under_directional
 def test_auto_turns_shadows_off_with_the_reason(scene, why):
     p = build_plan(load_scene(scene))
     assert p.shadows == "none"
-    assert not {"shadow_depth", "shadow_opacity"} & set(p.passes)
+    assert not {"shadow_depth", "shadow_opacity", "shadow_splat"} & set(p.passes)
     assert "MW_SHADOWS" not in p.constants["hair"]
     d = _shadows(p)
     assert not d.enabled and why in d.reason, d.reason

@@ -78,6 +78,8 @@ def _layered_model(n: int, target_y: float = 0.0) -> HairModel:
 
 
 def _sheet_scene(mode: str, opacity: float = 1.0, kappa: float = 1.0):
+    """``mode``: a shadow mode, or "deep lines" (the deep maps rasterised, not splatted)."""
+    mode, *raster = mode.split()
     # render.primitive=line: one fragment per pixel along each strand, weighted by its
     # coverage (2r over the pixel's size, ≈ 0.3–0.65 px here, the same in both renders of a
     # ratio), and the strands do not overlap on screen. effects.diffuse=true: Kajiya–Kay
@@ -88,7 +90,8 @@ def _sheet_scene(mode: str, opacity: float = 1.0, kappa: float = 1.0):
                   "camera.eye=[0, 0, 3]", "camera.target=[0, 0, 0]", "camera.fov_deg=20",
                   LIGHT_ABOVE,
                   f"effects.shadows={mode}", f"effects.shadow_resolution={MAP}",
-                  f"effects.shadow_kappa={kappa}", f"material.opacity={opacity}")
+                  f"effects.shadow_kappa={kappa}", f"material.opacity={opacity}",
+                  *(f"effects.shadow_raster={r}" for r in raster))
 
 
 def _target_pixels(hdr: np.ndarray) -> np.ndarray:
@@ -102,15 +105,18 @@ def _target_pixels(hdr: np.ndarray) -> np.ndarray:
 KNOWN_ANSWER_RTOL = 0.01
 
 
-@pytest.mark.parametrize("mode", ["opacity", "deep"])
+@pytest.mark.parametrize("mode", ["opacity", "deep lines", "deep"])
 @pytest.mark.parametrize(("n", "alpha", "kappa"), [(1, 1.0, 1.0), (3, 1.0, 1.0), (2, 0.5, 1.0),
                                                    (3, 1.0, 0.5)])
 def test_known_answer_transmittance(renderer, mode, n, alpha, kappa):
+    """Every way of drawing the maps: opacity maps, deep maps rasterised (lines) and splatted
+    (compute, the default): each gives the stack's exp(−κ·n·α·c)."""
     model = _layered_model(n)
     lit = renderer.render_hair(model, _sheet_scene("none", alpha))
     shadowed = renderer.render_hair(model, _sheet_scene(mode, alpha, kappa))
-    assert ("shadow_opacity" in shadowed.plan.passes) and (
-        ("shadow_depth" in shadowed.plan.passes) == (mode == "deep"))
+    passes = shadowed.plan.passes
+    assert ("shadow_depth" in passes) == mode.startswith("deep")
+    assert ("shadow_splat" in passes) == (mode == "deep") != ("shadow_opacity" in passes)
     a, b = _target_pixels(lit.hdr), _target_pixels(shadowed.hdr)
     assert len(a) > 0.3 * SIZE and len(a) == len(b)  # the target spans a third of the row
     want = math.exp(-kappa * n * alpha * COVERAGE)
@@ -137,15 +143,18 @@ def test_device_line_rule(device):
 AREA_RTOL = 0.04
 
 
+@pytest.mark.parametrize("mode", ["opacity", "deep"])
 @pytest.mark.parametrize("angle_deg", [0.0, 30.0, 43.0, 60.0, 90.0])
-def test_shadow_map_holds_each_strands_projected_area(renderer, angle_deg):
+def test_shadow_map_holds_each_strands_projected_area(renderer, angle_deg, mode):
     """Eight strands across the light at angle_deg to the light-space u axis: the last plane,
     summed over the map, is the strands' projected area in texels, 2r·L/s² (the coverage
     corrects for the rasteriser's fragments per unit length at every angle). The strands sit
     at sub-texel offsets k/8: a rectangular-line rasteriser draws a 45° line through texel
     corners with one fragment per major-axis texel and one half a texel off with two, so
     only the mean over offsets is the length. Hair has random offsets; a strand at 43°
-    drifts through them along its length (at exactly 45°, eight offsets measured 1.065)."""
+    drifts through them along its length (at exactly 45°, eight offsets measured 1.065).
+    ``deep``: the deep maps' compute splat (effects.shadow_raster = "auto"), one sample per
+    major-axis column at line rule 0, the same area (the strands lie in the first plane)."""
     frame = _frame()
     s = frame.texel_size(MAP)
     a = math.radians(angle_deg)
@@ -159,7 +168,8 @@ def test_shadow_map_holds_each_strands_projected_area(renderer, angle_deg):
     radius = 0.05 * s
     model = HairModel(points=np.concatenate(strands).astype(np.float32),
                       counts=[len(x) for x in strands], taper=0.0, default_thickness=2 * radius)
-    res = renderer.render_hair(model, _sheet_scene("opacity"))
+    res = renderer.render_hair(model, _sheet_scene(mode))
+    assert ("shadow_splat" in res.plan.passes) == (mode == "deep")
     maps, _ = res.outputs["shadow_maps"]
     last = gpu.read_texture(maps)[3, :, :, 3].astype(np.float64)  # plane 16: every fragment
     drawn = sum(np.linalg.norm(np.diff(x, axis=0), axis=1).sum() for x in strands[2:])
@@ -168,8 +178,9 @@ def test_shadow_map_holds_each_strands_projected_area(renderer, angle_deg):
     np.testing.assert_allclose(got, want, rtol=AREA_RTOL)
 
 
+@pytest.mark.parametrize("mode", ["opacity", "deep"])
 @pytest.mark.parametrize("step", [2, 4])
-def test_strand_step_draws_every_kth_strand_k_times(renderer, step):
+def test_strand_step_draws_every_kth_strand_k_times(renderer, step, mode):
     """effects.shadow_strand_step = k: the shadow pass draws strands 0, k, 2k, … of the
     model, each adding k·α·c, and no other strand: eight strands (model indices 2 … 9, after
     the two anchors) on separate light-space rows, each row's plane-16 sum against the same
@@ -187,7 +198,7 @@ def test_strand_step_draws_every_kth_strand_k_times(renderer, step):
                       default_thickness=COVERAGE * frame.texel_size(MAP))
 
     def row_sums(k: int) -> np.ndarray:
-        scene = _sheet_scene("opacity").with_overrides([f"effects.shadow_strand_step={k}"])
+        scene = _sheet_scene(mode).with_overrides([f"effects.shadow_strand_step={k}"])
         maps, _ = renderer.render_hair(model, scene).outputs["shadow_maps"]
         last = gpu.read_texture(maps)[3, :, :, 3].astype(np.float64)
         return np.array([last[j - 2:j + 3, 8:-8].sum() for j in rows])
@@ -242,7 +253,7 @@ def test_depth_cut_changes_no_pixel(renderer, monkeypatch, head):
     from marschner_wgpu.render import plan_for
 
     scene = _scene("hair.strands=3000", "effects.shadow_resolution=256", "render.msaa=1",
-                   f"head.enabled={str(head).lower()}")
+                   f"head.enabled={str(head).lower()}", "effects.shadow_raster=lines")
     model = renderer.load_hair(scene)
     plan = plan_for(scene, model)
     assert "shadow_cut" in plan.passes
@@ -405,7 +416,7 @@ def test_head_is_opaque_to_light(renderer, mode):
 
 def test_plan_passes_and_constants():
     none = build_plan(_scene("effects.shadows=none"))
-    assert not {"shadow_depth", "shadow_opacity"} & set(none.passes)
+    assert not {"shadow_depth", "shadow_opacity", "shadow_splat"} & set(none.passes)
     assert "MW_SHADOWS" not in none.constants["hair"]
     opac = build_plan(_scene("effects.shadows=opacity"))
     assert opac.passes.index("shadow_opacity") < opac.passes.index("hair_oit")
@@ -414,7 +425,7 @@ def test_plan_passes_and_constants():
     assert opac.constants["hair"]["MW_SHADOW_LAYERS"] == 16
     assert opac.constants["shadow_opacity"] == {"MW_SHADOW_LAYERS": 16,
                                                 "MW_SHADOW_DEEP": False}
-    deep = build_plan(_scene("effects.shadows=deep"))
+    deep = build_plan(_scene("effects.shadows=deep", "effects.shadow_raster=lines"))
     # the default scene scatters dual (issue 16): its table is baked before the shadow maps
     assert deep.passes[:7] == ("bake_m", "bake_n", "bake_dual", "bake_dual_response",
                                "shadow_depth", "shadow_cut", "shadow_opacity")
@@ -428,12 +439,32 @@ def test_plan_passes_and_constants():
     assert d.enabled and "deep opacity maps" in d.reason and "strand drawn" not in d.reason
     assert "depth cut per texel (shadow_cut" in d.reason
     for k, word in ((2, "2nd"), (8, "8th")):
-        stepped = build_plan(_scene("effects.shadows=deep", f"effects.shadow_strand_step={k}"))
+        stepped = build_plan(_scene("effects.shadows=deep", f"effects.shadow_strand_step={k}",
+                                    "effects.shadow_raster=lines"))
         why = {x.effect: x for x in stepped.decisions}["shadows"].reason
         assert f"every {word} strand drawn, each counting {k}×" in why
         assert stepped.passes == deep.passes and stepped.constants == deep.constants
     js = deep.to_json_dict()
     assert "shadow_depth" in js["passes"] and js["constants"]["hair"]["MW_SHADOWS"] == 2
+    # the splat (effects.shadow_raster = "auto"): the head's depth, the splat, the resolve;
+    # no cut (the splat skips what adds to no plane itself)
+    splat = build_plan(_scene("effects.shadows=deep"))
+    assert splat.passes[4:7] == ("shadow_depth", "shadow_splat", "shadow_resolve")
+    assert splat.constants["shadow_splat"] == splat.constants["shadow_resolve"] == {
+        "MW_SHADOW_LAYERS": 16, "MW_SHADOW_SIZE": 1024}
+    assert {"shadow_cut", "shadow_opacity"}.isdisjoint(splat.passes)
+    why = {x.effect: x for x in splat.decisions}["shadows"].reason
+    assert "compute splat" in why and "1024² × 16 slices × 4 bytes = 64 MiB per light" in why
+    assert splat.constants["hair"] == deep.constants["hair"]  # the receivers read the same
+    # too large for WebGPU's default storage binding: lines, or an error when asked for
+    big = build_plan(_scene("effects.shadows=deep", "effects.shadow_resolution=2048"))
+    assert "shadow_opacity" in big.passes and "shadow_splat" not in big.passes
+    assert "256 MiB per light) exceed" in {x.effect: x for x in big.decisions}[
+        "shadows"].reason
+    from marschner_wgpu.errors import SceneError
+    with pytest.raises(SceneError, match=r"shadow_raster = 'compute' needs 2048² × 16 slices"):
+        build_plan(_scene("effects.shadows=deep", "effects.shadow_resolution=2048",
+                          "effects.shadow_raster=compute"))
     # no lights: nothing to shadow, the plan says why
     dark = build_plan(load_scene({"lights": [], "effects": {"shadows": "opacity"}}))
     assert dark.shadows == "none" and "shadow_opacity" not in dark.passes
@@ -443,9 +474,10 @@ def test_plan_passes_and_constants():
 def test_shadow_passes_do_not_run_when_off(renderer):
     """gpu.stats: shadows off draws head + hair chunks (three passes: plan.visibility) + eye
     cut + OIT composite + tonemap only;
-    opacity adds one head and one hair draw per light; deep adds head depth, hair depth, the
-    depth cut and hair opacity per light (its head is a depth map, not in the opacity
-    planes). The default
+    opacity adds one head and one hair draw per light; deep with lines adds head depth, hair
+    depth, the depth cut and hair opacity per light (its head is a depth map, not in the
+    opacity planes); deep by the splat adds head depth and the fullscreen z₀ per light, and
+    three dispatches (front, slices, resolve). The default
     scene's two lights (key and rim): each has its own map. Counted with
     ``reuse_shadow_maps`` off: what every frame draws (the repeat would otherwise keep its
     maps, test_moved_camera_reuses_the_maps_and_nothing_else_does)."""
@@ -456,12 +488,16 @@ def test_shadow_passes_do_not_run_when_off(renderer):
     counts = {}
     renderer.reuse_shadow_maps = False
     try:
-        for mode in ("none", "opacity", "deep"):
-            scene = base.with_overrides([f"effects.shadows={mode}"])
+        dispatches = {}
+        for mode in ("none", "opacity", "deep", "deep lines"):
+            shadows, *raster = mode.split()
+            scene = base.with_overrides([f"effects.shadows={shadows}", *(
+                f"effects.shadow_raster={r}" for r in raster)])
             renderer.render(scene)  # warm (bake, pipelines, the line-rule probe)
-            before = gpu.stats.draws
+            before, before_d = gpu.stats.draws, gpu.stats.dispatches
             res = renderer.render(scene)
             counts[mode] = gpu.stats.draws - before
+            dispatches[mode] = gpu.stats.dispatches - before_d
             assert np.isfinite(res.hdr).all()
     finally:
         renderer.reuse_shadow_maps = True
@@ -469,7 +505,10 @@ def test_shadow_passes_do_not_run_when_off(renderer):
     # tonemap
     assert counts["none"] == 1 + 3 + 1 + 1 + 1
     assert counts["opacity"] == counts["none"] + 2 * n_lights
-    assert counts["deep"] == counts["none"] + 4 * n_lights
+    assert counts["deep lines"] == counts["none"] + 4 * n_lights
+    assert counts["deep"] == counts["none"] + 2 * n_lights
+    assert dispatches["deep"] == 3 * n_lights
+    assert dispatches["none"] == dispatches["opacity"] == dispatches["deep lines"] == 0
 
 
 @pytest.mark.parametrize("scattering", ["none", "dual"])
@@ -662,3 +701,38 @@ def test_shadow_light_and_layer_matrix_subprocess(device, child_cache):
         f"at {configs[len(done)] if len(done) < len(configs) else '?'!r}:\n"
         f"{proc.stderr[-3000:]}")
     assert done == configs
+
+
+#: The splat against the lines (test below): mean FLIP of the frames, and the image means.
+SPLAT_FLIP_MAX, SPLAT_MEAN_RTOL = 0.01, 0.01
+
+
+@pytest.mark.parametrize("head", [True, False])
+def test_the_splat_and_the_lines_shade_the_same(renderer, head):
+    """The deep maps drawn by the compute splat (``effects.shadow_raster = "auto"``) and by
+    rasterised line strips: the same frame up to the texel pattern (lavapipe's rectangular
+    lines against one sample per major-axis column, the same expected n). 3000 strands, two
+    lights, dual scattering, 256² maps. Without the head, the planes hold the same strand
+    crossings too."""
+    from marschner_wgpu.testing import compare_images
+
+    scene = _scene("hair.strands=3000", "effects.shadow_resolution=256", "render.msaa=1",
+                   f"head.enabled={str(head).lower()}")
+    model = renderer.load_hair(scene)
+    splat = renderer.render_hair(model, scene)
+    lines = renderer.render_hair(model, scene.with_overrides(["effects.shadow_raster=lines"]))
+    assert "shadow_splat" in splat.plan.passes and "shadow_opacity" in lines.plan.passes
+    c = compare_images(lines.image, splat.image)
+    assert c.mean_flip <= SPLAT_FLIP_MAX, c
+    np.testing.assert_allclose(splat.hdr[..., :3].mean(axis=(0, 1)),
+                               lines.hdr[..., :3].mean(axis=(0, 1)), rtol=SPLAT_MEAN_RTOL)
+    # plane 16 of each light (array layers 3 and 7), summed: the hair within K·Δ of each
+    # texel's z₀, as strand crossings; the two rasterisations' areas agree (AREA_RTOL). With
+    # the head, the lines' depth cut drops the hair behind it, which the splat keeps and no
+    # receiver reads (measured +13 % in the key light's planes), so only without it.
+    if head:
+        return
+    last = [gpu.read_texture(r.outputs["shadow_maps"][0])[3::4, :, :, 3].astype(np.float64)
+            for r in (splat, lines)]
+    np.testing.assert_allclose(last[0].sum(axis=(1, 2)), last[1].sum(axis=(1, 2)),
+                               rtol=AREA_RTOL)

@@ -178,3 +178,73 @@ def test_cut_depth_matches_its_twin_at_the_edges():
     assert want[2] == want[4] == 1.0                                     # clamped at 1
     assert want[5] == want[6] == pytest.approx(0.40 + CUT_SLACK, abs=1e-7)
     assert want[7] == pytest.approx(CUT_SLACK, abs=1e-9)
+
+
+def test_slice_constants_are_the_same_in_wgsl_and_python():
+    """The splat's fixed point: SLICE_SCALE units per strand crossing, at most
+    SLICE_SAMPLE_MAX per sample (α·c·k with k ≤ 8, the largest shadow_strand_step), so a u32
+    slice holds ≥ 2^17 samples of one texel before it would wrap."""
+    from marschner_wgpu.plan.shadows import SLICE_SAMPLE_MAX, SLICE_SCALE
+
+    assert const_value("MW_SHADOW_SLICE_SCALE", "mw_shadow.wgsl") == SLICE_SCALE
+    assert const_value("MW_SHADOW_SLICE_SAMPLE_MAX", "mw_shadow.wgsl") == SLICE_SAMPLE_MAX
+    steps = _allowed_values("shadow_strand_step")
+    assert SLICE_SAMPLE_MAX == max(steps)
+    assert 2**32 / (SLICE_SCALE * SLICE_SAMPLE_MAX) >= 2**17
+
+
+def _allowed_values(name):
+    """The values of effects.``name`` (1 … 16) that a scene accepts."""
+    from marschner_wgpu.errors import SceneError
+    from marschner_wgpu.scene import load_scene
+
+    allowed = []
+    for k in (1, 2, 3, 4, 8, 16):
+        try:
+            load_scene({"effects": {name: k}})
+        except SceneError:
+            continue
+        allowed.append(k)
+    return allowed
+
+
+@pytest.mark.parametrize("layers", [4, 16])
+def test_slice_matches_its_twin_at_the_plane_edges(layers):
+    """mw_shadow_slice against shadow_slice: dz exactly on a plane (k·Δ belongs to slice k,
+    the plane mask's dz < k·Δ), just below it, in front of z₀ (dz < 0: slice 0), past the last
+    plane (K: no slice), and Δ = 0 (every dz ≥ 0 is past every plane)."""
+    from marschner_wgpu.plan.shadows import shadow_slice
+
+    d = np.float32(1.0 / 64.0)  # exact in f32, so k·Δ is exact too
+    dz = np.array([-0.5, 0.0, 0.5, 1.0, 1.0 - 1e-3, 2.0, layers - 1.0, layers - 0.5, layers,
+                   layers + 3.0], dtype=np.float64) * float(d)
+    rows = np.zeros((len(dz) + 2, 4))
+    rows[:len(dz), 0], rows[:len(dz), 1] = dz, d
+    rows[len(dz):, 0], rows[len(dz):, 1] = [0.0, 0.3], 0.0
+    rows[:, 2] = layers
+    got = probe_rows("o[0] = vec4f(f32(mw_shadow_slice(a.x, a.y, u32(a.z))), 0.0, 0.0, 0.0);",
+                     rows, requires="mw_shadow.wgsl")[:, 0, 0]
+    want = np.array([shadow_slice(np.float32(x), float(np.float32(y)), layers)
+                     for x, y in rows[:, :2]])
+    np.testing.assert_array_equal(got, want)
+    assert list(want[:len(dz)]) == [0, 0, 0, 1, 0, 2, layers - 1, layers - 1, layers, layers]
+    assert list(want[len(dz):]) == [layers, layers]
+
+
+def test_slice_units_match_their_twin_at_the_edges():
+    """mw_shadow_slice_units against slice_units: 0, a negative value (clamped to 0), the
+    half unit (rounds up), just below it (rounds down), the largest sample SLICE_SAMPLE_MAX,
+    above it (clamped: no sample adds more), and a typical α·c."""
+    from marschner_wgpu.plan.shadows import SLICE_SAMPLE_MAX, SLICE_SCALE, slice_units
+
+    half = 0.5 / SLICE_SCALE
+    x = np.array([0.0, -1.0, half, half * 0.99, SLICE_SAMPLE_MAX, SLICE_SAMPLE_MAX * 4.0, 0.3])
+    rows = np.zeros((len(x), 4))
+    rows[:, 0] = x
+    got = probe_rows("o[0] = vec4f(f32(mw_shadow_slice_units(a.x)), 0.0, 0.0, 0.0);", rows,
+                     requires="mw_shadow.wgsl")[:, 0, 0]
+    want = slice_units(x.astype(np.float32))
+    np.testing.assert_array_equal(got, want)
+    assert list(want[:6]) == [0, 0, 1, 0, SLICE_SAMPLE_MAX * SLICE_SCALE,
+                              SLICE_SAMPLE_MAX * SLICE_SCALE]
+    assert want[6] == round(0.3 * SLICE_SCALE)
