@@ -98,6 +98,9 @@ VARIANTS: list[FrameVariant] = [
                  ("effects.multiple_scattering='dual'", "effects.shadows='deep'",
                   "effects.smooth_rate='vertex'", "effects.shadow_resolution=256"),
                  "as the default with 256² shadow maps instead of 1024²"),
+    FrameVariant("deep maps as lines", ("effects.shadow_raster='lines'",),
+                 "as the default with the deep maps' hair rasterised as line strips and "
+                 "blended (before the compute splat)"),
     FrameVariant("shadow strands every 2nd", ("effects.shadow_strand_step=2",),
                  "as the default, the shadow maps drawing every 2nd strand twice as dense"),
     FrameVariant("shadow strands every 4th", ("effects.shadow_strand_step=4",),
@@ -181,6 +184,7 @@ def bench_frame(variants: Sequence[FrameVariant] | None = None, overrides: Seque
 
 def _short(name: str) -> str:
     return {"shadow_depth+shadow_cut+shadow_opacity": "shadow",
+            "shadow_depth+shadow_splat+shadow_resolve": "shadow",
             "shadow_depth+shadow_opacity": "shadow", "shadow_opacity": "shadow",
             "hair_oit+oit_composite": "hair", "head+head_depth": "head"}.get(name, name)
 
