@@ -30,7 +30,7 @@ class RenderResult:
         cache hit), ``encode`` (uniforms, buffers and command recording), ``gpu`` (submit to
         the end of the blocking readback), ``total``; with ``render_hair(...,
         pass_timings=True)`` also ``pass:<plan pass names>`` per pass object (e.g.
-        ``pass:shadow_depth+shadow_cut+shadow_opacity``): the wall clock of that pass
+        ``pass:shadow_depth+shadow_splat+shadow_resolve``): the wall clock of that pass
         submitted alone and waited for (the measured fallback for GPU timestamps,
         ``Renderer.render_hair``).
     plan : EffectPlan
