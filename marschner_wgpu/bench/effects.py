@@ -79,7 +79,7 @@ VARIANTS: list[Variant] = [
 QUICK = {"scenes": ("default", "backlit"),
          "overrides": ("render.width=96", "render.height=96", "render.lut_size=64",
                        "hair.strands=500", "effects.shadow_resolution=128"),
-         "repeats": 5}
+         "repeats": 3}
 
 def add_variant(variant: Variant) -> None:
     """Append a row (e.g. a shadow mode); a name already present is an error."""

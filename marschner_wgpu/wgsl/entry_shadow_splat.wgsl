@@ -62,30 +62,51 @@ fn mw_splat_point(i: u32) -> MwSplatPoint {
     return out;
 }
 
-// Segment j of the strip (indices j, j + 1), or false at a restart or past the end.
-fn mw_splat_segment(j: u32) -> vec2u {
-    let n = arrayLength(&splat_indices);
-    if (j + 1u >= n) {
-        return vec2u(MW_SPLAT_RESTART);
+// One segment of the strip, its two ends and the texel columns it samples; `ok` is false at
+// a restart or past the end of the index buffer.
+struct MwSplatSegment {
+    a: MwSplatPoint,
+    b: MwSplatPoint,
+    c0: i32,       // first texel column of the major axis sampled (clamped to the map)
+    c1: i32,       // one past the last
+    am: f32,       // the ends' coordinates along the major axis
+    bm: f32,
+    ok: bool,
+}
+
+// Segment j (strip indices j, j + 1): samples at the centres c + ½ of the major-axis texel
+// columns c ∈ [c0, c1) that it crosses, the diamond-exit rule (a shared end is sampled by one
+// of its two segments only).
+fn mw_splat_segment(j: u32) -> MwSplatSegment {
+    var s: MwSplatSegment;
+    s.ok = false;
+    if (j + 1u >= arrayLength(&splat_indices)) {
+        return s;
     }
-    return vec2u(splat_indices[j], splat_indices[j + 1u]);
-}
-
-// The texel columns [c0, c1) of the major axis whose centres the segment a → b crosses,
-// clamped to the map, and the major axis (0: x, 1: y).
-fn mw_splat_columns(a: vec2f, b: vec2f) -> vec3i {
-    let d = b - a;
-    let major = select(1, 0, abs(d.x) >= abs(d.y));
-    let am = select(a.y, a.x, major == 0);
-    let bm = select(b.y, b.x, major == 0);
-    let lo = min(am, bm);
-    let hi = max(am, bm);
+    let i0 = splat_indices[j];
+    let i1 = splat_indices[j + 1u];
+    if (i0 == MW_SPLAT_RESTART || i1 == MW_SPLAT_RESTART) {
+        return s;
+    }
+    s.a = mw_splat_point(i0);
+    s.b = mw_splat_point(i1);
+    let d = s.b.texel.xy - s.a.texel.xy;
+    let x_major = abs(d.x) >= abs(d.y);
+    s.am = select(s.a.texel.y, s.a.texel.x, x_major);
+    s.bm = select(s.b.texel.y, s.b.texel.x, x_major);
     let size = i32(MW_SHADOW_SIZE);
-    let c0 = clamp(i32(ceil(lo - 0.5)), 0, size);
-    let c1 = clamp(i32(ceil(hi - 0.5)), 0, size);
-    return vec3i(c0, c1, major);
+    s.c0 = clamp(i32(ceil(min(s.am, s.bm) - 0.5)), 0, size);
+    s.c1 = clamp(i32(ceil(max(s.am, s.bm) - 0.5)), 0, size);
+    s.ok = true;
+    return s;
 }
 
+// Where along the segment column c's sample lies (c0 ≤ c < c1 implies am ≠ bm).
+fn mw_splat_t(s: MwSplatSegment, c: i32) -> f32 {
+    return (f32(c) + 0.5 - s.am) / (s.bm - s.am);
+}
+
+// The row-major index of the texel holding p (texel space), −1 off the map.
 fn mw_splat_texel_index(p: vec2f) -> i32 {
     let t = vec2i(floor(p));
     let size = i32(MW_SHADOW_SIZE);
@@ -93,21 +114,20 @@ fn mw_splat_texel_index(p: vec2f) -> i32 {
     return select(-1, t.y * size + t.x, on);
 }
 
+// The invocation's strip index: rows of num_workgroups.x workgroups of 64.
+fn mw_splat_index(id: vec3u, groups: vec3u) -> u32 {
+    return id.y * groups.x * 64u + id.x;
+}
+
 @compute @workgroup_size(64)
 fn cs_shadow_splat_front(@builtin(global_invocation_id) id: vec3u,
-        @builtin(num_workgroups) groups: vec3u) {
-    let seg = mw_splat_segment(id.y * groups.x * 64u + id.x);
-    if (seg.x == MW_SPLAT_RESTART || seg.y == MW_SPLAT_RESTART) {
+                         @builtin(num_workgroups) groups: vec3u) {
+    let s = mw_splat_segment(mw_splat_index(id, groups));
+    if (!s.ok) {
         return;
     }
-    let a = mw_splat_point(seg.x);
-    let b = mw_splat_point(seg.y);
-    let cols = mw_splat_columns(a.texel.xy, b.texel.xy);
-    let am = select(a.texel.y, a.texel.x, cols.z == 0);
-    let bm = select(b.texel.y, b.texel.x, cols.z == 0);
-    for (var c = cols.x; c < cols.y; c++) {
-        let t = (f32(c) + 0.5 - am) / (bm - am);
-        let p = mix(a.texel, b.texel, t);
+    for (var c = s.c0; c < s.c1; c++) {
+        let p = mix(s.a.texel, s.b.texel, mw_splat_t(s, c));
         let k = mw_splat_texel_index(p.xy);
         if (k >= 0) {
             atomicMax(&splat_front[k], bitcast<u32>(1.0 - clamp(p.z, 0.0, 1.0)));
@@ -117,31 +137,26 @@ fn cs_shadow_splat_front(@builtin(global_invocation_id) id: vec3u,
 
 @compute @workgroup_size(64)
 fn cs_shadow_splat_slices(@builtin(global_invocation_id) id: vec3u,
-        @builtin(num_workgroups) groups: vec3u) {
-    let seg = mw_splat_segment(id.y * groups.x * 64u + id.x);
-    if (seg.x == MW_SPLAT_RESTART || seg.y == MW_SPLAT_RESTART) {
+                          @builtin(num_workgroups) groups: vec3u) {
+    let s = mw_splat_segment(mw_splat_index(id, groups));
+    if (!s.ok) {
         return;
     }
-    let a = mw_splat_point(seg.x);
-    let b = mw_splat_point(seg.y);
-    let cols = mw_splat_columns(a.texel.xy, b.texel.xy);
-    let am = select(a.texel.y, a.texel.x, cols.z == 0);
-    let bm = select(b.texel.y, b.texel.x, cols.z == 0);
     var rule0 = shadow_light;
     rule0.line_rule = 0u;  // one sample per major-axis column
     let w = max(shadow_light.strand_weight, MW_SHADOW_STRAND_WEIGHT_MIN);
-    for (var c = cols.x; c < cols.y; c++) {
-        let t = (f32(c) + 0.5 - am) / (bm - am);
-        let p = mix(a.texel, b.texel, t);
+    for (var c = s.c0; c < s.c1; c++) {
+        let t = mw_splat_t(s, c);
+        let p = mix(s.a.texel, s.b.texel, t);
         let k = mw_splat_texel_index(p.xy);
         if (k >= 0) {
             let z0 = 1.0 - bitcast<f32>(atomicLoad(&splat_front[k]));
-            let s = mw_shadow_slice(p.z - z0, shadow_light.layer_depth, MW_SHADOW_LAYERS);
-            if (s < MW_SHADOW_LAYERS) {
-                let tangent = mix(a.tangent, b.tangent, t);
-                let cov = mw_shadow_strand_coverage(rule0, mix(a.radius, b.radius, t), tangent);
-                let x = clamp(mix(a.alpha, b.alpha, t), 0.0, 1.0) * cov * w;
-                atomicAdd(&splat_slices[u32(k) * MW_SHADOW_LAYERS + s],
+            let slice = mw_shadow_slice(p.z - z0, shadow_light.layer_depth, MW_SHADOW_LAYERS);
+            if (slice < MW_SHADOW_LAYERS) {
+                let cov = mw_shadow_strand_coverage(rule0, mix(s.a.radius, s.b.radius, t),
+                                                    mix(s.a.tangent, s.b.tangent, t));
+                let x = clamp(mix(s.a.alpha, s.b.alpha, t), 0.0, 1.0) * cov * w;
+                atomicAdd(&splat_slices[u32(k) * MW_SHADOW_LAYERS + slice],
                           mw_shadow_slice_units(x));
             }
         }

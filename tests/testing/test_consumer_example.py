@@ -23,8 +23,9 @@ def test_consumer_example_in_a_fresh_environment(tmp_path):
     env_dir = tmp_path / "venv"
     venv.create(env_dir, with_pip=True)
     py = env_dir / "bin" / "python"
+    # --no-compile: the one pytest run below imports a fraction of what pip would compile
     r = subprocess.run([str(py), "-m", "pip", "install", "-q", "--disable-pip-version-check",
-                        f"marschner-wgpu[testing] @ {wheel.as_uri()}"],
+                        "--no-compile", f"marschner-wgpu[testing] @ {wheel.as_uri()}"],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, f"pip install of the wheel with [testing] failed:\n{r.stderr}"
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
