@@ -245,7 +245,7 @@ def plan_shadows(scene: Any, shading: str) -> ShadowPlan:
     k = fx.shadow_strand_step
     step = ("" if k == 1 else
             f"; every {k}{'nd' if k == 2 else 'th'} strand drawn, each counting {k}× "
-            f"(effects.shadow_strand_step: {k}× fewer light-space vertices and fragments)")
+            f"(effects.shadow_strand_step: {k}× fewer light-space segments and samples)")
     reason = (f"{how}{what}: {layers} planes per light, {n} directional light(s), "
               f"{fx.shadow_resolution}² texels, T = exp(−n) with n the strands crossed "
               f"(strand radius over texel size){kappa}{step}")

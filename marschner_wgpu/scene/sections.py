@@ -451,7 +451,7 @@ class Effects:
     shadow_kappa: float = dataclasses.field(default=1.0, metadata=check_with(real(0.01, 10.0)))
     #: The shadow maps draw every k-th drawn strand, each counting k times (so the expected
     #: strand count n is kept; its spread across texels grows): 1 (every strand), 2, 4 or 8.
-    #: k× fewer light-space vertices and fragments (plan.shadows, docs/shadows.md).
+    #: k× fewer light-space segments (lines or the splat; plan.shadows, docs/shadows.md).
     shadow_strand_step: int = dataclasses.field(default=1, metadata=check_with(choice(1, 2, 4, 8)))
     #: How the deep maps' light-space passes draw the hair: "auto" (compute where the slices
     #: fit WebGPU's default 128 MiB storage binding, else lines), "compute" (a compute shader
