@@ -43,11 +43,11 @@ DEPTH_SHADER = "entry_shadow_deep.wgsl"
 CUT_SHADER = "entry_shadow_cut.wgsl"
 SPLAT_SHADER = "entry_shadow_splat.wgsl"
 RESOLVE_SHADER = "entry_shadow_resolve.wgsl"
-#: Invocations per workgroup of the splat (``@workgroup_size(64)``): one per segment.
+#: Invocations per workgroup of the splat (MW_SPLAT_WORKGROUP of the entry): one per index.
 SPLAT_WORKGROUP = 64
 #: Workgroups per row of a dispatch (WebGPU's default maxComputeWorkgroupsPerDimension).
 SPLAT_ROW = 65535
-#: Workgroup side of ``cs_shadow_resolve`` (``@workgroup_size(8, 8)``).
+#: Workgroup side of ``cs_shadow_resolve`` (MW_SHADOW_RESOLVE_WORKGROUP of the entry).
 RESOLVE_WORKGROUP = 8
 #: The opacity pass's depth test against the cut (``shadow_cut``): a fragment at the cut's
 #: depth is kept (``mw_shadow_cut_depth`` already adds MW_SHADOW_CUT_SLACK), never written.
@@ -96,10 +96,15 @@ def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any],
     return out
 
 
+def plane_constants(plan: Any) -> Mapping[str, Any]:
+    """The constants of the pass that fills the plan's planes (``shadow_opacity``, or
+    ``shadow_splat``), whose MW_SHADOW_LAYERS is K."""
+    return plan.constants.get("shadow_opacity") or plan.constants["shadow_splat"]
+
+
 def plane_count(plan: Any) -> int:
     """K, the planes per light of the plan's shadow maps (rasterised or splatted)."""
-    consts = plan.constants.get("shadow_opacity") or plan.constants["shadow_splat"]
-    return int(consts["MW_SHADOW_LAYERS"])
+    return int(plane_constants(plan)["MW_SHADOW_LAYERS"])
 
 
 def _weak(obj: Any) -> Any:
@@ -272,8 +277,10 @@ class ShadowMapPass:
         return int(per_texel > LINE_RULE_THRESHOLD)
 
     def _textures(self, pf: _PerFrame, size: int, layers: int, depth_layers: int,
-                  cut_layers: int, slice_bytes: int = 0) -> None:
-        config = (size, layers, depth_layers, cut_layers, slice_bytes)
+                  cut_layers: int, splat_bytes: int = 0) -> None:
+        """(Re)make the maps and, with ``splat_bytes`` > 0, the splat's z₀ bits and slices
+        (``splat_bytes`` each light's slices) when the configuration changed."""
+        config = (size, layers, depth_layers, cut_layers, splat_bytes)
         if pf.config == config:
             return
         wgpu = gpu.import_wgpu()
@@ -282,12 +289,12 @@ class ShadowMapPass:
         pf.maps = dev.create_texture(
             label="ShadowMapPass.opacity_planes", size=(size, size, layers),
             format=OPACITY_FORMAT, usage=tu.RENDER_ATTACHMENT | tu.TEXTURE_BINDING | tu.COPY_SRC
-            | (tu.STORAGE_BINDING if slice_bytes else 0))
+            | (tu.STORAGE_BINDING if splat_bytes else 0))
         bu = wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_DST | wgpu.BufferUsage.COPY_SRC
         pf.front, pf.slices = (dev.create_buffer(label=f"ShadowMapPass.{name}", size=n, usage=bu)
-                               if slice_bytes else None
+                               if splat_bytes else None
                                for name, n in (("front", size * size * 4),
-                                               ("slices", slice_bytes)))
+                                               ("slices", splat_bytes)))
         dsize = size if depth_layers else 1
         pf.depth = dev.create_texture(
             label="ShadowMapPass.first_depth", size=(dsize, dsize, max(depth_layers, 1)),
@@ -387,7 +394,8 @@ class ShadowMapPass:
         fx = scene.effects
         deep = "shadow_depth" in plan.passes
         cut = "shadow_cut" in plan.passes
-        layers = plane_count(plan)
+        consts = plane_constants(plan)
+        layers = int(consts["MW_SHADOW_LAYERS"])
         per_light = (layers + 3) // 4
         n = len(scene.lights)
         size = fx.shadow_resolution
@@ -407,7 +415,6 @@ class ShadowMapPass:
         frame.outputs["shadow_lights"] = records
         frame.shadow_group = pf.groups["receiver"]
         head = frame.head
-        consts = plan.constants.get("shadow_opacity") or plan.constants["shadow_splat"]
         # A large model is drawn in several passes (geometry.PASS_POINTS: lavapipe's memory);
         # the first clears, the others load.
         # effects.shadow_strand_step = k: every k-th strand (MwShadowLight.strand_weight = k).

@@ -41,8 +41,6 @@ const MW_RIBBON_MARGIN_PX: f32 = 0.05;
 const MW_RIBBON_MITER_COS_MIN: f32 = 0.25;
 // |u_1 + u_2| below which two unit directions count as a hairpin (a turn of ≈ 179.9°).
 const MW_RIBBON_HAIRPIN_LEN: f32 = 1.0e-3;
-// Line-strip restart index (marschner_wgpu.hair.model.PRIMITIVE_RESTART).
-const MW_RIBBON_RESTART: u32 = 0xFFFFFFFFu;
 
 @group(3) @binding(1) var<storage, read> ribbon_points: array<f32>;
 @group(3) @binding(2) var<storage, read> ribbon_indices: array<u32>;
@@ -96,14 +94,14 @@ fn vs_hair_ribbon(@builtin(vertex_index) vid: u32) -> HairRibbonVertexOut {
     let n_idx = arrayLength(&ribbon_indices);
     let ia = ribbon_indices[min(s, n_idx - 1u)];
     let ib = ribbon_indices[min(s + 1u, n_idx - 1u)];
-    let dead = ia == MW_RIBBON_RESTART || ib == MW_RIBBON_RESTART || s + 1u >= n_idx;
+    let dead = ia == MW_PRIMITIVE_RESTART || ib == MW_PRIMITIVE_RESTART || s + 1u >= n_idx;
     // Neighbours for the miters: the previous and next points of the strand, or the ends.
     let ip_raw = ribbon_indices[select(s - 1u, s, s == 0u)];
     let in_raw = ribbon_indices[min(s + 2u, n_idx - 1u)];
     let a = select(ia, 0u, dead);
     let b = select(ib, 0u, dead);
-    let ip = select(ip_raw, a, s == 0u || ip_raw == MW_RIBBON_RESTART);
-    let inext = select(in_raw, b, s + 2u >= n_idx || in_raw == MW_RIBBON_RESTART);
+    let ip = select(ip_raw, a, s == 0u || ip_raw == MW_PRIMITIVE_RESTART);
+    let inext = select(in_raw, b, s + 2u >= n_idx || in_raw == MW_PRIMITIVE_RESTART);
     // Corner c: (end, side) = (0, −), (0, +), (1, −), (0, +), (1, +), (1, −).
     let at_b = c == 2u || c == 4u || c == 5u;
     let side = select(-1.0, 1.0, c == 1u || c == 3u || c == 4u);

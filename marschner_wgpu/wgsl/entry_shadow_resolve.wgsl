@@ -39,7 +39,10 @@ fn fs_shadow_front(@builtin(position) pos: vec4f) -> @builtin(frag_depth) f32 {
     return 1.0 - bitcast<f32>(resolve_front[t.y * MW_SHADOW_SIZE + t.x]);
 }
 
-@compute @workgroup_size(8, 8)
+// Workgroup side, texels (passes.shadow_maps.RESOLVE_WORKGROUP).
+const MW_SHADOW_RESOLVE_WORKGROUP: u32 = 8u;
+
+@compute @workgroup_size(MW_SHADOW_RESOLVE_WORKGROUP, MW_SHADOW_RESOLVE_WORKGROUP)
 fn cs_shadow_resolve(@builtin(global_invocation_id) id: vec3u) {
     if (id.x >= MW_SHADOW_SIZE || id.y >= MW_SHADOW_SIZE) {
         return;

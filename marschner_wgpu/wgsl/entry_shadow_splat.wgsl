@@ -40,8 +40,8 @@ override MW_SHADOW_SIZE: u32 = 1024u;
 @group(0) @binding(4) var<storage, read_write> splat_front: array<atomic<u32>>;
 @group(0) @binding(5) var<storage, read_write> splat_slices: array<atomic<u32>>;
 
-// The line-strip restart index (gpu.geometry.RESTART_INDEX).
-const MW_SPLAT_RESTART: u32 = 0xFFFFFFFFu;
+// Invocations per workgroup: one strip index each (passes.shadow_maps.SPLAT_WORKGROUP).
+const MW_SPLAT_WORKGROUP: u32 = 64u;
 
 struct MwSplatPoint {
     texel: vec3f,   // texel-space x, y (v down, as the maps) and light clip z
@@ -85,7 +85,7 @@ fn mw_splat_segment(j: u32) -> MwSplatSegment {
     }
     let i0 = splat_indices[j];
     let i1 = splat_indices[j + 1u];
-    if (i0 == MW_SPLAT_RESTART || i1 == MW_SPLAT_RESTART) {
+    if (i0 == MW_PRIMITIVE_RESTART || i1 == MW_PRIMITIVE_RESTART) {
         return s;
     }
     s.a = mw_splat_point(i0);
@@ -114,12 +114,12 @@ fn mw_splat_texel_index(p: vec2f) -> i32 {
     return select(-1, t.y * size + t.x, on);
 }
 
-// The invocation's strip index: rows of num_workgroups.x workgroups of 64.
+// The invocation's strip index: rows of num_workgroups.x workgroups.
 fn mw_splat_index(id: vec3u, groups: vec3u) -> u32 {
-    return id.y * groups.x * 64u + id.x;
+    return id.y * groups.x * MW_SPLAT_WORKGROUP + id.x;
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(MW_SPLAT_WORKGROUP)
 fn cs_shadow_splat_front(@builtin(global_invocation_id) id: vec3u,
                          @builtin(num_workgroups) groups: vec3u) {
     let s = mw_splat_segment(mw_splat_index(id, groups));
@@ -135,7 +135,7 @@ fn cs_shadow_splat_front(@builtin(global_invocation_id) id: vec3u,
     }
 }
 
-@compute @workgroup_size(64)
+@compute @workgroup_size(MW_SPLAT_WORKGROUP)
 fn cs_shadow_splat_slices(@builtin(global_invocation_id) id: vec3u,
                           @builtin(num_workgroups) groups: vec3u) {
     let s = mw_splat_segment(mw_splat_index(id, groups));

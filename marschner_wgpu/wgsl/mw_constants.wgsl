@@ -21,6 +21,7 @@
 //                                      S ∝ 1/cos²θ_d (MarschnerParams.longitudinal; the
 //                                      codes are the indices of vocabulary.LONGITUDINAL_MODES)
 //   MW_<GUARD>              see reference.py for the reason behind each value.
+//   MW_PRIMITIVE_RESTART    the hair index buffers' strip restart index (0xFFFFFFFF)
 //   MW_MAX_LIGHTS           lights a scene may have: the size of the light arrays of
 //                           mw_hair_shading.wgsl (MwLights) and mw_shadow.wgsl (MwShadows)
 
@@ -39,6 +40,9 @@ const MW_LONGITUDINAL_PAPER: u32 = 1u;
 // indexes both with one light index. Declared once, here; Python reads it with
 // marschner_wgpu.wgsl.layout.const_value("MW_MAX_LIGHTS", ...) (gpu.structs.MAX_LIGHTS).
 const MW_MAX_LIGHTS: u32 = 8u;
+// The line-strip restart index between strands of the hair index buffers
+// (marschner_wgpu.hair.model.PRIMITIVE_RESTART): the passes that pull indices from storage.
+const MW_PRIMITIVE_RESTART: u32 = 0xFFFFFFFFu;
 
 // ---- numerical guards (reference.GUARDS) ---------------------------------------------------
 // Floor on cos θ_d inside the Bravais indices (η' ≤ ≈1.2e3, c ≥ 8e-4) and σ_a′ (≤ 1e3 σ_a).

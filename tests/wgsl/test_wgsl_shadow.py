@@ -248,3 +248,19 @@ def test_slice_units_match_their_twin_at_the_edges():
     assert list(want[:6]) == [0, 0, 1, 0, SLICE_SAMPLE_MAX * SLICE_SCALE,
                               SLICE_SAMPLE_MAX * SLICE_SCALE]
     assert want[6] == round(0.3 * SLICE_SCALE)
+
+
+def test_splat_constants_are_the_hosts():
+    """The splat's WGSL constants and what the host dispatches and writes: the strip restart
+    index (one MW_PRIMITIVE_RESTART for the ribbon and the splat, the hair model's and the
+    geometry's), and the workgroup sizes the dispatch counts divide by."""
+    from marschner_wgpu.gpu.geometry import RESTART_INDEX
+    from marschner_wgpu.hair.model import PRIMITIVE_RESTART
+    from marschner_wgpu.passes import shadow_maps
+
+    for name in ("mw_constants.wgsl", "entry_shadow_splat.wgsl", "entry_hair_ribbon.wgsl"):
+        assert const_value("MW_PRIMITIVE_RESTART", name) == PRIMITIVE_RESTART == RESTART_INDEX
+    assert const_value("MW_SPLAT_WORKGROUP", "entry_shadow_splat.wgsl") == (
+        shadow_maps.SPLAT_WORKGROUP)
+    assert const_value("MW_SHADOW_RESOLVE_WORKGROUP", "entry_shadow_resolve.wgsl") == (
+        shadow_maps.RESOLVE_WORKGROUP)
