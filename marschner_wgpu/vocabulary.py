@@ -42,6 +42,7 @@ __all__ = [
     "VISIBILITY_MODES",
     "SHADOW_MODES",
     "SHADOW_RASTERS",
+    "EYE_RASTERS",
     "SUPERSAMPLE_MAX",
     "TRT_MODES",
     "check_choice",
@@ -127,6 +128,9 @@ SHADOW_MODES = ("auto", "none", "opacity", "deep")
 #: How the deep maps' light-space passes draw the hair (effects.shadow_raster,
 #: plan.shadows.plan_raster): "auto", "compute" (a splat in compute), "lines".
 SHADOW_RASTERS = ("auto", "compute", "lines")
+#: How the eye visibility planes are built (effects.eye_raster, plan.visibility): the same
+#: choices.
+EYE_RASTERS = SHADOW_RASTERS
 
 
 # ---- checks --------------------------------------------------------------------------------

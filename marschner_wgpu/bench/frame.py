@@ -101,6 +101,9 @@ VARIANTS: list[FrameVariant] = [
     FrameVariant("deep maps as lines", ("effects.shadow_raster='lines'",),
                  "as the default with the deep maps' hair rasterised as line strips and "
                  "blended (before the compute splat)"),
+    FrameVariant("eye planes as lines", ("effects.eye_raster='lines'",),
+                 "as the default with the eye visibility planes rasterised (passes eye_depth, "
+                 "eye_opacity; before the compute splat)"),
     FrameVariant("shadow strands every 2nd", ("effects.shadow_strand_step=2",),
                  "as the default, the shadow maps drawing every 2nd strand twice as dense"),
     FrameVariant("shadow strands every 4th", ("effects.shadow_strand_step=4",),
@@ -186,7 +189,10 @@ def _short(name: str) -> str:
     return {"shadow_depth+shadow_cut+shadow_opacity": "shadow",
             "shadow_depth+shadow_splat+shadow_resolve": "shadow",
             "shadow_depth+shadow_opacity": "shadow", "shadow_opacity": "shadow",
-            "hair_oit+oit_composite": "hair", "head+head_depth": "head"}.get(name, name)
+            "hair_oit+oit_composite": "hair", "head+head_depth": "head",
+            "eye_depth+eye_opacity+eye_cut+hair_oit+oit_composite": "eye + hair",
+            "eye_splat+eye_resolve+eye_cut+hair_oit+oit_composite": "eye splat + hair"
+            }.get(name, name)
 
 
 def format_table(rows: list[dict[str, Any]], title: str = "") -> str:

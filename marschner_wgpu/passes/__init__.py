@@ -14,7 +14,9 @@ plan pass name(s)      class                           what it records
 ``hair``               :class:`.hair.HairPass`         opaque unweighted 1-px line strips (the
                                                        benchmark's pre-coverage baseline only)
 ``eye_depth``,         :class:`.oit.OitPass`           the hair's visibility from the eye (first
-``eye_opacity``,                                       depth, optical-depth planes, the depth
+``eye_opacity``,                                       depth, optical-depth planes: rasterised,
+``eye_splat``,                                         or splatted in compute by
+``eye_resolve``,                                       :class:`.eye_splat.EyeSplat`; the depth
 ``eye_cut``,                                           cut of what it hides), the hair,
 ``hair_oit``,                                          coverage-weighted lines or ribbons, by
 ``oit_composite``                                      weighted blended OIT, and its composite
@@ -45,7 +47,8 @@ PASS_CLASSES = {
     "shadow_depth": ShadowMapPass, "shadow_cut": ShadowMapPass, "shadow_opacity": ShadowMapPass,
     "shadow_splat": ShadowMapPass, "shadow_resolve": ShadowMapPass,
     "head": HeadPass, "head_depth": HeadPass, "hair": HairPass,
-    "eye_depth": OitPass, "eye_opacity": OitPass, "eye_cut": OitPass, "hair_oit": OitPass,
+    "eye_depth": OitPass, "eye_opacity": OitPass, "eye_splat": OitPass, "eye_resolve": OitPass,
+    "eye_cut": OitPass, "hair_oit": OitPass,
     "oit_composite": OitPass,
     "tonemap": TonemapPass,
 }

@@ -11,7 +11,9 @@ no vertex buffer). Both are single-sampled whatever ``render.msaa`` and depth-te
 
 When the plan has ``eye_depth`` and ``eye_opacity`` (``plan.visibility``), two cheap passes
 over the same strands come first: the first hair depth of each pixel, then each fragment's
-optical depth −ln(1 − α) into planes behind it (``wgsl/mw_visibility.wgsl``); the hair pass
+optical depth −ln(1 − α) into planes behind it (``wgsl/mw_visibility.wgsl``); with
+``eye_splat`` and ``eye_resolve`` instead, a compute splat builds the same maps
+(:class:`marschner_wgpu.passes.eye_splat.EyeSplat`). The hair pass
 then weights each fragment by its visibility from the eye instead of [MB13]'s depth weight,
 and discards the fragments hidden behind more than ``MW_EYE_VISIBLE_MIN`` of transmittance
 before shading them (``docs/coverage.md``, "Visibility from the eye").
@@ -28,6 +30,7 @@ import numpy as np
 from marschner_wgpu import gpu, wgsl
 from marschner_wgpu.gpu import layouts
 from marschner_wgpu.gpu.geometry import ALPHA_BUFFER, HAIR_BUFFER
+from marschner_wgpu.passes.eye_splat import EYE_DEPTH_FORMAT, EYE_PLANES_FORMAT, EyeSplat
 from marschner_wgpu.passes.frame import ADDITIVE_BLEND, DEPTH_FORMAT, HDR_FORMAT, Frame
 from marschner_wgpu.plan.primitive import focal_px
 from marschner_wgpu.wgsl.layout import struct_dtype
@@ -44,9 +47,6 @@ COMPOSITE_SHADER = "entry_oit_composite.wgsl"
 RASTER_DTYPE = struct_dtype("MwStrandRaster", "mw_coverage.wgsl")
 #: ``struct MwEyeVisibility`` (``mw_visibility.wgsl``): binding (3, 4) of both hair shaders.
 EYE_DTYPE = struct_dtype("MwEyeVisibility", "mw_visibility.wgsl")
-#: The eye planes (four per array layer) and the first-hair-depth map ℓ₀.
-EYE_PLANES_FORMAT = "rgba16float"
-EYE_DEPTH_FORMAT = "depth32float"
 #: Fragment entry points per primitive and pass.
 #: (eye_depth has none: the vertex stage alone writes the first depth).
 _FRAGMENTS = {"line": {"hair_oit": "fs_hair_oit", "eye_opacity": "fs_hair_oit_eye_opacity"},
@@ -125,6 +125,17 @@ def _group3_layout(ribbon: bool) -> Any:
 class OitPass:
     """Accumulates the coverage-weighted strands, then composites them over the camera
     target; with the plan's eye passes, first the eye planes that weight them."""
+
+    def __init__(self) -> None:
+        self._splat: EyeSplat | None = None
+        self._splat_lock = threading.Lock()  # one pass object serves every thread's frames
+
+    def eye_splat(self) -> EyeSplat:
+        """The eye splat's pipelines (made on first use)."""
+        with self._splat_lock:
+            if self._splat is None:
+                self._splat = EyeSplat()
+            return self._splat
 
     def hair_pipeline(self, constants: Mapping[str, Any], filterable: bool,
                       primitive: str = "line", stage: str = "hair_oit",
@@ -230,7 +241,9 @@ class OitPass:
             n = (layers + 3) // 4
             planes = dev.create_texture(label="OitPass.eye_planes", size=(w, h, n),
                                         format=EYE_PLANES_FORMAT,
-                                        usage=tu.RENDER_ATTACHMENT | tu.TEXTURE_BINDING)
+                                        usage=tu.RENDER_ATTACHMENT | tu.TEXTURE_BINDING
+                                        | tu.STORAGE_BINDING  # written by the splat's resolve
+                                        | tu.COPY_SRC)
             first = dev.create_texture(label="OitPass.eye_first_depth", size=(w, h, 1),
                                        format=EYE_DEPTH_FORMAT,
                                        usage=tu.RENDER_ATTACHMENT | tu.TEXTURE_BINDING)
@@ -329,13 +342,14 @@ class OitPass:
         q = gpu.get_device().queue
         q.write_buffer(t["raster"], 0, raster_record(frame.scene).tobytes())
         plan = frame.plan
-        layers = int(plan.constants["eye_opacity"]["MW_EYE_LAYERS"]) if (
-            "eye_opacity" in plan.passes) else 0
+        build = "eye_splat" if "eye_splat" in plan.passes else "eye_opacity"
+        layers = int(plan.constants[build]["MW_EYE_LAYERS"]) if build in plan.passes else 0
         if layers and frame.hair:
             q.write_buffer(t["eye"], 0, eye_record(
                 frame.scene.camera, frame.bounds, frame.scene.effects.visibility_depth,
                 layers).tobytes())
             maps = self._eye_maps(t, layers)
+            frame.outputs["eye_planes"] = maps[0]
 
             def first_depth(g: int, last: bool) -> tuple[list[Any], dict[str, Any]]:
                 att = {"view": maps[4], "depth_store_op": "store"}
@@ -350,8 +364,11 @@ class OitPass:
                          **({"load_op": "clear", "clear_value": (0.0, 0.0, 0.0, 0.0)}
                             if g == 0 else {"load_op": "load"})} for v in maps[1]], None
 
-            self._draw_hair(encoder, frame, t, "eye_depth", layers, first_depth)
-            self._draw_hair(encoder, frame, t, "eye_opacity", layers, planes)
+            if build == "eye_splat":
+                self.eye_splat().encode(encoder, frame, t, maps[0], maps[4])
+            else:
+                self._draw_hair(encoder, frame, t, "eye_depth", layers, first_depth)
+                self._draw_hair(encoder, frame, t, "eye_opacity", layers, planes)
             if "eye_cut" in plan.passes:
                 cpass = encoder.begin_render_pass(
                     label="OitPass.eye_cut", color_attachments=[],

@@ -62,7 +62,7 @@ def build_plan(scene: Any, *, hair_bounds: tuple[Any, Any] | None = None,
     prim = plan_primitive(scene, radius_range, hair_bounds)
     decisions.append(Decision("primitive", True, f"{prim.primitive}: {prim.reason}; fragments "
                               "weighted by coverage, blended by weighted blended OIT [MB13]"))
-    vis = plan_visibility(scene)
+    vis = plan_visibility(scene, primitive=prim.primitive)
     decisions.append(Decision("visibility from the eye", vis.eye, vis.reason))
     decisions.append(Decision("longitudinal", marschner, _longitudinal_reason(params, shading)))
     eccentric = plan_eccentricity(params, shading, lobes, decisions)

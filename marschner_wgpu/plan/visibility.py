@@ -27,12 +27,20 @@ import dataclasses
 import math
 from typing import Any
 
+from marschner_wgpu.errors import SceneError
 from marschner_wgpu.model.visibility import VISIBLE_MIN
+from marschner_wgpu.plan.shadows import SLICE_BINDING_LIMIT, SLICE_SCALE
 
-__all__ = ["EYE_LAYERS", "VisibilityPlan", "plan_visibility"]
+__all__ = ["EYE_LAYERS", "VisibilityPlan", "eye_slice_bytes", "plan_eye_raster",
+           "plan_visibility"]
 
 #: Eye planes K (MW_EYE_LAYERS): 8 planes, two rgba16float targets.
 EYE_LAYERS = 8
+
+
+def eye_slice_bytes(width: int, height: int, layers: int) -> int:
+    """Bytes of the eye splat's slices: width × height pixels × K u32."""
+    return int(width) * int(height) * int(layers) * 4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,6 +50,8 @@ class VisibilityPlan:
 
     layers: int
     reason: str
+    #: The eye planes are splatted in compute (eye_splat + eye_resolve), not rasterised.
+    splat: bool = False
 
     @property
     def eye(self) -> bool:
@@ -49,7 +59,10 @@ class VisibilityPlan:
 
     @property
     def passes(self) -> tuple[str, ...]:
-        return ("eye_depth", "eye_opacity", "eye_cut") if self.eye else ()
+        if not self.eye:
+            return ()
+        build = ("eye_splat", "eye_resolve") if self.splat else ("eye_depth", "eye_opacity")
+        return (*build, "eye_cut")
 
     @property
     def hair_constants(self) -> dict[str, bool | int]:
@@ -61,23 +74,75 @@ class VisibilityPlan:
         """The eye passes' overrides: their vertex stage is the transform alone."""
         if not self.eye:
             return {}
+        if self.splat:
+            k = {"MW_EYE_LAYERS": self.layers}
+            return {"eye_splat": dict(k), "eye_resolve": dict(k), "eye_cut": {}}
         cheap = {"MW_PER_VERTEX": False, "MW_SMOOTH_PER_VERTEX": False}
         return {"eye_depth": dict(cheap),
                 "eye_opacity": {**cheap, "MW_EYE_LAYERS": self.layers}, "eye_cut": {}}
 
 
-def plan_visibility(scene: Any, draws_hair: bool = True) -> VisibilityPlan:
-    """Decide ``effects.visibility`` for ``scene`` (module docstring), with a reason."""
+def plan_eye_raster(scene: Any, primitive: str, layers: int = EYE_LAYERS) -> tuple[bool, str]:
+    """(compute, reason): how the eye planes are built (``effects.eye_raster``).
+
+    Compute (``eye_splat`` + ``eye_resolve``): a compute shader walks each segment's pixels,
+    one sample per major-axis column (the fragment ``mw_line_fragment_coverage`` keeps), keeps
+    the first hair depth with an atomic max and adds each sample's optical depth to one u32
+    slice with an atomic add; the resolve writes ℓ₀ and the planes. Lines (``eye_depth`` +
+    ``eye_opacity``): the rasterised passes. "auto" is compute for line strands where the
+    slices fit :data:`~marschner_wgpu.plan.shadows.SLICE_BINDING_LIMIT`; ribbons are
+    rasterised (a ribbon lights several pixels of a column, each with its own coverage).
+
+    Raises
+    ------
+    SceneError
+        ``"compute"`` is asked for with ribbons, or with slices beyond the limit.
+    """
+    want = scene.effects.eye_raster
+    r = scene.render
+    need = eye_slice_bytes(r.width, r.height, layers)
+    size = f"{r.width} × {r.height} × {layers} slices × 4 bytes = {need / 2**20:.1f} MiB"
+    if want == "lines":
+        return False, "effects.eye_raster = 'lines': rasterised passes eye_depth, eye_opacity"
+    if primitive != "line":
+        if want == "compute":
+            raise SceneError(
+                f"effects.eye_raster = 'compute' splats line strands (one sample per "
+                f"major-axis pixel column), but the strands are drawn as {primitive}s (wider "
+                "than 0.707 px): use 'auto' or 'lines', or render.primitive = 'line'")
+        return False, (f"effects.eye_raster = 'auto': rasterised passes eye_depth, "
+                       f"eye_opacity, as the strands are {primitive}s")
+    if need > SLICE_BINDING_LIMIT:
+        if want == "compute":
+            raise SceneError(
+                f"effects.eye_raster = 'compute' needs {size}, more than the "
+                f"{SLICE_BINDING_LIMIT // 2**20} MiB storage binding every WebGPU device "
+                "offers: lower render.width × height, or use 'auto' or 'lines'")
+        return False, (f"effects.eye_raster = 'auto': rasterised passes eye_depth, "
+                       f"eye_opacity, as the splat's slices ({size}) exceed WebGPU's default "
+                       f"{SLICE_BINDING_LIMIT // 2**20} MiB storage binding")
+    how = "'compute'" if want == "compute" else "'auto'"
+    return True, (f"effects.eye_raster = {how}: a compute splat walks each segment's pixels "
+                  "(one sample per major-axis column), keeps ℓ₀ with an atomic max and adds τ "
+                  f"to one u32 slice per sample ({size}, 1/{SLICE_SCALE:g} units); "
+                  "eye_resolve writes ℓ₀ and the planes (passes eye_splat, eye_resolve)")
+
+
+def plan_visibility(scene: Any, draws_hair: bool = True,
+                    primitive: str = "line") -> VisibilityPlan:
+    """Decide ``effects.visibility`` for ``scene`` (module docstring) drawn as ``primitive``
+    strands, with a reason."""
     fx = scene.effects
     if not draws_hair:
         return VisibilityPlan(0, "no hair is drawn")
     if fx.visibility == "weighted":
         return VisibilityPlan(0, "effects.visibility = 'weighted': every fragment weighted by "
                                  "[MB13]'s depth weight")
+    splat, how = plan_eye_raster(scene, primitive)
     return VisibilityPlan(EYE_LAYERS, (
         f"effects.visibility = 'eye': each fragment weighted by its visibility from the eye, "
         f"exp(−τ in front), from {EYE_LAYERS} planes of optical depth over "
-        f"{fx.visibility_depth:g} scene units behind each pixel's first hair (passes "
-        f"eye_depth, eye_opacity); fragments whose visibility is below "
-        f"2^{math.log2(VISIBLE_MIN):.0f} are not shaded: "
-        f"the depth test rejects those past the first plane that reaches it (eye_cut)"))
+        f"{fx.visibility_depth:g} scene units behind each pixel's first hair; fragments "
+        f"whose visibility is below 2^{math.log2(VISIBLE_MIN):.0f} are not shaded: "
+        f"the depth test rejects those past the first plane that reaches it (eye_cut); "
+        f"{how}"), splat)

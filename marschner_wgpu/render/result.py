@@ -40,7 +40,8 @@ class RenderResult:
         ``chunks`` (hair draws) and ``strands``.
     outputs : dict
         What passes left for inspection (``"shadow_maps"``: the opacity planes and the
-        first-depth texture of the shadow pass, when it ran).
+        first-depth texture of the shadow pass, when it ran; ``"eye_planes"``: the eye
+        visibility planes, K/4 rgba16float layers of τ, with ``effects.visibility = "eye"``).
     """
 
     image: np.ndarray

@@ -493,6 +493,14 @@ class Effects:
     visibility_depth: float = dataclasses.field(
         default=0.1, metadata=check_with(real(0.0, COORD_MAX, lo_open=True))
     )
+    #: How the eye planes of visibility = "eye" are built: "auto" (compute for line strands
+    #: where the slices fit WebGPU's default 128 MiB storage binding, else the rasterised
+    #: passes), "compute" (a compute shader splats each segment's pixels into u32 slices with
+    #: atomics; a resolve writes the first depth and the planes), "lines" (the rasterised
+    #: eye_depth and eye_opacity passes). plan.visibility, docs/coverage.md.
+    eye_raster: str = dataclasses.field(
+        default="auto", metadata=check_with(choice(*V.EYE_RASTERS))
+    )
 
     def __post_init__(self) -> None:
         validate(self)

@@ -1,4 +1,4 @@
-// requires: mw_shadow.wgsl
+// requires: mw_shadow.wgsl, mw_splat.wgsl
 //
 // entry_shadow_splat.wgsl — entry file of the light-space splat of the deep opacity maps
 // (plan pass "shadow_splat", effects.shadow_raster = "compute"): the hair's line strips are
@@ -40,9 +40,6 @@ override MW_SHADOW_SIZE: u32 = 1024u;
 @group(0) @binding(4) var<storage, read_write> splat_front: array<atomic<u32>>;
 @group(0) @binding(5) var<storage, read_write> splat_slices: array<atomic<u32>>;
 
-// Invocations per workgroup: one strip index each (passes.shadow_maps.SPLAT_WORKGROUP).
-const MW_SPLAT_WORKGROUP: u32 = 64u;
-
 struct MwSplatPoint {
     texel: vec3f,   // texel-space x, y (v down, as the maps) and light clip z
     tangent: vec3f, // world unit tangent
@@ -62,61 +59,29 @@ fn mw_splat_point(i: u32) -> MwSplatPoint {
     return out;
 }
 
-// One segment of the strip, its two ends and the texel columns it samples; `ok` is false at
+// One segment of the strip: its two ends and the texel columns it samples; `ok` is false at
 // a restart or past the end of the index buffer.
 struct MwSplatSegment {
     a: MwSplatPoint,
     b: MwSplatPoint,
-    c0: i32,       // first texel column of the major axis sampled (clamped to the map)
-    c1: i32,       // one past the last
-    am: f32,       // the ends' coordinates along the major axis
-    bm: f32,
+    cols: MwSplatColumns,
     ok: bool,
 }
 
-// Segment j (strip indices j, j + 1): samples at the centres c + ½ of the major-axis texel
-// columns c ∈ [c0, c1) that it crosses, the diamond-exit rule (a shared end is sampled by one
-// of its two segments only).
+// Segment j (strip indices j, j + 1).
 fn mw_splat_segment(j: u32) -> MwSplatSegment {
     var s: MwSplatSegment;
-    s.ok = false;
-    if (j + 1u >= arrayLength(&splat_indices)) {
-        return s;
-    }
-    let i0 = splat_indices[j];
-    let i1 = splat_indices[j + 1u];
-    if (i0 == MW_PRIMITIVE_RESTART || i1 == MW_PRIMITIVE_RESTART) {
+    let n = arrayLength(&splat_indices);
+    let i0 = splat_indices[min(j, n - 1u)];
+    let i1 = splat_indices[min(j + 1u, n - 1u)];
+    s.ok = mw_splat_ends(i0, i1, j, n);
+    if (!s.ok) {
         return s;
     }
     s.a = mw_splat_point(i0);
     s.b = mw_splat_point(i1);
-    let d = s.b.texel.xy - s.a.texel.xy;
-    let x_major = abs(d.x) >= abs(d.y);
-    s.am = select(s.a.texel.y, s.a.texel.x, x_major);
-    s.bm = select(s.b.texel.y, s.b.texel.x, x_major);
-    let size = i32(MW_SHADOW_SIZE);
-    s.c0 = clamp(i32(ceil(min(s.am, s.bm) - 0.5)), 0, size);
-    s.c1 = clamp(i32(ceil(max(s.am, s.bm) - 0.5)), 0, size);
-    s.ok = true;
+    s.cols = mw_splat_columns(s.a.texel.xy, s.b.texel.xy, vec2u(MW_SHADOW_SIZE));
     return s;
-}
-
-// Where along the segment column c's sample lies (c0 ≤ c < c1 implies am ≠ bm).
-fn mw_splat_t(s: MwSplatSegment, c: i32) -> f32 {
-    return (f32(c) + 0.5 - s.am) / (s.bm - s.am);
-}
-
-// The row-major index of the texel holding p (texel space), −1 off the map.
-fn mw_splat_texel_index(p: vec2f) -> i32 {
-    let t = vec2i(floor(p));
-    let size = i32(MW_SHADOW_SIZE);
-    let on = all(t >= vec2i(0)) && all(t < vec2i(size));
-    return select(-1, t.y * size + t.x, on);
-}
-
-// The invocation's strip index: rows of num_workgroups.x workgroups.
-fn mw_splat_index(id: vec3u, groups: vec3u) -> u32 {
-    return id.y * groups.x * MW_SPLAT_WORKGROUP + id.x;
 }
 
 @compute @workgroup_size(MW_SPLAT_WORKGROUP)
@@ -126,9 +91,9 @@ fn cs_shadow_splat_front(@builtin(global_invocation_id) id: vec3u,
     if (!s.ok) {
         return;
     }
-    for (var c = s.c0; c < s.c1; c++) {
-        let p = mix(s.a.texel, s.b.texel, mw_splat_t(s, c));
-        let k = mw_splat_texel_index(p.xy);
+    for (var c = s.cols.c0; c < s.cols.c1; c++) {
+        let p = mix(s.a.texel, s.b.texel, mw_splat_t(s.cols, c));
+        let k = mw_splat_texel_index(p.xy, vec2u(MW_SHADOW_SIZE));
         if (k >= 0) {
             atomicMax(&splat_front[k], bitcast<u32>(1.0 - clamp(p.z, 0.0, 1.0)));
         }
@@ -145,10 +110,10 @@ fn cs_shadow_splat_slices(@builtin(global_invocation_id) id: vec3u,
     var rule0 = shadow_light;
     rule0.line_rule = 0u;  // one sample per major-axis column
     let w = max(shadow_light.strand_weight, MW_SHADOW_STRAND_WEIGHT_MIN);
-    for (var c = s.c0; c < s.c1; c++) {
-        let t = mw_splat_t(s, c);
+    for (var c = s.cols.c0; c < s.cols.c1; c++) {
+        let t = mw_splat_t(s.cols, c);
         let p = mix(s.a.texel, s.b.texel, t);
-        let k = mw_splat_texel_index(p.xy);
+        let k = mw_splat_texel_index(p.xy, vec2u(MW_SHADOW_SIZE));
         if (k >= 0) {
             let z0 = 1.0 - bitcast<f32>(atomicLoad(&splat_front[k]));
             let slice = mw_shadow_slice(p.z - z0, shadow_light.layer_depth, MW_SHADOW_LAYERS);

@@ -12,6 +12,7 @@ import json
 
 import numpy as np
 import pytest
+from support.frame_counts import frame_dispatches
 
 from marschner_wgpu import bake, gpu
 from marschner_wgpu import plan as planmod
@@ -57,7 +58,7 @@ def test_backlit_plan_two_lights_nothing_culled():
     assert p.light_count == 2 and p.constants["hair"]["MW_LIGHT_COUNT"] == 2
     assert p.passes == ("bake_m", "bake_n", "bake_dual", "bake_dual_response",
                         "shadow_depth", "shadow_splat", "shadow_resolve",
-                        "head", "head_depth", "eye_depth", "eye_opacity", "eye_cut", "hair_oit",
+                        "head", "head_depth", "eye_splat", "eye_resolve", "eye_cut", "hair_oit",
                         "oit_composite", "tonemap")
     # every enabled lobe's bound is recorded in its decision, and is above the threshold
     for lobe in ("R", "TT", "TRT"):
@@ -79,7 +80,7 @@ def test_physics_strand_plan_analytic_no_bake_no_fillers():
     assert p.lobes == ("R", "TT", "TRT")  # analytic evaluates the lobes, auto_cull off
     # single scattering, unshadowed (the scene turns dual scattering and shadows off): no LUT
     assert p.luts == () and "bake_n" not in p.constants and "bake_m" not in p.constants
-    assert p.passes == ("eye_depth", "eye_opacity", "eye_cut", "hair_oit", "oit_composite",
+    assert p.passes == ("eye_splat", "eye_resolve", "eye_cut", "hair_oit", "oit_composite",
                         "tonemap")
     assert not p.diffuse and not p.ambient and not p.head_pass
     assert _decision(p, "diffuse").reason == "off in effects"
@@ -213,14 +214,6 @@ def _used_luts(plan):
     return luts
 
 
-def _splat_dispatches(res) -> int:
-    """The frame's own dispatches: the deep maps' splat (front and slices of the one hair chunk
-    these scenes have, then the resolve) per light, unless the maps were kept from the frame
-    before (Renderer.reuse_shadow_maps)."""
-    drawn = "shadow_splat" in res.plan.passes and "shadow_maps_reused" not in res.outputs
-    return 3 * len(res.scene.lights) if drawn else 0
-
-
 @pytest.mark.parametrize("scene_name", ["default", "single_channel"])
 def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name, monkeypatch):
     monkeypatch.setenv("MARSCHNER_WGPU_CACHE", "off")  # no stored bake: the bake dispatches
@@ -230,7 +223,7 @@ def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name, monkeypatch):
     off = _scene(scene_name, *SMALL, "render.lut_size=64", "effects.lobes=['R', 'TT']",
                  "effects.auto_cull=false", "hair.strands=3000", *NO_DUAL)
     res, d = _delta(lambda: renderer.render(off))
-    assert d["dispatches"] == 2 + _splat_dispatches(res)  # bake_m and bake_n ran
+    assert d["dispatches"] == 2 + frame_dispatches(res)  # bake_m and bake_n ran
     assert res.plan.bake_lobes == ("R", "TT")
     luts = _used_luts(res.plan)
     a = luts.to_numpy()
@@ -241,7 +234,7 @@ def test_trt_off_bakes_but_writes_no_trt(renderer, scene_name, monkeypatch):
     # bake_m, bake_n and bake_dual (ALL_ON reads the dual table), and bake_dual_response
     # with dual scattering
     assert d["dispatches"] == 3 + ("bake_dual_response" in full.plan.passes) + (
-        _splat_dispatches(full))
+        frame_dispatches(full))
     full_luts = _used_luts(full.plan)
     assert full_luts.n_layers == (2 if off.material.params.rgb else 1)
     assert full_luts.to_numpy()["N_TRT"].max() > 0
@@ -256,7 +249,7 @@ def test_no_lobes_means_no_bake_dispatch(renderer, overrides, dual_table, monkey
     monkeypatch.setenv("MARSCHNER_WGPU_CACHE", "off")  # no stored bake: the bake dispatches
     bake.clear_cache()
     res, d = _delta(lambda: renderer.render(_scene("default", *SMALL, *overrides)))
-    assert d["dispatches"] == (1 if dual_table else 0)
+    assert d["dispatches"] == (1 if dual_table else 0) + frame_dispatches(res)
     assert "bake_m" not in res.plan.passes and "bake_n" not in res.plan.passes
     assert ("bake_dual" in res.plan.passes) == dual_table
     assert res.plan.luts == (DUAL_LUTS if dual_table else ())
@@ -273,9 +266,9 @@ def test_head_disabled_draws_one_fewer(renderer):
     assert "head" in with_head.plan.passes and "head" not in no_head.plan.passes
     assert with_head.stats["chunks"] == no_head.stats["chunks"]
     assert d_on["draws"] - d_off["draws"] == 1  # the head is one indexed draw
-    # head + hair chunks × (eye_depth, eye_opacity, hair_oit) + eye cut + OIT composite +
-    # tonemap
-    assert d_on["draws"] == 3 * with_head.stats["chunks"] + 4
+    # head + hair chunks × hair_oit + the eye splat's resolve (ℓ₀) + eye cut + OIT
+    # composite + tonemap; the eye splat's dispatches are not draws
+    assert d_on["draws"] == with_head.stats["chunks"] + 5
 
 
 # --- auto-culled vs forced full render ---------------------------------------------------------

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from support.frame_counts import frame_dispatches
 from support.probe import bundled_scene
 
 from marschner_wgpu import MarschnerParams
@@ -62,7 +63,7 @@ def test_none_bakes_and_runs_nothing_dual(renderer, monkeypatch):
         clear_cache()
         before = gpu.stats.dispatches
         result = renderer.render_hair(model, scene)
-        counts[mode] = gpu.stats.dispatches - before
+        counts[mode] = gpu.stats.dispatches - before - frame_dispatches(result)
         assert ("bake_dual" in result.plan.passes) == (mode == "dual")
     assert counts == {"none": 2, "dual": 4}  # dual: bake_dual and bake_dual_response
 
@@ -85,7 +86,8 @@ def test_analytic_dual_bakes_the_dual_table_alone(renderer, monkeypatch):
     clear_cache()
     before = gpu.stats.dispatches
     result = renderer.render_hair(model, scene)
-    assert gpu.stats.dispatches - before == 2  # bake_dual and bake_dual_response
+    # bake_dual and bake_dual_response
+    assert gpu.stats.dispatches - before - frame_dispatches(result) == 2
     plan = result.plan
     assert "bake_dual" in plan.passes and "bake_m" not in plan.passes
     full = bake_luts(plan.params, m_size=plan.lut_size, n_size=plan.lut_size,

@@ -37,7 +37,7 @@ def test_default_plan_runs_everything():
     # The deep maps' hair is splatted in compute (effects.shadow_raster = "auto").
     assert p.passes == ("bake_m", "bake_n", "bake_dual", "bake_dual_response",
                         "shadow_depth", "shadow_splat", "shadow_resolve",
-                        "head", "head_depth", "eye_depth", "eye_opacity", "eye_cut", "hair_oit",
+                        "head", "head_depth", "eye_splat", "eye_resolve", "eye_cut", "hair_oit",
                         "oit_composite", "tonemap")
     assert p.primitive == "line" and p.strand_width_px is None  # no model: width unknown
     assert p.luts == ("M_R", "M_TT", "M_TRT", "cos_theta_d", "N_R", "N_TT", "N_TRT") + DUAL_LUTS
@@ -103,7 +103,7 @@ def test_no_lights_means_no_specular_no_diffuse_no_bake():
 
 def test_head_off_and_kajiya_kay():
     p = plan_of({"head": {"enabled": False}, "render": {"shading": "kajiya-kay"}})
-    assert p.passes == ("eye_depth", "eye_opacity", "eye_cut", "hair_oit", "oit_composite",
+    assert p.passes == ("eye_splat", "eye_resolve", "eye_cut", "hair_oit", "oit_composite",
                         "tonemap") and p.luts == () and p.lobes == ()
     assert p.constants["hair"]["MW_SHADING"] == 1
 

@@ -128,21 +128,58 @@ def _scene(*overrides: str):
         "render.background=[0.0, 0.0, 0.0]", *overrides])
 
 
-def test_plan_runs_the_eye_passes_with_a_reason():
-    p = build_plan(_scene())
+@pytest.mark.parametrize(("raster", "build"), [
+    ("auto", ("eye_splat", "eye_resolve")), ("compute", ("eye_splat", "eye_resolve")),
+    ("lines", ("eye_depth", "eye_opacity"))])
+def test_plan_runs_the_eye_passes_with_a_reason(raster, build):
+    p = build_plan(_scene(f"effects.eye_raster='{raster}'"))
+    assert p.primitive == "line"
     i = p.passes.index("hair_oit")
-    assert p.passes[i - 3:i] == ("eye_depth", "eye_opacity", "eye_cut")
+    assert p.passes[i - 3:i] == (*build, "eye_cut")
     d = {x.effect: x for x in p.decisions}["visibility from the eye"]
-    assert d.enabled and "eye_depth" in d.reason and "2^-10" in d.reason
+    assert d.enabled and "2^-10" in d.reason and f"eye_raster = '{raster}'" in d.reason
+    assert all(name in d.reason for name in build)
     assert p.constants["hair_oit"]["MW_EYE_VISIBILITY"] is True
-    assert p.constants["eye_opacity"]["MW_EYE_LAYERS"] == LAYERS
-    # the eye passes' vertex stage is the transform alone
-    assert p.constants["eye_depth"]["MW_SMOOTH_PER_VERTEX"] is False
-    assert p.constants["eye_opacity"]["MW_PER_VERTEX"] is False
-    off = build_plan(_scene("effects.visibility='weighted'"))
-    assert not {"eye_depth", "eye_opacity", "eye_cut"} & set(off.passes)
+    assert p.constants[build[1]]["MW_EYE_LAYERS"] == LAYERS
+    if raster == "lines":  # the eye passes' vertex stage is the transform alone
+        assert p.constants["eye_depth"]["MW_SMOOTH_PER_VERTEX"] is False
+        assert p.constants["eye_opacity"]["MW_PER_VERTEX"] is False
+    else:
+        assert p.constants["eye_splat"] == p.constants["eye_resolve"] == {
+            "MW_EYE_LAYERS": LAYERS}
+    off = build_plan(_scene("effects.visibility='weighted'", f"effects.eye_raster='{raster}'"))
+    assert not {*build, "eye_cut"} & set(off.passes)
     assert "MW_EYE_VISIBILITY" not in off.constants["hair_oit"]
     assert "'weighted'" in {x.effect: x for x in off.decisions}["visibility from the eye"].reason
+
+
+def test_ribbons_and_oversized_targets_rasterise_the_eye_planes():
+    """"auto" falls back to the rasterised passes, with the reason, where the splat does not
+    apply (ribbons: several pixels of a column each with its own coverage) or does not fit
+    (slices beyond WebGPU's default 128 MiB storage binding: 4096² × 8 × 4 bytes = 512 MiB);
+    "compute" there is an error naming what to change, raised by build_plan (before any GPU
+    work)."""
+    from marschner_wgpu.errors import SceneError
+    from marschner_wgpu.plan.shadows import SLICE_BINDING_LIMIT
+    from marschner_wgpu.plan.visibility import eye_slice_bytes
+
+    ribbon = build_plan(_scene("render.primitive='ribbon'"))
+    assert "eye_depth" in ribbon.passes and "eye_splat" not in ribbon.passes
+    assert "as the strands are ribbons" in {
+        x.effect: x for x in ribbon.decisions}["visibility from the eye"].reason
+    with pytest.raises(SceneError, match="eye_raster = 'compute'.*ribbons"):
+        build_plan(_scene("render.primitive='ribbon'", "effects.eye_raster='compute'"))
+    assert eye_slice_bytes(4096, 4096, LAYERS) > SLICE_BINDING_LIMIT
+    assert eye_slice_bytes(2048, 2048, LAYERS) == SLICE_BINDING_LIMIT  # at the edge: fits
+    big = ("render.width=4096", "render.height=4096", "render.primitive='line'")
+    p = build_plan(_scene(*big))
+    assert "eye_opacity" in p.passes and "exceed WebGPU's default 128 MiB" in {
+        x.effect: x for x in p.decisions}["visibility from the eye"].reason
+    with pytest.raises(SceneError, match="512.0 MiB, more than the 128 MiB"):
+        build_plan(_scene(*big, "effects.eye_raster='compute'"))
+    edge = build_plan(_scene("render.width=2048", "render.height=2048",
+                             "render.primitive='line'", "effects.eye_raster='compute'"))
+    assert "eye_splat" in edge.passes
 
 
 def test_bad_visibility_values_are_refused():
@@ -152,41 +189,98 @@ def test_bad_visibility_values_are_refused():
         _scene("effects.visibility='sorted'")
     with pytest.raises(SceneError, match="visibility_depth"):
         _scene("effects.visibility_depth=0")
+    with pytest.raises(SceneError, match="eye_raster"):
+        _scene("effects.eye_raster='splat'")
 
 
 # --- the GPU against the twin -----------------------------------------------------------------
 
 
-def _sheets(depth_gap: float):
+def _sheets(depth_gap: float, y: float = 0.0):
     """Three wide strands along x, one behind the other (z = 0, −gap, −2 gap), red, green and
-    blue, each covering the middle rows fully: a pixel there holds three fragments."""
+    blue, each covering the middle rows fully: a pixel there holds three fragments. ``y``:
+    their height (a row centre for line strands, :data:`LINE_ROW_Y`)."""
     x = np.linspace(-0.8, 0.8, 9)
     strands, colors = [], []
     for i, c in enumerate([(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)]):
-        strands.append(np.stack([x, np.zeros_like(x), np.full_like(x, -depth_gap * i)], 1))
+        strands.append(np.stack([x, np.full_like(x, y), np.full_like(x, -depth_gap * i)], 1))
         colors.append(np.tile(c, (len(x), 1)))
     return HairModel(points=np.concatenate(strands), counts=[len(x)] * 3,
                      colors=np.concatenate(colors), default_thickness=0.3, taper=0.0)
+
+
+#: World height that the physics-strand camera (eye at z = 3, fov 30°) puts half a pixel
+#: below the centre of the 64² target: the centre of row 32 for strands 3–3.1 units away
+#: (within 1/60 px of it), so each line strand lights one pixel per column there.
+LINE_ROW_Y = -0.5 * 3.05 * math.tan(math.radians(15.0)) / (SIZE / 2)
 
 
 def _flat_plan(scene):
     return build_plan(scene, shading="flat", strand_alpha_min=1.0)
 
 
+@pytest.mark.parametrize(("primitive", "raster"), [
+    ("ribbon", "lines"), ("line", "lines"), ("line", "compute")])
 @pytest.mark.parametrize("alpha", [0.5, 0.8])
-def test_layered_strands_composite_front_to_back(renderer, alpha):
-    """Three half-transparent ribbons 2.2 planes apart (gap 0.05, Δ = 0.18/8): the middle pixels are the exact
-    front-to-back composite (red in front), which [MB13]'s depth weight does not give. Tolerance 2e-3: f16 targets (accumulation, planes) and flat colours."""
-    model = _sheets(0.05)
+def test_layered_strands_composite_front_to_back(renderer, alpha, primitive, raster):
+    """Three half-transparent strands 2.2 planes apart (gap 0.05, Δ = 0.18/8), each covering
+    its pixels fully: those pixels are the exact front-to-back composite (red in front), which
+    [MB13]'s depth weight does not give, whether the eye planes are rasterised or splatted in
+    compute. Ribbons: the middle rows; lines: the row they run along (coverage capped at 1).
+    Tolerance 2e-3: f16 targets (accumulation, planes) and flat colours."""
+    model = _sheets(0.05, y=LINE_ROW_Y if primitive == "line" else 0.0)
     scene = _scene(f"material.opacity={alpha}", "material.diffuse_color=[1.0, 1.0, 1.0]",
-                   "render.primitive='ribbon'", "effects.visibility_depth=0.18")
+                   f"render.primitive='{primitive}'", "effects.visibility_depth=0.18",
+                   f"effects.eye_raster='{raster}'")
     # flat shading (diffuse_color · c): the strand colours themselves
     res = renderer.render_hair(model, scene, plan=_flat_plan(scene))
-    assert "eye_opacity" in res.plan.passes
-    mid = res.hdr[SIZE // 2 - 2:SIZE // 2 + 2, SIZE // 4:3 * SIZE // 4, :3].reshape(-1, 3)
+    assert ("eye_splat" if raster == "compute" else "eye_opacity") in res.plan.passes
+    rows = slice(SIZE // 2 - 2, SIZE // 2 + 2) if primitive == "ribbon" else slice(
+        SIZE // 2, SIZE // 2 + 1)
+    mid = res.hdr[rows, SIZE // 4:3 * SIZE // 4, :3].reshape(-1, 3)
     want = _exact([(1, 0, 0), (0, 1, 0), (0, 0, 1)], [alpha] * 3)
     np.testing.assert_allclose(mid, np.broadcast_to(want, mid.shape), atol=2e-3)
     wscene = scene.with_overrides(["effects.visibility='weighted'"])
     weighted = renderer.render_hair(model, wscene, plan=_flat_plan(wscene))
     wmid = weighted.hdr[SIZE // 2, SIZE // 2, :3]
     assert np.abs(wmid - want).max() > 0.02  # [MB13]'s weight shares it otherwise
+
+
+#: The eye splat against the rasterised eye passes (test below): mean FLIP of the frames,
+#: the image means, and the planes' sums (the same expected optical depth per pixel row).
+EYE_SPLAT_FLIP_MAX, EYE_SPLAT_MEAN_RTOL, EYE_SPLAT_TAU_RTOL = 0.01, 0.01, 0.03
+
+
+def test_the_eye_splat_and_the_lines_shade_the_same(renderer):
+    """The eye planes splatted in compute (``effects.eye_raster = "auto"``) and rasterised:
+    the same frame up to the pixel pattern (lavapipe's rectangular lines light one or two
+    pixels per column, of which the nearest keeps the coverage; the splat adds to that one
+    directly). The default scene's style at 3000 strands, 128², dual scattering and deep
+    shadows. The last plane (all the hair within K·Δ of each pixel's first depth), summed over
+    the image: the same optical depth within 3 %."""
+    from marschner_wgpu import gpu
+    from marschner_wgpu.scene import default_scene_path
+    from marschner_wgpu.testing import compare_images
+
+    scene = load_scene(default_scene_path(), overrides=[
+        "hair.strands=3000", "render.width=128", "render.height=128", "render.msaa=1",
+        "effects.shadow_resolution=256"])
+    model = renderer.load_hair(scene)
+    tau = []
+    for raster in ("auto", "lines"):
+        res = renderer.render_hair(model, scene.with_overrides([
+            f"effects.eye_raster='{raster}'"]))
+        # read now: the next frame of this size reuses the texture
+        tau.append(gpu.read_texture(res.outputs["eye_planes"])[LAYERS // 4 - 1, :, :, 3]
+                   .astype(np.float64))
+        if raster == "auto":
+            splat = res
+        else:
+            lines = res
+    assert "eye_splat" in splat.plan.passes and "eye_opacity" in lines.plan.passes
+    c = compare_images(lines.image, splat.image)
+    assert c.mean_flip <= EYE_SPLAT_FLIP_MAX, c
+    np.testing.assert_allclose(splat.hdr[..., :3].mean(axis=(0, 1)),
+                               lines.hdr[..., :3].mean(axis=(0, 1)), rtol=EYE_SPLAT_MEAN_RTOL)
+    assert tau[1].sum() > 100.0  # the hair is there
+    assert tau[0].sum() == pytest.approx(tau[1].sum(), rel=EYE_SPLAT_TAU_RTOL)

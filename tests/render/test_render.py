@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support.frame_counts import frame_dispatches
 from support.hair_models import LINE_WIDE
 from support.probe import (
     HARD_STRANDS,
@@ -188,7 +189,7 @@ def test_camera_change_does_not_rebake(renderer):
     moved = scene.with_overrides(["camera.eye=[1.0, 0.5, 4.0]"])
     result = renderer.render(moved)
     after = gpu.stats.snapshot()
-    assert after["dispatches"] == before["dispatches"]  # no bake
+    assert after["dispatches"] == before["dispatches"] + frame_dispatches(result)  # no bake
     assert after["pipelines_created"] == before["pipelines_created"]
     assert result.timings["bake"] < 50
     # while a material change does bake again

@@ -472,8 +472,9 @@ def test_plan_passes_and_constants():
 
 
 def test_shadow_passes_do_not_run_when_off(renderer):
-    """gpu.stats: shadows off draws head + hair chunks (three passes: plan.visibility) + eye
-    cut + OIT composite + tonemap only;
+    """gpu.stats: shadows off draws head + hair chunks (hair_oit; the eye planes are splatted:
+    three dispatches and the fullscreen ℓ₀, plan.visibility) + eye cut + OIT composite +
+    tonemap only;
     opacity adds one head and one hair draw per light; deep with lines adds head depth, hair
     depth, the depth cut and hair opacity per light (its head is a depth map, not in the
     opacity planes); deep by the splat adds head depth and the fullscreen z₀ per light, and
@@ -501,14 +502,15 @@ def test_shadow_passes_do_not_run_when_off(renderer):
             assert np.isfinite(res.hdr).all()
     finally:
         renderer.reuse_shadow_maps = True
-    # head, one hair chunk × (eye_depth, eye_opacity, hair_oit), eye cut, OIT composite,
-    # tonemap
-    assert counts["none"] == 1 + 3 + 1 + 1 + 1
+    # head, one hair chunk × hair_oit, the eye splat's ℓ₀ resolve, eye cut, OIT composite,
+    # tonemap; the eye splat dispatches front, slices and the planes' resolve every frame
+    assert counts["none"] == 1 + 1 + 1 + 1 + 1 + 1
     assert counts["opacity"] == counts["none"] + 2 * n_lights
     assert counts["deep lines"] == counts["none"] + 4 * n_lights
     assert counts["deep"] == counts["none"] + 2 * n_lights
-    assert dispatches["deep"] == 3 * n_lights
-    assert dispatches["none"] == dispatches["opacity"] == dispatches["deep lines"] == 0
+    eye = 3
+    assert dispatches["deep"] == 3 * n_lights + eye
+    assert dispatches["none"] == dispatches["opacity"] == dispatches["deep lines"] == eye
 
 
 @pytest.mark.parametrize("scattering", ["none", "dual"])

@@ -258,9 +258,15 @@ def test_splat_constants_are_the_hosts():
     from marschner_wgpu.hair.model import PRIMITIVE_RESTART
     from marschner_wgpu.passes import shadow_maps
 
-    for name in ("mw_constants.wgsl", "entry_shadow_splat.wgsl", "entry_hair_ribbon.wgsl"):
+    from marschner_wgpu.passes import eye_splat
+
+    for name in ("mw_constants.wgsl", "entry_shadow_splat.wgsl", "entry_eye_splat.wgsl",
+                 "entry_hair_ribbon.wgsl"):
         assert const_value("MW_PRIMITIVE_RESTART", name) == PRIMITIVE_RESTART == RESTART_INDEX
-    assert const_value("MW_SPLAT_WORKGROUP", "entry_shadow_splat.wgsl") == (
-        shadow_maps.SPLAT_WORKGROUP)
+    # one walk (mw_splat.wgsl) and one dispatch divisor for both splats
+    for name in ("mw_splat.wgsl", "entry_shadow_splat.wgsl", "entry_eye_splat.wgsl"):
+        assert const_value("MW_SPLAT_WORKGROUP", name) == shadow_maps.SPLAT_WORKGROUP
     assert const_value("MW_SHADOW_RESOLVE_WORKGROUP", "entry_shadow_resolve.wgsl") == (
         shadow_maps.RESOLVE_WORKGROUP)
+    assert const_value("MW_EYE_RESOLVE_WORKGROUP", "entry_eye_resolve.wgsl") == (
+        eye_splat.RESOLVE_WORKGROUP)
