@@ -92,12 +92,15 @@ def ALPHA_BUFFER(location: int) -> dict[str, Any]:  # noqa: N802  (a layout, lik
         {"format": "float32", "offset": 0, "shader_location": location}]}
 
 
-def hair_vertex_data(model: HairModel, strands: tuple[int, int] | None = None) -> np.ndarray:
+def hair_vertex_data(model: HairModel, strands: tuple[int, int] | None = None, *,
+                     axes: bool = True) -> np.ndarray:
     """(N, 13) float32 vertex data of ``model``: position, unit tangent (root → tip), colour,
     unit cross-section major axis ⊥ tangent, radius (scene units).
 
     ``strands = (lo, hi)``: only the rows of strands ``lo … hi − 1`` (the same values as in
     the full array), so that :class:`HairGeometry` builds the buffers block by block.
+    ``axes = False``: the axis columns are 0 instead (the shaders read the axis only for an
+    elliptical fibre, ``MW_ECCENTRIC``; parallel transport costs a third of the build).
 
     Raises
     ------
@@ -129,7 +132,7 @@ def hair_vertex_data(model: HairModel, strands: tuple[int, int] | None = None) -
     tangents = model.tangents((lo, hi))
     out[:, 3:6] = tangents
     out[:, 6:9] = colors
-    out[:, 9:12] = vertex_axes(model, (lo, hi), tangents)
+    out[:, 9:12] = vertex_axes(model, (lo, hi), tangents) if axes else 0.0
     out[:, 12] = radius
     return out
 
@@ -262,10 +265,13 @@ class HairGeometry:
     and 4 per strand.
     """
 
-    def __init__(self, model: HairModel, chunk_bytes: int, max_total_bytes: int) -> None:
+    def __init__(self, model: HairModel, chunk_bytes: int, max_total_bytes: int, *,
+                 axes: bool = True) -> None:
         wgpu = import_wgpu()
         device = get_device()
         self.model = model
+        #: The cross-section axes were written (else zeros: ``hair_vertex_data(axes=False)``).
+        self.axes = bool(axes)
         self.chunks = plan_chunks(model.counts, chunk_bytes, max_total_bytes)
         uploader = _Uploader(device)
         self.draws: list[tuple[Any, Any, int]] = [self._upload(device, wgpu, uploader, c)
@@ -292,7 +298,7 @@ class HairGeometry:
         restart = np.full(1, RESTART_INDEX, dtype=np.uint32)
         v_at = i_at = 0
         for a, b in model.strand_blocks(c.strand_lo, c.strand_hi):
-            v_at = uploader.write(vb, v_at, hair_vertex_data(model, (a, b)))
+            v_at = uploader.write(vb, v_at, hair_vertex_data(model, (a, b), axes=self.axes))
             idx = strip_indices(model.counts[a:b], int(off[a]) - c.point_lo)
             if a > c.strand_lo:
                 idx = np.concatenate([restart, idx])

@@ -349,7 +349,13 @@ class HairModel:
         """
         if self.n_points == 0:
             raise ArgumentError("HairModel.bounds(): the model has no points")
-        return self.points.min(axis=0), self.points.max(axis=0)
+        cached = self.__dict__.get("_bounds")
+        if cached is None:  # the model is immutable: computed once (the plan asks twice)
+            lo, hi = self.points.min(axis=0), self.points.max(axis=0)
+            lo.flags.writeable = hi.flags.writeable = False
+            cached = (lo, hi)
+            object.__setattr__(self, "_bounds", cached)
+        return cached
 
     # ---- per-point attributes ------------------------------------------------------------
 

@@ -294,22 +294,24 @@ class Renderer:
                 self._heads = {key: head}  # one head at a time
         return head
 
-    def _hair(self, model: HairModel) -> HairGeometry:
-        """The GPU buffers of ``model``, cached by model identity.
+    def _hair(self, model: HairModel, axes: bool = True) -> HairGeometry:
+        """The GPU buffers of ``model``, cached by model identity; ``axes``: with the
+        cross-section axes (an elliptical fibre's plan reads them; buffers without them are
+        built again with them when such a plan comes).
 
         An evicted geometry is dropped, not ``destroy()``ed: another thread's frame may still
         be recording with it (destroying a buffer before its last submit aborts the process),
         and wgpu frees a dropped buffer at the first submit after its last use."""
         with self._lock:
             geo = self._hair_geometry.get(id(model))
-            if geo is not None and geo.model is model:
+            if geo is not None and geo.model is model and (geo.axes or not axes):
                 self._hair_geometry.move_to_end(id(model))
                 return geo
         with self._building_lock(("geometry", id(model))):
             with self._lock:
                 geo = self._hair_geometry.get(id(model))
-            if geo is None or geo.model is not model:
-                geo = HairGeometry(model, self.chunk_bytes, self.max_total_bytes)
+            if geo is None or geo.model is not model or (axes and not geo.axes):
+                geo = HairGeometry(model, self.chunk_bytes, self.max_total_bytes, axes=axes)
             with self._lock:
                 self._hair_geometry[id(model)] = geo
                 self._hair_geometry.move_to_end(id(model))
@@ -503,7 +505,9 @@ class Renderer:
         t2 = time.perf_counter()
         r = scene.render
         draws_hair = ("hair" in plan.passes or "hair_oit" in plan.passes) and model.n_points
-        hair = self._hair(model) if draws_hair else None
+        # the axes only for an elliptical fibre (MW_ECCENTRIC: the one reader)
+        axes = bool(plan.constants.get("hair", {}).get("MW_ECCENTRIC", False))
+        hair = self._hair(model, axes=axes) if draws_hair else None
         with self._frame_resources(r.width, r.height, plan.msaa) as res:
             frame = Frame(scene=scene, plan=plan, resources=res, hair=hair, head=head,
                           bounds=bounds, luts=luts,

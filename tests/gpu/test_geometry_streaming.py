@@ -96,3 +96,33 @@ def test_many_passes_draw_the_same_frame(device, monkeypatch, case):
     assert many.stats["chunks"] > 1
     assert np.array_equal(many.image, one.image)
     assert np.array_equal(many.hdr, one.hdr)
+
+
+def test_axes_are_uploaded_only_for_an_elliptical_fibre(device):
+    """The cross-section axes (vertex columns 9–11) are read only with MW_ECCENTRIC: a round
+    fibre's buffers hold zeros there (parallel transport skipped), and the first elliptical
+    plan for the same model builds them again with the axes, which later round plans reuse.
+    The other columns are the same either way."""
+    from marschner_wgpu.hair.cross_section import vertex_axes
+
+    renderer = Renderer()
+    base = {**SMALL, "render": {**SMALL["render"], "shading": "analytic"}}
+    round_ = load_scene(base)
+    model = renderer.load_hair(round_)
+    renderer.render_hair(model, round_)
+    geo = renderer._hair_geometry[id(model)]
+    assert not geo.axes
+    got = np.concatenate([gpu.read_buffer(vb, np.float32).reshape(-1, VERTEX_STRIDE // 4)
+                          for vb, _, _ in geo.draws])
+    want = hair_vertex_data(model)
+    assert not got[:, 9:12].any()
+    assert np.array_equal(got[:, :9], want[:, :9]) and np.array_equal(got[:, 12], want[:, 12])
+    oval = load_scene({**base, "material": {"eccentricity": 0.85}})
+    assert renderer.render_hair(model, oval).plan.constants["hair"]["MW_ECCENTRIC"]
+    geo = renderer._hair_geometry[id(model)]
+    assert geo.axes
+    got = np.concatenate([gpu.read_buffer(vb, np.float32).reshape(-1, VERTEX_STRIDE // 4)
+                          for vb, _, _ in geo.draws])
+    assert np.array_equal(got[:, 9:12], vertex_axes(model))
+    renderer.render_hair(model, round_)
+    assert renderer._hair_geometry[id(model)] is geo  # kept: axes are harmless when unread
