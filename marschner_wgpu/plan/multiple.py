@@ -8,7 +8,9 @@ S = 0): the n = 0 backscatter d_b f_back, plus the scattered part at its largest
 max_n d_f(e^(−n(1 − ā_f)) − e^(−n)) (at n* = −ln(1 − ā_f)/ā_f), with the narrowest spread
 (σ̄_f² = β̄_f², a widened lobe's peak is lower), times ``DUAL_BOUND_MARGIN`` for the grid.
 cos θ_i ≤ 1 and Σ E bound the rest, as for the lobes. Computed once per material and kept
-in the persistent cache (:func:`dual_added_bound`).
+in the persistent cache (:func:`dual_added_bound`); a material whose estimate on a coarse
+grid (:func:`dual_added_estimate`, 16× cheaper) is ≥ :data:`ESTIMATE_FACTOR` × the threshold
+is decided by it alone (the cold start of issue 22: 1.6 s of a first render).
 """
 
 from __future__ import annotations
@@ -25,8 +27,9 @@ from marschner_wgpu.model import reference as ref
 from marschner_wgpu.model.params import MarschnerParams
 from marschner_wgpu.plan.bounds import CULL_THRESHOLD_8BIT, output_bound_8bit
 
-__all__ = ["CACHE_KIND", "DUAL_BOUND_MARGIN", "DUAL_BOUND_THETA_R", "MultiplePlan",
-           "dual_added_bound", "plan_multiple_scattering"]
+__all__ = ["CACHE_KIND", "DUAL_BOUND_MARGIN", "DUAL_BOUND_THETA_R", "ESTIMATE_FACTOR",
+           "ESTIMATE_GRID", "MultiplePlan", "dual_added_bound", "dual_added_estimate",
+           "plan_multiple_scattering"]
 
 #: θ_r samples of the bound's grid over [−π/2, π/2] (0.25°: every lobe of the table, whose
 #: widths are ≥ β̄ ≥ 1.25°, peaks within 0.3 % of a sample).
@@ -34,6 +37,15 @@ DUAL_BOUND_THETA_R = 721
 #: Margin on the grid maximum (the θ_i grid is the LUT's own: the shader interpolates between
 #: its columns, a convex combination).
 DUAL_BOUND_MARGIN = 1.05
+
+
+#: The coarse grid of :func:`dual_added_estimate`: dual-table rows θ_i, its θ_r and φ
+#: samples, and the bound's θ_r samples (≈ 1/16 of the bound's work: 0.1 s against 1.6 s).
+ESTIMATE_GRID = {"n": 16, "n_theta_r": 24, "n_phi": 12, "theta_r": 181}
+#: The estimate decides alone when it is at least this many times the cull threshold: it was
+#: 0.94–1.15× the bound over the materials of ``tests/plan/test_multiple.py`` (per channel),
+#: so the bound is then above the threshold too, and dual scattering runs either way.
+ESTIMATE_FACTOR = 4.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,9 +83,21 @@ def dual_added_bound(params: MarschnerParams) -> np.ndarray:
     return value
 
 
-def _dual_added_bound(params: MarschnerParams) -> np.ndarray:
-    t = dual.dual_table(params)
-    theta_r = np.linspace(-0.5 * math.pi, 0.5 * math.pi, DUAL_BOUND_THETA_R)
+@functools.lru_cache(maxsize=16)
+def dual_added_estimate(params: MarschnerParams) -> np.ndarray:
+    """:func:`dual_added_bound`'s computation on the coarse :data:`ESTIMATE_GRID` (r, g, b):
+    not a bound (a coarser integral, a sparser maximum), but within a few per cent of it, so
+    that a material far above the cull threshold is decided without the full table."""
+    g = ESTIMATE_GRID
+    return _dual_added_bound(params, dual.dual_table(params, n=g["n"],
+                                                     n_theta_r=g["n_theta_r"],
+                                                     n_phi=g["n_phi"]), g["theta_r"])
+
+
+def _dual_added_bound(params: MarschnerParams, table: dict[str, np.ndarray] | None = None,
+                      n_theta_r: int = DUAL_BOUND_THETA_R) -> np.ndarray:
+    t = dual.dual_table(params) if table is None else table
+    theta_r = np.linspace(-0.5 * math.pi, 0.5 * math.pi, n_theta_r)
     best = np.zeros(3)
     for i, ti in enumerate(t["theta"]):
         tr = theta_r
@@ -121,6 +145,11 @@ def plan_multiple_scattering(mode: str, shading: str, has_lobes: bool, params: M
     if not auto_cull:
         return MultiplePlan(True, "requested (auto_cull off)")
     threshold = CULL_THRESHOLD_8BIT
+    estimate = output_bound_8bit(dual_added_estimate(params) * irradiance, exposure_scale)
+    if estimate >= ESTIMATE_FACTOR * threshold:  # far above: the full bound is not needed
+        return MultiplePlan(True, f"requested; estimated bound {estimate:.3g} 8-bit steps "
+                                  f"(coarse dual table) is ≥ {ESTIMATE_FACTOR:g}× the cull "
+                                  "threshold")
     bound = output_bound_8bit(dual_added_bound(params) * irradiance, exposure_scale)
     if bound < threshold:
         return MultiplePlan(False, f"auto-culled: largest possible addition {bound:.3g} of an "

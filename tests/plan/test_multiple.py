@@ -141,3 +141,45 @@ def test_black_hair_bound_measured():
     black hair by this bound (the cull threshold is 0.5 of a step)."""
     b = dual_added_bound(MarschnerParams.from_melanin(8.0))
     assert 0.5 < b.max() < 2.0
+
+
+#: Materials of the estimate's band: blond, black (melanin 8), a narrow R lobe and [M03]'s
+#: printed M. Measured estimate ÷ bound per channel: 0.94–1.15 over these and four more.
+ESTIMATE_MATERIALS = [MarschnerParams.from_melanin(0.3), MarschnerParams.from_melanin(8.0),
+                      MarschnerParams(beta_r_deg=2.0), MarschnerParams(longitudinal="paper")]
+
+
+@pytest.mark.parametrize("params", ESTIMATE_MATERIALS,
+                         ids=["blond", "black", "narrow R", "paper"])
+def test_the_coarse_estimate_is_within_a_band_of_the_bound(params):
+    """dual_added_estimate (the coarse grid) against dual_added_bound: within [0.8, 1.25] per
+    channel, so an estimate ≥ ESTIMATE_FACTOR (4) × the threshold implies a bound ≥ 3.2 ×
+    the threshold: the decision is the bound's."""
+    from marschner_wgpu.plan.multiple import ESTIMATE_FACTOR, dual_added_estimate
+
+    ratio = dual_added_estimate(params) / dual_added_bound(params)
+    assert np.all((ratio >= 0.8) & (ratio <= 1.25)), ratio
+    assert ESTIMATE_FACTOR * 0.8 > 1.0
+
+
+def test_far_above_the_threshold_the_bound_is_not_computed(monkeypatch):
+    """The default scene's estimate is ≈ 2e4 8-bit steps, ≫ 4 × 0.5: dual scattering is
+    planned without the full table (its computation would raise here), and the reason says
+    the number is an estimate. A black, −16 EV frame's estimate is close to the threshold: the
+    bound is computed and decides (it culls)."""
+    import marschner_wgpu.plan.multiple as multiple
+
+    calls = []
+
+    def full(params):
+        calls.append(params)
+        return multiple._dual_added_bound(params)
+
+    monkeypatch.setattr(multiple, "dual_added_bound", full)
+    plan = build_plan(bundled_scene("default"))
+    d = {x.effect: x for x in plan.decisions}["multiple scattering"]
+    assert d.enabled and "estimated bound" in d.reason and not calls
+    dark = build_plan(bundled_scene("default", "render.exposure=-16.0",
+                                    "material.sigma_a=[8.0, 12.0, 20.0]"))
+    d = {x.effect: x for x in dark.decisions}["multiple scattering"]
+    assert len(calls) == 1 and not d.enabled and "estimated" not in d.reason
