@@ -4,13 +4,15 @@
 // (plan pass "shadow_splat", effects.shadow_raster = "compute"): the hair's line strips are
 // walked in a compute shader, one invocation per segment, instead of rasterised. Each
 // segment takes one sample per texel column of its major axis (texel-space, the column centres
-// it crosses: the diamond-exit rule of mw_line_coverage, line_rule 0), at the point of the
-// segment over the column centre, its radius, tangent and α interpolated there.
+// it crosses: the diamond-exit rule of mw_line_coverage, line_rule 0; mw_splat.wgsl), at the
+// point of the segment over the column centre, its depth and α·c·k interpolated there.
 //   cs_shadow_splat_front   atomicMax of the bits of 1 − z per texel: z₀, the first hair depth
 //                           (0 where no hair; 1 − z ≥ 0, so the u32 order is the f32 order)
 //   cs_shadow_splat_slices  after it: slice mw_shadow_slice(z − z₀) of the sample's texel gets
 //                           mw_shadow_slice_units(α·c·k), c = mw_shadow_strand_coverage (line
-//                           rule 0), k = MwShadowLight.strand_weight; none past the last plane
+//                           rule 0), k = MwShadowLight.strand_weight, evaluated at the
+//                           segment's ends and interpolated (as vs_shadow_hair's varying);
+//                           none past the last plane
 // Lavapipe runs compute on every core, while its line rasteriser shades and bins on one
 // (docs/shadows.md). Points off the map are skipped (the light frame encloses the bounds).
 //
@@ -109,7 +111,13 @@ fn cs_shadow_splat_slices(@builtin(global_invocation_id) id: vec3u,
     }
     var rule0 = shadow_light;
     rule0.line_rule = 0u;  // one sample per major-axis column
+    // α·c·k at the two ends, interpolated along the segment as the rasterised pass's vertex
+    // stage has it (vs_shadow_hair): one coverage per end, not per sample
     let w = max(shadow_light.strand_weight, MW_SHADOW_STRAND_WEIGHT_MIN);
+    let xa = clamp(s.a.alpha, 0.0, 1.0) * mw_shadow_strand_coverage(rule0, s.a.radius,
+                                                                    s.a.tangent) * w;
+    let xb = clamp(s.b.alpha, 0.0, 1.0) * mw_shadow_strand_coverage(rule0, s.b.radius,
+                                                                    s.b.tangent) * w;
     for (var c = s.cols.c0; c < s.cols.c1; c++) {
         let t = mw_splat_t(s.cols, c);
         let p = mix(s.a.texel, s.b.texel, t);
@@ -118,11 +126,8 @@ fn cs_shadow_splat_slices(@builtin(global_invocation_id) id: vec3u,
             let z0 = 1.0 - bitcast<f32>(atomicLoad(&splat_front[k]));
             let slice = mw_shadow_slice(p.z - z0, shadow_light.layer_depth, MW_SHADOW_LAYERS);
             if (slice < MW_SHADOW_LAYERS) {
-                let cov = mw_shadow_strand_coverage(rule0, mix(s.a.radius, s.b.radius, t),
-                                                    mix(s.a.tangent, s.b.tangent, t));
-                let x = clamp(mix(s.a.alpha, s.b.alpha, t), 0.0, 1.0) * cov * w;
                 atomicAdd(&splat_slices[u32(k) * MW_SHADOW_LAYERS + slice],
-                          mw_shadow_slice_units(x));
+                          mw_shadow_slice_units(mix(xa, xb, t)));
             }
         }
     }
