@@ -14,9 +14,10 @@ the median over rounds, so a drift of the shared machine hits every row alike.
   recording, one submit, the blocking uint8 readback).
 - *× flat*: frame over the ``flat`` row's frame (the first row) of the same round.
 - *per pass*: one more frame after the block with ``pass_timings=True``: each pass object
-  recorded into its own command buffer, submitted alone and waited for (wall clock; the
-  measured fallback for GPU timestamps, ``Renderer.render_hair``). Their sum is a little more
-  than the frame (one wait per pass).
+  (and each part of the OIT pass: eye planes, eye cut, hair, composite) recorded into its
+  own command buffer, submitted alone and waited for (wall clock; the measured fallback for
+  GPU timestamps, ``Renderer.render_hair``). Their sum is a little more than the frame (one
+  wait per part).
 
 Timings on a shared CPU adapter vary ±40 % between runs: compare ratios within one run.
 """
@@ -189,9 +190,8 @@ def _short(name: str) -> str:
     return {"shadow_depth+shadow_cut+shadow_opacity": "shadow",
             "shadow_depth+shadow_splat+shadow_resolve": "shadow",
             "shadow_depth+shadow_opacity": "shadow", "shadow_opacity": "shadow",
-            "hair_oit+oit_composite": "hair", "head+head_depth": "head",
-            "eye_depth+eye_opacity+eye_cut+hair_oit+oit_composite": "eye + hair",
-            "eye_splat+eye_resolve+eye_cut+hair_oit+oit_composite": "eye splat + hair"
+            "head+head_depth": "head", "eye_splat+eye_resolve": "eye splat",
+            "eye_depth+eye_opacity": "eye lines", "oit_composite": "composite"
             }.get(name, name)
 
 

@@ -130,6 +130,11 @@ class Frame:
     after_submit : list of callables
         Run by the renderer once the frame's commands are submitted (a pass notes there
         what its targets hold, never for a frame that failed before its submit).
+    split : callable or None
+        Set by the renderer for a frame with per-pass timings (``render_hair(...,
+        pass_timings=True)``): ``split(encoder, names)`` submits what ``encoder`` holds, waits
+        for it, books the time since the last split under ``names`` and returns a fresh
+        encoder (:meth:`mark`).
     """
 
     scene: Any
@@ -145,6 +150,7 @@ class Frame:
     outputs: dict[str, Any] = dataclasses.field(default_factory=dict)
     reuse_shadow_maps: bool = False
     after_submit: list[Any] = dataclasses.field(default_factory=list)
+    split: Any = None
     _cleared: bool = False
     _hair_depth_written: bool = False
 
@@ -203,6 +209,14 @@ class Frame:
         if write:
             self._hair_depth_written = True
         return att
+
+    def mark(self, encoder: Any, names: str) -> Any:
+        """The end of plan pass(es) ``names`` (joined by '+') inside a pass object's
+        ``encode``: the encoder to go on recording with. In a timed frame (:attr:`split`) what
+        was recorded so far is submitted and timed as ``names``; otherwise ``encoder``
+        itself. A pass object that records several plan passes marks each but its last, which
+        the renderer books under the names left."""
+        return encoder if self.split is None else self.split(encoder, names)
 
     def ensure_cleared(self, encoder: Any) -> None:
         """Clear the camera targets to the background if no camera pass has run yet (a frame

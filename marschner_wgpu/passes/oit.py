@@ -366,9 +366,11 @@ class OitPass:
 
             if build == "eye_splat":
                 self.eye_splat().encode(encoder, frame, t, maps[0], maps[4])
+                encoder = frame.mark(encoder, "eye_splat+eye_resolve")
             else:
                 self._draw_hair(encoder, frame, t, "eye_depth", layers, first_depth)
                 self._draw_hair(encoder, frame, t, "eye_opacity", layers, planes)
+                encoder = frame.mark(encoder, "eye_depth+eye_opacity")
             if "eye_cut" in plan.passes:
                 cpass = encoder.begin_render_pass(
                     label="OitPass.eye_cut", color_attachments=[],
@@ -377,6 +379,7 @@ class OitPass:
                 cpass.set_bind_group(0, maps[5])
                 gpu.draw(cpass, 3)
                 cpass.end()
+                encoder = frame.mark(encoder, "eye_cut")
 
         def oit_targets(g: int, last: bool) -> tuple[list[Any], dict[str, Any]]:
             atts = []
@@ -391,6 +394,7 @@ class OitPass:
             return atts, frame.hair_depth_attachment(keep=not last)
 
         self._draw_hair(encoder, frame, t, "hair_oit", layers, oit_targets)
+        encoder = frame.mark(encoder, "hair_oit")
         cpass = encoder.begin_render_pass(label="OitPass.composite", color_attachments=[{
             "view": frame.resources.resolved_view, "load_op": "load", "store_op": "store"}])
         cpass.set_pipeline(self.composite_pipeline())

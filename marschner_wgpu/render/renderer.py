@@ -467,7 +467,9 @@ class Renderer:
 
         ``pass_timings``: time each pass (``RenderResult.timings["pass:<names>"]``, ms) by
         recording it into a command buffer of its own, submitting it and waiting for it with a
-        one-texel readback (:func:`_wait_for_queue`): wall clock per pass, the measured
+        one-texel readback (:func:`_wait_for_queue`), and inside a pass object each part it
+        marks (``Frame.mark``: the OIT pass's eye planes, eye cut, hair and composite apart),
+        ``<names>`` the plan passes of that part: wall clock per pass, the measured
         fallback for GPU timestamps (the device is not asked for ``timestamp-query``, and on
         Mesa 22.3 lavapipe timestamps are unreliable, ``WGPU-NOTES.md``). The waits add a
         little to the frame; the image is the same."""
@@ -526,14 +528,31 @@ class Renderer:
                 encode_ms = (time.perf_counter() - t2) * 1e3
                 t3 = time.perf_counter()
                 _wait_for_queue(res.ldr)
-                for p in self._frame_passes(plan):
-                    tp = time.perf_counter()
-                    encoder = self.device.create_command_encoder(label="render (timed)")
-                    p.encode(encoder, frame)
-                    gpu.submit(encoder.finish())
+                # each pass object alone, and inside it each part it marks (Frame.mark)
+                state: dict[str, Any] = {}
+
+                def split(enc: Any, names: str) -> Any:
+                    gpu.submit(enc.finish())
                     _wait_for_queue(res.ldr)
-                    per_pass[f"pass:{self._pass_label(p, plan)}"] = (
-                        time.perf_counter() - tp) * 1e3
+                    now = time.perf_counter()
+                    per_pass[f"pass:{names}"] = (now - state["t"]) * 1e3
+                    state["t"] = now
+                    state["marked"].update(names.split("+"))
+                    state["enc"] = self.device.create_command_encoder(label="render (timed)")
+                    return state["enc"]
+
+                frame.split = split
+                for p in self._frame_passes(plan):
+                    state.update(t=time.perf_counter(), marked=set(),
+                                 enc=self.device.create_command_encoder(label="render (timed)"))
+                    p.encode(state["enc"], frame)
+                    gpu.submit(state["enc"].finish())
+                    _wait_for_queue(res.ldr)
+                    rest = "+".join(n for n in self._pass_label(p, plan).split("+")
+                                    if n not in state["marked"])
+                    if rest:
+                        per_pass[f"pass:{rest}"] = (time.perf_counter() - state["t"]) * 1e3
+                frame.split = None
             else:
                 encoder = self.device.create_command_encoder(label="render")
                 for p in self._frame_passes(plan):

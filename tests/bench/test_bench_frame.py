@@ -32,9 +32,9 @@ def test_unknown_variant_names_the_known_ones():
 
 def test_table_shows_ratio_and_passes():
     rows = [{"variant": "flat", "note": "n", "frame_ms": 100.0, "frame_ratio": 1.0,
-             "pass_ms": {"hair_oit+oit_composite": 80.0, "tonemap": 2.0}},
+             "pass_ms": {"hair_oit": 80.0, "oit_composite": 1.0, "tonemap": 2.0}},
             {"variant": "x", "note": "m", "frame_ms": 250.0, "frame_ratio": 2.5,
-             "pass_ms": {"shadow_depth+shadow_opacity": 90.0}}]
+             "pass_ms": {"shadow_depth+shadow_opacity": 90.0, "eye_splat+eye_resolve": 40.0}}]
     t = frame.format_table(rows)
-    assert "| flat | 100 | 1.00 | hair 80, tonemap 2 |" in t
-    assert "| x | 250 | 2.50 | shadow 90 |" in t
+    assert "| flat | 100 | 1.00 | hair_oit 80, composite 1, tonemap 2 |" in t
+    assert "| x | 250 | 2.50 | shadow 90, eye splat 40 |" in t

@@ -17,9 +17,10 @@ def test_pass_timings_name_every_pass_and_leave_the_image_alone(renderer):
     assert not any(k.startswith("pass:") for k in plain.timings)
     passes = {k.removeprefix("pass:"): v for k, v in timed.timings.items()
               if k.startswith("pass:")}
-    # Each pass object once, named by the plan passes it records, in the plan's order.
+    # Each pass object once, named by the plan passes it records, in the plan's order; the
+    # OIT pass's parts apart (Frame.mark: eye planes, eye cut, hair, composite).
     assert list(passes) == ["shadow_depth+shadow_splat+shadow_resolve", "head+head_depth",
-                            "eye_splat+eye_resolve+eye_cut+hair_oit+oit_composite",
+                            "eye_splat+eye_resolve", "eye_cut", "hair_oit", "oit_composite",
                             "tonemap"]
     assert all(v > 0 for v in passes.values())
     assert sum(passes.values()) <= timed.timings["total"]
