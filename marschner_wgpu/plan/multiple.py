@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from typing import Any
 
 import numpy as np
 
@@ -72,26 +73,34 @@ def dual_added_bound(params: MarschnerParams) -> np.ndarray:
     key = cache.entry_key(CACHE_KIND, {"params": params.to_json(),
                                        "theta_r": DUAL_BOUND_THETA_R,
                                        "margin": DUAL_BOUND_MARGIN})
-    stored = cache.load_json(CACHE_KIND, key)
-    if stored is not None:
-        value = np.asarray(stored, dtype=np.float64) if isinstance(stored, list) else None
-        if value is not None and value.shape == (3,) and bool(np.all(value >= 0.0)):
-            return value
-        cache.discard(CACHE_KIND, key, f"expected 3 numbers ≥ 0, found {stored!r:.80}")
-    value = _dual_added_bound(params)
-    cache.store_json(CACHE_KIND, key, [float(v) for v in value])
-    return value
+    return _stored(key, lambda: _dual_added_bound(params))
 
 
 @functools.lru_cache(maxsize=16)
 def dual_added_estimate(params: MarschnerParams) -> np.ndarray:
     """:func:`dual_added_bound`'s computation on the coarse :data:`ESTIMATE_GRID` (r, g, b):
     not a bound (a coarser integral, a sparser maximum), but within a few per cent of it, so
-    that a material far above the cull threshold is decided without the full table."""
+    that a material far above the cull threshold is decided without the full table. Kept in
+    the persistent cache as the bound is (its own key: the grid)."""
     g = ESTIMATE_GRID
-    return _dual_added_bound(params, dual.dual_table(params, n=g["n"],
-                                                     n_theta_r=g["n_theta_r"],
-                                                     n_phi=g["n_phi"]), g["theta_r"])
+    return _stored(cache.entry_key(CACHE_KIND, {"params": params.to_json(), "estimate": g}),
+                   lambda: _dual_added_bound(params, dual.dual_table(
+                       params, n=g["n"], n_theta_r=g["n_theta_r"], n_phi=g["n_phi"]),
+                       g["theta_r"]))
+
+
+def _stored(key: str, compute: Any) -> np.ndarray:
+    """Three numbers ≥ 0 from the persistent cache under ``key``, else ``compute()`` stored
+    there (an entry of another shape is discarded with the cache's one warning line)."""
+    stored = cache.load_json(CACHE_KIND, key)
+    if stored is not None:
+        value = np.asarray(stored, dtype=np.float64) if isinstance(stored, list) else None
+        if value is not None and value.shape == (3,) and bool(np.all(value >= 0.0)):
+            return value
+        cache.discard(CACHE_KIND, key, f"expected 3 numbers ≥ 0, found {stored!r:.80}")
+    value = compute()
+    cache.store_json(CACHE_KIND, key, [float(v) for v in value])
+    return value
 
 
 def _dual_added_bound(params: MarschnerParams, table: dict[str, np.ndarray] | None = None,

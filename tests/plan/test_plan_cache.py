@@ -69,3 +69,22 @@ def test_off_computes_and_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.setattr(multiple, "_dual_added_bound", lambda params: np.array([1.0, 2.0, 3.0]))
     np.testing.assert_array_equal(multiple.dual_added_bound(MarschnerParams()), [1, 2, 3])
     multiple.dual_added_bound.cache_clear()
+
+
+def test_the_estimate_is_stored_apart_from_the_bound(disk, monkeypatch):
+    """The coarse estimate (plan.multiple.dual_added_estimate) is kept under its own key: a
+    later process reads it exactly instead of computing the coarse table, and the bound's
+    entry is another one."""
+    p = MarschnerParams(sigma_a=(0.4, 0.6, 1.0))
+    multiple.dual_added_estimate.cache_clear()
+    estimate = multiple.dual_added_estimate(p)
+    (entry,) = _entries(disk)
+    assert json.loads(entry.read_text()) == [float(v) for v in estimate]
+    multiple.dual_added_estimate.cache_clear()  # a new process
+    monkeypatch.setattr(multiple, "_dual_added_bound",
+                        lambda *a: pytest.fail("computed again despite the stored estimate"))
+    np.testing.assert_array_equal(multiple.dual_added_estimate(p), estimate)
+    multiple.dual_added_estimate.cache_clear()
+    monkeypatch.setattr(multiple, "_dual_added_bound", lambda *a: np.array([1.0, 2.0, 3.0]))
+    multiple.dual_added_bound(p)
+    assert len(_entries(disk)) == 2
