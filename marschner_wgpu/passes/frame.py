@@ -133,8 +133,8 @@ class Frame:
     split : callable or None
         Set by the renderer for a frame with per-pass timings (``render_hair(...,
         pass_timings=True)``): ``split(encoder, names)`` submits what ``encoder`` holds, waits
-        for it, books the time since the last split under ``names`` and returns a fresh
-        encoder (:meth:`mark`).
+        for it, adds the time since the last split to ``names`` and returns a fresh encoder
+        (:meth:`mark`).
     """
 
     scene: Any
@@ -213,9 +213,10 @@ class Frame:
     def mark(self, encoder: Any, names: str) -> Any:
         """The end of plan pass(es) ``names`` (joined by '+') inside a pass object's
         ``encode``: the encoder to go on recording with. In a timed frame (:attr:`split`) what
-        was recorded so far is submitted and timed as ``names``; otherwise ``encoder``
-        itself. A pass object that records several plan passes marks each but its last, which
-        the renderer books under the names left."""
+        was recorded so far is submitted and timed as ``names`` (added up over the marks of
+        the same names: the shadow pass marks its parts once per light); otherwise
+        ``encoder`` itself. What follows a pass object's last mark is booked under the names
+        it did not mark."""
         return encoder if self.split is None else self.split(encoder, names)
 
     def ensure_cleared(self, encoder: Any) -> None:

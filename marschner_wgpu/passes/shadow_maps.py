@@ -439,9 +439,13 @@ class ShadowMapPass:
             q.write_buffer(pf.light_bufs[i], 0, records[i:i + 1].tobytes())
             if splat:  # layer 2i: the head's depth; z₀ and the planes from the splat
                 self._encode_depth(encoder, pf, i, head, [], hair_layer=False)
-                self._encode_splat(encoder, pf, i, per_light, size, groups, alpha,
-                                   plan.constants["shadow_splat"],
-                                   plan.constants["shadow_resolve"])
+                encoder = frame.mark(encoder, "shadow_depth")
+                self._encode_splat(encoder, pf, i, groups, alpha,
+                                   plan.constants["shadow_splat"])
+                encoder = frame.mark(encoder, "shadow_splat")
+                self._encode_resolve(encoder, pf, i, per_light, size,
+                                     plan.constants["shadow_resolve"])
+                encoder = frame.mark(encoder, "shadow_resolve")
                 continue
             if deep:  # layer 2i: the head's depth; layer 2i + 1: z₀, the first hair depth
                 self._encode_depth(encoder, pf, i, head, groups)
@@ -534,14 +538,12 @@ class ShadowMapPass:
                                  d.first_index)
             opass.end()
 
-    def _encode_splat(self, encoder: Any, pf: _PerFrame, i: int, per_light: int, size: int,
-                      groups: list[list[Any]], alpha: list[Any], consts: Mapping[str, Any],
-                      resolve_consts: Mapping[str, Any]) -> None:
+    def _encode_splat(self, encoder: Any, pf: _PerFrame, i: int, groups: list[list[Any]],
+                      alpha: list[Any], consts: Mapping[str, Any]) -> None:
         """Light ``i``'s hair by the compute splat (``entry_shadow_splat.wgsl``): the first
-        depth into ``pf.front``, the samples into ``pf.slices``, then z₀ into depth layer
-        2i + 1 and the planes into array layers i·per_light … (``entry_shadow_resolve.wgsl``).
-        Each index buffer the draws use is walked whole (a chunk's, or its every-k-th-strand
-        buffer), one invocation per index."""
+        depth into ``pf.front``, the samples into ``pf.slices`` (:meth:`_encode_resolve` then
+        writes the maps). Each index buffer the draws use is walked whole (a chunk's, or its
+        every-k-th-strand buffer), one invocation per index."""
         strips = {}
         for draws in groups:
             for d in draws:
@@ -567,6 +569,11 @@ class ShadowMapPass:
                 rows = -(-groups_needed // SPLAT_ROW)
                 gpu.dispatch(cpass, min(groups_needed, SPLAT_ROW), rows)
             cpass.end()
+
+    def _encode_resolve(self, encoder: Any, pf: _PerFrame, i: int, per_light: int, size: int,
+                        resolve_consts: Mapping[str, Any]) -> None:
+        """Light ``i``'s splat into its maps (``entry_shadow_resolve.wgsl``): z₀ into depth
+        layer 2i + 1, the planes into array layers i·per_light …"""
         fpass = encoder.begin_render_pass(
             label=f"ShadowMapPass front light {i}", color_attachments=[],
             depth_stencil_attachment={

@@ -535,7 +535,8 @@ class Renderer:
                     gpu.submit(enc.finish())
                     _wait_for_queue(res.ldr)
                     now = time.perf_counter()
-                    per_pass[f"pass:{names}"] = (now - state["t"]) * 1e3
+                    key = f"pass:{names}"  # a part marked once per light adds up
+                    per_pass[key] = per_pass.get(key, 0.0) + (now - state["t"]) * 1e3
                     state["t"] = now
                     state["marked"].update(names.split("+"))
                     state["enc"] = self.device.create_command_encoder(label="render (timed)")

@@ -143,14 +143,14 @@ def test_black_hair_bound_measured():
     assert 0.5 < b.max() < 2.0
 
 
-#: Materials of the estimate's band: blond, black (melanin 8), a narrow R lobe and [M03]'s
-#: printed M. Measured estimate ÷ bound per channel: 0.94–1.15 over these and four more.
-ESTIMATE_MATERIALS = [MarschnerParams.from_melanin(0.3), MarschnerParams.from_melanin(8.0),
-                      MarschnerParams(beta_r_deg=2.0), MarschnerParams(longitudinal="paper")]
+#: Materials of the estimate's band: blond and black (melanin 0.3 and 8; their bounds are
+#: the ones the tests above compute, so the band costs only the coarse table). Measured
+#: estimate ÷ bound per channel: 0.94–1.15 over these and six more (brown, σ_a 0.1–30, a 2°
+#: and a 15° R lobe, [M03]'s printed M, η = 1.9): docs/cache.md.
+ESTIMATE_MATERIALS = [MarschnerParams.from_melanin(0.3), MarschnerParams.from_melanin(8.0)]
 
 
-@pytest.mark.parametrize("params", ESTIMATE_MATERIALS,
-                         ids=["blond", "black", "narrow R", "paper"])
+@pytest.mark.parametrize("params", ESTIMATE_MATERIALS, ids=["blond", "black"])
 def test_the_coarse_estimate_is_within_a_band_of_the_bound(params):
     """dual_added_estimate (the coarse grid) against dual_added_bound: within [0.8, 1.25] per
     channel, so an estimate ≥ ESTIMATE_FACTOR (4) × the threshold implies a bound ≥ 3.2 ×
