@@ -162,6 +162,7 @@ class ShadowMapPass:
             {"binding": 0, "visibility": wgpu.ShaderStage.FRAGMENT, "buffer": {"type": ro}}])
         self.resolve_layout = dev.create_bind_group_layout(label="ShadowMapPass.resolve",
                                                            entries=[
+            {"binding": 0, "visibility": cs, "buffer": {"type": ro}},
             {"binding": 1, "visibility": cs, "buffer": {"type": ro}},
             {"binding": 2, "visibility": cs,
              "storage_texture": {"access": "write-only", "format": OPACITY_FORMAT,
@@ -588,6 +589,7 @@ class ShadowMapPass:
         cpass = encoder.begin_compute_pass(label=f"ShadowMapPass resolve light {i}")
         cpass.set_pipeline(self.resolve_pipeline(resolve_consts))
         cpass.set_bind_group(0, self._group(pf, f"resolve {i}", self.resolve_layout, [
+            {"binding": 0, "resource": {"buffer": pf.front}},
             {"binding": 1, "resource": {"buffer": pf.slices}},
             {"binding": 2, "resource": pf.maps.create_view(
                 dimension="2d-array", base_array_layer=i * per_light,

@@ -46,6 +46,8 @@ __all__ = [
     "cut_depth",
     "SLICE_BINDING_LIMIT",
     "SLICE_SAMPLE_MAX",
+    "FRONT_Z_MAX",
+    "front_bits",
     "SLICE_SCALE",
     "plan_raster",
     "shadow_slice",
@@ -84,6 +86,10 @@ CUT_SLACK = 1.0e-6
 SLICE_SCALE = 4096.0
 #: MW_SHADOW_SLICE_SAMPLE_MAX: the most one sample adds (α ≤ 1, c ≤ 1, k ≤ 8).
 SLICE_SAMPLE_MAX = 8.0
+#: MW_SHADOW_FRONT_Z_MAX: the largest light depth of the splat's first-depth word
+#: (:func:`front_bits`), below 1 so that a sample's word is never 0 (the resolve's "no
+#: sample"); the light frame's FRAME_MARGIN keeps every hair point below it.
+FRONT_Z_MAX = 0.999999
 #: WebGPU's default ``maxStorageBufferBindingSize`` (128 MiB), which every device offers: one
 #: light's slices (:func:`slice_bytes`) must fit it for the splat.
 SLICE_BINDING_LIMIT = 128 * 2**20
@@ -131,6 +137,13 @@ def slice_units(x: Any) -> np.ndarray:
     + ½⌋, a sample's α·c·k in slice units."""
     return np.floor(np.clip(np.asarray(x, dtype=np.float64), 0.0, SLICE_SAMPLE_MAX)
                     * SLICE_SCALE + 0.5).astype(np.int64)
+
+
+def front_bits(z: Any) -> np.ndarray:
+    """Float64 twin of ``mw_shadow_front_bits``: the u32 bits of the f32 1 − clamp(z, 0,
+    FRONT_Z_MAX) (never 0; larger for a nearer sample)."""
+    zc = np.clip(np.asarray(z, dtype=np.float32), np.float32(0.0), np.float32(FRONT_Z_MAX))
+    return (np.float32(1.0) - zc).astype(np.float32).view(np.uint32)
 
 
 def slice_bytes(resolution: int, layers: int) -> int:

@@ -8,11 +8,14 @@
 //   cs_shadow_resolve                 per texel, the running sum of its K slices, in strand
 //                                     crossings: the cumulative planes O_1 … O_K, four per
 //                                     rgba16float array layer (the layout
-//                                     entry_shadow_opacity.wgsl blends into)
+//                                     entry_shadow_opacity.wgsl blends into); zeros, unread,
+//                                     where its first-depth word is 0 (no sample:
+//                                     mw_shadow_front_bits; 75–80 % of the default's texels)
 // Every texel is written by both.
 //
 // Bindings
-//   @group(0) @binding(0) resolve_front   storage array<u32>, read (fs_shadow_front)
+//   @group(0) @binding(0) resolve_front   storage array<u32>, read (fs_shadow_front and
+//                                         cs_shadow_resolve)
 //   @group(0) @binding(1) resolve_slices  storage array<u32>, read (cs_shadow_resolve)
 //   @group(0) @binding(2) resolve_planes  texture_storage_2d_array<rgba16float, write>: this
 //                                         light's ⌈K/4⌉ layers (cs_shadow_resolve)
@@ -47,7 +50,14 @@ fn cs_shadow_resolve(@builtin(global_invocation_id) id: vec3u) {
     if (id.x >= MW_SHADOW_SIZE || id.y >= MW_SHADOW_SIZE) {
         return;
     }
-    let base = (id.y * MW_SHADOW_SIZE + id.x) * MW_SHADOW_LAYERS;
+    let texel = id.y * MW_SHADOW_SIZE + id.x;
+    if (resolve_front[texel] == 0u) {  // no sample: every slice is 0
+        for (var j = 0u; j < (MW_SHADOW_LAYERS + 3u) / 4u; j++) {
+            textureStore(resolve_planes, vec2i(id.xy), i32(j), vec4f(0.0));
+        }
+        return;
+    }
+    let base = texel * MW_SHADOW_LAYERS;
     var units = 0u;
     for (var j = 0u; j < (MW_SHADOW_LAYERS + 3u) / 4u; j++) {
         var o = vec4f(0.0);

@@ -6,8 +6,9 @@
 // segment takes one sample per texel column of its major axis (texel-space, the column centres
 // it crosses: the diamond-exit rule of mw_line_coverage, line_rule 0; mw_splat.wgsl), at the
 // point of the segment over the column centre, its depth and α·c·k interpolated there.
-//   cs_shadow_splat_front   atomicMax of the bits of 1 − z per texel: z₀, the first hair depth
-//                           (0 where no hair; 1 − z ≥ 0, so the u32 order is the f32 order)
+//   cs_shadow_splat_front   atomicMax of mw_shadow_front_bits(z) (the bits of 1 − z) per
+//                           texel: z₀, the first hair depth (0 where no hair, never for a
+//                           sample; 1 − z > 0, so the u32 order is the f32 order)
 //   cs_shadow_splat_slices  after it: slice mw_shadow_slice(z − z₀) of the sample's texel gets
 //                           mw_shadow_slice_units(α·c·k), c = mw_shadow_strand_coverage (line
 //                           rule 0), k = MwShadowLight.strand_weight, evaluated at the
@@ -97,7 +98,7 @@ fn cs_shadow_splat_front(@builtin(global_invocation_id) id: vec3u,
         let p = mix(s.a.texel, s.b.texel, mw_splat_t(s.cols, c));
         let k = mw_splat_texel_index(p.xy, vec2u(MW_SHADOW_SIZE));
         if (k >= 0) {
-            atomicMax(&splat_front[k], bitcast<u32>(1.0 - clamp(p.z, 0.0, 1.0)));
+            atomicMax(&splat_front[k], mw_shadow_front_bits(p.z));
         }
     }
 }

@@ -147,6 +147,17 @@ fn mw_shadow_slice(dz: f32, layer_depth: f32, layers: u32) -> u32 {
     return layers - u32(inside);
 }
 
+// The splat's first-depth word of a sample at light depth z: the bits of 1 − clamp(z, 0,
+// MW_SHADOW_FRONT_Z_MAX) (an atomic max of them keeps the smallest z: for f32 ≥ 0 the u32
+// order is the f32 order). Never 0, so a texel whose word is 0 has no sample and its slices
+// are all 0: entry_shadow_resolve.wgsl writes its planes without reading them. The light
+// frame's margin (plan.shadows.FRAME_MARGIN, 1 %) keeps every hair point's z below the clamp.
+const MW_SHADOW_FRONT_Z_MAX: f32 = 0.999999;
+
+fn mw_shadow_front_bits(z: f32) -> u32 {
+    return bitcast<u32>(1.0 - clamp(z, 0.0, MW_SHADOW_FRONT_Z_MAX));
+}
+
 // A sample's α·c·k in slice units: round(clamp(x, 0, MW_SHADOW_SLICE_SAMPLE_MAX)·scale).
 fn mw_shadow_slice_units(x: f32) -> u32 {
     return u32(clamp(x, 0.0, MW_SHADOW_SLICE_SAMPLE_MAX) * MW_SHADOW_SLICE_SCALE + 0.5);

@@ -270,3 +270,24 @@ def test_splat_constants_are_the_hosts():
         shadow_maps.RESOLVE_WORKGROUP)
     assert const_value("MW_EYE_RESOLVE_WORKGROUP", "entry_eye_resolve.wgsl") == (
         eye_splat.RESOLVE_WORKGROUP)
+
+
+def test_front_bits_match_their_twin_and_are_never_zero_for_a_sample():
+    """mw_shadow_front_bits against front_bits: at z = 0, mid-range, FRONT_Z_MAX, the far
+    plane z = 1 and beyond it (clamped: a sample's word stays > 0, which the resolve reads as
+    "this texel has samples"), and below 0; a nearer sample has the larger word (the atomic
+    max keeps the nearest). The light frame's margin keeps hair below the clamp."""
+    from marschner_wgpu.plan.shadows import FRAME_MARGIN, FRONT_Z_MAX, front_bits
+
+    assert const_value("MW_SHADOW_FRONT_Z_MAX", "mw_shadow.wgsl") == FRONT_Z_MAX
+    assert 1.0 - FRONT_Z_MAX < FRAME_MARGIN / 100.0
+    z = np.array([0.0, 0.25, 0.5, FRONT_Z_MAX, 1.0, 1.5, -0.5])
+    rows = np.zeros((len(z), 4))
+    rows[:, 0] = z
+    got = probe_rows("o[0] = vec4f(bitcast<f32>(mw_shadow_front_bits(a.x)), 0.0, 0.0, 0.0);",
+                     rows, requires="mw_shadow.wgsl")[:, 0, 0]
+    want = front_bits(z)
+    np.testing.assert_array_equal(got.astype(np.float32).view(np.uint32), want)
+    assert (want > 0).all()
+    assert want[0] > want[1] > want[2] > want[3] and want[3] == want[4] == want[5]
+    assert want[6] == want[0]
