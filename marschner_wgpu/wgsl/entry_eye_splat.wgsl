@@ -10,8 +10,9 @@
 // projected width, the tangent's screen direction and α are interpolated (linearly in the
 // screen, as the line pass's @interpolate(linear) coverage varyings are; ℓ varies by less than
 // a part in 10⁴ of the depth range across a segment of the default scene).
-//   cs_eye_splat_front   atomicMax of the bits of 1 − ℓ per pixel: ℓ₀, the first hair depth
-//                        (0 where no hair; 1 − ℓ ≥ 0, so the u32 order is the f32 order)
+//   cs_eye_splat_front   atomicMax of mw_shadow_front_bits(ℓ) (the bits of 1 − ℓ) per pixel:
+//                        ℓ₀, the first hair depth (0 where no hair, never for a sample: the
+//                        frame's near/far margin keeps ℓ below MW_SHADOW_FRONT_Z_MAX)
 //   cs_eye_splat_slices  after it: slice mw_shadow_slice(ℓ − ℓ₀) of the sample's pixel gets
 //                        mw_shadow_slice_units(τ), τ = mw_eye_optical_depth(α·c) and c =
 //                        mw_line_coverage of the interpolated width and unit direction: the
@@ -120,8 +121,7 @@ fn cs_eye_splat_front(@builtin(global_invocation_id) id: vec3u,
         let t = mw_splat_t(s.cols, c);
         let k = mw_splat_texel_index(mix(s.a.px, s.b.px, t), mw_eye_splat_size());
         if (k >= 0) {
-            let l = clamp(mix(s.a.depth, s.b.depth, t), 0.0, 1.0);
-            atomicMax(&splat_front[k], bitcast<u32>(1.0 - l));
+            atomicMax(&splat_front[k], mw_shadow_front_bits(mix(s.a.depth, s.b.depth, t)));
         }
     }
 }
