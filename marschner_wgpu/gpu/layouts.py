@@ -68,7 +68,8 @@ def lut_layout(filterable: bool) -> Any:
 
 
 def shadow_receiver_layout() -> Any:
-    """Group 2 of the hair passes: MwShadows, opacity planes, first-depth map, sampler."""
+    """Group 2 of the hair passes: MwShadows, opacity planes, first-depth map, the planes'
+    linear sampler and the depth layers' nearest one."""
     def make(device: Any, wgpu: Any) -> Any:
         vis = wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT
         return device.create_bind_group_layout(label="shadows (hair pass)", entries=[
@@ -78,5 +79,8 @@ def shadow_receiver_layout() -> Any:
             {"binding": 2, "visibility": vis,
              "texture": {"sample_type": "depth", "view_dimension": "2d-array"}},
             {"binding": 3, "visibility": vis, "sampler": {"type": "filtering"}},
+            # the deep maps' depth layers are gathered: WebGPU pairs depth textures with
+            # non-filtering samplers only
+            {"binding": 4, "visibility": vis, "sampler": {"type": "non-filtering"}},
         ])
     return _cached(("shadow-receiver",), make)

@@ -174,6 +174,11 @@ class ShadowMapPass:
             label="ShadowMapPass.sampler (linear)", address_mode_u="clamp-to-edge",
             address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge",
             mag_filter="linear", min_filter="linear", mipmap_filter="nearest")
+        # the receivers gather the depth layers through it (mw_shadow_deep_strands)
+        self.gather_sampler = dev.create_sampler(
+            label="ShadowMapPass.sampler (nearest, gathers)", address_mode_u="clamp-to-edge",
+            address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge",
+            mag_filter="nearest", min_filter="nearest", mipmap_filter="nearest")
         self._dummy: tuple[Any, ...] | None = None
         self._dummy_lock = threading.Lock()  # one pass object serves every thread's frames
         self._line_rule: int | None = None
@@ -187,7 +192,8 @@ class ShadowMapPass:
                 {"binding": 0, "resource": {"buffer": shadows_buf}},
                 {"binding": 1, "resource": maps.create_view(dimension="2d-array")},
                 {"binding": 2, "resource": depth.create_view(dimension="2d-array")},
-                {"binding": 3, "resource": self.sampler}])
+                {"binding": 3, "resource": self.sampler},
+                {"binding": 4, "resource": self.gather_sampler}])
 
     def dummy_group(self) -> Any:
         """A receiver group of 1×1 dummies (never read: MW_SHADOWS = 0); never written, so

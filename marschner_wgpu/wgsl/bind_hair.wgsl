@@ -28,6 +28,8 @@
 //   @group(2) @binding(1) shadow_maps    texture_2d_array<f32>  opacity planes, 4 per layer
 //   @group(2) @binding(2) shadow_first_depth texture_depth_2d_array  head depth, z₀ (MW_SHADOWS 2)
 //   @group(2) @binding(3) shadow_sampler sampler (linear, clamp-to-edge)
+//   @group(2) @binding(4) shadow_gather_sampler sampler (nearest, clamp-to-edge; non-filtering:
+//                         the deep maps' depth layers are gathered, mw_shadow_deep_strands)
 //   @group(3) @binding(0) strand_raster  uniform MwStrandRaster (mw_coverage.wgsl; read by
 //                         hair_raster only: the coverage-weighted passes)
 // Vertex buffer 0 (stride 52 bytes): @location(0) position, @location(1) tangent (unit,
@@ -103,6 +105,7 @@ override MW_DUAL_TABLE: bool = false;
 @group(2) @binding(1) var shadow_maps: texture_2d_array<f32>;
 @group(2) @binding(2) var shadow_first_depth: texture_depth_2d_array;
 @group(2) @binding(3) var shadow_sampler: sampler;
+@group(2) @binding(4) var shadow_gather_sampler: sampler;
 @group(3) @binding(0) var<uniform> strand_raster: MwStrandRaster;
 
 struct HairVertexIn {
@@ -168,8 +171,8 @@ fn hair_shade(p: vec3f, t: vec3f, c: vec3f, axis: vec3f, sharp: bool, soft: bool
         var n_strands = 0.0;
         if (MW_SHADOWS != 0u && !given) {
             n_strands = mw_shadow_light_strands(
-                shadow_maps, shadow_sampler, shadow_first_depth, shadow_frames.lights[i], p,
-                MW_SHADOW_LAYERS, MW_SHADOWS == 2u);
+                shadow_maps, shadow_sampler, shadow_first_depth, shadow_gather_sampler,
+                shadow_frames.lights[i], p, MW_SHADOW_LAYERS, MW_SHADOWS == 2u);
         }
         var t_direct = exp(-n_strands);
         let slot = min(i, MW_SPLIT_LIGHTS - 1u);

@@ -19,6 +19,8 @@
 //   @group(1) @binding(1) shadow_maps    texture_2d_array<f32>  opacity planes, 4 per layer
 //   @group(1) @binding(2) shadow_first_depth texture_depth_2d_array  head depth, z₀
 //   @group(1) @binding(3) shadow_sampler sampler (linear, clamp-to-edge)
+//   @group(1) @binding(4) shadow_gather_sampler sampler (nearest, clamp-to-edge: the depth
+//                         layers' gathers)
 //   (group 1 is the shadow pass's receiver group, gpu.layouts.shadow_receiver_layout, the
 //   one the hair passes bind as their group 2)
 //   @group(2) @binding(3) lut_dual texture_2d<f32>, @binding(2) lut_sampler: the hair's LUT
@@ -43,6 +45,7 @@ override MW_HEAD_FORWARD: bool = false;
 @group(1) @binding(1) var shadow_maps: texture_2d_array<f32>;
 @group(1) @binding(2) var shadow_first_depth: texture_depth_2d_array;
 @group(1) @binding(3) var shadow_sampler: sampler;
+@group(1) @binding(4) var shadow_gather_sampler: sampler;
 @group(2) @binding(2) var lut_sampler: sampler;
 @group(2) @binding(3) var lut_dual: texture_2d<f32>;
 
@@ -83,8 +86,8 @@ fn fs_head(f: HeadVertexOut, @builtin(front_facing) front: bool) -> @location(0)
             let light = shadow_frames.lights[i];
             let q = mw_head_shadow_point(light, f.world, n, ls.dir, MW_SHADOWS == 2u);
             t = mw_head_transmittance(mw_shadow_light_strands(
-                shadow_maps, shadow_sampler, shadow_first_depth, light, q, MW_SHADOW_LAYERS,
-                MW_SHADOWS == 2u), a_f, MW_HEAD_FORWARD);
+                shadow_maps, shadow_sampler, shadow_first_depth, shadow_gather_sampler, light, q,
+                MW_SHADOW_LAYERS, MW_SHADOWS == 2u), a_f, MW_HEAD_FORWARD);
         }
         out += mw_head_lambert(albedo, n, ls.dir, ls.irradiance, t);
     }

@@ -252,21 +252,31 @@ fn mw_shadow_opacity_texel(maps: texture_2d_array<f32>, texel: vec2i, layer_base
 // the head's edge is filtered as a visible fraction and the hair's O linearly, as the
 // sampler filters it in opacity maps; V < MW_SHADOW_VISIBLE_MIN gives n =
 // MW_SHADOW_HEAD_OPACITY. Filtering O across texels with different z₀ (a hardware sampler)
-// would mix planes that start at different depths.
+// would mix planes that start at different depths. The 2×2 footprint's head depths and z₀ are
+// read with one textureGather each through `gather`, a non-filtering clamp-to-edge sampler
+// (WebGPU binds depth textures to non-filtering samplers only): the texels x0 + {0, 1} a
+// gather at their shared corner returns, the ones the loop weighs, clamped at the edges as it
+// clamps (half the cost of the eight loads on lavapipe's single-threaded vertex stage).
 fn mw_shadow_deep_strands(maps: texture_2d_array<f32>, first_depth: texture_depth_2d_array,
-                          light: MwShadowLight, uv: vec2f, z: f32, layers: u32) -> f32 {
+                          gather: sampler, light: MwShadowLight, uv: vec2f, z: f32,
+                          layers: u32) -> f32 {
     let size = vec2i(textureDimensions(first_depth).xy);
     let x = uv * vec2f(size) - vec2f(0.5);
     let x0 = floor(x);
     let fr = x - x0;
+    // gather components: x (x0, y0 + 1), y (x0 + 1, y0 + 1), z (x0 + 1, y0), w (x0, y0)
+    let corner = (x0 + vec2f(1.0)) / vec2f(size);
+    let heads = textureGather(first_depth, gather, corner, i32(light.depth_layer));
+    let fronts = textureGather(first_depth, gather, corner, i32(light.depth_layer + 1u));
     var vis = 0.0;
     var ob = 0.0;
     for (var k = 0u; k < 4u; k++) {
         let off = vec2i(i32(k & 1u), i32(k >> 1u));
         let texel = clamp(vec2i(x0) + off, vec2i(0), size - vec2i(1));
         let b = select(1.0 - fr.x, fr.x, off.x == 1) * select(1.0 - fr.y, fr.y, off.y == 1);
-        let z_head = textureLoad(first_depth, texel, i32(light.depth_layer), 0);
-        let z0 = textureLoad(first_depth, texel, i32(light.depth_layer + 1u), 0);
+        let g = select(select(3u, 2u, off.x == 1), select(0u, 1u, off.x == 1), off.y == 1);
+        let z_head = heads[g];
+        let z0 = fronts[g];
         let d = max(light.layer_depth, 1.0e-12);
         let o = mw_shadow_opacity_texel(maps, texel, light.layer_base, layers,
                                         (z - z0) / d - MW_SHADOW_RECEIVER_OFFSET);
@@ -291,13 +301,13 @@ fn mw_shadow_deep_strands(maps: texture_2d_array<f32>, first_depth: texture_dept
 // libvulkan_lvp.so at the first draw, killing the process) for the sampled opacity path;
 // tests/render/test_shadows.py::test_multi_light_shadows_subprocess guards this.
 fn mw_shadow_light_strands(maps: texture_2d_array<f32>, s: sampler,
-                           first_depth: texture_depth_2d_array, light: MwShadowLight,
-                           p: vec3f, layers: u32, deep: bool) -> f32 {
+                           first_depth: texture_depth_2d_array, gather: sampler,
+                           light: MwShadowLight, p: vec3f, layers: u32, deep: bool) -> f32 {
     let c = mw_shadow_coords(light, p);
     let uv = clamp(c.xy, vec2f(0.0), vec2f(1.0));
     var o = 0.0;
     if (deep) {
-        o = mw_shadow_deep_strands(maps, first_depth, light, uv, c.z, layers);
+        o = mw_shadow_deep_strands(maps, first_depth, gather, light, uv, c.z, layers);
     } else {
         o = mw_shadow_opacity(maps, s, uv, light.layer_base, layers, c.z, light.layer_depth);
     }
@@ -308,8 +318,9 @@ fn mw_shadow_light_strands(maps: texture_2d_array<f32>, s: sampler,
 // Transmittance toward one light at world point p: T = exp(−n), n from
 // mw_shadow_light_strands; 1 off the map.
 fn mw_shadow_light_transmittance(maps: texture_2d_array<f32>, s: sampler,
-                                 first_depth: texture_depth_2d_array, light: MwShadowLight,
-                                 p: vec3f, layers: u32, deep: bool) -> f32 {
+                                 first_depth: texture_depth_2d_array, gather: sampler,
+                                 light: MwShadowLight, p: vec3f, layers: u32,
+                                 deep: bool) -> f32 {
     return mw_shadow_transmittance(
-        mw_shadow_light_strands(maps, s, first_depth, light, p, layers, deep));
+        mw_shadow_light_strands(maps, s, first_depth, gather, light, p, layers, deep));
 }

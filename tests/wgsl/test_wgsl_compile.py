@@ -85,7 +85,8 @@ def test_entry_points_and_bindings_kept_their_names_and_numbers():
             ("1", "0", "lut_m"), ("1", "1", "lut_n"), ("1", "2", "lut_sampler"),
             ("1", "3", "lut_dual"), ("1", "4", "lut_dual_response"),
             ("2", "0", "shadow_frames"), ("2", "1", "shadow_maps"),
-            ("2", "2", "shadow_first_depth"), ("2", "3", "shadow_sampler")}
+            ("2", "2", "shadow_first_depth"), ("2", "3", "shadow_sampler"),
+            ("2", "4", "shadow_gather_sampler")}
     # Group 3 (issue 17): the coverage passes' MwStrandRaster, and the ribbon's storage.
     hair |= {("3", "0", "strand_raster")}
     eye = {("3", "4", "eye_visibility"), ("3", "5", "eye_planes"), ("3", "6", "eye_first_depth")}
