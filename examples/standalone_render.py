@@ -329,7 +329,9 @@ def render(npz: Path, size: int) -> tuple[np.ndarray, np.ndarray, dict]:
         {"binding": 0, "resource": {"buffer": shadow_frames}},
         {"binding": 1, "resource": shadow_maps.create_view(dimension="2d-array")},
         {"binding": 2, "resource": shadow_depth.create_view(dimension="2d-array")},
-        {"binding": 3, "resource": sampler}])
+        {"binding": 3, "resource": sampler},
+        # the deep maps' depth layers are gathered through a nearest (non-filtering) sampler
+        {"binding": 4, "resource": device.create_sampler(label="shadow gathers")}])
     gt = device.create_bind_group(layout=tonemap.get_bind_group_layout(0), entries=[
         {"binding": 0, "resource": hdr.create_view()},
         {"binding": 1, "resource": {"buffer": tone}}])
