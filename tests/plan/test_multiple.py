@@ -171,9 +171,9 @@ def test_far_above_the_threshold_the_bound_is_not_computed(monkeypatch):
 
     calls = []
 
-    def full(params):
+    def full(params):  # the bound's place in the flow; its value: the estimate (cheap)
         calls.append(params)
-        return multiple._dual_added_bound(params)
+        return multiple.dual_added_estimate(params)
 
     monkeypatch.setattr(multiple, "dual_added_bound", full)
     plan = build_plan(bundled_scene("default"))
