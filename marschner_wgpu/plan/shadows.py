@@ -48,6 +48,7 @@ __all__ = [
     "SLICE_SAMPLE_MAX",
     "FRONT_Z_MAX",
     "front_bits",
+    "front_depth",
     "SLICE_SCALE",
     "plan_raster",
     "shadow_slice",
@@ -144,6 +145,12 @@ def front_bits(z: Any) -> np.ndarray:
     FRONT_Z_MAX) (never 0; larger for a nearer sample)."""
     zc = np.clip(np.asarray(z, dtype=np.float32), np.float32(0.0), np.float32(FRONT_Z_MAX))
     return (np.float32(1.0) - zc).astype(np.float32).view(np.uint32)
+
+
+def front_depth(bits: Any) -> np.ndarray:
+    """Float64 twin of ``mw_shadow_front_depth``: 1 − the f32 of the u32 ``bits`` (1 for 0,
+    a texel without a sample)."""
+    return 1.0 - np.asarray(bits, dtype=np.uint32).view(np.float32).astype(np.float64)
 
 
 def slice_bytes(resolution: int, layers: int) -> int:

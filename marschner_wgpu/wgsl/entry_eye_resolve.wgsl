@@ -40,7 +40,8 @@ fn vs_eye_front(@builtin(vertex_index) i: u32) -> @builtin(position) vec4f {
 fn fs_eye_front(@builtin(position) pos: vec4f) -> @builtin(frag_depth) f32 {
     let t = vec2u(floor(pos.xy));
     let bits = resolve_front[t.y * u32(strand_raster.viewport.x) + t.x];
-    let d0 = clamp(mw_eye_window_of_depth(eye_visibility, 1.0 - bitcast<f32>(bits)), 0.0, 1.0);
+    let d0 = clamp(mw_eye_window_of_depth(eye_visibility, mw_shadow_front_depth(bits)), 0.0,
+                   1.0);
     return select(1.0, d0, bits != 0u);
 }
 

@@ -8,8 +8,9 @@
 // rasteriser's sub-pixel grid by mw_snap_px) and takes one sample per pixel column of its major
 // axis (mw_splat.wgsl), at the point over the column centre, where the screen position, ℓ, the
 // projected width, the tangent's screen direction and α are interpolated (linearly in the
-// screen, as the line pass's @interpolate(linear) coverage varyings are; ℓ varies by less than
-// a part in 10⁴ of the depth range across a segment of the default scene).
+// screen, as the line pass's @interpolate(linear) coverage varyings are; for ℓ this differs
+// from the perspective-correct value by (w₁ − w₀)²/(2(w₀ + w₁)) at a segment's middle: at most
+// 1.6·10⁻⁴ of the depth range on the default scene, 3 % of an eye plane's spacing).
 //   cs_eye_splat_front   atomicMax of mw_shadow_front_bits(ℓ) (the bits of 1 − ℓ) per pixel:
 //                        ℓ₀, the first hair depth (0 where no hair, never for a sample: the
 //                        frame's near/far margin keeps ℓ below MW_SHADOW_FRONT_Z_MAX)
@@ -137,7 +138,7 @@ fn cs_eye_splat_slices(@builtin(global_invocation_id) id: vec3u,
         let t = mw_splat_t(s.cols, c);
         let k = mw_splat_texel_index(mix(s.a.px, s.b.px, t), mw_eye_splat_size());
         if (k >= 0) {
-            let l0 = 1.0 - bitcast<f32>(atomicLoad(&splat_front[k]));
+            let l0 = mw_shadow_front_depth(atomicLoad(&splat_front[k]));
             let l = clamp(mix(s.a.depth, s.b.depth, t), 0.0, 1.0);
             let slice = mw_shadow_slice(l - l0, eye_visibility.layer_depth, MW_EYE_LAYERS);
             if (slice < MW_EYE_LAYERS) {

@@ -39,7 +39,7 @@ fn vs_shadow_front(@builtin(vertex_index) i: u32) -> @builtin(position) vec4f {
 @fragment
 fn fs_shadow_front(@builtin(position) pos: vec4f) -> @builtin(frag_depth) f32 {
     let t = vec2u(floor(pos.xy));
-    return 1.0 - bitcast<f32>(resolve_front[t.y * MW_SHADOW_SIZE + t.x]);
+    return mw_shadow_front_depth(resolve_front[t.y * MW_SHADOW_SIZE + t.x]);
 }
 
 // Workgroup side, texels (passes.shadow_maps.RESOLVE_WORKGROUP).

@@ -158,6 +158,13 @@ fn mw_shadow_front_bits(z: f32) -> u32 {
     return bitcast<u32>(1.0 - clamp(z, 0.0, MW_SHADOW_FRONT_Z_MAX));
 }
 
+// The depth a first-depth word stands for (the inverse of mw_shadow_front_bits on [0,
+// MW_SHADOW_FRONT_Z_MAX]): 1 − the f32 of `bits`; 1, the far plane, for a texel without a
+// sample (word 0).
+fn mw_shadow_front_depth(bits: u32) -> f32 {
+    return 1.0 - bitcast<f32>(bits);
+}
+
 // A sample's α·c·k in slice units: round(clamp(x, 0, MW_SHADOW_SLICE_SAMPLE_MAX)·scale).
 fn mw_shadow_slice_units(x: f32) -> u32 {
     return u32(clamp(x, 0.0, MW_SHADOW_SLICE_SAMPLE_MAX) * MW_SHADOW_SLICE_SCALE + 0.5);

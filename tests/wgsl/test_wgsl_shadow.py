@@ -272,12 +272,12 @@ def test_splat_constants_are_the_hosts():
         eye_splat.RESOLVE_WORKGROUP)
 
 
-def test_front_bits_match_their_twin_and_are_never_zero_for_a_sample():
+def test_front_words_match_their_twins_and_are_never_zero_for_a_sample():
     """mw_shadow_front_bits against front_bits: at z = 0, mid-range, FRONT_Z_MAX, the far
     plane z = 1 and beyond it (clamped: a sample's word stays > 0, which the resolve reads as
     "this texel has samples"), and below 0; a nearer sample has the larger word (the atomic
     max keeps the nearest). The light frame's margin keeps hair below the clamp."""
-    from marschner_wgpu.plan.shadows import FRAME_MARGIN, FRONT_Z_MAX, front_bits
+    from marschner_wgpu.plan.shadows import FRAME_MARGIN, FRONT_Z_MAX, front_bits, front_depth
 
     assert const_value("MW_SHADOW_FRONT_Z_MAX", "mw_shadow.wgsl") == FRONT_Z_MAX
     assert 1.0 - FRONT_Z_MAX < FRAME_MARGIN / 100.0
@@ -291,3 +291,12 @@ def test_front_bits_match_their_twin_and_are_never_zero_for_a_sample():
     assert (want > 0).all()
     assert want[0] > want[1] > want[2] > want[3] and want[3] == want[4] == want[5]
     assert want[6] == want[0]
+    # mw_shadow_front_depth decodes a word back to its clamped depth (0: the far plane, 1)
+    words = np.append(want, np.uint32(0))
+    rows = np.zeros((len(words), 4))
+    rows[:, 0] = words.view(np.float32)  # the words' bits, passed as f32 and cast back
+    dec = probe_rows("o[0] = vec4f(mw_shadow_front_depth(bitcast<u32>(a.x)), 0.0, 0.0, 0.0);",
+                     rows, requires="mw_shadow.wgsl")[:, 0, 0]
+    np.testing.assert_array_equal(dec.astype(np.float32), front_depth(words).astype(np.float32))
+    np.testing.assert_allclose(front_depth(want), np.clip(z, 0.0, FRONT_Z_MAX), atol=1e-7)
+    assert front_depth(np.uint32(0)) == 1.0
