@@ -153,9 +153,11 @@ def front_depth(bits: Any) -> np.ndarray:
     return 1.0 - np.asarray(bits, dtype=np.uint32).view(np.float32).astype(np.float64)
 
 
-def slice_bytes(resolution: int, layers: int) -> int:
-    """Bytes of one light's splat slices: resolution² texels × K u32."""
-    return int(resolution) ** 2 * int(layers) * 4
+def slice_bytes(resolution: int, layers: int, height: int | None = None) -> int:
+    """Bytes of a splat's slices: resolution² texels (a light's square map; resolution ×
+    ``height`` for another target, the eye's) × K u32."""
+    rows = int(resolution) if height is None else int(height)
+    return int(resolution) * rows * int(layers) * 4
 
 
 def plan_raster(fx: Any, layers: int) -> tuple[bool, str]:

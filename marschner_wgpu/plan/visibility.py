@@ -29,7 +29,7 @@ from typing import Any
 
 from marschner_wgpu.errors import SceneError
 from marschner_wgpu.model.visibility import VISIBLE_MIN
-from marschner_wgpu.plan.shadows import SLICE_BINDING_LIMIT, SLICE_SCALE
+from marschner_wgpu.plan.shadows import SLICE_BINDING_LIMIT, SLICE_SCALE, slice_bytes
 
 __all__ = ["EYE_LAYERS", "VisibilityPlan", "eye_slice_bytes", "plan_eye_raster",
            "plan_visibility"]
@@ -39,8 +39,9 @@ EYE_LAYERS = 8
 
 
 def eye_slice_bytes(width: int, height: int, layers: int) -> int:
-    """Bytes of the eye splat's slices: width × height pixels × K u32."""
-    return int(width) * int(height) * int(layers) * 4
+    """Bytes of the eye splat's slices: width × height pixels × K u32 (the shadow splat's
+    :func:`~marschner_wgpu.plan.shadows.slice_bytes` on a width × height target)."""
+    return slice_bytes(width, layers, height)
 
 
 @dataclasses.dataclass(frozen=True)
