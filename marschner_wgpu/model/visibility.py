@@ -20,8 +20,8 @@ ALPHA_MAX = 0.999
 VISIBLE_MIN = 2.0 ** -10
 #: MW_EYE_CUT_DEPTH = −ln VISIBLE_MIN.
 CUT_DEPTH = -math.log(VISIBLE_MIN)
-#: MW_SHADOW_RECEIVER_OFFSET (the planes are read half a plane toward the eye; the shadow
-#: maps' ``plan.shadows.RECEIVER_OFFSET``, held equal by tests/render/test_eye_visibility.py).
+#: MW_EYE_RECEIVER_OFFSET (the planes are read half a plane toward the eye; the shadow maps
+#: have their own, ``plan.shadows.RECEIVER_OFFSET``; tests/render/test_eye_visibility.py).
 RECEIVER_OFFSET = 0.5
 
 

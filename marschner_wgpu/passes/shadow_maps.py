@@ -31,7 +31,7 @@ from marschner_wgpu.gpu.geometry import (
 )
 from marschner_wgpu.gpu.structs import MAX_LIGHTS, SHADOW_LIGHT_DTYPE
 from marschner_wgpu.passes.frame import ADDITIVE_BLEND, Frame
-from marschner_wgpu.plan.shadows import light_frame, slice_bytes
+from marschner_wgpu.plan.shadows import first_spacing, light_frame, slice_bytes
 
 __all__ = ["DEPTH_FORMAT", "HAIR_COVERAGE_BUFFER", "OPACITY_FORMAT", "ShadowMapPass",
            "shadow_light_records"]
@@ -81,12 +81,11 @@ def shadow_light_records(scene: Any, plan: Any, bounds: tuple[Any, Any],
     out = np.zeros(MAX_LIGHTS, dtype=SHADOW_LIGHT_DTYPE)
     for i, light in enumerate(scene.lights):
         frame = light_frame(light.to_light(), *bounds)
-        if plan.shadows == "deep":
-            spacing = fx.shadow_deep_depth / frame.depth_range / layers
-        else:
-            spacing = 1.0 / layers
+        growth = fx.shadow_deep_growth if plan.shadows == "deep" else 1.0
+        span = fx.shadow_deep_depth / frame.depth_range if plan.shadows == "deep" else 1.0
         out[i]["view_proj"] = frame.wgsl_matrix()
-        out[i]["layer_depth"] = spacing
+        out[i]["layer_depth"] = first_spacing(span, growth, layers)
+        out[i]["layer_growth"] = growth
         out[i]["kappa"] = fx.shadow_kappa
         out[i]["texel_size"] = frame.texel_size(fx.shadow_resolution)
         out[i]["line_rule"] = line_rule

@@ -44,6 +44,10 @@ __all__ = [
     "plan_shadows",
     "strand_coverage",
     "cut_depth",
+    "GROWTH_MIN",
+    "first_spacing",
+    "plane_coord",
+    "plane_depth",
     "SLICE_BINDING_LIMIT",
     "SLICE_SAMPLE_MAX",
     "FRONT_Z_MAX",
@@ -74,10 +78,14 @@ HEAD_OPACITY = 8192.0
 #: of the 2×2 footprint below which a receiver is behind the head.
 VISIBLE_MIN = 1.0e-6
 #: MW_SHADOW_RECEIVER_OFFSET of ``wgsl/mw_shadow.wgsl``: the receiver reads the opacity
-#: O(z − ρΔ), ρ plane spacings toward the light (``docs/shadows.md``).
+#: O(x − ρ), ρ of its local plane spacing toward the light (``docs/shadows.md``, "Plane
+#: placement").
 RECEIVER_OFFSET = 0.5
+#: MW_SHADOW_GROWTH_MIN of ``wgsl/mw_shadow.wgsl``: a plane-spacing growth g with g − 1
+#: below it is even spacing (:func:`plane_coord`, :func:`plane_depth`).
+GROWTH_MIN = 1.0e-3
 #: MW_SHADOW_CUT_HEAD_PLANES of ``wgsl/mw_shadow.wgsl``: the deep maps' depth cut keeps this
-#: many plane spacings of hair behind the head (a receiver reads at most 2 − ρ of them).
+#: many plane coordinates of hair behind the head (a receiver reads at most 2 − ρ of them).
 CUT_HEAD_PLANES = 2.0
 #: MW_SHADOW_CUT_SLACK of ``wgsl/mw_shadow.wgsl``: added to the cut (light clip z) for the
 #: rounding of z₀ + K·Δ.
@@ -113,24 +121,59 @@ class ShadowPlan(NamedTuple):
     pass_constants: dict[str, dict[str, bool | int | float]]
 
 
-def cut_depth(z0: Any, z_head: Any, layer_depth: float, layers: int) -> np.ndarray:
-    """Float64 twin of ``mw_shadow_cut_depth``: the deep maps' depth cut of a texel,
-    min(z₀ + K·Δ, z_head + CUT_HEAD_PLANES·Δ) + CUT_SLACK clamped to [0, 1]. The opacity pass
-    keeps the hair fragments at or in front of it; those behind add to no plane (past z₀ +
-    K·Δ) or to planes no receiver reads (a receiver is read only where z − Δ < z_head, and
-    reads planes up to (1 − ρ)Δ behind itself)."""
-    d = max(float(layer_depth), 0.0)
-    cut = np.minimum(np.asarray(z0, dtype=np.float64) + int(layers) * d,
-                     np.asarray(z_head, dtype=np.float64) + CUT_HEAD_PLANES * d)
-    return np.clip(cut + CUT_SLACK, 0.0, 1.0)
-
-
-def shadow_slice(dz: Any, layer_depth: float, layers: int) -> np.ndarray:
-    """Float64 twin of ``mw_shadow_slice``: the slice a sample at ``dz`` = z − z₀ adds to,
-    #{k = 1..K : dz ≥ k·Δ} (K: none), so that slices 0 … k − 1 sum to O_k."""
-    k = np.arange(1, int(layers) + 1, dtype=np.float64)
+def plane_coord(dz: Any, layer_depth: float, growth: float = 1.0) -> np.ndarray:
+    """Float64 twin of ``mw_shadow_plane_coord``: the plane coordinate x of ``dz`` = z − z₀,
+    log(1 + dz·(g − 1)/Δ)/log g (x = k on plane k), dz/Δ where the planes are even (g − 1 <
+    GROWTH_MIN) or dz ≤ 0."""
     dz = np.asarray(dz, dtype=np.float64)
-    return np.count_nonzero(dz[..., None] >= k * float(layer_depth), axis=-1)
+    x = dz / max(float(layer_depth), 1e-12)
+    gm = max(float(growth) - 1.0, GROWTH_MIN)
+    grown = np.log1p(np.maximum(x, 0.0) * gm) / np.log1p(gm)
+    return np.where((float(growth) - 1.0 < GROWTH_MIN) | (dz <= 0.0), x, grown)
+
+
+def plane_depth(x: Any, layer_depth: float, growth: float = 1.0) -> np.ndarray:
+    """Float64 twin of ``mw_shadow_plane_depth``: the depth behind z₀ of plane coordinate x,
+    Δ·(g^x − 1)/(g − 1) (x·Δ when even)."""
+    x = np.asarray(x, dtype=np.float64)
+    gm = max(float(growth) - 1.0, GROWTH_MIN)
+    if float(growth) - 1.0 < GROWTH_MIN:
+        return x * float(layer_depth)
+    return float(layer_depth) * np.expm1(x * np.log1p(gm)) / gm
+
+
+def first_spacing(span: float, growth: float, layers: int) -> float:
+    """Δ, the first plane spacing of K = ``layers`` planes spanning ``span`` whose spacing
+    grows by ``growth`` from one to the next: span·(g − 1)/(g^K − 1) (span/K when even), so
+    that :func:`plane_depth` (K) = span."""
+    g, k = float(growth), int(layers)
+    if g - 1.0 < GROWTH_MIN:
+        return float(span) / k
+    return float(span) * (g - 1.0) / (g ** k - 1.0)
+
+
+def cut_depth(z0: Any, z_head: Any, layer_depth: float, layers: int,
+              growth: float = 1.0) -> np.ndarray:
+    """Float64 twin of ``mw_shadow_cut_depth``: the deep maps' depth cut of a texel, z₀ +
+    the depth of plane coordinate min(K, x(z_head − z₀) + CUT_HEAD_PLANES), + CUT_SLACK,
+    clamped to [0, 1]. The opacity pass keeps the hair fragments at or in front of it; those
+    behind add to no plane (past plane K) or to planes no receiver reads (a receiver is read
+    only where z − Δ < z_head, and reads planes up to 1 − ρ plane coordinates behind
+    itself; a spacing is ≥ Δ)."""
+    d = max(float(layer_depth), 0.0)
+    z0 = np.asarray(z0, dtype=np.float64)
+    x_head = plane_coord(np.asarray(z_head, dtype=np.float64) - z0, d, growth)
+    planes = np.minimum(float(layers), x_head + CUT_HEAD_PLANES)
+    return np.clip(z0 + plane_depth(planes, d, growth) + CUT_SLACK, 0.0, 1.0)
+
+
+def shadow_slice(x: Any, layers: int) -> np.ndarray:
+    """Float64 twin of ``mw_shadow_slice``: the slice a sample at plane coordinate ``x``
+    (:func:`plane_coord` of z − z₀) adds to, #{k = 1..K : x ≥ k} (K: none), so that slices
+    0 … k − 1 sum to O_k."""
+    k = np.arange(1, int(layers) + 1, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    return np.count_nonzero(x[..., None] >= k, axis=-1)
 
 
 def slice_units(x: Any) -> np.ndarray:

@@ -465,6 +465,13 @@ class Effects:
     shadow_deep_depth: float = dataclasses.field(
         default=0.25, metadata=check_with(real(0.0, COORD_MAX, lo_open=True))
     )
+    #: Deep maps: each plane spacing is this many times the one before, g in [1, 2] (1:
+    #: evenly spaced planes, [YK08]'s layers; > 1: fine planes just behind the first hair
+    #: that still reach hair far behind it, with a longer shadow_deep_depth; docs/shadows.md,
+    #: "Plane placement").
+    shadow_deep_growth: float = dataclasses.field(
+        default=1.0, metadata=check_with(real(1.0, 2.0))
+    )
     #: Multiple scattering: "dual" (dual scattering [Z08], when its bound says it shows) or
     #: "none" (single scattering only).
     multiple_scattering: str = dataclasses.field(

@@ -49,12 +49,12 @@ fn oit_eye_first(pixel: vec2f) -> f32 {
 fn oit_eye_planes(world: vec3f, pixel: vec2f, alpha: f32) -> EyePlanes {
     let dz = mw_eye_depth(eye_visibility, world) - oit_eye_first(pixel);
     let tau = mw_eye_optical_depth(alpha);
-    let d = eye_visibility.layer_depth;
+    let x = mw_eye_plane_coord(dz, eye_visibility);
     var out: EyePlanes;
-    out.p0 = tau * mw_shadow_plane_mask(dz, d, 0u, MW_EYE_LAYERS);
-    out.p1 = tau * mw_shadow_plane_mask(dz, d, 1u, MW_EYE_LAYERS);
-    out.p2 = tau * mw_shadow_plane_mask(dz, d, 2u, MW_EYE_LAYERS);
-    out.p3 = tau * mw_shadow_plane_mask(dz, d, 3u, MW_EYE_LAYERS);
+    out.p0 = tau * mw_shadow_plane_mask(x, 0u, MW_EYE_LAYERS);
+    out.p1 = tau * mw_shadow_plane_mask(x, 1u, MW_EYE_LAYERS);
+    out.p2 = tau * mw_shadow_plane_mask(x, 2u, MW_EYE_LAYERS);
+    out.p3 = tau * mw_shadow_plane_mask(x, 3u, MW_EYE_LAYERS);
     return out;
 }
 

@@ -140,7 +140,8 @@ fn cs_eye_splat_slices(@builtin(global_invocation_id) id: vec3u,
         if (k >= 0) {
             let l0 = mw_shadow_front_depth(atomicLoad(&splat_front[k]));
             let l = clamp(mix(s.a.depth, s.b.depth, t), 0.0, 1.0);
-            let slice = mw_shadow_slice(l - l0, eye_visibility.layer_depth, MW_EYE_LAYERS);
+            let slice = mw_shadow_slice(mw_eye_plane_coord(l - l0, eye_visibility),
+                                        MW_EYE_LAYERS);
             if (slice < MW_EYE_LAYERS) {
                 let u = mw_coverage_unit(mix(s.a.dir_px, s.b.dir_px, t));
                 let cov = mw_line_coverage(mix(s.a.width_px, s.b.width_px, t), u);

@@ -30,5 +30,6 @@ fn fs_shadow_cut(@builtin(position) pos: vec4f) -> @builtin(frag_depth) f32 {
     let texel = vec2i(floor(pos.xy));
     let z_head = textureLoad(first_depth, texel, i32(shadow_light.depth_layer), 0);
     let z0 = textureLoad(first_depth, texel, i32(shadow_light.depth_layer + 1u), 0);
-    return mw_shadow_cut_depth(z0, z_head, shadow_light.layer_depth, MW_SHADOW_LAYERS);
+    return mw_shadow_cut_depth(z0, z_head, shadow_light.layer_depth, shadow_light.layer_growth,
+                               MW_SHADOW_LAYERS);
 }

@@ -68,12 +68,12 @@ fn fs_shadow_opacity(f: ShadowVertexOut) -> ShadowPlanes {
         z0 = textureLoad(first_depth, vec2i(floor(f.clip.xy)), i32(shadow_light.depth_layer + 1u),
                          0);
     }
-    let dz = f.clip.z - z0;
-    let d = shadow_light.layer_depth;
+    let x = mw_shadow_plane_coord(f.clip.z - z0, shadow_light.layer_depth,
+                                  shadow_light.layer_growth);
     var out: ShadowPlanes;
-    out.p0 = f.alpha * mw_shadow_plane_mask(dz, d, 0u, MW_SHADOW_LAYERS);
-    out.p1 = f.alpha * mw_shadow_plane_mask(dz, d, 1u, MW_SHADOW_LAYERS);
-    out.p2 = f.alpha * mw_shadow_plane_mask(dz, d, 2u, MW_SHADOW_LAYERS);
-    out.p3 = f.alpha * mw_shadow_plane_mask(dz, d, 3u, MW_SHADOW_LAYERS);
+    out.p0 = f.alpha * mw_shadow_plane_mask(x, 0u, MW_SHADOW_LAYERS);
+    out.p1 = f.alpha * mw_shadow_plane_mask(x, 1u, MW_SHADOW_LAYERS);
+    out.p2 = f.alpha * mw_shadow_plane_mask(x, 2u, MW_SHADOW_LAYERS);
+    out.p3 = f.alpha * mw_shadow_plane_mask(x, 3u, MW_SHADOW_LAYERS);
     return out;
 }

@@ -125,7 +125,9 @@ fn cs_shadow_splat_slices(@builtin(global_invocation_id) id: vec3u,
         let k = mw_splat_texel_index(p.xy, vec2u(MW_SHADOW_SIZE));
         if (k >= 0) {
             let z0 = mw_shadow_front_depth(atomicLoad(&splat_front[k]));
-            let slice = mw_shadow_slice(p.z - z0, shadow_light.layer_depth, MW_SHADOW_LAYERS);
+            let x = mw_shadow_plane_coord(p.z - z0, shadow_light.layer_depth,
+                                          shadow_light.layer_growth);
+            let slice = mw_shadow_slice(x, MW_SHADOW_LAYERS);
             if (slice < MW_SHADOW_LAYERS) {
                 atomicAdd(&splat_slices[u32(k) * MW_SHADOW_LAYERS + slice],
                           mw_shadow_slice_units(mix(xa, xb, t)));

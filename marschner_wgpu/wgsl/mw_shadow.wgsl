@@ -16,9 +16,17 @@
 //          grows linearly away from the light over the scene's bounds).
 //   z₀     where the planes start: 0 for opacity maps; for deep maps the first hair depth in
 //          this texel (a depth pre-pass; the head has its own depth map there).
-//   Δ      plane spacing in z (MwShadowLight.layer_depth): 1/K for opacity maps (the K planes
-//          cover the bounds), (deep depth)/K/(depth range) for deep maps.
-//   b_k    = z₀ + k·Δ, k = 1..K: plane k.
+//   Δ      the first plane spacing in z (MwShadowLight.layer_depth): 1/K for opacity maps
+//          (the K planes cover the bounds), for deep maps D·(g − 1)/(g^K − 1)/(depth range),
+//          D = effects.shadow_deep_depth the depth the K planes span, g below.
+//   g      the growth of the plane spacing (MwShadowLight.layer_growth, effects.
+//          shadow_deep_growth; 1 for opacity maps): each spacing is g times the one before, so
+//          the planes are fine where receivers are lit (just behind z₀) and still reach the
+//          hair far behind it (a rim light's far side). g − 1 < MW_SHADOW_GROWTH_MIN: even.
+//   b_k    = z₀ + Δ·(g^k − 1)/(g − 1) (z₀ + k·Δ when even), k = 1..K: plane k
+//          (mw_shadow_plane_depth); x(dz) = log(1 + dz·(g − 1)/Δ)/log g (dz/Δ when even or
+//          dz ≤ 0), the plane coordinate of dz = z − z₀ (mw_shadow_plane_coord): b_k − z₀ at
+//          x = k, so every plane test below is one comparison of x with k.
 //   O_k    = Σ α over the strand fragments of this texel with z < b_k; O_0 = 0. Deep maps drop
 //          fragments past the last plane (so no receiver is shadowed by itself or by hair
 //          behind it; a receiver beyond b_K sees O_K, the first K·Δ of hair).
@@ -42,13 +50,15 @@
 //          (k − 1)/4, channel (k − 1) mod 4 (so no prefix sum is needed).
 //          Opacity maps: the head counts as MW_SHADOW_HEAD_OPACITY strands per fragment;
 //          deep maps: the head is a depth map, a receiver behind it (z − Δ ≥ z_head) is unlit.
-//   O(z)   the piecewise-linear interpolation of O_k between planes; the receiver reads
-//          O(z − ρΔ), ρ = MW_SHADOW_RECEIVER_OFFSET = ½ plane spacing toward the light: its
-//          own fragment adds at most α·c/2 to its own n, and hair more than (1 + ρ)Δ in front
-//          counts fully (ρ = 1 ignored every strand within Δ: lit share +15 % over a ray-cast
-//          count at 30k strands, docs/shadows.md; ½ matched the path tracer's shadowed/
-//          unshadowed ratio within 6 % on the default head, bench pathtrace).
-//   n      = κ·O(z − ρΔ), capped at MW_SHADOW_HEAD_OPACITY (mw_shadow_light_strands): strand
+//   O(x)   the piecewise-linear interpolation of O_k between planes (in plane coordinate x);
+//          the receiver reads O(x(z − z₀) − ρ), ρ = MW_SHADOW_RECEIVER_OFFSET = ½ of its
+//          local plane spacing toward the light: its own fragment adds at most α·c/2 to its
+//          own n, and hair more than 1 + ρ spacings in front counts fully (ρ = 1 ignored every
+//          strand within Δ: lit share +15 % over a ray-cast count at 30k strands; ½ matched
+//          the path tracer's shadowed/unshadowed ratio within 6 % on the default head, bench
+//          pathtrace; ¼ and growing planes measured darker than Mitsuba: docs/shadows.md,
+//          "Plane placement").
+//   n      = κ·O(x − ρ), capped at MW_SHADOW_HEAD_OPACITY (mw_shadow_light_strands): strand
 //          crossings between the receiver and the light, what dual scattering [Z08] needs;
 //          κ (MwShadowLight.kappa, effects.shadow_kappa) is a calibration factor, 1 = physical.
 //   T      = exp(−n) (mw_shadow_light_transmittance): the transmittance applied to the light's
@@ -67,16 +77,21 @@ const MW_SHADOW_VISIBLE_MIN: f32 = 1.0e-6;
 // Smallest MwShadowLight.strand_weight used: a record below it (0: a host that leaves the
 // former padding float zero) counts each drawn strand once, never zero times.
 const MW_SHADOW_STRAND_WEIGHT_MIN: f32 = 1.0;
-// Receiver offset ρ toward the light, in plane spacings Δ (see O(z) above;
+// Receiver offset ρ toward the light, in plane spacings (see O(x) above;
 // plan.shadows.RECEIVER_OFFSET).
 const MW_SHADOW_RECEIVER_OFFSET: f32 = 0.5;
+// Growth g of the plane spacing below which the planes are evenly spaced (g − 1 <
+// MW_SHADOW_GROWTH_MIN): (g^k − 1)/(g − 1) and log(1 + x·(g − 1))/log g lose their digits in
+// f32 as g → 1 (plan.shadows.GROWTH_MIN).
+const MW_SHADOW_GROWTH_MIN: f32 = 1.0e-3;
 
 // Deep maps, the opacity pass's depth cut (entry_shadow_cut.wgsl): a hair fragment at z adds
-// to no plane when z − z₀ ≥ K·Δ, and no receiver reads its planes when it lies more than
-// (2 − ρ)Δ behind the head (a receiver at z reads planes up to z − z₀ + (1 − ρ)Δ, and only
-// where z − Δ < z_head). The cut keeps MW_SHADOW_CUT_HEAD_PLANES = 2 ≥ 2 − ρ spacings behind
-// the head, plus MW_SHADOW_CUT_SLACK in z for the rounding of z₀ + K·Δ, so the depth test
-// drops only fragments that would change nothing a receiver reads.
+// to no plane when x(z − z₀) ≥ K, and no receiver reads its planes when it lies more than
+// 2 − ρ plane coordinates behind the head's (a receiver at z reads planes up to x(z − z₀) +
+// 1 − ρ, and only where z − Δ < z_head, so x(z − z₀) < x(z_head − z₀) + 1: a spacing is ≥
+// Δ). The cut keeps MW_SHADOW_CUT_HEAD_PLANES = 2 ≥ 2 − ρ plane coordinates behind the head,
+// plus MW_SHADOW_CUT_SLACK in z for the rounding of the plane depth, so the depth test drops
+// only fragments that would change nothing a receiver reads.
 const MW_SHADOW_CUT_HEAD_PLANES: f32 = 2.0;
 const MW_SHADOW_CUT_SLACK: f32 = 1.0e-6;
 
@@ -93,7 +108,7 @@ struct MwShadowLight {
                           // exit), 1 one per texel of length (rectangular lines: lavapipe)
     strand_weight: f32,   // k, the strands each drawn strand stands for (effects.
                           // shadow_strand_step: every k-th strand drawn, α·c·k each)
-    _pad0: f32,           // padding to a 16-byte row
+    layer_growth: f32,    // g, each plane spacing over the one before (1: even planes)
 }
 
 // Every light's shadow frame (uniform); entries at and above the light count are unused.
@@ -111,18 +126,43 @@ fn mw_shadow_coords(light: MwShadowLight, p: vec3f) -> vec3f {
 // The depth cut of one texel (deep maps): min(z₀ + K·Δ, z_head + MW_SHADOW_CUT_HEAD_PLANES·Δ)
 // + MW_SHADOW_CUT_SLACK, clamped to [0, 1] (a window depth); the opacity pass's depth test
 // ("less-equal") skips the hair fragments behind it (see MW_SHADOW_CUT_HEAD_PLANES).
-fn mw_shadow_cut_depth(z0: f32, z_head: f32, layer_depth: f32, layers: u32) -> f32 {
+fn mw_shadow_cut_depth(z0: f32, z_head: f32, layer_depth: f32, growth: f32,
+                       layers: u32) -> f32 {
     let d = max(layer_depth, 0.0);
-    let cut = min(z0 + f32(layers) * d, z_head + MW_SHADOW_CUT_HEAD_PLANES * d);
+    let x_head = mw_shadow_plane_coord(z_head - z0, d, growth);
+    let planes = min(f32(layers), x_head + MW_SHADOW_CUT_HEAD_PLANES);
+    let cut = z0 + mw_shadow_plane_depth(planes, d, growth);
     return clamp(cut + MW_SHADOW_CUT_SLACK, 0.0, 1.0);
 }
 
-// Which of planes k = 4j + 1 … 4j + 4 a fragment at z − z₀ = dz adds its α to:
-// 1 where dz < k·Δ and k ≤ K, else 0.
-fn mw_shadow_plane_mask(dz: f32, layer_depth: f32, j: u32, layers: u32) -> vec4f {
+// True when the planes are evenly spaced: g − 1 < MW_SHADOW_GROWTH_MIN.
+fn mw_shadow_planes_even(growth: f32) -> bool {
+    return growth - 1.0 < MW_SHADOW_GROWTH_MIN;
+}
+
+// The plane coordinate x of dz = z − z₀ (see x(dz) above): x = k on plane k; dz/Δ when the
+// planes are even or dz ≤ 0 (a receiver in front of its texel's z₀), the same slope at 0.
+fn mw_shadow_plane_coord(dz: f32, layer_depth: f32, growth: f32) -> f32 {
+    let x = dz / max(layer_depth, 1.0e-12);
+    let gm = max(growth - 1.0, MW_SHADOW_GROWTH_MIN);
+    let grown = log(1.0 + max(x, 0.0) * gm) / log(1.0 + gm);
+    return select(grown, x, mw_shadow_planes_even(growth) || dz <= 0.0);
+}
+
+// The depth behind z₀ of plane coordinate x ≥ 0 (the inverse of mw_shadow_plane_coord):
+// Δ·(g^x − 1)/(g − 1), x·Δ when even.
+fn mw_shadow_plane_depth(x: f32, layer_depth: f32, growth: f32) -> f32 {
+    let gm = max(growth - 1.0, MW_SHADOW_GROWTH_MIN);
+    let grown = layer_depth * (pow(1.0 + gm, x) - 1.0) / gm;
+    return select(grown, x * layer_depth, mw_shadow_planes_even(growth));
+}
+
+// Which of planes k = 4j + 1 … 4j + 4 a fragment at plane coordinate x (mw_shadow_plane_coord
+// of its z − z₀) adds its α to: 1 where x < k and k ≤ K, else 0.
+fn mw_shadow_plane_mask(x: f32, j: u32, layers: u32) -> vec4f {
     let k = vec4f(f32(4u * j + 1u), f32(4u * j + 2u), f32(4u * j + 3u), f32(4u * j + 4u));
     let kk = f32(layers);
-    let inside = vec4f(dz) < k * layer_depth;
+    let inside = vec4f(x) < k;
     let used = k <= vec4f(kk);
     return select(vec4f(0.0), vec4f(1.0), inside & used);
 }
@@ -137,12 +177,12 @@ fn mw_shadow_plane_mask(dz: f32, layer_depth: f32, j: u32, layers: u32) -> vec4f
 const MW_SHADOW_SLICE_SCALE: f32 = 4096.0;
 const MW_SHADOW_SLICE_SAMPLE_MAX: f32 = 8.0;
 
-// The slice of a sample at dz = z − z₀: s = #{k = 1..K : dz ≥ k·Δ} = K − Σ_j (planes of
+// The slice of a sample at plane coordinate x: s = #{k = 1..K : x ≥ k} = K − Σ_j (planes of
 // mw_shadow_plane_mask), the same test, so Σ_(s' < k) slice_s' = O_k; s = K: no plane.
-fn mw_shadow_slice(dz: f32, layer_depth: f32, layers: u32) -> u32 {
+fn mw_shadow_slice(x: f32, layers: u32) -> u32 {
     var inside = 0.0;
     for (var j = 0u; j < 4u; j++) {
-        inside += dot(mw_shadow_plane_mask(dz, layer_depth, j, layers), vec4f(1.0));
+        inside += dot(mw_shadow_plane_mask(x, j, layers), vec4f(1.0));
     }
     return layers - u32(inside);
 }
@@ -182,11 +222,12 @@ fn mw_shadow_plane_weights(t: f32, j: u32, layers: u32) -> vec4f {
     return select(vec4f(0.0), w, k <= vec4f(kk));
 }
 
-// O(z − ρΔ) at texture coordinates uv for a receiver at dz = z − z₀: the opacity in front of
-// the receiver, from `layers` planes stored in array layers layer_base … (filtered sampler).
+// O(x − ρ) at texture coordinates uv for a receiver at plane coordinate x: the opacity in
+// front of the receiver, from `layers` planes stored in array layers layer_base … (filtered
+// sampler).
 fn mw_shadow_opacity(maps: texture_2d_array<f32>, s: sampler, uv: vec2f, layer_base: u32,
-                     layers: u32, dz: f32, layer_depth: f32) -> f32 {
-    let t = dz / max(layer_depth, 1.0e-12) - MW_SHADOW_RECEIVER_OFFSET;
+                     layers: u32, x: f32) -> f32 {
+    let t = x - MW_SHADOW_RECEIVER_OFFSET;
     var o = 0.0;
     for (var j = 0u; j < (layers + 3u) / 4u; j++) {
         let v = textureSampleLevel(maps, s, uv, i32(layer_base + j), 0.0);
@@ -254,7 +295,7 @@ fn mw_shadow_opacity_texel(maps: texture_2d_array<f32>, texel: vec2i, layer_base
 
 // Deep opacity maps [YK08], filtered by hand: n = Ō − ln V over the 2×2 texels i around uv,
 // bilinear weights b_i, with v_i = 1 when z − Δ < z_head,i (head depth, layer depth_layer),
-// else 0 (the head is opaque), V = Σ b_i·v_i and Ō = Σ b_i·v_i·O_i(z − Δ) / V, each texel's
+// else 0 (the head is opaque), V = Σ b_i·v_i and Ō = Σ b_i·v_i·O_i(x_i − ρ) / V, each texel's
 // planes starting at its own z₀ (first_depth layer depth_layer + 1). So exp(−n) = V·exp(−Ō):
 // the head's edge is filtered as a visible fraction and the hair's O linearly, as the
 // sampler filters it in opacity maps; V < MW_SHADOW_VISIBLE_MIN gives n =
@@ -285,8 +326,9 @@ fn mw_shadow_deep_strands(maps: texture_2d_array<f32>, first_depth: texture_dept
         let z_head = heads[g];
         let z0 = fronts[g];
         let d = max(light.layer_depth, 1.0e-12);
+        let x = mw_shadow_plane_coord(z - z0, d, light.layer_growth);
         let o = mw_shadow_opacity_texel(maps, texel, light.layer_base, layers,
-                                        (z - z0) / d - MW_SHADOW_RECEIVER_OFFSET);
+                                        x - MW_SHADOW_RECEIVER_OFFSET);
         let bv = b * select(0.0, 1.0, z - d < z_head);
         vis += bv;
         ob += bv * o;
@@ -297,7 +339,7 @@ fn mw_shadow_deep_strands(maps: texture_2d_array<f32>, first_depth: texture_dept
 }
 
 // n, the strands between world point p and one light (the head: MW_SHADOW_HEAD_OPACITY), for
-// the hair pass and dual scattering [Z08]: opacity maps κ·O(z − Δ) (sampler-filtered, z₀ = 0,
+// the hair pass and dual scattering [Z08]: opacity maps κ·O(x − ρ) (sampler-filtered, z₀ = 0,
 // the head inside O); deep maps κ·mw_shadow_deep_strands; capped at MW_SHADOW_HEAD_OPACITY;
 // 0 off the map.
 //
@@ -316,7 +358,8 @@ fn mw_shadow_light_strands(maps: texture_2d_array<f32>, s: sampler,
     if (deep) {
         o = mw_shadow_deep_strands(maps, first_depth, gather, light, uv, c.z, layers);
     } else {
-        o = mw_shadow_opacity(maps, s, uv, light.layer_base, layers, c.z, light.layer_depth);
+        o = mw_shadow_opacity(maps, s, uv, light.layer_base, layers,
+                              mw_shadow_plane_coord(c.z, light.layer_depth, light.layer_growth));
     }
     let n = min(max(light.kappa, 0.0) * max(o, 0.0), MW_SHADOW_HEAD_OPACITY);
     return select(0.0, n, mw_shadow_on_map(c.xy));

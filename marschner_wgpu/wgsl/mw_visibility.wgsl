@@ -23,7 +23,7 @@
 // so exp(−τ) = Π(1 − α_j) exactly for the fragments in front; τ is stored in K planes per
 // pixel, starting at the pixel's first hair depth ℓ₀ (a depth pre-pass), spaced Δ, and read
 // piecewise-linearly (mw_shadow_plane_weights) half a plane toward the eye (ρ =
-// MW_SHADOW_RECEIVER_OFFSET: a fragment counts half of the hair in its own plane, the expected
+// MW_EYE_RECEIVER_OFFSET: a fragment counts half of the hair in its own plane, the expected
 // share in front of it when the order inside a plane is unknown).
 //
 // Definitions
@@ -58,6 +58,10 @@ const MW_EYE_VISIBLE_MIN: f32 = 0.0009765625;
 
 // −ln MW_EYE_VISIBLE_MIN: the optical depth in front of the cut (entry_eye_cut.wgsl).
 const MW_EYE_CUT_DEPTH: f32 = 6.931471805599453;
+// Receiver offset ρ toward the eye, in plane spacings Δ: a fragment counts half of the hair
+// in its own plane (model.visibility.RECEIVER_OFFSET). The eye planes are evenly spaced; the
+// shadow maps' ρ (MW_SHADOW_RECEIVER_OFFSET) is their own.
+const MW_EYE_RECEIVER_OFFSET: f32 = 0.5;
 
 // The view-depth frame of the visibility planes (uniform; host layout passes.oit.EYE_DTYPE,
 // generated from this struct).
@@ -90,6 +94,12 @@ fn mw_eye_window_of_depth(v: MwEyeVisibility, l: f32) -> f32 {
 }
 
 // τ = −ln(1 − min(α, MW_EYE_ALPHA_MAX)) of a fragment of alpha α (α < 0 counts as 0).
+// The plane coordinate of ℓ − ℓ₀ = dl: dl/Δ (even planes; mw_shadow_plane_mask and
+// mw_shadow_slice compare it with k).
+fn mw_eye_plane_coord(dl: f32, v: MwEyeVisibility) -> f32 {
+    return dl / max(v.layer_depth, 1.0e-12);
+}
+
 fn mw_eye_optical_depth(alpha: f32) -> f32 {
     return -log(1.0 - clamp(alpha, 0.0, MW_EYE_ALPHA_MAX));
 }
@@ -98,7 +108,7 @@ fn mw_eye_optical_depth(alpha: f32) -> f32 {
 // depth ℓ₀ = `first` and its planes in `planes` (array layers 0 … K/4 − 1, four planes each).
 fn mw_eye_visibility(planes: texture_2d_array<f32>, texel: vec2i, first: f32, depth: f32,
                      v: MwEyeVisibility) -> f32 {
-    let t = (depth - first) / max(v.layer_depth, 1.0e-12) - MW_SHADOW_RECEIVER_OFFSET;
+    let t = mw_eye_plane_coord(depth - first, v) - MW_EYE_RECEIVER_OFFSET;
     return exp(-mw_shadow_opacity_texel(planes, texel, 0u, v.layers, t));
 }
 
@@ -115,6 +125,6 @@ fn mw_eye_cut(planes: texture_2d_array<f32>, texel: vec2i, first: f32,
             k_cut = select(k_cut, k, hit);
         }
     }
-    let cut = first + (f32(k_cut) + MW_SHADOW_RECEIVER_OFFSET) * v.layer_depth;
+    let cut = first + (f32(k_cut) + MW_EYE_RECEIVER_OFFSET) * v.layer_depth;
     return select(-1.0, cut, k_cut > 0u);
 }

@@ -59,7 +59,7 @@ def test_a_dense_stack_gives_the_front_layer_nearly_its_exact_share():
 
 def test_visibility_constants_are_the_same_in_wgsl_and_python():
     """Each guard of mw_visibility.wgsl is named once per language and held equal here; the
-    planes are read with the shadow maps' receiver offset."""
+    eye planes have their own receiver offset (½ of a plane, as the shadow maps')."""
     from marschner_wgpu.plan.shadows import RECEIVER_OFFSET
     from marschner_wgpu.wgsl.layout import const_value
 
@@ -67,7 +67,8 @@ def test_visibility_constants_are_the_same_in_wgsl_and_python():
     assert const_value("MW_EYE_ALPHA_MAX", f) == vis.ALPHA_MAX
     assert const_value("MW_EYE_VISIBLE_MIN", f) == vis.VISIBLE_MIN
     assert const_value("MW_EYE_CUT_DEPTH", f) == pytest.approx(vis.CUT_DEPTH, rel=1e-15)
-    assert vis.RECEIVER_OFFSET == RECEIVER_OFFSET == const_value("MW_SHADOW_RECEIVER_OFFSET", f)
+    assert vis.RECEIVER_OFFSET == const_value("MW_EYE_RECEIVER_OFFSET", f) == 0.5
+    assert RECEIVER_OFFSET == const_value("MW_SHADOW_RECEIVER_OFFSET", "mw_shadow.wgsl")
 
 
 def test_alpha_guard_at_its_edge():

@@ -48,10 +48,10 @@ def _frame():
     return light_frame([0.0, 1.0, 0.0], np.full(3, -1.0), np.full(3, 1.0))
 
 
-def _layered_model(n: int, target_y: float = 0.0) -> HairModel:
-    """Anchors fixing the bounds to [−1, 1]³, n layers of five strands at y = 0.5 + 0.02·m on
-    the centres of light-space rows j_c − 2 … j_c + 2, and the target strand at y = target_y
-    on row j_c; every strand runs along x, of radius COVERAGE·s/2."""
+def _layered_model(n: int, target_y: float = 0.0, spacing: float = 0.02) -> HairModel:
+    """Anchors fixing the bounds to [−1, 1]³, n layers of five strands at y = 0.5 +
+    spacing·m on the centres of light-space rows j_c − 2 … j_c + 2, and the target strand at
+    y = target_y on row j_c; every strand runs along x, of radius COVERAGE·s/2."""
     anchors = [np.array([[-1.0, -1.0, -1.0], [-0.95, -1.0, -1.0]]),
                np.array([[1.0, 1.0, 1.0], [0.95, 1.0, 1.0]])]
     frame = _frame()
@@ -67,7 +67,7 @@ def _layered_model(n: int, target_y: float = 0.0) -> HairModel:
     x = np.linspace(-0.4, 0.4, 9)
     for layer in range(n):
         for j in range(jc - 2, jc + 3):
-            strands.append(np.stack([x, np.full_like(x, 0.5 + 0.02 * layer),
+            strands.append(np.stack([x, np.full_like(x, 0.5 + spacing * layer),
                                      np.full_like(x, row_z(j))], axis=1))
     xt = np.linspace(-0.3, 0.3, 7)
     strands.append(np.stack([xt, np.full_like(xt, target_y), np.full_like(xt, row_z(jc))],
@@ -77,7 +77,7 @@ def _layered_model(n: int, target_y: float = 0.0) -> HairModel:
                      taper=0.0, default_thickness=COVERAGE * frame.texel_size(MAP))
 
 
-def _sheet_scene(mode: str, opacity: float = 1.0, kappa: float = 1.0):
+def _sheet_scene(mode: str, opacity: float = 1.0, kappa: float = 1.0, *extra: str):
     """``mode``: a shadow mode, or "deep lines" (the deep maps rasterised, not splatted)."""
     mode, *raster = mode.split()
     # render.primitive=line: one fragment per pixel along each strand, weighted by its
@@ -91,7 +91,7 @@ def _sheet_scene(mode: str, opacity: float = 1.0, kappa: float = 1.0):
                   LIGHT_ABOVE,
                   f"effects.shadows={mode}", f"effects.shadow_resolution={MAP}",
                   f"effects.shadow_kappa={kappa}", f"material.opacity={opacity}",
-                  *(f"effects.shadow_raster={r}" for r in raster))
+                  *(f"effects.shadow_raster={r}" for r in raster), *extra)
 
 
 def _target_pixels(hdr: np.ndarray) -> np.ndarray:
@@ -124,6 +124,24 @@ def test_known_answer_transmittance(renderer, mode, n, alpha, kappa):
     np.testing.assert_allclose(ratio, want, rtol=KNOWN_ANSWER_RTOL)
     # pixel by pixel as well (the layer is uniform along the target)
     np.testing.assert_allclose(b, a * want, rtol=KNOWN_ANSWER_RTOL, atol=2e-3)
+
+
+@pytest.mark.parametrize("mode", ["deep lines", "deep"])
+@pytest.mark.parametrize(("span", "growth", "counted"), [(0.25, 1.0, 3), (2.5, 1.35, 4)])
+def test_growing_planes_reach_hair_far_behind_the_first(renderer, mode, span, growth, counted):
+    """Four layers 0.1 apart over a target 0.8 below the first: even planes over 0.25 (the
+    default) count the three layers within 0.25 of z₀ and drop the fourth (hair past the
+    last plane adds to none); planes whose spacing grows by 1.35 over 2.5 count all four,
+    through the splat and the rasterised maps alike."""
+    model = _layered_model(4, spacing=0.1)
+    lit = renderer.render_hair(model, _sheet_scene("none"))
+    shadowed = renderer.render_hair(model, _sheet_scene(
+        mode, 1.0, 1.0, f"effects.shadow_deep_depth={span}",
+        f"effects.shadow_deep_growth={growth}"))
+    a, b = _target_pixels(lit.hdr), _target_pixels(shadowed.hdr)
+    assert len(a) > 0.3 * SIZE and len(a) == len(b)
+    ratio = b.sum(axis=0) / a.sum(axis=0)
+    np.testing.assert_allclose(ratio, math.exp(-counted * COVERAGE), rtol=KNOWN_ANSWER_RTOL)
 
 
 def test_device_line_rule(device):
@@ -242,18 +260,21 @@ def _without_cut(plan):
     return dataclasses.replace(plan, passes=tuple(p for p in plan.passes if p != "shadow_cut"))
 
 
-@pytest.mark.parametrize("head", [True, False])
-def test_depth_cut_changes_no_pixel(renderer, monkeypatch, head):
+@pytest.mark.parametrize(("head", "growth"), [(True, 1.0), (False, 1.0), (True, 1.35)])
+def test_depth_cut_changes_no_pixel(renderer, monkeypatch, head, growth):
     """The deep maps' depth cut (shadow_cut) only skips hair that adds to no plane a receiver
     reads: the frame with it is the frame without it, bit for bit (hair and head receivers,
-    two lights, dual scattering). Planted cuts one step too tight change it, so the test
-    sees the cut: the last plane dropped (K − 1 planes kept), or no spacing kept behind the
-    head (MW_SHADOW_CUT_HEAD_PLANES = 0: receivers just in front of it lose hair they read)."""
+    two lights, dual scattering; even planes, and planes growing by 1.35 over 2.5). Planted
+    cuts one step too tight change it, so the test sees the cut: the last plane dropped
+    (K − 1 planes kept; even planes), or no spacing kept behind the head
+    (MW_SHADOW_CUT_HEAD_PLANES = 0: receivers just in front of it lose hair they read)."""
     from marschner_wgpu import wgsl
     from marschner_wgpu.render import plan_for
 
+    span = "effects.shadow_deep_depth=2.5" if growth > 1.0 else "effects.shadow_deep_depth=0.25"
     scene = _scene("hair.strands=3000", "effects.shadow_resolution=256", "render.msaa=1",
-                   f"head.enabled={str(head).lower()}", "effects.shadow_raster=lines")
+                   f"head.enabled={str(head).lower()}", "effects.shadow_raster=lines",
+                   span, f"effects.shadow_deep_growth={growth}")
     model = renderer.load_hair(scene)
     plan = plan_for(scene, model)
     assert "shadow_cut" in plan.passes
@@ -261,7 +282,8 @@ def test_depth_cut_changes_no_pixel(renderer, monkeypatch, head):
     full = renderer.render_hair(model, scene, plan=_without_cut(plan)).hdr
     assert np.isfinite(cut).all() and np.array_equal(cut, full)
     source = wgsl.source
-    plants = [("f32(layers) * d, z_head", "f32(layers - 1u) * d, z_head")]
+    # (growing planes over 2.5 reach past the head everywhere: there only the head plant)
+    plants = [("min(f32(layers), x_head", "min(f32(layers) - 1.0, x_head")] * (growth == 1.0)
     if head:
         plants.append(("MW_SHADOW_CUT_HEAD_PLANES: f32 = 2.0",
                        "MW_SHADOW_CUT_HEAD_PLANES: f32 = 0.0"))

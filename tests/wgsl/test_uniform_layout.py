@@ -208,7 +208,7 @@ def test_docstring_examples(module):
 
 LIGHT = _expect(["vector", "kind", "radiance", "_pad0"], [V3, U, V3, F], [0, 12, 16, 28], 32)
 SHADOW_LIGHT = _expect(["view_proj", "layer_depth", "kappa", "layer_base", "depth_layer",
-                        "texel_size", "line_rule", "strand_weight", "_pad0"],
+                        "texel_size", "line_rule", "strand_weight", "layer_growth"],
                        [M4, F, F, U, U, F, U, F, F], [0, 64, 68, 72, 76, 80, 84, 88, 92], 96)
 EXPECTED = {
     "MARSCHNER_PARAMS_DTYPE": _expect(

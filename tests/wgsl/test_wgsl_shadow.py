@@ -160,24 +160,71 @@ def test_cut_constants_are_the_same_in_wgsl_and_python():
 def test_cut_depth_matches_its_twin_at_the_edges():
     """mw_shadow_cut_depth against cut_depth: the last plane nearer than the head, the head
     nearer, a texel without hair (z₀ = 1: the clamp at 1), without head (z_head = 1), Δ = 0
-    (cut at z₀ + slack), a negative Δ (counted as 0) and K = 4, 16."""
-    from marschner_wgpu.plan.shadows import CUT_SLACK, cut_depth
+    (cut at z₀ + slack), a negative Δ (counted as 0) and K = 4, 16; even planes, and planes
+    whose spacing grows (g = 1.35: the last plane and two plane coordinates behind the head)."""
+    from marschner_wgpu.plan.shadows import CUT_SLACK, cut_depth, plane_coord, plane_depth
 
     cases = np.array([
         # z0, z_head, Δ, K
         [0.30, 0.90, 0.01, 16], [0.30, 0.35, 0.01, 16], [1.0, 1.0, 0.01, 16],
         [0.50, 1.0, 0.02, 4], [0.99, 1.0, 0.01, 16], [0.40, 0.41, 0.0, 16],
-        [0.40, 0.60, -0.01, 16], [0.0, 0.0, 0.0, 4]])
-    got = probe_rows("o[0] = vec4f(mw_shadow_cut_depth(a.x, a.y, a.z, u32(a.w)), 0.0, 0.0, 0.0);",
-                     cases, requires="mw_shadow.wgsl")[:, 0, 0]
-    want = np.array([float(cut_depth(np.float32(z0), np.float32(zh), float(np.float32(d)), int(k)))
-                     for z0, zh, d, k in cases])
-    np.testing.assert_allclose(got, want, rtol=0.0, atol=4 * F32_EPS)
+        [0.40, 0.60, -0.01, 16], [0.0, 0.0, 0.0, 4],
+        [0.10, 1.0, 0.002, 16], [0.10, 0.20, 0.002, 16]])
+    growth = np.ones((len(cases), 4))
+    growth[8:, 0] = 1.35
+    got = probe_rows("o[0] = vec4f(mw_shadow_cut_depth(a.x, a.y, a.z, b.x, u32(a.w)), 0.0, "
+                     "0.0, 0.0);", cases, growth, requires="mw_shadow.wgsl")[:, 0, 0]
+    want = np.array([float(cut_depth(np.float32(z0), np.float32(zh), float(np.float32(d)),
+                                     int(k), float(np.float32(g))))
+                     for (z0, zh, d, k), g in zip(cases, growth[:, 0])])
+    np.testing.assert_allclose(got, want, rtol=0.0, atol=16 * F32_EPS)
     assert want[0] == pytest.approx(0.30 + 0.16 + CUT_SLACK, abs=1e-7)   # the last plane
     assert want[1] == pytest.approx(0.35 + 0.02 + CUT_SLACK, abs=1e-7)   # 2Δ behind the head
     assert want[2] == want[4] == 1.0                                     # clamped at 1
     assert want[5] == want[6] == pytest.approx(0.40 + CUT_SLACK, abs=1e-7)
     assert want[7] == pytest.approx(CUT_SLACK, abs=1e-9)
+    # growing planes: the last plane, and two plane coordinates behind the head's
+    # (inputs rounded to f32 there: 1e-6)
+    assert want[8] == pytest.approx(0.10 + plane_depth(16, 0.002, 1.35) + CUT_SLACK, abs=1e-6)
+    x_head = plane_coord(0.10, 0.002, 1.35)
+    assert want[9] == pytest.approx(0.10 + plane_depth(x_head + 2, 0.002, 1.35) + CUT_SLACK,
+                                    abs=1e-6)
+
+
+def test_plane_coord_matches_its_twin_at_the_growth_guard():
+    """mw_shadow_plane_coord and mw_shadow_plane_depth against plane_coord and plane_depth:
+    even planes (g = 1), g − 1 just below GROWTH_MIN (even: dz/Δ exactly) and just above it
+    (grown, yet within 1e-3 of even over 16 planes), g = 1.35 and 2; dz ≤ 0 (linear, the
+    same slope at 0), on plane 1 and on plane K. plane_depth inverts plane_coord, and the K
+    planes of first_spacing(span) end at span."""
+    from marschner_wgpu.plan.shadows import GROWTH_MIN, first_spacing, plane_coord, plane_depth
+
+    assert const_value("MW_SHADOW_GROWTH_MIN", "mw_shadow.wgsl") == pytest.approx(
+        GROWTH_MIN, rel=F32_EPS)
+    d = 1.0 / 256.0
+    growths = [1.0, 1.0 + 0.5 * GROWTH_MIN, 1.0 + 2.0 * GROWTH_MIN, 1.35, 2.0]
+    rows = []
+    for g in growths:
+        for dz in (-2 * d, 0.0, d, 5.5 * d, float(plane_depth(16, d, g))):
+            rows.append([dz, d, g, 0.0])
+    rows = np.array(rows)
+    got = probe_rows("let x = mw_shadow_plane_coord(a.x, a.y, a.z);\n"
+                     "    o[0] = vec4f(x, mw_shadow_plane_depth(max(x, 0.0), a.y, a.z), 0.0, 0.0);",
+                     rows, requires="mw_shadow.wgsl")[:, 0, :2]
+    want = np.array([float(plane_coord(dz, dd, g)) for dz, dd, g, _ in rows])
+    np.testing.assert_allclose(got[:, 0], want, rtol=2e-5, atol=2e-5)
+    back = np.array([float(plane_depth(max(x, 0.0), dd, g)) for x, (_, dd, g, _) in
+                     zip(want, rows)])
+    np.testing.assert_allclose(got[:, 1], back, rtol=2e-5, atol=1e-7)
+    np.testing.assert_allclose(back[rows[:, 0] >= 0], rows[rows[:, 0] >= 0, 0], rtol=1e-9,
+                               atol=1e-15)
+    even = want[:10].reshape(2, 5)
+    np.testing.assert_array_equal(even, rows[:10, 0].reshape(2, 5) / d)   # below the guard
+    assert want[12] == pytest.approx(1.0) and want[14] == pytest.approx(16.0)
+    assert abs(want[13] - 5.5) < 0.05 and want[13] != 5.5                # just above: grown
+    assert want[15] == want[20] == -2.0                                   # dz < 0: dz/Δ
+    for g in growths:
+        assert float(plane_depth(16, first_spacing(0.7, g, 16), g)) == pytest.approx(0.7)
 
 
 def test_slice_constants_are_the_same_in_wgsl_and_python():
@@ -210,25 +257,20 @@ def _allowed_values(name):
 
 @pytest.mark.parametrize("layers", [4, 16])
 def test_slice_matches_its_twin_at_the_plane_edges(layers):
-    """mw_shadow_slice against shadow_slice: dz exactly on a plane (k·Δ belongs to slice k,
-    the plane mask's dz < k·Δ), just below it, in front of z₀ (dz < 0: slice 0), past the last
-    plane (K: no slice), and Δ = 0 (every dz ≥ 0 is past every plane)."""
+    """mw_shadow_slice against shadow_slice at plane coordinate x: exactly on a plane (x = k
+    belongs to slice k, the plane mask's x < k), just below it, in front of z₀ (x < 0: slice
+    0), past the last plane (K: no slice), and a huge x (Δ = 0's dz/Δ: past every plane)."""
     from marschner_wgpu.plan.shadows import shadow_slice
 
-    d = np.float32(1.0 / 64.0)  # exact in f32, so k·Δ is exact too
-    dz = np.array([-0.5, 0.0, 0.5, 1.0, 1.0 - 1e-3, 2.0, layers - 1.0, layers - 0.5, layers,
-                   layers + 3.0], dtype=np.float64) * float(d)
-    rows = np.zeros((len(dz) + 2, 4))
-    rows[:len(dz), 0], rows[:len(dz), 1] = dz, d
-    rows[len(dz):, 0], rows[len(dz):, 1] = [0.0, 0.3], 0.0
-    rows[:, 2] = layers
-    got = probe_rows("o[0] = vec4f(f32(mw_shadow_slice(a.x, a.y, u32(a.z))), 0.0, 0.0, 0.0);",
+    x = np.array([-0.5, 0.0, 0.5, 1.0, 1.0 - 1e-3, 2.0, layers - 1.0, layers - 0.5, layers,
+                  layers + 3.0, 1e12], dtype=np.float64)
+    rows = np.zeros((len(x), 4))
+    rows[:, 0], rows[:, 2] = x, layers
+    got = probe_rows("o[0] = vec4f(f32(mw_shadow_slice(a.x, u32(a.z))), 0.0, 0.0, 0.0);",
                      rows, requires="mw_shadow.wgsl")[:, 0, 0]
-    want = np.array([shadow_slice(np.float32(x), float(np.float32(y)), layers)
-                     for x, y in rows[:, :2]])
+    want = np.array([shadow_slice(np.float32(v), layers) for v in x])
     np.testing.assert_array_equal(got, want)
-    assert list(want[:len(dz)]) == [0, 0, 0, 1, 0, 2, layers - 1, layers - 1, layers, layers]
-    assert list(want[len(dz):]) == [layers, layers]
+    assert list(want) == [0, 0, 0, 1, 0, 2, layers - 1, layers - 1, layers, layers, layers]
 
 
 def test_slice_units_match_their_twin_at_the_edges():
