@@ -142,25 +142,19 @@ fn mw_shadow_planes_even(growth: f32) -> bool {
 
 // The plane coordinate x of dz = z − z₀ (see x(dz) above): x = k on plane k; dz/Δ when the
 // planes are even or dz ≤ 0 (a receiver in front of its texel's z₀), the same slope at 0.
-// The branch is on the light's growth (uniform), so even planes (the default) take no log.
 fn mw_shadow_plane_coord(dz: f32, layer_depth: f32, growth: f32) -> f32 {
     let x = dz / max(layer_depth, 1.0e-12);
-    var out = x;
-    if (!mw_shadow_planes_even(growth)) {
-        let gm = growth - 1.0;
-        out = select(x, log(1.0 + max(x, 0.0) * gm) / log(growth), dz > 0.0);
-    }
-    return out;
+    let gm = max(growth - 1.0, MW_SHADOW_GROWTH_MIN);
+    let grown = log(1.0 + max(x, 0.0) * gm) / log(1.0 + gm);
+    return select(grown, x, mw_shadow_planes_even(growth) || dz <= 0.0);
 }
 
 // The depth behind z₀ of plane coordinate x ≥ 0 (the inverse of mw_shadow_plane_coord):
 // Δ·(g^x − 1)/(g − 1), x·Δ when even.
 fn mw_shadow_plane_depth(x: f32, layer_depth: f32, growth: f32) -> f32 {
-    var out = x * layer_depth;
-    if (!mw_shadow_planes_even(growth)) {
-        out = layer_depth * (pow(growth, x) - 1.0) / (growth - 1.0);
-    }
-    return out;
+    let gm = max(growth - 1.0, MW_SHADOW_GROWTH_MIN);
+    let grown = layer_depth * (pow(1.0 + gm, x) - 1.0) / gm;
+    return select(grown, x * layer_depth, mw_shadow_planes_even(growth));
 }
 
 // Which of planes k = 4j + 1 … 4j + 4 a fragment at plane coordinate x (mw_shadow_plane_coord
