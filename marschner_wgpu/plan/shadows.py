@@ -301,8 +301,11 @@ def plan_shadows(scene: Any, shading: str) -> ShadowPlan:
         mode = AUTO_MODE
     layers = fx.shadow_layers or DEFAULT_LAYERS[mode]
     n = len(scene.lights)
+    growth = ("" if fx.shadow_deep_growth == 1.0 else
+              f", each plane spacing {fx.shadow_deep_growth:g}× the one before "
+              "(effects.shadow_deep_growth)")
     what = ("opacity shadow maps [KN01, GG2]" if mode == "opacity" else
-            f"deep opacity maps [YK08] over {fx.shadow_deep_depth:g} scene units")
+            f"deep opacity maps [YK08] over {fx.shadow_deep_depth:g} scene units{growth}")
     how = ("effects.shadows = 'auto': every light is directional and the shading is "
            f"Marschner's ({shading}); " if auto else "")
     kappa = ("" if fx.shadow_kappa == 1.0 else

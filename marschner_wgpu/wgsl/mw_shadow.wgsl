@@ -99,7 +99,7 @@ const MW_SHADOW_CUT_SLACK: f32 = 1.0e-6;
 // from this struct).
 struct MwShadowLight {
     view_proj: mat4x4f,   // world → light clip: x, y ∈ [−1, 1], z ∈ [0, 1] (orthographic)
-    layer_depth: f32,     // Δ, plane spacing in light clip z
+    layer_depth: f32,     // Δ, the first plane spacing in light clip z
     kappa: f32,           // κ, calibration factor of n (1 = physical)
     layer_base: u32,      // first array layer of this light's opacity maps
     depth_layer: u32,     // deep maps: head depth in this array layer, z₀ in the next one
@@ -142,6 +142,8 @@ fn mw_shadow_planes_even(growth: f32) -> bool {
 
 // The plane coordinate x of dz = z − z₀ (see x(dz) above): x = k on plane k; dz/Δ when the
 // planes are even or dz ≤ 0 (a receiver in front of its texel's z₀), the same slope at 0.
+// Branch-free (select) although g is uniform: lavapipe re-compiles, per draw, a shader with an
+// `if` on a uniform (docs/memory.md; tests/render/test_memory.py caught a first version).
 fn mw_shadow_plane_coord(dz: f32, layer_depth: f32, growth: f32) -> f32 {
     let x = dz / max(layer_depth, 1.0e-12);
     let gm = max(growth - 1.0, MW_SHADOW_GROWTH_MIN);

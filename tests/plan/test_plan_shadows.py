@@ -63,6 +63,15 @@ def test_explicit_modes_keep_their_meaning():
         build_plan(load_scene({"effects": {"shadows": "deep"}, "lights": [SUN, POINT]}))
 
 
+def test_growing_planes_are_named_in_the_reason_and_even_ones_are_not():
+    even = _shadows(build_plan(load_scene({}))).reason
+    grown = _shadows(build_plan(load_scene({"effects": {"shadow_deep_depth": 2.5,
+                                                        "shadow_deep_growth": 1.35}}))).reason
+    assert "over 0.25 scene units:" in even and "shadow_deep_growth" not in even
+    assert ("over 2.5 scene units, each plane spacing 1.35× the one before "
+            "(effects.shadow_deep_growth)") in grown
+
+
 def test_shadow_kappa_is_a_calibration_factor_defaulting_to_one():
     assert load_scene({}).effects.shadow_kappa == 1.0
     p = build_plan(load_scene({"effects": {"shadow_kappa": 0.5}}))  # old scene files load

@@ -91,6 +91,7 @@ def test_table_of_wrong_type(tmp_path):
     ("material", "ambient_color", [-1, 0, 0]),
     ("effects", "shadows", "soft"), ("effects", "lobes", ["R", "R"]),
     ("effects", "lobes", ["R", "X"]),
+    ("effects", "shadow_deep_growth", 0.99), ("effects", "shadow_deep_growth", 2.5),
     ("hair", "generator", "braided"), ("hair", "strands", 0), ("hair", "scalp", "mesh"),
     ("hair", "length", 0.0), ("hair", "jitter", -0.1), ("hair", "seed", -1),
 ])
