@@ -71,8 +71,9 @@
 const MW_SHADOW_HEAD_OPACITY: f32 = 8192.0;
 
 // Deep maps: the smallest visible fraction V of the 2×2 filter footprint (texels in front of
-// the head, bilinearly weighted) for which n = Ō − ln V is evaluated; below it the receiver
-// is behind the head (n = MW_SHADOW_HEAD_OPACITY). exp(−n) ≤ 1e-6 there anyway.
+// the head, bilinearly weighted) for which n = −ln Σ b_i·v_i·e^(−n_i) is evaluated; below it
+// the receiver is behind the head (n = MW_SHADOW_HEAD_OPACITY). exp(−n) ≤ 1e-6 there anyway.
+// Also the floor of that sum (≥ the weight of its smallest-n texel, which can be tinier).
 const MW_SHADOW_VISIBLE_MIN: f32 = 1.0e-6;
 // Smallest MwShadowLight.strand_weight used: a record below it (0: a host that leaves the
 // former padding float zero) counts each drawn strand once, never zero times.
@@ -295,18 +296,25 @@ fn mw_shadow_opacity_texel(maps: texture_2d_array<f32>, texel: vec2i, layer_base
     return mix(select(0.0, max(o_lo, 0.0), hi >= 1u), max(o_hi, 0.0), f);
 }
 
-// Deep opacity maps [YK08], filtered by hand: n = Ō − ln V over the 2×2 texels i around uv,
-// bilinear weights b_i, with v_i = 1 when z − Δ < z_head,i (head depth, layer depth_layer),
-// else 0 (the head is opaque), V = Σ b_i·v_i and Ō = Σ b_i·v_i·O_i(x_i − ρ) / V, each texel's
-// planes starting at its own z₀ (first_depth layer depth_layer + 1). So exp(−n) = V·exp(−Ō):
-// the head's edge is filtered as a visible fraction and the hair's O linearly, as the
-// sampler filters it in opacity maps; V < MW_SHADOW_VISIBLE_MIN gives n =
+// Deep opacity maps [YK08], filtered by hand: the 2×2 texels i around uv, bilinear weights
+// b_i, v_i = 1 when z − Δ < z_head,i (head depth, layer depth_layer), else 0 (the head is
+// opaque), n_i = κ·O_i(x_i − ρ) each texel's strand count from its own planes (starting at its
+// own z₀, first_depth layer depth_layer + 1). The filter averages the transmittance, not the
+// count: exp(−n) = Σ b_i·v_i·exp(−n_i), as percentage-closer filtering averages the depth
+// test's results. Averaging n (exp(−Σ b_i n_i)) is darker wherever the footprint straddles a
+// shadow's edge: a receiver half over a lit texel and half over one behind 10 strands got
+// exp(−5) instead of ½, which darkened the rim light's terminators (the crown band, the right
+// edge: docs/shadows.md, "Filtering the transmittance"). Computed as n_m − ln Σ b_i·v_i·
+// exp(−(n_i − n_m)), n_m the smallest n_i with b_i·v_i > 0, so no exp underflows and the sum
+// is ≥ that texel's weight > 0. Where the texels agree this is n − ln V (V = Σ b_i·v_i): the
+// head's edge is a visible fraction, as before. V < MW_SHADOW_VISIBLE_MIN gives n =
 // MW_SHADOW_HEAD_OPACITY. Filtering O across texels with different z₀ (a hardware sampler)
 // would mix planes that start at different depths. The 2×2 footprint's head depths and z₀ are
 // read with one textureGather each through `gather`, a non-filtering clamp-to-edge sampler
 // (WebGPU binds depth textures to non-filtering samplers only): the texels x0 + {0, 1} a
 // gather at their shared corner returns, the ones the loop weighs, clamped at the edges as it
 // clamps (half the cost of the eight loads on lavapipe's single-threaded vertex stage).
+// Returns n (κ applied), before the cap of mw_shadow_light_strands.
 fn mw_shadow_deep_strands(maps: texture_2d_array<f32>, first_depth: texture_depth_2d_array,
                           gather: sampler, light: MwShadowLight, uv: vec2f, z: f32,
                           layers: u32) -> f32 {
@@ -318,32 +326,34 @@ fn mw_shadow_deep_strands(maps: texture_2d_array<f32>, first_depth: texture_dept
     let corner = (x0 + vec2f(1.0)) / vec2f(size);
     let heads = textureGather(first_depth, gather, corner, i32(light.depth_layer));
     let fronts = textureGather(first_depth, gather, corner, i32(light.depth_layer + 1u));
-    var vis = 0.0;
-    var ob = 0.0;
+    let kappa = max(light.kappa, 0.0);
+    let d = max(light.layer_depth, 1.0e-12);
+    var w = vec4f(0.0);   // b_i·v_i
+    var n = vec4f(0.0);   // n_i
     for (var k = 0u; k < 4u; k++) {
         let off = vec2i(i32(k & 1u), i32(k >> 1u));
         let texel = clamp(vec2i(x0) + off, vec2i(0), size - vec2i(1));
         let b = select(1.0 - fr.x, fr.x, off.x == 1) * select(1.0 - fr.y, fr.y, off.y == 1);
         let g = select(select(3u, 2u, off.x == 1), select(0u, 1u, off.x == 1), off.y == 1);
-        let z_head = heads[g];
-        let z0 = fronts[g];
-        let d = max(light.layer_depth, 1.0e-12);
-        let x = mw_shadow_plane_coord(z - z0, d, light.layer_growth);
+        let xk = mw_shadow_plane_coord(z - fronts[g], d, light.layer_growth);
         let o = mw_shadow_opacity_texel(maps, texel, light.layer_base, layers,
-                                        x - MW_SHADOW_RECEIVER_OFFSET);
-        let bv = b * select(0.0, 1.0, z - d < z_head);
-        vis += bv;
-        ob += bv * o;
+                                        xk - MW_SHADOW_RECEIVER_OFFSET);
+        w[k] = b * select(0.0, 1.0, z - d < heads[g]);
+        n[k] = kappa * max(o, 0.0);
     }
+    let vis = w.x + w.y + w.z + w.w;
+    // the smallest n_i among the texels that count (the others: MW_SHADOW_HEAD_OPACITY)
+    let nc = select(vec4f(MW_SHADOW_HEAD_OPACITY), n, w > vec4f(0.0));
+    let nm = min(min(nc.x, nc.y), min(nc.z, nc.w));
+    let sum = dot(w, exp(nm - nc));
     let seen = vis >= MW_SHADOW_VISIBLE_MIN;
-    let vs = max(vis, MW_SHADOW_VISIBLE_MIN);
-    return select(MW_SHADOW_HEAD_OPACITY, ob / vs - log(vs), seen);
+    return select(MW_SHADOW_HEAD_OPACITY, nm - log(max(sum, MW_SHADOW_VISIBLE_MIN)), seen);
 }
 
 // n, the strands between world point p and one light (the head: MW_SHADOW_HEAD_OPACITY), for
 // the hair pass and dual scattering [Z08]: opacity maps κ·O(x − ρ) (sampler-filtered, z₀ = 0,
-// the head inside O); deep maps κ·mw_shadow_deep_strands; capped at MW_SHADOW_HEAD_OPACITY;
-// 0 off the map.
+// the head inside O); deep maps mw_shadow_deep_strands (κ inside its filter); capped at
+// MW_SHADOW_HEAD_OPACITY; 0 off the map.
 //
 // No early return: the lookups always run (at uv clamped onto the map, so every texel and
 // coordinate is in range) and select() picks 0 off the map. A divergent `return` before
@@ -356,14 +366,16 @@ fn mw_shadow_light_strands(maps: texture_2d_array<f32>, s: sampler,
                            light: MwShadowLight, p: vec3f, layers: u32, deep: bool) -> f32 {
     let c = mw_shadow_coords(light, p);
     let uv = clamp(c.xy, vec2f(0.0), vec2f(1.0));
-    var o = 0.0;
+    var n = 0.0;
     if (deep) {
-        o = mw_shadow_deep_strands(maps, first_depth, gather, light, uv, c.z, layers);
+        n = mw_shadow_deep_strands(maps, first_depth, gather, light, uv, c.z, layers);
     } else {
-        o = mw_shadow_opacity(maps, s, uv, light.layer_base, layers,
-                              mw_shadow_plane_coord(c.z, light.layer_depth, light.layer_growth));
+        let o = mw_shadow_opacity(maps, s, uv, light.layer_base, layers,
+                                  mw_shadow_plane_coord(c.z, light.layer_depth,
+                                                        light.layer_growth));
+        n = max(light.kappa, 0.0) * max(o, 0.0);
     }
-    let n = min(max(light.kappa, 0.0) * max(o, 0.0), MW_SHADOW_HEAD_OPACITY);
+    n = min(max(n, 0.0), MW_SHADOW_HEAD_OPACITY);
     return select(0.0, n, mw_shadow_on_map(c.xy));
 }
 

@@ -327,19 +327,24 @@ def test_head_on_case_keeps_the_head_and_mitsuba_gets_per_point_radii():
 #: scene's as our renderer draws it at 96² (its level of detail: 30 000 of 120 000 strands,
 #: 4× as wide), the model's own per-point radii (taper included) in both renderers. 300 strands
 #: (the run before issue 17) is hair 100× thinner optically, where dual scattering's
-#: dense-hair model overshoots (blond 1.65 / 1.49 / 1.28).
-CI_RADIANCE_BAND, CI_CHROMA_BAND = 0.35, 0.15
+#: dense-hair model overshoots (blond 1.65 / 1.49 / 1.28). The chromaticity band was 15 %
+#: until the deep maps filtered transmittance instead of the strand count (docs/shadows.md,
+#: "Filtering the transmittance"): hair only, b/g went from −14.9 % (0.1 % inside it) to
+#: −17.2 % here, the rim light's too-red forward scattering showing once the count's average
+#: stopped darkening the shadows' edges, while the key light's shadows came within 2 % of
+#: Mitsuba's and black hair from 0.72 to 0.80 of it; so 20 %, still a regression catcher.
+CI_RADIANCE_BAND, CI_CHROMA_BAND = 0.35, 0.20
 #: The tiles at 96², 32 spp (hair only and head on). Before the eye visibility (the hair's
 #: fragments weighted by [MB13]'s depth weight alone) and the 1024² maps, today's default read
 #: 0.14–1.42 hair only (0.61 / 0.54 / 0.46) and 0.31–1.02 head on; with them, at 256², 32 spp
 #: (``marschner-wgpu bench pathtrace [--head] --melanin 1.3 --size 256 --spp 32``) the hair
-#: only is 1.01 / 0.94 / 0.81, tiles 0.44–1.67, and the head on 0.94 / 0.94 / 0.92, tiles
-#: 0.26–1.03: every tile but two inside issue 23's band. The two are the rim light's: the
-#: crown under it (0.26; 0.31 before) and the right edge (0.48), where our deep maps of the
-#: rim light are darker than Mitsuba's shadow rays (its single_shadowed tiles there 0.03–0.3;
-#: at 2048² maps 0.16–0.62). So the CI band is a regression catcher around today's state:
-#: 0.2 below (the crown tile), 2.0 above (the hair only's top, 2.11 before); issue 23's
-#: target, TILE_BAND [0.75, 1.33], is the strict xfail below.
+#: only is 1.20 / 1.09 / 0.91, tiles 0.59–1.80, and the head on 1.00 / 0.98 / 0.95, tiles
+#: 0.34–1.22 (0.43–1.67 and 0.25–1.03 before the transmittance filter; here at 96²:
+#: 0.53–1.82 and 0.32–1.04). The worst are the rim light's: the crown under it (0.34 head
+#: on) and the right edge (0.62), its terminators, and the broad forward scattering right of
+#: the parting (1.80 hair only). So the CI band is a regression catcher around today's state:
+#: 0.2 below (the crown tile), 2.0 above (the hair only's top); issue 23's target,
+#: TILE_BAND [0.75, 1.33], is the strict xfail below.
 CI_TILE_BAND = (0.2, 2.0)
 #: One melanin for the hair only and one for the head on: 2 Mitsuba renders, no own ratios.
 CI_CASES = {"hair": False, "head": True}
@@ -394,8 +399,8 @@ def test_dual_shadowed_tiles_within_ci_band(dual_runs, case):
         f"{np.round(t['ratio'], 2)}")
 
 
-@pytest.mark.xfail(strict=True, reason="issue 23: the rim light's tiles (crown 0.26, right edge "
-                                        "0.48 head on; 0.44–1.67 hair only)")
+@pytest.mark.xfail(strict=True, reason="issue 23: the rim light's tiles (crown 0.34, right edge "
+                                        "0.62 head on; 0.59–1.80 hair only)")
 @pytest.mark.parametrize("case", list(CI_CASES))
 def test_dual_shadowed_tiles_within_issue_23_band(dual_runs, case):
     assert _row(dual_runs, case)["tiles_inside"], "some tile outside [0.75, 1.33]"

@@ -48,17 +48,20 @@ def _frame():
     return light_frame([0.0, 1.0, 0.0], np.full(3, -1.0), np.full(3, 1.0))
 
 
-def _layered_model(n: int, target_y: float = 0.0, spacing: float = 0.02) -> HairModel:
-    """Anchors fixing the bounds to [−1, 1]³, n layers of five strands at y = 0.5 +
-    spacing·m on the centres of light-space rows j_c − 2 … j_c + 2, and the target strand at
-    y = target_y on row j_c; every strand runs along x, of radius COVERAGE·s/2."""
+def _layered_model(n: int, target_y: float = 0.0, spacing: float = 0.02,
+                   rows: tuple[int, ...] = (-2, -1, 0, 1, 2),
+                   target_row: float = 0.5) -> HairModel:
+    """Anchors fixing the bounds to [−1, 1]³, n layers of strands at y = 0.5 + spacing·m on
+    the centres of light-space rows j_c + ``rows``, and the target strand at y = target_y at
+    texel coordinate j_c + ``target_row`` (0.5: row j_c's centre); every strand runs along x,
+    of radius COVERAGE·s/2."""
     anchors = [np.array([[-1.0, -1.0, -1.0], [-0.95, -1.0, -1.0]]),
                np.array([[1.0, 1.0, 1.0], [0.95, 1.0, 1.0]])]
     frame = _frame()
     m = frame.view_proj
     assert np.allclose(frame.up, [0, 0, 1]), "the test assumes the light's v axis is world z"
 
-    def row_z(j: int) -> float:  # world z of light-space texel row j's centre
+    def row_z(j: float) -> float:  # world z of light-space texel coordinate j + 0.5
         y_clip = 1.0 - 2.0 * (j + 0.5) / MAP
         return (y_clip - m[1, 3]) / m[1, 2]
 
@@ -66,12 +69,12 @@ def _layered_model(n: int, target_y: float = 0.0, spacing: float = 0.02) -> Hair
     strands = list(anchors)
     x = np.linspace(-0.4, 0.4, 9)
     for layer in range(n):
-        for j in range(jc - 2, jc + 3):
+        for j in (jc + r for r in rows):
             strands.append(np.stack([x, np.full_like(x, 0.5 + spacing * layer),
                                      np.full_like(x, row_z(j))], axis=1))
     xt = np.linspace(-0.3, 0.3, 7)
-    strands.append(np.stack([xt, np.full_like(xt, target_y), np.full_like(xt, row_z(jc))],
-                            axis=1))
+    strands.append(np.stack([xt, np.full_like(xt, target_y),
+                             np.full_like(xt, row_z(jc + target_row - 0.5))], axis=1))
     return HairModel(points=np.concatenate(strands).astype(np.float32),
                      counts=[len(s) for s in strands],
                      taper=0.0, default_thickness=COVERAGE * frame.texel_size(MAP))
@@ -124,6 +127,24 @@ def test_known_answer_transmittance(renderer, mode, n, alpha, kappa):
     np.testing.assert_allclose(ratio, want, rtol=KNOWN_ANSWER_RTOL)
     # pixel by pixel as well (the layer is uniform along the target)
     np.testing.assert_allclose(b, a * want, rtol=KNOWN_ANSWER_RTOL, atol=2e-3)
+
+
+@pytest.mark.parametrize("mode", ["deep lines", "deep"])
+def test_deep_filter_averages_the_transmittance_at_a_shadow_edge(renderer, mode):
+    """A target just past the edge of a shadow: three layers over rows ≤ j_c, the target at
+    texel coordinate j_c + 1.02, so its 2×2 footprint weighs row j_c (behind the layers) 0.48
+    and row j_c + 1 (lit) 0.52. The deep filter averages transmittance, 0.48·exp(−3c) +
+    0.52, not the strand count (exp(−0.48·3c), 10 % darker; docs/shadows.md, "Filtering the
+    transmittance")."""
+    model = _layered_model(3, rows=(-2, -1, 0), target_row=1.02)
+    lit = renderer.render_hair(model, _sheet_scene("none"))
+    shadowed = renderer.render_hair(model, _sheet_scene(mode))
+    a, b = _target_pixels(lit.hdr), _target_pixels(shadowed.hdr)
+    assert len(a) > 0.3 * SIZE and len(a) == len(b)
+    ratio = b.sum(axis=0) / a.sum(axis=0)
+    dark = math.exp(-3 * COVERAGE)
+    np.testing.assert_allclose(ratio, 0.48 * dark + 0.52, rtol=KNOWN_ANSWER_RTOL)
+    assert (ratio > 1.05 * math.exp(-0.48 * 3 * COVERAGE)).all()   # not the count's average
 
 
 @pytest.mark.parametrize("mode", ["deep lines", "deep"])
