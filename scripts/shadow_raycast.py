@@ -150,9 +150,9 @@ def main(argv: list[str] | None = None) -> int:
     d = scene.to_dict()
     for li, light in enumerate(scene.lights):
         one = dict(d, lights=[d["lights"][li]])
-        lit = renderer.render_hair(model, load_scene(one, overrides=[*kk, "effects.shadows='none'"]))
-        shad = renderer.render_hair(model, load_scene(one, overrides=[*kk, "effects.shadows='deep'"]))
-        lum = [x.hdr[..., :3] @ np.array([0.2126, 0.7152, 0.0722]) for x in (lit, shad)]
+        lum = [renderer.render_hair(model, load_scene(one, overrides=[
+                   *kk, f"effects.shadows='{mode}'"])).hdr[..., :3]
+               @ np.array([0.2126, 0.7152, 0.0722]) for mode in ("none", "deep")]
         ys, xs = np.nonzero(lum[0] > 0)
         ey = np.linspace(ys.min(), ys.max() + 1, 5).astype(int)
         ex = np.linspace(xs.min(), xs.max() + 1, 5).astype(int)
