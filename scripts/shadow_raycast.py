@@ -86,12 +86,10 @@ def _segments(model):
 
     p = model.points.astype(np.float64)
     r = strand_radii(model, None)
-    ends = np.cumsum(np.asarray(model.counts, dtype=np.int64))
     last = np.zeros(len(p), dtype=bool)
-    last[ends - 1] = True
+    last[model.offsets[1:] - 1] = True
     i = np.nonzero(~last)[0]
-    sid = np.repeat(np.arange(len(model.counts)), model.counts)[i]
-    return p[i], p[i + 1], 0.5 * (r[i] + r[i + 1]), sid
+    return p[i], p[i + 1], 0.5 * (r[i] + r[i + 1]), model.strand_ids()[i]
 
 
 def main(argv: list[str] | None = None) -> int:
